@@ -1,0 +1,213 @@
+"""Model parameters, the rod's state, and the quantities derived from them.
+
+Units follow the paper: mass ``m``, diameter ``d`` and gravity ``g`` set the scales
+(all default to 1), so lengths are in ``d``, times in ``sqrt(d/g)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+#: Largest time step accepted without ``force_dt``, in units of ``sqrt(m/k)``.
+DT_LIMIT = 0.05
+#: Trapping rule of the paper: speed threshold and the time it must hold.
+TRAP_SPEED = 1e-5
+TRAP_TIME = 0.5
+
+
+class ParameterError(ValueError):
+    """A parameter outside its allowed range; the message names the field."""
+
+
+@dataclass(frozen=True)
+class Params:
+    """Physical and numerical parameters of one run.
+
+    Parameters
+    ----------
+    l : float
+        Center-line length of the spherocylinder (units of ``d``), > 0.
+    rho_l2 : float
+        Dimensionless obstacle density ``rho l^2``, > 0.
+    d, m, g : float
+        Rod diameter, mass and gravitational acceleration (``g = 0`` allowed).
+    k : float
+        Normal spring constant.
+    eps : float
+        Nominal coefficient of restitution in (0, 1]; sets the dashpot ``eta``.
+    dt : float
+        Velocity-Verlet time step; must be ``<= 0.05 sqrt(m/k)`` unless ``force_dt``.
+    mu : float
+        Coulomb friction coefficient (End Matter), ``>= 0``; 0 is frictionless.
+    box_factor : float
+        Box side ``L = box_factor * l``.
+    T : float or None
+        Run length; ``None`` applies the paper's rule (5000 for ``l <= 3000``, else 10000).
+    allow_dense : bool
+        Accept ``rho d l > 1`` (excluded by the paper).
+    force_dt : bool
+        Accept a time step larger than the contact-resolution limit.
+    """
+
+    l: float
+    rho_l2: float
+    d: float = 1.0
+    m: float = 1.0
+    g: float = 1.0
+    k: float = 5e8
+    eps: float = 0.7
+    dt: float = 1e-6
+    mu: float = 0.0
+    box_factor: float = 100.0
+    T: float | None = None
+    allow_dense: bool = False
+    force_dt: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("l", "rho_l2", "d", "m", "g", "k", "eps", "dt", "mu", "box_factor"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ParameterError(f"{name} must be a real number, got {value!r}")
+            if not math.isfinite(value):
+                raise ParameterError(f"{name} must be finite, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        for name in ("l", "rho_l2", "d", "m", "k", "dt"):
+            if getattr(self, name) <= 0:
+                raise ParameterError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        if self.g < 0:
+            raise ParameterError(f"g must be >= 0 (gravity points along -y), got {self.g!r}")
+        if not 0.0 < self.eps <= 1.0:
+            raise ParameterError(f"eps must be in (0, 1], got {self.eps!r}")
+        if self.mu < 0:
+            raise ParameterError(f"mu must be >= 0, got {self.mu!r}")
+        if self.box_factor * self.l < 4.0 * (self.l + self.d):
+            raise ParameterError(
+                f"box_factor must give a box side L >= 4 (l + d) = {4 * (self.l + self.d):g}, "
+                f"got L = {self.box_factor * self.l:g}"
+            )
+        if self.T is not None:
+            if isinstance(self.T, bool) or not isinstance(self.T, int | float):
+                raise ParameterError(f"T must be a number or None, got {self.T!r}")
+            if not (math.isfinite(self.T) and self.T > 0):
+                raise ParameterError(f"T must be > 0 and finite, got {self.T!r}")
+            object.__setattr__(self, "T", float(self.T))
+        dt_max = DT_LIMIT * math.sqrt(self.m / self.k)
+        if self.dt > dt_max and not self.force_dt:
+            raise ParameterError(
+                f"dt must be <= {DT_LIMIT} sqrt(m/k) = {dt_max:.3g} to resolve a contact, "
+                f"got {self.dt!r} (pass force_dt=True to override)"
+            )
+        if self.rho * self.d * self.l > 1.0 and not self.allow_dense:
+            raise ParameterError(
+                f"rho_l2 must keep rho d l <= 1 (the paper's cut), i.e. rho_l2 <= "
+                f"{self.l / self.d:g} for l = {self.l:g}; got rho d l = "
+                f"{self.rho * self.d * self.l:.3g} (pass allow_dense=True to override)"
+            )
+
+    # -- derived quantities ---------------------------------------------------------
+    @property
+    def rho(self) -> float:
+        """Obstacle number density ``rho = rho_l2 / l^2``."""
+        return self.rho_l2 / self.l**2
+
+    @property
+    def box(self) -> float:
+        """Side ``L`` of the periodic square box."""
+        return self.box_factor * self.l
+
+    @property
+    def n_obstacles(self) -> int:
+        """Number of obstacles ``N = round(rho L^2)``."""
+        return round(self.rho * self.box**2)
+
+    @property
+    def eta(self) -> float:
+        """Normal dashpot coefficient, ``-2 ln(eps) sqrt(k m) / sqrt(pi^2 + ln(eps)^2)``."""
+        return dashpot_coefficient(self.eps, self.k, self.m)
+
+    @property
+    def k_t(self) -> float:
+        """Tangential spring constant of the Cundall-Strack law, ``2 k / 7``."""
+        return 2.0 * self.k / 7.0
+
+    @property
+    def eta_t(self) -> float:
+        """Tangential dashpot coefficient, ``2 eta / 7``."""
+        return 2.0 * self.eta / 7.0
+
+    @property
+    def inertia(self) -> float:
+        """Moment of inertia about the center of a uniform 2D spherocylinder."""
+        return moment_of_inertia(self.l, self.d, self.m)
+
+    @property
+    def run_time(self) -> float:
+        """Run length: ``T`` if given, else 5000 for ``l <= 3000`` and 10000 above."""
+        if self.T is not None:
+            return self.T
+        return 5000.0 if self.l <= 3000.0 else 10000.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict of the fields (JSON/HDF5 friendly)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Params:
+        """Inverse of :meth:`to_dict`; unknown keys are refused."""
+        names = {f.name for f in fields(cls)}
+        unknown = set(data) - names
+        if unknown:
+            raise ParameterError(f"unknown Params field(s): {sorted(unknown)}")
+        return cls(**data)
+
+
+@dataclass(frozen=True)
+class State:
+    """Rod state: center ``(x, y)``, orientation ``theta`` (rad), velocities.
+
+    Positions and ``theta`` are unwrapped (continuous across the periodic box).
+    """
+
+    x: float
+    y: float
+    theta: float
+    vx: float
+    vy: float
+    omega: float
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = float(getattr(self, f.name))
+            if not math.isfinite(value):
+                raise ParameterError(f"State.{f.name} must be finite, got {value!r}")
+            object.__setattr__(self, f.name, value)
+
+    def as_tuple(self) -> tuple[float, float, float, float, float, float]:
+        return (self.x, self.y, self.theta, self.vx, self.vy, self.omega)
+
+
+def moment_of_inertia(l: float, d: float, m: float) -> float:
+    """``I = m (d l^3/12 + pi d^2 l^2/16 + d^3 l/4 + pi d^4/32) / (d l + pi d^2/4)``."""
+    pi = math.pi
+    num = d * l**3 / 12 + pi * d**2 * l**2 / 16 + d**3 * l / 4 + pi * d**4 / 32
+    return m * num / (d * l + pi * d**2 / 4)
+
+
+def dashpot_coefficient(eps: float, k: float, m: float) -> float:
+    """Dashpot ``eta`` whose unclamped linear oscillator of mass ``m`` restitutes ``eps``."""
+    log_eps = math.log(eps)
+    return -2.0 * log_eps * math.sqrt(k * m) / math.sqrt(math.pi**2 + log_eps**2)
+
+
+def clamped_restitution(k: float, m_eff: float, eta: float) -> float:
+    """Restitution of the clamped linear spring-dashpot (force kept repulsive).
+
+    With ``beta = eta / (2 m_eff)`` and ``w = sqrt(k/m_eff - beta^2)``, the contact ends
+    when the force ``k delta + eta ddelta/dt`` reaches zero, giving
+    ``e = exp(-(beta/w) (pi - 2 arctan(beta/w)))`` (Schwager & Poeschel 2007).
+    """
+    beta = eta / (2.0 * m_eff)
+    w = math.sqrt(k / m_eff - beta**2)
+    return math.exp(-(beta / w) * (math.pi - 2.0 * math.atan(beta / w)))
