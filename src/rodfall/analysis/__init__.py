@@ -1,0 +1,92 @@
+"""Analysis of rod trajectories: pure functions on numpy arrays (no engine, no files).
+
+Modules, one per observable of the paper:
+
+- :mod:`.drift`: cumulative descent speed ``vbar_y``, its ensemble averages, plateau speed;
+- :mod:`.rotation`: orientational correlation ``C(t)`` and ``tau_rot``;
+- :mod:`.trapping`: survival against trapping and the mean trapping distance;
+- :mod:`.scaling`: log-log slopes and the scaled variables of the collapses;
+- :mod:`.records`: per-run records and the per-condition summary row.
+"""
+
+from .drift import (
+    EnsembleDescentSpeed,
+    PlateauSpeed,
+    cumulative_descent_speed,
+    ensemble_descent_speed,
+    plateau_from_vbar,
+    plateau_speed,
+    required_untrapped,
+)
+from .records import (
+    RECORD_KEYS,
+    SUMMARY_KEYS,
+    coarse_indices,
+    condition_descent_speed,
+    run_record,
+    summarize_condition,
+)
+from .rotation import (
+    EnsembleCorrelation,
+    TauRot,
+    ensemble_orientation_correlation,
+    lag_indices,
+    lag_window,
+    orientation_correlation,
+    tau_rot,
+)
+from .scaling import (
+    PAPER_SLOPES,
+    SlopeFit,
+    power_law_slope,
+    rho_d2,
+    rho_d13_l53,
+    rho_l2,
+    scaled_fall_distance,
+    scaled_speed_dense,
+    scaled_speed_dilute,
+    scaled_tau_rot,
+    scaled_tau_rot_d,
+    scaled_trap_distance,
+)
+from .trapping import MIN_TRAPS, SurvivalCurve, TrapMean, mean_trap_distance, trap_survival
+
+__all__ = [
+    "MIN_TRAPS",
+    "PAPER_SLOPES",
+    "RECORD_KEYS",
+    "SUMMARY_KEYS",
+    "EnsembleCorrelation",
+    "EnsembleDescentSpeed",
+    "PlateauSpeed",
+    "SlopeFit",
+    "SurvivalCurve",
+    "TauRot",
+    "TrapMean",
+    "coarse_indices",
+    "condition_descent_speed",
+    "cumulative_descent_speed",
+    "ensemble_descent_speed",
+    "ensemble_orientation_correlation",
+    "lag_indices",
+    "lag_window",
+    "mean_trap_distance",
+    "orientation_correlation",
+    "plateau_from_vbar",
+    "plateau_speed",
+    "power_law_slope",
+    "required_untrapped",
+    "rho_d2",
+    "rho_d13_l53",
+    "rho_l2",
+    "run_record",
+    "scaled_fall_distance",
+    "scaled_speed_dense",
+    "scaled_speed_dilute",
+    "scaled_tau_rot",
+    "scaled_tau_rot_d",
+    "scaled_trap_distance",
+    "summarize_condition",
+    "tau_rot",
+    "trap_survival",
+]

@@ -1,0 +1,173 @@
+"""Log-log slopes and the paper's scaled variables.
+
+The collapses of the paper (units ``m = d = g = 1`` by default, but ``d`` and ``g`` are
+kept explicit so the functions are dimensionally honest):
+
+====================================  ==========================  =========
+ordinate                              abscissa                    figure
+====================================  ==========================  =========
+``v / sqrt(g l)``                     ``rho l^2``                 3(b)
+``v d^(1/3) / (sqrt(g) l^(5/6))``     ``rho d^(1/3) l^(5/3)``     3(c)
+``tau_rot sqrt(g / l)``               ``rho l^2``                 4
+``tau_rot sqrt(g / d)``               ``rho d^2``                 4 (inset)
+``P(-y_trap > -y)``                   ``-y rho^3 l^2 d^3``        5(a)
+``-<y_trap> l^2 / d^3``               ``rho d^2``                 5(b)
+====================================  ==========================  =========
+
+Here ``v = -<vbar_y>`` is the plateau descent speed. :data:`PAPER_SLOPES` lists the guide
+slopes the paper draws on those axes.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "PAPER_SLOPES",
+    "SlopeFit",
+    "power_law_slope",
+    "rho_d2",
+    "rho_d13_l53",
+    "rho_l2",
+    "scaled_fall_distance",
+    "scaled_speed_dense",
+    "scaled_speed_dilute",
+    "scaled_tau_rot",
+    "scaled_tau_rot_d",
+    "scaled_trap_distance",
+]
+
+#: Guide slopes of the paper: Fig. 3(b) -1/2 (dilute), 1 (intermediate); Fig. 3(c) 1
+#: (intermediate), -1/2 (dense); Fig. 4: 1/2 (rho l^2 < 1), 1 (rho l^2 > 1); Fig. 5(b): -3.
+PAPER_SLOPES = {
+    "speed_dilute": -0.5,
+    "speed_intermediate": 1.0,
+    "speed_dense": -0.5,
+    "tau_rot_dilute": 0.5,
+    "tau_rot_intermediate": 1.0,
+    "trap_distance": -3.0,
+}
+
+Array = NDArray[np.float64]
+
+
+class SlopeFit(NamedTuple):
+    """Slope of ``log y`` against ``log x`` and its standard error."""
+
+    slope: float
+    se: float
+
+
+def power_law_slope(
+    x: ArrayLike,
+    y: ArrayLike,
+    y_se: ArrayLike | None = None,
+    x_range: tuple[float, float] | None = None,
+) -> SlopeFit:
+    """Least-squares slope ``b`` of ``ln y = a + b ln x``, optionally over a range of ``x``.
+
+    Without ``y_se`` the fit is unweighted and the standard error comes from the residual
+    scatter (``n - 2`` degrees of freedom; NaN for two points). With ``y_se`` the points
+    are weighted by ``(y / y_se)^2`` (the first-order error of ``ln y``) and the standard
+    error is ``sqrt(sum w / (sum w sum w ln^2 x - (sum w ln x)^2))``, taking the errors as
+    absolute (not rescaled by the reduced chi-square).
+
+    Parameters
+    ----------
+    x, y : array_like, shape (n,)
+        Positive data; points with NaN or infinite ``x``, ``y`` (or ``y_se``) are dropped.
+    y_se : array_like, shape (n,), optional
+        Standard errors of ``y``, positive.
+    x_range : (float, float), optional
+        Inclusive ``[x_min, x_max]`` of the points fitted.
+
+    Returns
+    -------
+    SlopeFit
+        ``(slope, se)``.
+    """
+    x = np.asarray(x, dtype=float).reshape(-1)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    se = np.ones_like(y) if y_se is None else np.asarray(y_se, dtype=float).reshape(-1)
+    if not x.shape == y.shape == se.shape:
+        raise ValueError(f"x, y and y_se must have one shape, got {x.shape}, {y.shape}, {se.shape}")
+    keep = np.isfinite(x) & np.isfinite(y) & np.isfinite(se)
+    if x_range is not None:
+        keep &= (x >= x_range[0]) & (x <= x_range[1])
+    x, y, se = x[keep], y[keep], se[keep]
+    if x.size < 2:
+        raise ValueError(f"need at least two finite points in range, got {x.size}")
+    if np.any(x <= 0) or np.any(y <= 0):
+        raise ValueError("power-law fits need x > 0 and y > 0 (pass -y for negative data)")
+    if y_se is not None and np.any(se <= 0):
+        raise ValueError("y_se must be > 0")
+    lx, ly = np.log(x), np.log(y)
+    w = np.ones_like(lx) if y_se is None else (y / se) ** 2
+    sw, swx, swy = w.sum(), (w * lx).sum(), (w * ly).sum()
+    det = sw * (w * lx * lx).sum() - swx**2
+    if not det > 0:
+        raise ValueError("x must take at least two distinct values")
+    slope = (sw * (w * lx * ly).sum() - swx * swy) / det
+    if y_se is not None:
+        return SlopeFit(float(slope), math.sqrt(sw / det))
+    if x.size < 3:
+        return SlopeFit(float(slope), math.nan)
+    intercept = (swy - slope * swx) / sw
+    rss = float(np.sum((ly - intercept - slope * lx) ** 2))
+    return SlopeFit(float(slope), math.sqrt(rss / (x.size - 2) * sw / det))
+
+
+def rho_l2(rho: ArrayLike, l: ArrayLike) -> Array:
+    """Obstacles swept in a large rotation, ``rho l^2`` (Figs. 3(b), 4)."""
+    return np.asarray(rho, dtype=float) * np.asarray(l, dtype=float) ** 2
+
+
+def rho_d2(rho: ArrayLike, d: ArrayLike = 1.0) -> Array:
+    """Density in units of the rod diameter, ``rho d^2`` (Figs. 3(a), 4 inset, 5(b))."""
+    return np.asarray(rho, dtype=float) * np.asarray(d, dtype=float) ** 2
+
+
+def rho_d13_l53(rho: ArrayLike, l: ArrayLike, d: ArrayLike = 1.0) -> Array:
+    """Abscissa of the intermediate/dense collapse, ``rho d^(1/3) l^(5/3)`` (Fig. 3(c))."""
+    d = np.asarray(d, dtype=float)
+    return np.asarray(rho, dtype=float) * np.cbrt(d) * np.asarray(l, dtype=float) ** (5 / 3)
+
+
+def scaled_speed_dilute(v: ArrayLike, l: ArrayLike, g: ArrayLike = 1.0) -> Array:
+    """Descent speed over the free-fall speed on a rod length, ``v / sqrt(g l)`` (Fig. 3(b))."""
+    return np.asarray(v, dtype=float) / np.sqrt(np.asarray(g, dtype=float) * np.asarray(l))
+
+
+def scaled_speed_dense(v: ArrayLike, l: ArrayLike, d: ArrayLike = 1.0, g: ArrayLike = 1.0) -> Array:
+    """Intermediate/dense collapse of the speed, ``v d^(1/3) / (sqrt(g) l^(5/6))`` (Fig. 3(c))."""
+    l = np.asarray(l, dtype=float)
+    return np.asarray(v, dtype=float) * np.cbrt(d) / (np.sqrt(g) * l ** (5 / 6))
+
+
+def scaled_tau_rot(tau: ArrayLike, l: ArrayLike, g: ArrayLike = 1.0) -> Array:
+    """Rotational relaxation time in units of ``sqrt(l/g)``: ``tau_rot sqrt(g/l)`` (Fig. 4)."""
+    return np.asarray(tau, dtype=float) * np.sqrt(np.asarray(g, dtype=float) / np.asarray(l))
+
+
+def scaled_tau_rot_d(tau: ArrayLike, d: ArrayLike = 1.0, g: ArrayLike = 1.0) -> Array:
+    """``tau_rot sqrt(g/d)`` (Fig. 4, inset)."""
+    return np.asarray(tau, dtype=float) * np.sqrt(np.asarray(g, dtype=float) / np.asarray(d))
+
+
+def scaled_fall_distance(
+    fall: ArrayLike, rho: ArrayLike, l: ArrayLike, d: ArrayLike = 1.0
+) -> Array:
+    """Fall distance ``-y`` scaled by the trapping rate per length, ``-y rho^3 l^2 d^3``
+    (abscissa of the survival collapse, Fig. 5(a))."""
+    rho, l, d = (np.asarray(a, dtype=float) for a in (rho, l, d))
+    return np.asarray(fall, dtype=float) * rho**3 * l**2 * d**3
+
+
+def scaled_trap_distance(mean: ArrayLike, l: ArrayLike, d: ArrayLike = 1.0) -> Array:
+    """Mean trapping distance ``-<y_trap>`` scaled as ``-<y_trap> l^2 / d^3`` (Fig. 5(b))."""
+    l, d = np.asarray(l, dtype=float), np.asarray(d, dtype=float)
+    return np.asarray(mean, dtype=float) * l**2 / d**3
