@@ -65,7 +65,8 @@ def test_lsq_fit_recovers_the_mean_and_its_jackknife_error_covers():
     rng = np.random.default_rng(5)
     fall, trapped = _censored_sample(rng, n=2000, censor_max=1000.0)
     mean, se = mean_trap_distance(fall, trapped, method="lsq")
-    assert mean == pytest.approx(100.0, rel=0.05) and 0 < se < 5.0
+    # the estimate scatters by 2.7% at this size (200 seeds); the fit's own se is ~0.06
+    assert mean == pytest.approx(100.0, rel=0.1) and 0 < se < 1.0
     z_jack, fit_over_jack = [], []
     for _ in range(60):
         fall, trapped = _censored_sample(rng)

@@ -78,7 +78,7 @@ def trap_survival(fall: ArrayLike, trapped: ArrayLike) -> SurvivalCurve:
     """
     fall, trapped = _inputs(fall, trapped)
     x_events, e = np.unique(fall[trapped], return_counts=True)
-    at_risk = (fall[None, :] >= x_events[:, None]).sum(axis=1)
+    at_risk = fall.size - np.searchsorted(np.sort(fall), x_events, side="left")
     surv = np.cumprod(1.0 - e / at_risk)
     distance = np.concatenate([[0.0], x_events])
     survival = np.concatenate([[1.0], surv])
@@ -112,7 +112,7 @@ def mean_trap_distance(
         ``mean / sqrt(k)`` from the observed Fisher information. For 32 runs with ~22
         traps, ``mean +- se`` holds the true mean in ~69% of samples and
         ``mean +- 1.96 se`` in ~93.7% (the Wald interval is a little short at small ``k``;
-        ``ln(mean) +- 1.96 / sqrt(k)`` covers better).
+        ``ln(mean) +- 1.96 / sqrt(k)`` covers ~94.6%).
     ``"lsq"``
         The fit the paper describes ("we fit the survival probability to an exponential"):
         nonlinear least squares of ``exp(-x / mean)`` to the Kaplan-Meier curve of
@@ -120,7 +120,7 @@ def mean_trap_distance(
         ``lsq_se="fit"`` gives the fit's own standard error (Gauss-Newton covariance
         scaled by the residual variance). The points of a survival curve are cumulative
         and strongly correlated, so that error understates the true scatter of the
-        estimate about six-fold for 32 runs; ``lsq_se="jackknife"`` gives the
+        estimate about six-fold for 32 runs (more for more); ``lsq_se="jackknife"`` gives the
         leave-one-realization-out jackknife error instead, which is about right.
 
     Parameters
