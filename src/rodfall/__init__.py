@@ -2,11 +2,24 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .params import ParameterError, Params, State
-
 try:
     __version__ = version("rodfall")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
-__all__ = ["ParameterError", "Params", "State", "__version__"]
+from .engine import SimulationError, simulate  # noqa: E402
+from .obstacles import ObstacleField, random_obstacles  # noqa: E402
+from .params import ParameterError, Params, State  # noqa: E402
+from .trajectory import Trajectory  # noqa: E402
+
+__all__ = [
+    "ObstacleField",
+    "ParameterError",
+    "Params",
+    "SimulationError",
+    "State",
+    "Trajectory",
+    "__version__",
+    "random_obstacles",
+    "simulate",
+]

@@ -1,0 +1,106 @@
+"""Cell grid over the periodic box and the capsule query that feeds the neighbour lists.
+
+The grid is a CSR layout: obstacles sorted by cell, ``cell_start[c]:cell_start[c+1]``
+indexes the obstacles of cell ``c = iy * n_cells + ix``.
+"""
+
+import math
+
+import numpy as np
+
+from . import jit
+from .geometry import segment_distance_sq
+
+
+@jit
+def build_cell_grid(xy, box, n_cells):
+    """Sort obstacles ``xy`` (N, 2) in ``[0, box)^2`` into ``n_cells x n_cells`` cells.
+
+    Returns ``(cell_start, order)``: ``order`` lists obstacle indices cell by cell.
+    """
+    n = xy.shape[0]
+    cell = box / n_cells
+    counts = np.zeros(n_cells * n_cells + 1, dtype=np.int64)
+    cell_of = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        ix = min(int(xy[i, 0] / cell), n_cells - 1)
+        iy = min(int(xy[i, 1] / cell), n_cells - 1)
+        c = iy * n_cells + ix
+        cell_of[i] = c
+        counts[c + 1] += 1
+    cell_start = np.cumsum(counts)
+    fill = cell_start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        c = cell_of[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return cell_start, order
+
+
+@jit
+def _grow(arr, n_keep):
+    out = np.empty(2 * arr.shape[0], dtype=arr.dtype)
+    out[:n_keep] = arr[:n_keep]
+    return out
+
+
+@jit
+def query_capsule(cx, cy, ux, uy, half_length, radius, xy_sorted, ids_sorted,
+                  cell_start, n_cells, box, out_x, out_y, out_id):
+    """Obstacles closer than ``radius`` to the segment of center ``(cx, cy)`` in ``[0, box)^2``.
+
+    Walks the cell columns the capsule covers and, in each, only the rows within
+    ``radius`` of the part of the segment above that column, so the cost grows with
+    ``l / cell`` and not ``(l / cell)^2``. Periodic images are resolved per cell: the
+    positions written are the images nearest the rod (the capsule spans less than half
+    the box). Output buffers grow as needed and are returned with the count.
+    """
+    cell = box / n_cells
+    ax = cx - half_length * ux
+    ay = cy - half_length * uy
+    bx = cx + half_length * ux
+    by = cy + half_length * uy
+    sx_lo = min(ax, bx)
+    sx_hi = max(ax, bx)
+    ix0 = math.floor((sx_lo - radius) / cell)
+    ix1 = math.floor((sx_hi + radius) / cell)
+    if ix1 - ix0 + 1 > n_cells:
+        ix1 = ix0 + n_cells - 1
+    r2 = radius * radius
+    count = 0
+    for ix in range(ix0, ix1 + 1):
+        xa = max(ix * cell - radius, sx_lo)
+        xb = min((ix + 1) * cell + radius, sx_hi)
+        if xa > xb:
+            xa = xb = min(max(ix * cell, sx_lo), sx_hi)
+        if abs(ux) > 1e-12:
+            slope = uy / ux
+            ya = ay + (xa - ax) * slope
+            yb = ay + (xb - ax) * slope
+        else:
+            ya = ay
+            yb = by
+        iy0 = math.floor((min(ya, yb) - radius) / cell)
+        iy1 = math.floor((max(ya, yb) + radius) / cell)
+        if iy1 - iy0 + 1 > n_cells:
+            iy1 = iy0 + n_cells - 1
+        wx = ix % n_cells
+        shift_x = (ix - wx) // n_cells * box
+        for iy in range(iy0, iy1 + 1):
+            wy = iy % n_cells
+            shift_y = (iy - wy) // n_cells * box
+            c = wy * n_cells + wx
+            for j in range(cell_start[c], cell_start[c + 1]):
+                px = xy_sorted[j, 0] + shift_x
+                py = xy_sorted[j, 1] + shift_y
+                if segment_distance_sq(px - cx, py - cy, ux, uy, half_length) < r2:
+                    if count == out_x.shape[0]:
+                        out_x = _grow(out_x, count)
+                        out_y = _grow(out_y, count)
+                        out_id = _grow(out_id, count)
+                    out_x[count] = px
+                    out_y[count] = py
+                    out_id[count] = ids_sorted[j]
+                    count += 1
+    return count, out_x, out_y, out_id

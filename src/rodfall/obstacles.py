@@ -1,0 +1,84 @@
+"""Obstacle fields: random uniform points in the periodic box, and their cell grid."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._kernels.neighbors import build_cell_grid, query_capsule
+from .params import ParameterError, Params
+
+
+def random_obstacles(params: Params, rng: np.random.Generator) -> np.ndarray:
+    """``N = round(rho L^2)`` independent uniform points in ``[0, L)^2``, shape (N, 2)."""
+    xy = rng.uniform(0.0, params.box, size=(params.n_obstacles, 2))
+    # uniform() may return the upper bound after rounding; keep the half-open box.
+    np.copyto(xy, 0.0, where=xy >= params.box)
+    return xy
+
+
+def validate_obstacles(xy: np.ndarray, box: float) -> np.ndarray:
+    """Check a user-supplied obstacle array; return it as a C-contiguous float64 (N, 2).
+
+    Positions outside ``[0, L)`` are wrapped into the box (the field is periodic).
+    """
+    arr = np.asarray(xy, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ParameterError(f"obstacles must have shape (N, 2), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError("obstacles must be finite (found NaN or inf)")
+    arr = np.mod(arr, box)
+    np.copyto(arr, 0.0, where=arr >= box)
+    return np.ascontiguousarray(arr)
+
+
+@dataclass
+class ObstacleField:
+    """Obstacles of one run, sorted into a cell grid for neighbour queries.
+
+    Cells have side about ``1 / sqrt(rho)`` (one obstacle per cell on average), never
+    fewer than 4 per box side, so memory stays ``O(N)``: the paper's densest, longest
+    case (five million obstacles) takes about 200 MB.
+    """
+
+    xy: np.ndarray
+    box: float
+    n_cells: int = field(init=False)
+    cell_start: np.ndarray = field(init=False, repr=False)
+    sorted_xy: np.ndarray = field(init=False, repr=False)
+    sorted_ids: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.xy = validate_obstacles(self.xy, self.box)
+        n = self.xy.shape[0]
+        self.n_cells = max(4, min(int(math.sqrt(max(n, 1))), 1 << 15))
+        self.cell_start, self.sorted_ids = build_cell_grid(self.xy, self.box, self.n_cells)
+        self.sorted_xy = np.ascontiguousarray(self.xy[self.sorted_ids])
+
+    def __len__(self) -> int:
+        return self.xy.shape[0]
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the field and its grid, in bytes."""
+        return (self.xy.nbytes + self.cell_start.nbytes + self.sorted_xy.nbytes
+                + self.sorted_ids.nbytes)
+
+    def near_segment(self, x: float, y: float, theta: float, half_length: float,
+                     radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Obstacles within ``radius`` of the segment of center ``(x, y)``, angle ``theta``.
+
+        Returns ``(positions, ids)``: positions are the periodic images nearest the rod,
+        in the same (unwrapped) frame as ``(x, y)``.
+        """
+        bx = math.floor(x / self.box) * self.box
+        by = math.floor(y / self.box) * self.box
+        buf = np.empty(16)
+        count, px, py, ids = query_capsule(
+            x - bx, y - by, math.cos(theta), math.sin(theta), half_length, radius,
+            self.sorted_xy, self.sorted_ids, self.cell_start, self.n_cells, self.box,
+            buf, buf.copy(), np.empty(16, dtype=np.int64))
+        pos = np.column_stack((px[:count] + bx, py[:count] + by))
+        return pos, ids[:count].copy()

@@ -1,0 +1,140 @@
+"""The result of one run, and its HDF5 form."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from .params import Params
+
+#: Sampled columns, in the order the engine writes them.
+COLUMNS = ("x", "y", "theta", "vx", "vy", "omega")
+FORMAT_VERSION = 1
+
+
+@dataclass
+class Trajectory:
+    """Samples of one run at ``t = i * sample_dt`` and its outcome.
+
+    Attributes
+    ----------
+    t, x, y, theta, vx, vy, omega : ndarray, shape (n,)
+        Sample times and the rod's state; ``x, y, theta`` are unwrapped.
+    n_contacts : ndarray of int, shape (n,)
+        Number of overlapping obstacles at each sample.
+    trapped : bool
+        Whether the paper's trapping rule stopped the run.
+    t_trap : float
+        Time at which the trapping rule was met (the run stops there); NaN if untrapped.
+    y_trap : float
+        Vertical displacement ``y(t_trap) - y(0)`` at trapping (the paper sets ``y = 0``
+        at the start, so ``-y_trap`` is the fall distance); NaN if untrapped.
+    params : Params
+    seed : int or None
+        Seed the run was drawn from (None when obstacles and state were supplied).
+    stats : dict
+        Engine counters: ``steps_integrated``, ``steps_jumped``, ``n_jumps``,
+        ``contact_episodes``, ``contact_steps``, ``far_list_builds``,
+        ``near_list_builds``, ``wall_seconds``, ``theta_redraws``, ``method`` ...
+    final_state : ndarray, shape (6,)
+        State at the end of the run (``t_trap`` or ``T``), unwrapped.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    omega: np.ndarray
+    n_contacts: np.ndarray
+    trapped: bool
+    t_trap: float
+    y_trap: float
+    params: Params
+    seed: int | None = None
+    sample_dt: float = 0.0
+    t_end: float = 0.0
+    final_state: np.ndarray = field(default_factory=lambda: np.full(6, np.nan))
+    stats: dict[str, Any] = field(default_factory=dict)
+    version: str = ""
+
+    def __len__(self) -> int:
+        return self.t.shape[0]
+
+    @property
+    def fall_distance(self) -> float:
+        """Downward displacement ``y(0) - y(t_end)`` at the end of the run."""
+        return float(self.y[0] - self.final_state[1])
+
+    def summary(self) -> dict[str, Any]:
+        """Small dict for printing: fall distance, mean descent speed, outcome, steps."""
+        s = self.stats
+        total = s.get("steps_integrated", 0) + s.get("steps_jumped", 0)
+        return {
+            "t_end": self.t_end,
+            "fall_distance": self.fall_distance,
+            "mean_descent_speed": self.fall_distance / self.t_end if self.t_end > 0 else 0.0,
+            "trapped": self.trapped,
+            "t_trap": self.t_trap,
+            "steps_integrated": s.get("steps_integrated", 0),
+            "steps_jumped": s.get("steps_jumped", 0),
+            "integrated_fraction": s.get("steps_integrated", 0) / total if total else 0.0,
+            "wall_seconds": s.get("wall_seconds", 0.0),
+        }
+
+    # -- HDF5 --------------------------------------------------------------------------
+    def save(self, path: str | os.PathLike[str], extra: dict[str, np.ndarray] | None = None,
+             ) -> Path:
+        """Write to ``path`` atomically (a temporary name, renamed when complete)."""
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = "rodfall-trajectory"
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["rodfall_version"] = self.version
+            f.attrs["params"] = json.dumps(self.params.to_dict(), sort_keys=True)
+            f.attrs["seed"] = -1 if self.seed is None else int(self.seed)
+            f.attrs["stats"] = json.dumps(self.stats, sort_keys=True)
+            for name in ("trapped", "t_trap", "y_trap", "sample_dt", "t_end"):
+                f.attrs[name] = getattr(self, name)
+            g = f.create_group("samples")
+            for name in ("t", *COLUMNS, "n_contacts"):
+                g.create_dataset(name, data=getattr(self, name), compression="gzip",
+                                 compression_opts=4, shuffle=True)
+            f.create_dataset("final_state", data=self.final_state)
+            if extra:
+                e = f.create_group("extra")
+                for key, value in extra.items():
+                    e.create_dataset(key, data=value)
+        os.replace(tmp, path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Trajectory:
+        """Read a file written by :meth:`save`."""
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("format") != "rodfall-trajectory":
+                raise ValueError(f"{path} is not a rodfall trajectory file")
+            g = f["samples"]
+            arrays = {name: g[name][()] for name in ("t", *COLUMNS, "n_contacts")}
+            seed = int(f.attrs["seed"])
+            return cls(
+                **arrays,
+                trapped=bool(f.attrs["trapped"]),
+                t_trap=float(f.attrs["t_trap"]),
+                y_trap=float(f.attrs["y_trap"]),
+                params=Params.from_dict(json.loads(f.attrs["params"])),
+                seed=None if seed < 0 else seed,
+                sample_dt=float(f.attrs["sample_dt"]),
+                t_end=float(f.attrs["t_end"]),
+                final_state=f["final_state"][()],
+                stats=json.loads(f.attrs["stats"]),
+                version=str(f.attrs["rodfall_version"]),
+            )
