@@ -186,8 +186,8 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     if status not in (_status.STATUS_RUNNING, _status.STATUS_TRAPPED):
         reason = {
             _status.STATUS_NONFINITE: "the state became non-finite",
-            _status.STATUS_PENETRATED: "an obstacle reached the rod's center line "
-                                       "(overlap >= d/2: dt too large or impact too fast)",
+            _status.STATUS_PENETRATED: "an overlap exceeded d/4: the contact is not "
+                                       "resolved (dt too large or an impact too fast)",
             _status.STATUS_HISTORY_FULL: f"more than {HISTORY_CAPACITY} simultaneous contacts",
         }.get(status, f"status {status}")
         raise SimulationError(f"run stopped at t = {t_end:.6g}: {reason}")

@@ -73,12 +73,12 @@ class ObstacleField:
         Returns ``(positions, ids)``: positions are the periodic images nearest the rod,
         in the same (unwrapped) frame as ``(x, y)``.
         """
-        bx = math.floor(x / self.box) * self.box
-        by = math.floor(y / self.box) * self.box
+        ox = math.floor(x / self.box) * self.box
+        oy = math.floor(y / self.box) * self.box
         buf = np.empty(16)
         count, px, py, ids = query_capsule(
-            x - bx, y - by, math.cos(theta), math.sin(theta), half_length, radius,
-            self.sorted_xy, self.sorted_ids, self.cell_start, self.n_cells, self.box,
-            buf, buf.copy(), np.empty(16, dtype=np.int64))
-        pos = np.column_stack((px[:count] + bx, py[:count] + by))
+            x - ox, y - oy, 0.0, 0.0, math.cos(theta), math.sin(theta), half_length,
+            radius, self.sorted_xy, self.sorted_ids, self.cell_start, self.n_cells,
+            self.box, buf, buf.copy(), np.empty(16, dtype=np.int64))
+        pos = np.column_stack((px[:count] + ox, py[:count] + oy))
         return pos, ids[:count].copy()

@@ -11,6 +11,9 @@ STATUS_TRAPPED = 1
 STATUS_NONFINITE = 2
 STATUS_PENETRATED = 3
 STATUS_HISTORY_FULL = 4
+#: An overlap beyond d/4 (q < d/4) means the contact is not resolved (dt too large or
+#: an impact too fast); physical overlaps stay below ~v sqrt(m/k), about 1e-4 d.
+PENETRATION_Q2 = 0.25
 
 
 @jit
@@ -119,7 +122,7 @@ def contact_forces(x, y, ux, uy, vx, vy, om, cand_x, cand_y, cand_id, n_cand,
             min_q2 = min(min_q2, q2)
             continue
         n_overlap += 1
-        if q2 < 1e-18 * r2:
+        if q2 < PENETRATION_Q2 * r2:
             status = STATUS_PENETRATED
             continue
         f_n, unx, uny, q, dfx, dfy, dtau = pair_normal_force(

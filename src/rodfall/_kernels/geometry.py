@@ -42,4 +42,4 @@ def safe_free_steps(gap, speed, omega_abs, half_length, g, dt):
     denominator = a + math.sqrt(a * a + 2.0 * g * gap)
     if denominator * 4e18 * dt <= 2.0 * gap:
         return 4_000_000_000_000_000_000
-    return int(math.floor(2.0 * gap / denominator / dt))
+    return math.floor(2.0 * gap / denominator / dt)

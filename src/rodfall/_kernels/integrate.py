@@ -18,9 +18,10 @@ import numpy as np
 
 from . import jit
 from .forces import (
+    PENETRATION_Q2,
+    STATUS_HISTORY_FULL,
     STATUS_NONFINITE,
     STATUS_PENETRATED,
-    STATUS_HISTORY_FULL,
     STATUS_RUNNING,
     STATUS_TRAPPED,
     drop_separated,
@@ -35,9 +36,10 @@ from .neighbors import query_capsule
 P_HALF_LENGTH, P_RADIUS, P_M, P_INERTIA, P_G, P_K, P_ETA, P_KT, P_ETAT, P_MU = range(10)
 P_DT, P_MARGIN_FAR, P_MARGIN_NEAR, P_TRAP_SPEED2, P_SPEED_ARM, P_BOX = range(10, 16)
 N_PAR = 16
-# Layout of the float state ``fst``: local position (the unwrapped one minus an
-# integer number of boxes kept in ``F_SHIFT*``), velocities, the force at the step,
-# the axis ``u`` and the compensations of the summed position and angle.
+# Layout of the float state ``fst``: position in a local frame whose origin, on the
+# ORIGIN_GRID, is ``F_SHIFT*`` in unwrapped coordinates (so contacts use small numbers),
+# velocities, the force at the step, the axis ``u``, the Kahan compensations, and the
+# displacement bounds of the neighbour lists.
 F_X, F_Y, F_TH, F_VX, F_VY, F_OM, F_FX, F_FY, F_TAU, F_SHIFTX, F_SHIFTY = range(11)
 F_UX, F_UY, F_CX, F_CY, F_CTH, F_CVY, F_DISP_FAR, F_DISP_NEAR = range(11, 19)
 N_FST = 19
@@ -56,6 +58,8 @@ K_EXIT = 32
 #: The axis is rotated incrementally each step and recomputed from theta every this many
 #: steps (a power of two), so both methods resynchronise at the same steps.
 AXIS_RESYNC = 4096
+#: Spacing of the local origins (a power of two, so moving the origin is exact).
+ORIGIN_GRID = 2.0**-20
 #: Why :func:`integrate_steps` returned.
 R_LIMIT, R_NEAR_LIST, R_FREE, R_STOP = range(4)
 
@@ -75,6 +79,13 @@ def _record(out, out_nc, i, x, y, th, vx, vy, om, shift_x, shift_y, n_overlap):
 def _finite(x, y, th, vx, vy, om):
     return (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)
             and math.isfinite(vx) and math.isfinite(vy) and math.isfinite(om))
+
+
+@jit
+def _wrap(coordinate, box):
+    """``coordinate mod box`` in ``[0, box)``, exactly (fmod is exact)."""
+    w = np.fmod(coordinate, box)
+    return w + box if w < 0.0 else w
 
 
 @jit
@@ -190,7 +201,7 @@ def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
                 min_q2 = min(min_q2, q2)
                 continue
             n_overlap += 1
-            if q2 < 1e-18 * r2:
+            if q2 < PENETRATION_Q2 * r2:
                 status = STATUS_PENETRATED
                 continue
             f_n, unx, uny, q, dfx, dfy, dtau = pair_normal_force(
@@ -347,15 +358,18 @@ def run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every, exact,
             if not _finite(fst[F_X], fst[F_Y], fst[F_TH], fst[F_VX], fst[F_VY], fst[F_OM]):
                 ist[I_STATUS] = STATUS_NONFINITE
                 break
-            kx = math.floor(fst[F_X] / box)
-            ky = math.floor(fst[F_Y] / box)
-            fst[F_X] -= kx * box
-            fst[F_Y] -= ky * box
-            fst[F_SHIFTX] += kx * box
-            fst[F_SHIFTY] += ky * box
+            # Move the local origin next to the rod by a multiple of ORIGIN_GRID, which
+            # is exact, so both methods keep identical physics whenever they recentre.
+            kx = round(fst[F_X] / ORIGIN_GRID) * ORIGIN_GRID
+            ky = round(fst[F_Y] / ORIGIN_GRID) * ORIGIN_GRID
+            fst[F_X] -= kx
+            fst[F_Y] -= ky
+            fst[F_SHIFTX] += kx
+            fst[F_SHIFTY] += ky
             n_far, far_x, far_y, far_id = query_capsule(
-                fst[F_X], fst[F_Y], fst[F_UX], fst[F_UY], h, r + margin_far, xy_sorted,
-                ids_sorted, cell_start, n_cells, box, far_x, far_y, far_id)
+                fst[F_X], fst[F_Y], _wrap(fst[F_SHIFTX], box), _wrap(fst[F_SHIFTY], box),
+                fst[F_UX], fst[F_UY], h, r + margin_far, xy_sorted, ids_sorted,
+                cell_start, n_cells, box, far_x, far_y, far_id)
             fst[F_DISP_FAR] = 0.0
             fst[F_DISP_NEAR] = math.inf
             stats[S_FAR_BUILDS] += 1

@@ -46,17 +46,25 @@ def _grow(arr, n_keep):
 
 
 @jit
-def query_capsule(cx, cy, ux, uy, half_length, radius, xy_sorted, ids_sorted,
-                  cell_start, n_cells, box, out_x, out_y, out_id):
-    """Obstacles closer than ``radius`` to the segment of center ``(cx, cy)`` in ``[0, box)^2``.
+def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sorted,
+                  ids_sorted, cell_start, n_cells, box, out_x, out_y, out_id):
+    """Obstacles closer than ``radius`` to the segment of center ``(x, y)``.
+
+    ``(x, y)`` is in a local frame whose origin sits at ``(origin_x, origin_y)`` in
+    ``[0, box)^2``; the positions written are in that frame, for the periodic image
+    nearest the rod (the capsule spans less than half the box). Computing them as
+    ``obstacle - (origin - image shift)`` keeps them exact when the origin lies on a
+    coarse binary grid, so contacts see obstacle positions with the precision of the
+    small local coordinates rather than of the box size.
 
     Walks the cell columns the capsule covers and, in each, only the rows within
     ``radius`` of the part of the segment above that column, so the cost grows with
-    ``l / cell`` and not ``(l / cell)^2``. Periodic images are resolved per cell: the
-    positions written are the images nearest the rod (the capsule spans less than half
-    the box). Output buffers grow as needed and are returned with the count.
+    ``l / cell`` and not ``(l / cell)^2``. Output buffers grow as needed and are
+    returned with the count.
     """
     cell = box / n_cells
+    cx = origin_x + x
+    cy = origin_y + y
     ax = cx - half_length * ux
     ay = cy - half_length * uy
     bx = cx + half_length * ux
@@ -86,15 +94,15 @@ def query_capsule(cx, cy, ux, uy, half_length, radius, xy_sorted, ids_sorted,
         if iy1 - iy0 + 1 > n_cells:
             iy1 = iy0 + n_cells - 1
         wx = ix % n_cells
-        shift_x = (ix - wx) // n_cells * box
+        to_local_x = origin_x - (ix - wx) // n_cells * box
         for iy in range(iy0, iy1 + 1):
             wy = iy % n_cells
-            shift_y = (iy - wy) // n_cells * box
+            to_local_y = origin_y - (iy - wy) // n_cells * box
             c = wy * n_cells + wx
             for j in range(cell_start[c], cell_start[c + 1]):
-                px = xy_sorted[j, 0] + shift_x
-                py = xy_sorted[j, 1] + shift_y
-                if segment_distance_sq(px - cx, py - cy, ux, uy, half_length) < r2:
+                px = xy_sorted[j, 0] - to_local_x
+                py = xy_sorted[j, 1] - to_local_y
+                if segment_distance_sq(px - x, py - y, ux, uy, half_length) < r2:
                     if count == out_x.shape[0]:
                         out_x = _grow(out_x, count)
                         out_y = _grow(out_y, count)

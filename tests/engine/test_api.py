@@ -1,0 +1,86 @@
+"""Input checking, the neighbour query, and the HDF5 round trip."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rodfall
+
+from .scenes import center, obstacles
+
+
+def _brute_force(xy, box, x, y, theta, h, radius):
+    ux, uy = math.cos(theta), math.sin(theta)
+    d = np.mod(xy - (x, y) + box / 2, box) - box / 2  # nearest image
+    s = np.clip(d @ (ux, uy), -h, h)
+    q = np.hypot(d[:, 0] - s * ux, d[:, 1] - s * uy)
+    return set(np.nonzero(q < radius)[0])
+
+
+@pytest.mark.parametrize(("n", "h", "radius"), [(2000, 5.0, 3.0), (20000, 120.0, 1.5),
+                                                 (50, 30.0, 10.0)])
+def test_neighbour_query_matches_brute_force_including_periodic_images(n, h, radius):
+    box = 1000.0
+    rng = np.random.default_rng(n)
+    xy = rng.uniform(0, box, size=(n, 2))
+    field = rodfall.ObstacleField(xy, box)
+    for _ in range(30):
+        x, y = rng.uniform(-0.1 * box, 1.1 * box, size=2)  # also outside the box
+        x, y = (rng.choice([x, 1.0, box - 1.0]), rng.choice([y, 2.0, box - 2.0]))
+        theta = rng.uniform(-10, 10)
+        pos, ids = field.near_segment(x, y, theta, h, radius)
+        assert set(ids.tolist()) == _brute_force(xy, box, x, y, theta, h, radius)
+        # positions are the images nearest the rod
+        assert np.all(np.hypot(pos[:, 0] - x, pos[:, 1] - y) <= h + radius + 1e-9)
+
+
+def test_paper_scale_field_fits_in_memory():
+    p = rodfall.Params(l=10000.0, rho_l2=500.0, allow_dense=False)
+    assert p.n_obstacles == 5_000_000
+    xy = rodfall.random_obstacles(p, np.random.default_rng(0))
+    field = rodfall.ObstacleField(xy, p.box)
+    assert field.nbytes < 400e6
+    pos, _ = field.near_segment(0.5 * p.box, 0.5 * p.box, 0.3, 5000.0, 50.0)
+    assert 0 < len(pos) < 200  # expected ~ rho * 2 * 50 * 1e4 = 50
+
+
+def test_bad_obstacles_and_states_are_refused():
+    p = rodfall.Params(l=10.0, rho_l2=0.1)
+    x, y = center(p)
+    with pytest.raises(rodfall.ParameterError, match="shape"):
+        rodfall.simulate(p, obstacles=np.zeros((4, 3)), T=1.0)
+    with pytest.raises(rodfall.ParameterError, match="finite"):
+        rodfall.simulate(p, obstacles=np.array([[1.0, np.nan]]), T=1.0)
+    with pytest.raises(rodfall.ParameterError, match="overlaps"):
+        rodfall.simulate(p, obstacles=obstacles((x + 2, y + 0.3)),
+                         state=rodfall.State(x, y, 0, 0, 0, 0), T=1.0)
+    with pytest.raises(rodfall.ParameterError, match=r"State\.vx"):
+        rodfall.State(x, y, 0, np.inf, 0, 0)
+    with pytest.raises(rodfall.ParameterError, match="method"):
+        rodfall.simulate(p, seed=1, T=1.0, method="rk4")
+    with pytest.raises(rodfall.ParameterError, match="sample_dt"):
+        rodfall.simulate(p, seed=1, T=1.0, sample_dt=1.5e-6)
+    with pytest.raises(rodfall.ParameterError, match=r"^T "):
+        rodfall.simulate(p, seed=1, T=-1.0)
+
+
+def test_a_blown_up_run_stops_with_an_error_not_nan_samples():
+    p = rodfall.Params(l=10.0, rho_l2=0.1, g=0.0, dt=2e-4, force_dt=True)
+    x, y = center(p)
+    with pytest.raises(rodfall.SimulationError, match="overlap exceeded"):
+        rodfall.simulate(p, obstacles=obstacles((x, y - 0.6)),
+                         state=rodfall.State(x, y, 0, 0, -2000.0, 0), T=0.1, sample_dt=2e-4)
+
+
+def test_trajectory_round_trips_through_hdf5(tmp_path):
+    p = rodfall.Params(l=30.0, rho_l2=5.0, T=3.0)
+    traj = rodfall.simulate(p, seed=5)
+    path = traj.save(tmp_path / "run.h5")
+    assert not list(tmp_path.glob(".*tmp*"))
+    back = rodfall.Trajectory.load(path)
+    assert back.params == p and back.seed == 5 and back.version == rodfall.__version__
+    for name in ("t", "x", "y", "theta", "vx", "vy", "omega", "n_contacts", "final_state"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(traj, name))
+    assert back.stats == traj.stats
+    assert (back.trapped, back.t_end) == (traj.trapped, traj.t_end)
