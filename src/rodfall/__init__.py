@@ -7,10 +7,10 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
-from .engine import SimulationError, simulate  # noqa: E402
-from .obstacles import ObstacleField, random_obstacles  # noqa: E402
-from .params import ParameterError, Params, State  # noqa: E402
-from .trajectory import Trajectory  # noqa: E402
+from .engine import SimulationError, simulate
+from .obstacles import ObstacleField, random_obstacles
+from .params import ParameterError, Params, State
+from .trajectory import Trajectory
 
 __all__ = [
     "ObstacleField",

@@ -1,0 +1,93 @@
+"""Exact free-flight jumps vs stepping every dt, side by side in one process.
+
+Run: ``.venv/bin/python benchmarks/bench_engine.py [--T 30] [--seeds 3]``. Prints, per
+condition, the wall ratio verlet/exact, the fraction of steps the exact method
+integrates, the contact fraction, ns per integrated step of each method, and how close
+the exact method comes to (integrated steps x the verlet cost per step). Then builds
+and queries the paper's largest field (l = 10000, rho l^2 = 500: five million obstacles)
+and reports its memory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+
+import numpy as np
+
+import rodfall
+
+CONDITIONS = [(10.0, 0.1), (100.0, 1.0), (30.0, 5.0), (300.0, 30.0)]
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def bench_condition(l: float, rho_l2: float, T: float, seeds: list[int]) -> dict[str, float]:
+    p = rodfall.Params(l=l, rho_l2=rho_l2)
+    wall = {"exact": 0.0, "verlet": 0.0}
+    integrated = {"exact": 0, "verlet": 0}
+    contact = 0
+    for seed in seeds:
+        for method in ("verlet", "exact"):
+            traj = rodfall.simulate(p, seed=seed, T=T, method=method)
+            wall[method] += traj.stats["wall_seconds"]
+            integrated[method] += traj.stats["steps_integrated"]
+            if method == "verlet":
+                contact += traj.stats["contact_steps"]
+    total = integrated["verlet"]
+    ns_verlet = 1e9 * wall["verlet"] / total
+    ns_exact = 1e9 * wall["exact"] / max(integrated["exact"], 1)
+    return {
+        "ratio": wall["verlet"] / wall["exact"],
+        "integrated": integrated["exact"] / total,
+        "contact": contact / total,
+        "ns_verlet": ns_verlet,
+        "ns_exact": ns_exact,
+        "overhead": wall["exact"] / (integrated["exact"] * ns_verlet * 1e-9),
+    }
+
+
+def bench_big_field() -> dict[str, float]:
+    before = _peak_rss_mb()
+    p = rodfall.Params(l=10000.0, rho_l2=500.0)
+    t0 = time.perf_counter()
+    xy = rodfall.random_obstacles(p, np.random.default_rng(0))
+    field = rodfall.ObstacleField(xy, p.box)
+    build = time.perf_counter() - t0
+    del xy
+    t0 = time.perf_counter()
+    traj = rodfall.simulate(p, seed=1, T=2.0, obstacles=field.xy)
+    run = time.perf_counter() - t0
+    return {"n": len(field), "field_mb": field.nbytes / 2**20, "build_s": build,
+            "run_s": run, "rss_growth_mb": _peak_rss_mb() - before,
+            "episodes": traj.stats["contact_episodes"]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--T", type=float, default=30.0, help="simulated time per run")
+    ap.add_argument("--seeds", type=int, default=3, help="realizations per condition")
+    args = ap.parse_args()
+    rodfall.simulate(rodfall.Params(l=30.0, rho_l2=5.0), seed=0, T=0.01)  # compile
+    print(f"T = {args.T:g} per run, {args.seeds} seeds per condition, dt = 1e-6")
+    print(f"{'l':>6} {'rho_l2':>7} | {'verlet/exact':>12} {'integrated':>10} "
+          f"{'contact':>8} | {'ns/step verlet':>14} {'ns/step exact':>13} "
+          f"{'exact/(int x verlet)':>20}")
+    for l, rho_l2 in CONDITIONS:
+        r = bench_condition(l, rho_l2, args.T, list(range(1, args.seeds + 1)))
+        print(f"{l:6g} {rho_l2:7g} | {r['ratio']:12.1f} {r['integrated']:10.2e} "
+              f"{r['contact']:8.2e} | {r['ns_verlet']:14.1f} {r['ns_exact']:13.1f} "
+              f"{r['overhead']:20.2f}")
+    big = bench_big_field()
+    print(f"l = 10000, rho l^2 = 500: {big['n']:,} obstacles, field + grid "
+          f"{big['field_mb']:.0f} MiB, built in {big['build_s']:.1f} s; a T = 2 run "
+          f"took {big['run_s']:.1f} s ({big['episodes']} contacts); peak RSS grew "
+          f"{big['rss_growth_mb']:.0f} MiB")
+    print(f"peak RSS of the whole benchmark: {_peak_rss_mb():.0f} MiB")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""Command line: `rodfall run`, and the sweep and figure commands. It only parses and hands off."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+
+import click
+
+from .params import ParameterError, Params
+
+
+def _params_options(fn):
+    """One ``--option`` per Params field (``rho_l2`` becomes ``--rho-l2``)."""
+    for f in reversed(dataclasses.fields(Params)):
+        name = "--" + f.name.replace("_", "-")
+        if f.type in ("bool",) or isinstance(f.default, bool):
+            fn = click.option(name, is_flag=True, default=False,
+                              help=f"Params.{f.name} (flag).")(fn)
+        elif f.name in ("l", "rho_l2"):
+            fn = click.option(name, f.name, type=float, required=True,
+                              help=f"Params.{f.name} (required).")(fn)
+        else:
+            fn = click.option(name, f.name, type=float, default=None,
+                              help=f"Params.{f.name} (default {f.default}).")(fn)
+    return fn
+
+
+@click.group()
+@click.version_option(package_name="rodfall")
+def main() -> None:
+    """rodfall: a dissipative rod falling through random fixed obstacles."""
+
+
+@main.command()
+@_params_options
+@click.option("--seed", type=int, default=None, help="Run seed (random if omitted).")
+@click.option("--sample-dt", type=float, default=0.01, show_default=True)
+@click.option("--method", type=click.Choice(["exact", "verlet"]), default="exact",
+              show_default=True)
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="Write the trajectory to this HDF5 file.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def run(seed, sample_dt, method, out, quiet, **fields) -> None:
+    """Simulate one rod and print a summary."""
+    from .engine import SimulationError, simulate
+
+    given = {k: v for k, v in fields.items() if v is not None and v is not False}
+    try:
+        params = Params(**given)
+        traj = simulate(params, seed=seed, sample_dt=sample_dt, method=method,
+                        progress=not quiet)
+    except (ParameterError, SimulationError) as err:
+        raise click.ClickException(str(err)) from err
+    s = traj.summary()
+    click.echo(f"l = {params.l:g}, rho l^2 = {params.rho_l2:g}, seed = {traj.seed}, "
+               f"method = {method}")
+    click.echo(f"  simulated time       {s['t_end']:.6g}")
+    click.echo(f"  fall distance        {s['fall_distance']:.6g}")
+    click.echo(f"  mean descent speed   {s['mean_descent_speed']:.6g}")
+    trap = f"yes, at t = {traj.t_trap:.6g}" if traj.trapped else "no"
+    click.echo(f"  trapped              {trap}")
+    total = s["steps_integrated"] + s["steps_jumped"]
+    click.echo(f"  steps integrated     {s['steps_integrated']:,} of {total:,} "
+               f"({100 * s['integrated_fraction']:.3g}%), jumped {s['steps_jumped']:,}")
+    click.echo(f"  contact episodes     {traj.stats['contact_episodes']:,}")
+    click.echo(f"  wall time            {s['wall_seconds']:.3g} s")
+    if out:
+        click.echo(f"  written              {traj.save(out)}")
+    if not math.isfinite(s["fall_distance"]):
+        sys.exit(1)
+
+
+def _mount_optional() -> None:
+    """Attach the sweep and figure commands (their own modules)."""
+    try:
+        from .cli_sweep import analyze, sweep
+
+        main.add_command(sweep)
+        main.add_command(analyze)
+    except ImportError:
+        pass
+    try:
+        from .cli_figures import animate, demo, figure
+
+        main.add_command(figure)
+        main.add_command(demo)
+        main.add_command(animate)
+    except ImportError:
+        pass
+
+
+_mount_optional()
+
+if __name__ == "__main__":
+    main()
