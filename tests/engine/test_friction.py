@@ -1,0 +1,93 @@
+"""Cundall-Strack friction (End Matter): slopes, impacts, energy, mu = 0."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rodfall
+
+from .scenes import center, kinetic_energy, obstacles, rod_point
+from .test_methods import _assert_same
+
+
+def _on_slope(alpha, mu, T=1.0):
+    """Rod resting across two obstacles below it, its axis tilted by alpha."""
+    p = rodfall.Params(l=30.0, rho_l2=0.01, mu=mu)
+    x, y = center(p)
+    below = -(0.5 * p.d + 1e-7)
+    xy = obstacles(rod_point(x, y, alpha, -7.5, below), rod_point(x, y, alpha, 7.5, below))
+    traj = rodfall.simulate(p, obstacles=xy, state=rodfall.State(x, y, alpha, 0, 0, 0),
+                            T=T, sample_dt=1e-3)
+    along = -(traj.vx * math.cos(alpha) + traj.vy * math.sin(alpha))
+    return p, traj, along
+
+
+def test_rod_on_a_slope_sticks_when_mu_exceeds_tan_alpha():
+    alpha = math.radians(20)  # tan = 0.364
+    _, traj, along = _on_slope(alpha, mu=0.5, T=1.0)
+    assert traj.trapped
+    assert np.max(np.abs(along[traj.t > 0.02])) < 1e-6  # after the landing transient
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.1, 0.3])
+def test_rod_on_a_slope_slides_at_g_sin_minus_mu_cos(mu):
+    alpha = math.radians(30)  # tan = 0.577
+    p, traj, along = _on_slope(alpha, mu=mu, T=1.0)
+    assert not traj.trapped
+    late = traj.t > 0.05
+    slope = np.polyfit(traj.t[late], along[late], 1)[0]
+    expected = p.g * (math.sin(alpha) - mu * math.cos(alpha))
+    assert slope == pytest.approx(expected, rel=2e-3)
+
+
+def _oblique_impact(mu):
+    p = rodfall.Params(l=10.0, rho_l2=0.01, mu=mu, g=0.0)
+    x, y = center(p)
+    xy = obstacles((x, y - 0.5 - 1e-3))
+    state = rodfall.State(x, y, 0.0, 1.0, -1.0, 0.0)
+    traj = rodfall.simulate(p, obstacles=xy, state=state, T=0.01, sample_dt=1e-5)
+    return p, traj
+
+
+def test_tangential_impulse_never_exceeds_mu_times_the_normal_one():
+    for mu in (0.05, 0.2, 1.0):
+        p, traj = _oblique_impact(mu)
+        vx, vy = traj.final_state[3], traj.final_state[4]
+        j_t, j_n = p.m * (vx - 1.0), p.m * (vy + 1.0)
+        assert j_n > 0 and abs(j_t) <= mu * j_n * (1 + 1e-9)
+    _, sliding = _oblique_impact(0.05)  # small mu: slides all through, |J_t| = mu J_n
+    vx, vy = sliding.final_state[3:5]
+    assert abs(vx - 1.0) == pytest.approx(0.05 * (vy + 1.0), rel=1e-3)
+
+
+def test_large_mu_sticks_the_contact_point():
+    _, traj = _oblique_impact(10.0)
+    vx, omega = traj.final_state[3], traj.final_state[5]
+    # contact point velocity along x: v_x + omega * (d/2) (lever arm below the axis)
+    slip = vx + omega * 0.5
+    assert abs(slip) < 0.2 * 1.0  # the tangential spring stops (or reverses) the slip
+    assert vx < 1.0
+
+
+def test_friction_never_creates_energy():
+    p = rodfall.Params(l=10.0, rho_l2=5.0, g=0.0, eps=1.0, mu=0.5, box_factor=5.0,
+                       allow_dense=True)
+    traj = rodfall.simulate(p, seed=3, T=8.0, sample_dt=1e-3, vx_std=3.0, omega_std=0.5)
+    free = traj.n_contacts == 0
+    energy = kinetic_energy(traj, p)[free]
+    assert traj.stats["contact_episodes"] >= 3
+    assert np.all(np.diff(energy) <= 1e-6 * energy[0])
+    assert energy[-1] < energy[0]
+
+
+def test_mu_zero_is_the_frictionless_law_and_methods_agree_with_friction():
+    base = rodfall.Params(l=30.0, rho_l2=5.0)
+    a = rodfall.simulate(base, seed=3, T=6.0)
+    b = rodfall.simulate(rodfall.Params(l=30.0, rho_l2=5.0, mu=0.0), seed=3, T=6.0)
+    np.testing.assert_array_equal(a.y, b.y)
+    fr = rodfall.Params(l=30.0, rho_l2=5.0, mu=0.3)
+    exact = rodfall.simulate(fr, seed=3, T=6.0, method="exact")
+    verlet = rodfall.simulate(fr, seed=3, T=6.0, method="verlet")
+    assert exact.stats["contact_episodes"] >= 1
+    _assert_same(exact, verlet)
