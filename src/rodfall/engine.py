@@ -19,7 +19,7 @@ from .trajectory import Trajectory
 Method = Literal["exact", "verlet"]
 METHODS = ("exact", "verlet")
 #: Steps per kernel call; fixed so that showing progress never changes a trajectory.
-CHUNK_STEPS = 1 << 23
+CHUNK_STEPS = 1 << 27
 #: Redraws of theta allowed before giving up on an overlap-free start.
 MAX_THETA_REDRAWS = 100_000
 #: Size of the per-contact friction history (simultaneous contacts).
@@ -168,18 +168,22 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     par = _parameter_vector(params, list_margins(params, len(field)))
     trap_steps = round(TRAP_TIME / params.dt)
 
+    bar = (tqdm(total=duration, unit="t", leave=False,
+                bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]")
+           if progress else None)  # tqdm costs ~0.1 ms even disabled: more than a run
     start = time.perf_counter()
-    with tqdm(total=duration, unit="t", disable=not progress, leave=False,
-              bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]") as bar:
-        while ist[_k.I_STEP] < n_end and ist[_k.I_STATUS] == _status.STATUS_RUNNING:
-            before = ist[_k.I_STEP]
-            n_stop = min(n_end, before + CHUNK_STEPS)
-            _k.run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every,
-                         method == "exact", field.sorted_xy, field.sorted_ids,
-                         field.cell_start, field.n_cells, hist_id, hist_xi, hist_seen,
-                         out, out_nc)
+    while ist[_k.I_STEP] < n_end and ist[_k.I_STATUS] == _status.STATUS_RUNNING:
+        before = ist[_k.I_STEP]
+        n_stop = min(n_end, before + CHUNK_STEPS)
+        _k.run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every,
+                     method == "exact", field.sorted_xy, field.sorted_ids,
+                     field.cell_start, field.n_cells, hist_id, hist_xi, hist_seen,
+                     out, out_nc)
+        if bar is not None:
             bar.update((ist[_k.I_STEP] - before) * params.dt)
     wall = time.perf_counter() - start
+    if bar is not None:
+        bar.close()
 
     status = int(ist[_k.I_STATUS])
     t_end = float(ist[_k.I_STEP] * params.dt)
