@@ -1,0 +1,145 @@
+"""CLI of campaigns: ``rodfall sweep show|run|status|presets`` and ``rodfall analyze``.
+
+The commands parse their arguments and hand off to :mod:`rodfall.sweep`. For use
+without the main ``rodfall`` entry point: ``python -m rodfall.cli_sweep sweep ...``.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from .sweep import SpecError, load_spec, presets
+
+__all__ = ["analyze", "sweep"]
+
+
+def _spec(source: str):  # type: ignore[no-untyped-def]
+    try:
+        return load_spec(source)
+    except SpecError as exc:
+        raise click.ClickException(str(exc)) from None
+
+
+def _campaign(directory: str):  # type: ignore[no-untyped-def]
+    from .sweep import load_campaign
+
+    try:
+        return load_campaign(directory)
+    except (FileNotFoundError, ValueError) as exc:
+        raise click.ClickException(str(exc)) from None
+
+
+@click.group("sweep")
+def sweep() -> None:
+    """Parameter campaigns: a grid of (l, rho l^2, mu) x realizations, resumable.
+
+    SPEC is a campaign TOML file or a preset name (see `rodfall sweep presets`).
+    """
+
+
+@sweep.command("presets")
+def list_presets() -> None:
+    """List the built-in campaigns."""
+    for name in presets.NAMES:
+        spec = load_spec(name)
+        click.echo(f"{name:9s} {spec.n_runs:6d} runs  {spec.description}")
+
+
+@sweep.command("show")
+@click.argument("spec")
+@click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
+              help="Workers for the wall-time estimate (default: CPUs here).")
+def show(spec: str, workers: int | None) -> None:
+    """Print the run count, the grid, the cut conditions and CPU / disk estimates."""
+    from .sweep import default_workers
+    from .sweep.text import describe_spec
+
+    click.echo(describe_spec(_spec(spec), workers or default_workers()))
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise SystemExit(128 + signum)
+
+
+@sweep.command("run")
+@click.argument("spec")
+@click.option("--out", "-o", "out", required=True,
+              type=click.Path(file_okay=False, path_type=Path),
+              help="Campaign directory (created; rerun to resume).")
+@click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
+              help="Local worker processes (default: CPUs here; 1 = in this process).")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="Run on an existing Dask distributed scheduler instead of a local pool; "
+                   "the workers must see --out under the same path.")
+@click.option("--progress/--no-progress", default=True, show_default=True,
+              help="Progress bar: runs done, failed, ETA.")
+@click.option("--redo-failed/--skip-failed", default=True, show_default=True,
+              help="Rerun runs that failed in an earlier session.")
+def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
+        redo_failed: bool) -> None:
+    """Run the missing runs of SPEC into --out; finished runs are skipped.
+
+    Exits 0 when every run of the campaign is finished, 1 when some failed.
+    """
+    from .sweep import CampaignBusyError, run_campaign
+
+    campaign = _spec(spec)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        report = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
+                              progress=progress, redo_failed=redo_failed)
+    except CampaignBusyError as exc:
+        raise click.ClickException(str(exc)) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    click.echo(f"{report.out}: {report.n_done} run, {report.n_skipped} already done, "
+               f"{report.n_failed} failed, of {report.n_planned} "
+               f"({report.wall_seconds:.1f} s)")
+    if report.n_failed:
+        click.echo("failed runs are listed by `rodfall sweep status DIR -v`", err=True)
+        sys.exit(1)
+
+
+@sweep.command("status")
+@click.argument("directory", type=click.Path(file_okay=False, exists=True))
+@click.option("--verbose", "-v", is_flag=True, help="Show the tracebacks of failed runs.")
+@click.option("--missing", "list_missing", is_flag=True, help="List the missing runs.")
+def status(directory: str, verbose: bool, list_missing: bool) -> None:
+    """List done / failed / missing runs of a campaign directory."""
+    from .sweep.text import describe_status
+
+    click.echo(describe_status(_campaign(directory), verbose=verbose,
+                               list_missing=list_missing))
+
+
+@click.command("analyze")
+@click.argument("directory", type=click.Path(file_okay=False, exists=True))
+def analyze(directory: str) -> None:
+    """Rebuild DIRECTORY/summary.csv and summary.parquet from the run files."""
+    from .sweep import write_summary
+
+    _campaign(directory)
+    table = write_summary(directory)
+    click.echo(f"{directory}: summary of {len(table)} conditions -> summary.csv, "
+               f"summary.parquet")
+    if len(table):
+        cols = ["l", "rho_l2", "mu", "n_runs", "n_trapped", "plateau_speed", "tau_rot",
+                "y_trap_mean"]
+        click.echo(table[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+
+
+@click.group("rodfall-sweep")
+def _main() -> None:
+    """Campaign commands (mounted as `rodfall sweep` and `rodfall analyze`)."""
+
+
+_main.add_command(sweep)
+_main.add_command(analyze)
+
+if __name__ == "__main__":
+    _main()

@@ -1,0 +1,51 @@
+"""Campaigns: a grid of conditions x realizations, run anywhere, resumable.
+
+- :mod:`.spec`: the campaign file (TOML) and its validation; :mod:`.presets`: built-in
+  campaigns (``paper``, ``fig2``, ``friction``, ``demo``);
+- :mod:`.seeding`, :mod:`.plan`: per-run seeds and state-point hashes (file names);
+- :mod:`.storage`: the campaign directory (atomic run files, manifest, failures);
+- :mod:`.worker`, :mod:`.execute`: running tasks serially, on a local process pool or on
+  a Dask distributed cluster;
+- :mod:`.campaign`: reading a campaign back (records, trajectories, summary table);
+- :mod:`.estimate`: rough CPU-time and disk estimates.
+"""
+
+from . import presets
+from .campaign import SUMMARY_COLUMNS, Campaign, load_campaign, write_summary
+from .estimate import CampaignEstimate, estimate
+from .execute import CampaignReport, default_workers, run_campaign
+from .plan import RunTask, plan_tasks, run_id, state_point
+from .seeding import run_seed
+from .spec import CampaignSpec, Condition, RunPoint, SpecError, load_spec, parse_spec
+from .storage import CampaignBusyError
+from .worker import RunOutcome, execute_task
+
+PRESETS = presets.NAMES
+
+__all__ = [
+    "PRESETS",
+    "SUMMARY_COLUMNS",
+    "Campaign",
+    "CampaignBusyError",
+    "CampaignEstimate",
+    "CampaignReport",
+    "CampaignSpec",
+    "Condition",
+    "RunOutcome",
+    "RunPoint",
+    "RunTask",
+    "SpecError",
+    "default_workers",
+    "estimate",
+    "execute_task",
+    "load_campaign",
+    "load_spec",
+    "parse_spec",
+    "plan_tasks",
+    "presets",
+    "run_campaign",
+    "run_id",
+    "run_seed",
+    "state_point",
+    "write_summary",
+]

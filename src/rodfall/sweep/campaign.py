@@ -1,0 +1,169 @@
+"""Reading a campaign directory: runs, records, trajectories, the summary table."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..analysis import SUMMARY_KEYS, summarize_condition
+from ..trajectory import Trajectory
+from .spec import CampaignSpec, Condition
+from .storage import (
+    SUMMARY_CSV,
+    SUMMARY_PARQUET,
+    finished_ids,
+    read_failures,
+    read_manifest,
+    read_record,
+    run_path,
+    temp_files,
+)
+
+__all__ = ["SUMMARY_COLUMNS", "Campaign", "load_campaign", "write_summary"]
+
+#: Columns of ``summary.csv``: the condition, then :data:`rodfall.analysis.SUMMARY_KEYS`.
+SUMMARY_COLUMNS = ("l", "rho_l2", "mu", *(k for k in SUMMARY_KEYS if k not in ("l", "rho_l2")),
+                   "n_planned")
+
+
+def _same(a: float, b: float) -> bool:
+    return bool(np.isclose(a, b, rtol=1e-9, atol=1e-12))
+
+
+class Campaign:
+    """A campaign directory as written by :func:`~rodfall.sweep.run_campaign`.
+
+    Attributes
+    ----------
+    out : Path
+        The directory.
+    spec : CampaignSpec
+        The spec of the latest ``run`` into it.
+    manifest : dict
+        The parsed ``manifest.json``.
+    """
+
+    def __init__(self, out: str | Path) -> None:
+        self.out = Path(out)
+        self.manifest = read_manifest(self.out)
+        self.spec = CampaignSpec.from_dict(self.manifest["spec"])
+        self._runs: list[dict[str, Any]] = self.manifest["runs"]
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Look at the directory again (runs finished since loading)."""
+        self._finished = finished_ids(self.out)
+
+    def __repr__(self) -> str:
+        s = self.status()
+        return (f"Campaign({str(self.out)!r}: {s['done']} done, {s['failed']} failed, "
+                f"{s['missing']} missing of {s['planned']})")
+
+    # -- runs ------------------------------------------------------------------------------
+    def path(self, run_id: str) -> Path:
+        return run_path(self.out, run_id)
+
+    def runs(self, l: float | None = None, rho_l2: float | None = None,
+             mu: float | None = None) -> list[dict[str, Any]]:
+        """Planned runs (dicts with ``run_id, l, rho_l2, mu, realization, seed, done``),
+        optionally of one condition, ordered by condition then realization."""
+        sel = [dict(r, done=r["run_id"] in self._finished) for r in self._runs
+               if (l is None or _same(r["l"], l)) and (rho_l2 is None or _same(r["rho_l2"], rho_l2))
+               and (mu is None or _same(r["mu"], mu))]
+        return sorted(sel, key=lambda r: (r["mu"], r["l"], r["rho_l2"], r["realization"]))
+
+    def _condition_runs(self, l: float, rho_l2: float, mu: float) -> list[dict[str, Any]]:
+        runs = self.runs(l, rho_l2, mu)
+        if not runs:
+            raise KeyError(f"no condition l={l:g}, rho_l2={rho_l2:g}, mu={mu:g} in {self.out}; "
+                           f"planned: {self.planned_conditions()}")
+        return runs
+
+    def planned_conditions(self) -> list[Condition]:
+        """Conditions of the spec (cut ones excluded), finished or not."""
+        return self.spec.conditions()
+
+    def conditions(self) -> list[Condition]:
+        """Conditions with at least one finished run, in the spec's order."""
+        done = {(r["l"], r["rho_l2"], r["mu"]) for r in self._runs
+                if r["run_id"] in self._finished}
+        return [c for c in self.spec.conditions() if (c.l, c.rho_l2, c.mu) in done]
+
+    def records(self, l: float, rho_l2: float, mu: float = 0.0) -> list[dict[str, Any]]:
+        """Run records of the finished runs of a condition, ordered by realization.
+
+        Keys of :func:`rodfall.analysis.run_record` plus ``seed, run_id, realization, mu``.
+        """
+        out = []
+        for r in self._condition_runs(l, rho_l2, mu):
+            if r["done"]:
+                rec = read_record(self.path(r["run_id"]))
+                rec.update(realization=r["realization"], mu=r["mu"])
+                out.append(rec)
+        return out
+
+    def trajectories(self, l: float, rho_l2: float, mu: float = 0.0,
+                     n: int | None = None) -> list[Trajectory]:
+        """Stored (``store_dt``-decimated) trajectories of a condition by realization;
+        the first ``n`` finished ones if ``n`` is given."""
+        done = [r for r in self._condition_runs(l, rho_l2, mu) if r["done"]]
+        return [Trajectory.load(self.path(r["run_id"])) for r in done[:n]]
+
+    def failed(self) -> dict[str, dict[str, Any]]:
+        """Failed planned runs without a result: run id -> error info (with traceback)."""
+        planned = {r["run_id"] for r in self._runs}
+        return {k: v for k, v in read_failures(self.out).items()
+                if k in planned and k not in self._finished}
+
+    def missing(self) -> list[dict[str, Any]]:
+        """Planned runs without a finished file (failed ones flagged with their error)."""
+        failed = self.failed()
+        return [dict(r, failed=r["run_id"] in failed,
+                     error=failed.get(r["run_id"], {}).get("error", ""))
+                for r in self.runs() if not r["done"]]
+
+    def status(self) -> dict[str, int]:
+        """Counts: planned, done, failed, missing (neither), temp files, unplanned files."""
+        planned = {r["run_id"] for r in self._runs}
+        n_failed = len(self.failed())
+        n_done = len(planned & self._finished)
+        return {"planned": len(planned), "done": n_done, "failed": n_failed,
+                "missing": len(planned) - n_done - n_failed,
+                "temporary": len(temp_files(self.out)),
+                "unplanned": len(self._finished - planned)}
+
+    # -- summary ---------------------------------------------------------------------------
+    def summary(self, **options: Any) -> pd.DataFrame:
+        """One row per condition with finished runs: ``mu`` and the columns of
+        :func:`rodfall.analysis.summarize_condition` (``options`` go to it), plus
+        ``n_planned``."""
+        rows = []
+        for c in self.conditions():
+            row = summarize_condition(self.records(*c), **options)
+            rows.append({**row, "l": c.l, "rho_l2": c.rho_l2, "mu": c.mu,
+                         "n_planned": self.spec.realizations})
+        return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+
+
+def load_campaign(out: str | Path) -> Campaign:
+    """Open a campaign directory (see :class:`Campaign`)."""
+    return Campaign(out)
+
+
+def write_summary(out: str | Path, **options: Any) -> pd.DataFrame:
+    """Rebuild ``summary.csv`` and ``summary.parquet`` of a campaign (atomically)."""
+    out = Path(out)
+    table = load_campaign(out).summary(**options)
+    for name, write in ((SUMMARY_CSV, lambda p: table.to_csv(p, index=False)),
+                        (SUMMARY_PARQUET, lambda p: table.to_parquet(p, index=False))):
+        tmp = out / f".{name}.{os.getpid()}.tmp"
+        try:
+            write(tmp)
+            os.replace(tmp, out / name)
+        finally:
+            tmp.unlink(missing_ok=True)
+    return table

@@ -1,0 +1,235 @@
+"""A campaign directory on disk.
+
+::
+
+    DIR/manifest.json        spec, planned runs, cut conditions, failures, sessions
+    DIR/runs/<run_id>.h5     one finished run (DESIGN §5), named by its state-point hash
+    DIR/failed/<run_id>.json a run that raised: error and traceback (removed on success)
+    DIR/summary.csv, DIR/summary.parquet   one row per condition (``rodfall analyze``)
+
+A run file is the :class:`~rodfall.Trajectory` file (decimated to ``store_dt``) plus the
+attributes ``run_id`` and ``state_point`` and a group ``/record`` holding
+:func:`rodfall.analysis.run_record` of the full-resolution trajectory (scalars as
+attributes, arrays as datasets). It is written under a temporary name starting with
+``.`` (``.<run_id>.<host>.<pid>.part.h5``), flushed to disk, and renamed into place, so
+only a complete file ever carries the name ``<run_id>.h5``; readers look at nothing else.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import socket
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from ..trajectory import Trajectory
+
+__all__ = [
+    "CampaignBusyError", "atomic_write_text", "campaign_lock", "finished_ids", "is_finished",
+    "read_failures", "read_manifest", "read_record", "remove_stale_temp", "run_path",
+    "temp_files", "write_failure", "write_manifest", "write_run",
+]
+
+MANIFEST = "manifest.json"
+RUNS = "runs"
+FAILED = "failed"
+SUMMARY_CSV = "summary.csv"
+SUMMARY_PARQUET = "summary.parquet"
+LOCK = ".lock"
+RUN_FILE = re.compile(r"^(?P<id>[0-9a-f]{32})\.h5$")
+#: Temporary names: ours, and Trajectory.save's own ``.<name>.tmp<pid>`` around it.
+TEMP_FILE = re.compile(r"^\.+(?P<id>[0-9a-f]{32})\.(?P<host>[A-Za-z0-9-]*)\.(?P<pid>\d+)\.")
+
+
+class CampaignBusyError(RuntimeError):
+    """Another driver holds the campaign directory."""
+
+
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname())[:64]
+
+
+def run_path(out: Path, run_id: str) -> Path:
+    return Path(out) / RUNS / f"{run_id}.h5"
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary name and a rename."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{_host()}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+# -- run files --------------------------------------------------------------------------
+def write_run(path: str | Path, trajectory: Trajectory, record: dict[str, Any],
+              run_id: str, state_point: str) -> Path:
+    """Write one finished run atomically to ``path`` (``runs/<run_id>.h5``)."""
+    path = Path(path)
+    tmp = path.with_name(f".{run_id}.{_host()}.{os.getpid()}.part.h5")
+    try:
+        trajectory.save(tmp)
+        with h5py.File(tmp, "a") as f:
+            f.attrs["run_id"] = run_id
+            f.attrs["state_point"] = state_point
+            g = f.create_group("record")
+            for key, value in record.items():
+                if isinstance(value, np.ndarray):
+                    g.create_dataset(key, data=value, compression="gzip", compression_opts=4,
+                                     shuffle=True)
+                else:
+                    g.attrs[key] = value
+        _fsync(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    return value
+
+
+def read_record(path: str | Path) -> dict[str, Any]:
+    """The run record stored in a run file (see :func:`rodfall.analysis.run_record`)."""
+    with h5py.File(path, "r") as f:
+        g = f["record"]
+        record = {key: _plain(value) for key, value in g.attrs.items()}
+        record.update({key: g[key][()] for key in g})
+        record["seed"] = int(f.attrs["seed"])
+        record["run_id"] = str(f.attrs["run_id"])
+    return record
+
+
+def is_finished(path: str | Path, run_id: str | None = None) -> bool:
+    """A complete run file: the final name, readable, with its record and ``run_id``."""
+    path = Path(path)
+    if not (path.is_file() and RUN_FILE.match(path.name)):
+        return False
+    try:
+        with h5py.File(path, "r") as f:
+            ok = "record" in f and "samples" in f
+            return ok and (run_id is None or f.attrs.get("run_id") == run_id)
+    except OSError:
+        return False
+
+
+def finished_ids(out: str | Path) -> set[str]:
+    """Run ids with a file under the final name (not opened; see :func:`is_finished`)."""
+    runs = Path(out) / RUNS
+    if not runs.is_dir():
+        return set()
+    return {m["id"] for p in runs.iterdir() if (m := RUN_FILE.match(p.name))}
+
+
+def temp_files(out: str | Path) -> list[Path]:
+    runs = Path(out) / RUNS
+    return sorted(p for p in runs.iterdir() if TEMP_FILE.match(p.name)) if runs.is_dir() else []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_temp(out: str | Path) -> int:
+    """Delete temporary files left by dead processes of this host; returns how many."""
+    removed = 0
+    host = _host()
+    for p in temp_files(out):
+        m = TEMP_FILE.match(p.name)
+        if m and m["host"] == host and not _alive(int(m["pid"])):
+            p.unlink(missing_ok=True)
+            removed += 1
+    return removed
+
+
+# -- failures and manifest ----------------------------------------------------------------
+def write_failure(out: str | Path, run_id: str, info: dict[str, Any]) -> None:
+    folder = Path(out) / FAILED
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(folder / f"{run_id}.json", json.dumps(info, indent=1, sort_keys=True))
+
+
+def clear_failure(out: str | Path, run_id: str) -> None:
+    (Path(out) / FAILED / f"{run_id}.json").unlink(missing_ok=True)
+
+
+def read_failures(out: str | Path) -> dict[str, dict[str, Any]]:
+    folder = Path(out) / FAILED
+    failures: dict[str, dict[str, Any]] = {}
+    if folder.is_dir():
+        for p in sorted(folder.glob("*.json")):
+            if p.name.startswith("."):
+                continue
+            try:
+                failures[p.stem] = json.loads(p.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                continue
+    return failures
+
+
+def write_manifest(out: str | Path, manifest: dict[str, Any]) -> None:
+    manifest = {**manifest, "updated": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    atomic_write_text(Path(out) / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
+
+
+def read_manifest(out: str | Path) -> dict[str, Any]:
+    path = Path(out) / MANIFEST
+    if not path.is_file():
+        raise FileNotFoundError(f"{out} is not a campaign directory (no {MANIFEST})")
+    data = json.loads(path.read_text(encoding="utf-8"))
+    if data.get("format") != "rodfall-campaign":
+        raise ValueError(f"{path} is not a rodfall campaign manifest")
+    return data
+
+
+@contextmanager
+def campaign_lock(out: str | Path):  # type: ignore[no-untyped-def]
+    """Exclusive lock on a campaign directory (released when the process dies)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        yield
+        return
+    with open(Path(out) / LOCK, "a+") as f:
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise CampaignBusyError(f"another `rodfall sweep run` is using {out}") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)

@@ -1,0 +1,100 @@
+"""Plain-text reports for the CLI: a campaign spec (``show``) and a directory (``status``)."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from .campaign import Campaign
+from .estimate import estimate
+from .spec import CampaignSpec
+
+__all__ = ["describe_spec", "describe_status", "human_bytes", "human_seconds"]
+
+
+def human_seconds(s: float) -> str:
+    for unit, size in (("d", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if s >= size:
+            return f"{s / size:.3g} {unit}"
+    return f"{s:.3g} s"
+
+
+def human_bytes(b: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if b >= size:
+            return f"{b / size:.3g} {unit}"
+    return f"{b:.0f} B"
+
+
+def _values(xs: tuple[float, ...]) -> str:
+    return ", ".join(f"{x:g}" for x in xs)
+
+
+def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
+    """Run count, grid, settings, CPU / wall / disk estimates and the cut conditions."""
+    est = estimate(spec)
+    T = "paper rule (5000; 10000 for l > 3000)" if spec.T is None else f"{spec.T:g}"
+    lines = [
+        f"campaign {spec.name or '(unnamed)'}" + (f": {spec.description}" if spec.description
+                                                  else ""),
+        f"grid: l = {_values(spec.l)}  x  rho_l2 = {_values(spec.rho_l2)}  x  "
+        f"mu = {_values(spec.mu)}",
+        f"conditions: {len(spec.conditions())} to run, {len(spec.cut())} cut by rho d l <= 1",
+        f"runs: {est.n_runs} ({spec.realizations} realizations per condition)",
+        f"T = {T}; sample_dt = {spec.sample_dt:g}; store_dt = {spec.store_dt:g}; "
+        f"method = {spec.method}; seed = {spec.seed}",
+    ]
+    if spec.physics:
+        lines.append("physics: " + ", ".join(f"{k} = {v:g}" for k, v in spec.physics.items()))
+    lines += [
+        f"estimated CPU time: {human_seconds(est.cpu_seconds)} (upper side: runs assumed "
+        f"untrapped); wall on {workers} worker(s): {human_seconds(est.wall_seconds(workers))}",
+        f"estimated disk: {human_bytes(est.disk_bytes)}",
+    ]
+    cut = spec.cut()
+    if cut:
+        lines.append("cut conditions (rho d l > 1, excluded as in the paper):")
+        for mu in spec.mu:
+            for l in spec.l:
+                values = [c.rho_l2 for c in cut if c.l == l and c.mu == mu]
+                if values:
+                    lines.append(f"  mu = {mu:g}, l = {l:g}: rho_l2 = {_values(tuple(values))}")
+    return "\n".join(lines)
+
+
+def describe_status(campaign: Campaign, verbose: bool = False, list_missing: bool = False,
+                    ) -> str:
+    """Done / failed / missing counts, per condition, and the failed runs' errors."""
+    s = campaign.status()
+    lines = [f"{campaign.out}: {s['done']} done, {s['failed']} failed, {s['missing']} missing "
+             f"of {s['planned']} planned"]
+    if s["temporary"] or s["unplanned"]:
+        lines.append(f"  ({s['temporary']} temporary files, not counted; {s['unplanned']} "
+                     f"finished files not in the current spec, ignored)")
+    done: Counter[tuple[float, float, float]] = Counter()
+    failed = campaign.failed()
+    n_failed: Counter[tuple[float, float, float]] = Counter()
+    for r in campaign.runs():
+        key = (r["l"], r["rho_l2"], r["mu"])
+        done[key] += r["done"]
+        n_failed[key] += r["run_id"] in failed
+    lines.append(f"{'l':>8} {'rho_l2':>10} {'mu':>5} {'done':>6} {'failed':>6} {'missing':>7}")
+    n = campaign.spec.realizations
+    for c in campaign.planned_conditions():
+        key = (c.l, c.rho_l2, c.mu)
+        lines.append(f"{c.l:8g} {c.rho_l2:10.4g} {c.mu:5g} {done[key]:6d} {n_failed[key]:6d} "
+                     f"{n - done[key] - n_failed[key]:7d}")
+    if failed:
+        lines.append("failed runs:")
+        for rid, info in failed.items():
+            lines.append(f"  {rid}  l={info.get('l'):g} rho_l2={info.get('rho_l2'):g} "
+                         f"mu={info.get('mu'):g} realization={info.get('realization')}: "
+                         f"{info.get('error', '')}")
+            if verbose and info.get("traceback"):
+                lines += ["    " + t for t in info["traceback"].rstrip().splitlines()]
+    if list_missing:
+        missing = [r for r in campaign.missing() if not r["failed"]]
+        if missing:
+            lines.append("missing runs:")
+            lines += [f"  {r['run_id']}  l={r['l']:g} rho_l2={r['rho_l2']:g} mu={r['mu']:g} "
+                      f"realization={r['realization']}" for r in missing]
+    return "\n".join(lines)

@@ -1,0 +1,86 @@
+"""What a worker does with one task: simulate, reduce, decimate, write atomically.
+
+Runs in the worker process (local pool or Dask worker); returns a small
+:class:`RunOutcome`, never raises for a failed run (the error and its traceback travel
+back to the driver instead).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import threading
+import time
+import traceback
+from dataclasses import dataclass, replace
+
+from ..analysis import run_record
+from ..engine import simulate
+from ..params import Params
+from ..trajectory import Trajectory
+from .plan import RunTask
+from .storage import write_run
+
+__all__ = ["RunOutcome", "decimate", "execute_task", "watch_parent"]
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """Result of one task as the driver sees it."""
+
+    run_id: str
+    ok: bool
+    wall_seconds: float
+    trapped: bool = False
+    t_end: float = math.nan
+    error: str = ""
+    traceback: str = ""
+    host: str = ""
+    pid: int = 0
+
+
+def decimate(trajectory: Trajectory, store_dt: float) -> Trajectory:
+    """Every ``store_dt / sample_dt``-th sample (from ``t = 0``); outcome and stats kept."""
+    step = round(store_dt / trajectory.sample_dt)
+    if step <= 1:
+        return trajectory
+    columns = ("t", "x", "y", "theta", "vx", "vy", "omega", "n_contacts")
+    sliced = {name: getattr(trajectory, name)[::step].copy() for name in columns}
+    return replace(trajectory, **sliced, sample_dt=step * trajectory.sample_dt)
+
+
+def execute_task(task: RunTask) -> RunOutcome:
+    """Run one task and write its file; failures come back as an outcome."""
+    start = time.perf_counter()
+    host, pid = socket.gethostname(), os.getpid()
+    try:
+        params = Params.from_dict(task.params)
+        traj = simulate(params, seed=task.seed, T=task.T, sample_dt=task.sample_dt,
+                        method=task.method,  # type: ignore[arg-type]
+                        vx_std=task.vx_std, omega_std=task.omega_std, progress=False)
+        record = run_record(traj, max_lag=task.max_lag, coarse_dt=task.coarse_dt)
+        write_run(task.path, decimate(traj, task.store_dt), record, task.run_id,
+                  task.state_point)
+    except Exception as exc:
+        return RunOutcome(task.run_id, False, time.perf_counter() - start,
+                          error=f"{type(exc).__name__}: {exc}",
+                          traceback=traceback.format_exc(), host=host, pid=pid)
+    return RunOutcome(task.run_id, True, time.perf_counter() - start, trapped=traj.trapped,
+                      t_end=traj.t_end, host=host, pid=pid)
+
+
+def watch_parent(parent_pid: int, interval: float = 0.5) -> None:
+    """Pool initializer: exit this worker soon after the driver dies (even by SIGKILL).
+
+    An orphaned worker would otherwise finish (or hang on) its queue with nobody left to
+    collect the results; the run in flight is lost, which is allowed, and its temporary
+    file is removed by the next driver.
+    """
+    def watch() -> None:
+        while True:
+            time.sleep(interval)
+            if os.getppid() != parent_pid:
+                os._exit(70)
+
+    threading.Thread(target=watch, name="rodfall-watch-parent", daemon=True).start()

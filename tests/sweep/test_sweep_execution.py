@@ -1,0 +1,149 @@
+"""Running campaigns: serial, local pool and Dask cluster agree; resume; failures.
+
+Real worker processes and a real ``distributed.LocalCluster`` (scheduler and worker
+processes on localhost); tiny runs.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import assert_same_runs, run_arrays
+
+from rodfall.analysis import SUMMARY_KEYS
+from rodfall.sweep import SUMMARY_COLUMNS, load_campaign, plan_tasks, run_campaign
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, silence_logs=logging.CRITICAL,
+                                  ) as cluster:
+        yield cluster
+
+
+@pytest.fixture(scope="module")
+def serial_dir(tmp_path_factory):
+    from conftest import TINY
+
+    from rodfall.sweep import parse_spec
+
+    out = tmp_path_factory.mktemp("serial")
+    report = run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1)
+    assert report.complete and report.n_done == 12
+    return out
+
+
+def test_pool_and_dask_cluster_give_byte_identical_runs(serial_dir, tiny_spec, tmp_path,
+                                                        cluster):
+    pool = run_campaign(tiny_spec, tmp_path / "pool", workers=2)
+    assert pool.complete and pool.n_done == 12
+    dask = run_campaign(tiny_spec, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    assert dask.complete and dask.n_done == 12
+    assert assert_same_runs(serial_dir, tmp_path / "pool") == 12
+    assert assert_same_runs(serial_dir, tmp_path / "dask") == 12
+
+
+def test_campaign_reads_back_records_trajectories_summary(serial_dir, tiny_spec):
+    campaign = load_campaign(serial_dir)
+    assert campaign.spec == tiny_spec
+    assert campaign.conditions() == tiny_spec.conditions()
+    records = campaign.records(30, 8.0)
+    assert [r["realization"] for r in records] == [0, 1, 2]
+    # the record is computed at full resolution, the stored trajectory decimated
+    assert records[0]["sample_dt"] == pytest.approx(0.01) and records[0]["n_samples"] == 301
+    trajs = campaign.trajectories(30, 8.0, n=2)
+    assert len(trajs) == 2 and trajs[0].sample_dt == pytest.approx(0.1)
+    np.testing.assert_allclose(np.diff(trajs[0].t), 0.1)
+    assert trajs[0].seed == records[0]["seed"] and trajs[0].params.l == 30
+    summary = campaign.summary()
+    assert list(summary.columns) == list(SUMMARY_COLUMNS)
+    assert set(SUMMARY_KEYS) | {"mu"} <= set(summary.columns) and len(summary) == 4
+    assert (summary["n_runs"] == 3).all()
+    on_disk = pd.read_parquet(serial_dir / "summary.parquet")
+    pd.testing.assert_frame_equal(on_disk, summary)
+    assert len(pd.read_csv(serial_dir / "summary.csv")) == 4
+    assert campaign.missing() == [] and campaign.status()["done"] == 12
+    with pytest.raises(KeyError, match="no condition"):
+        campaign.records(30, 3.0)
+
+
+def test_rerun_skips_finished_and_redoes_missing_or_corrupt(serial_dir, tiny_spec, tmp_path):
+    out = tmp_path / "c"
+    run_campaign(tiny_spec, out, workers=1)
+    files = sorted((out / "runs").glob("*.h5"))
+    stamps = {p.name: p.stat().st_mtime_ns for p in files}
+    files[0].unlink()                          # missing
+    files[1].write_bytes(b"not an hdf5 file")  # a damaged file under a final name
+    stale = out / "runs" / f".{files[2].stem}.{os.uname().nodename}.999999999.part.h5"
+    stale.write_bytes(b"partial")              # temp file of a dead process
+    assert load_campaign(out).status()["temporary"] == 1
+    report = run_campaign(tiny_spec, out, workers=1)
+    assert (report.n_done, report.n_skipped) == (2, 10)
+    assert not stale.exists()
+    for p in files[2:]:
+        assert p.stat().st_mtime_ns == stamps[p.name]
+    assert assert_same_runs(serial_dir, out) == 12
+
+
+def test_failing_run_is_recorded_and_the_rest_finish(serial_dir, tiny_spec, tmp_path):
+    from click.testing import CliRunner
+
+    from rodfall.cli_sweep import sweep
+
+    out = tmp_path / "c"
+    tasks = plan_tasks(tiny_spec, out)
+    bad = tasks[4]
+    tasks[4] = replace(bad, params={**bad.params, "l": -5.0})  # injected bad parameters
+    report = run_campaign(tiny_spec, out, workers=2, tasks=tasks)
+    assert (report.n_done, report.n_failed, report.failed) == (11, 1, [bad.run_id])
+    campaign = load_campaign(out)
+    assert campaign.status() == {"planned": 12, "done": 11, "failed": 1, "missing": 0,
+                                 "temporary": 0, "unplanned": 0}
+    info = campaign.failed()[bad.run_id]
+    assert info["error"].startswith("ParameterError: l must be > 0")
+    assert "Traceback" in info["traceback"] and info["realization"] == bad.point.realization
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["failures"][bad.run_id]["error"] == info["error"]
+    assert [m["failed"] for m in campaign.missing()] == [True]
+    assert len(campaign.summary()) == 4  # the condition with 2 of 3 runs is summarized
+    result = CliRunner().invoke(sweep, ["status", str(out), "-v"])
+    assert result.exit_code == 0, result.output
+    assert "11 done, 1 failed, 0 missing of 12" in result.output
+    assert bad.run_id in result.output and "l must be > 0" in result.output
+    assert "Traceback" in result.output
+    # the plain campaign reruns the failed run and clears its failure
+    again = run_campaign(tiny_spec, out, workers=1)
+    assert (again.n_done, again.n_skipped, again.n_failed) == (1, 11, 0)
+    assert load_campaign(out).failed() == {}
+    assert assert_same_runs(serial_dir, out) == 12
+
+
+def test_dask_worker_killed_mid_campaign_still_completes(tiny_spec, tmp_path, cluster):
+    from distributed import Client
+
+    spec = replace(tiny_spec, T=12.0)  # longer runs, so that the kill hits one in flight
+    reference = run_campaign(spec, tmp_path / "ref", workers=1)
+    assert reference.complete
+    killed = []
+    with Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+
+        def kill_one(outcome):
+            if not killed:
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(pids[0])
+
+        report = run_campaign(spec, tmp_path / "dask", scheduler=client, on_outcome=kill_one)
+    assert killed and report.complete and report.n_failed == 0, report
+    assert assert_same_runs(tmp_path / "ref", tmp_path / "dask") == 12
+    arrays = run_arrays(next((tmp_path / "dask" / "runs").glob("*.h5")))
+    assert arrays["samples/t"][-1] > 3.0

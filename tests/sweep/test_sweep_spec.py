@@ -1,0 +1,123 @@
+"""Campaign files, presets, seeds and run identities (no simulation)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import TINY, toml_text
+
+from rodfall.sweep import (
+    PRESETS,
+    SpecError,
+    estimate,
+    load_spec,
+    parse_spec,
+    plan_tasks,
+    run_seed,
+)
+
+
+def _spec(**changes):
+    return parse_spec({"sweep": {**TINY, **changes}})
+
+
+def test_presets_load_and_match_the_paper_grid():
+    assert PRESETS == ("paper", "fig2", "friction", "demo")
+    paper = load_spec("paper")
+    assert paper.l == (10, 30, 100, 300, 1000, 3000, 10000)
+    assert len(paper.rho_l2) == 25 and paper.rho_l2[0] == 0.05 and paper.rho_l2[-1] == 500
+    assert paper.realizations == 32 and paper.T is None and paper.mu == (0.0,)
+    # rho d l <= 1 keeps rho l^2 <= l: 14, 17, 20, 23 of 25 values for l = 10 ... 300
+    assert len(paper.conditions()) == 14 + 17 + 20 + 23 + 3 * 25 and paper.n_runs == 149 * 32
+    assert all(c.rho_l2 > c.l for c in paper.cut())
+    fig2 = load_spec("fig2")
+    assert fig2.T == 600 and fig2.rho_l2 == (0.1, 0.7, 5, 30) and fig2.l == (30, 300)
+    assert load_spec("friction").mu == (0.1, 0.3, 1.0)
+    assert load_spec("demo").n_runs <= 128
+
+
+def test_logspace_rule_gives_rounded_grid():
+    spec = _spec(rho_l2={"logspace": [0.05, 500, 25]})
+    expected = np.logspace(np.log10(0.05), np.log10(500), 25)
+    np.testing.assert_allclose(spec.rho_l2, expected, rtol=1e-11)
+    assert spec.rho_l2[12] == 5.0
+
+
+def test_dense_conditions_are_listed_not_dropped():
+    spec = _spec(l=[10], rho_l2=[5, 10, 20])
+    assert [c.rho_l2 for c in spec.conditions()] == [5, 10]
+    assert [c.rho_l2 for c in spec.cut()] == [20]
+    assert len(_spec(l=[10], rho_l2=[5, 20], allow_dense=True).conditions()) == 2
+
+
+@pytest.mark.parametrize(("changes", "message"), [
+    ({"colour": 3}, "sweep.colour: unknown key"),
+    ({"l": [30, -1]}, "sweep.l[1]: must be > 0"),
+    ({"l": "thirty"}, "sweep.l: must be a number"),
+    ({"realizations": 0}, "sweep.realizations: must be >= 1"),
+    ({"realizations": 2.5}, "sweep.realizations: must be an integer"),
+    ({"mu": [-0.1]}, "sweep.mu[0]: must be >= 0"),
+    ({"seed": -1}, "sweep.seed: must be >= 0"),
+    ({"T": 0}, "sweep.T: must be > 0"),
+    ({"store_dt": 0.015}, "sweep.store_dt: must be a positive multiple of sample_dt"),
+    ({"sample_dt": 1.5e-6}, "sweep.sample_dt: must be a positive multiple of dt"),
+    ({"method": "leapfrog"}, "sweep.method: must be one of"),
+    ({"eps": 1.5}, "sweep.eps: eps must be in (0, 1]"),
+    ({"rho_l2": {"linspace": [1, 2, 3]}}, "sweep.rho_l2: a table must be"),
+    ({"rho_l2": [40]}, "every condition is cut"),
+    ({"l": [10, 10]}, "sweep.l: duplicate"),
+])
+def test_bad_values_are_refused_naming_the_key(changes, message):
+    with pytest.raises(SpecError) as info:
+        _spec(**changes)
+    assert message in str(info.value)
+
+
+def test_missing_and_top_level_keys():
+    with pytest.raises(SpecError, match=r"sweep\.seed: required"):
+        parse_spec({"sweep": {k: v for k, v in TINY.items() if k != "seed"}})
+    with pytest.raises(SpecError, match="unknown top-level"):
+        parse_spec({"sweep": dict(TINY), "grid": {}})
+
+
+def test_files_and_malformed_toml(tmp_path):
+    good = tmp_path / "good.toml"
+    good.write_text('name = "x"\n' + toml_text(TINY))
+    assert load_spec(good).name == "x"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[sweep\nl = 3\n")
+    with pytest.raises(SpecError, match="malformed TOML"):
+        load_spec(bad)
+    with pytest.raises(SpecError, match="no such campaign file or preset"):
+        load_spec(tmp_path / "nope.toml")
+
+
+def test_spec_round_trips_through_its_dict():
+    spec = _spec(eps=0.5, omega_std=0.1, mu=[0, 0.3])
+    assert type(spec).from_dict(spec.to_dict()) == spec
+
+
+def test_seeds_depend_only_on_condition_and_realization(tmp_path):
+    a = {(t.point, t.seed, t.run_id) for t in plan_tasks(_spec(), tmp_path)}
+    # another order of the axes, a larger grid, more realizations: same runs, same seeds
+    b = {(t.point, t.seed, t.run_id)
+         for t in plan_tasks(_spec(l=[30, 10, 100], rho_l2=[8.0, 2.0, 1.0], realizations=5),
+                             tmp_path / "elsewhere")}
+    assert a <= b
+    seeds = [t.seed for t in plan_tasks(_spec(), tmp_path)]
+    assert len(set(seeds)) == len(seeds) and all(0 <= s < 2**63 for s in seeds)
+    assert run_seed(11, 10, 2.0, 0.0, 0) == run_seed(11, 10.0, 2, 0, 0)
+    assert run_seed(11, 10, 2.0, 0.0, 0) != run_seed(12, 10, 2.0, 0.0, 0)
+
+
+def test_run_length_changes_the_run_id_but_not_the_seed(tmp_path):
+    short, long = plan_tasks(_spec(), tmp_path)[0], plan_tasks(_spec(T=6.0), tmp_path)[0]
+    assert short.seed == long.seed and short.run_id != long.run_id
+
+
+def test_estimate_scales_with_runs_and_length():
+    small, big = estimate(_spec()), estimate(_spec(T=30.0, realizations=6))
+    assert small.n_runs == 12 and big.n_runs == 24
+    assert big.cpu_seconds > 2 * small.cpu_seconds and big.disk_bytes > 2 * small.disk_bytes
+    paper = estimate(load_spec("paper"))
+    assert 1e5 < paper.cpu_seconds < 1e7 and 1e8 < paper.disk_bytes < 1e10
