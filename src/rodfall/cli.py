@@ -37,7 +37,7 @@ def main() -> None:
 @_params_options
 @click.option("--seed", type=int, default=None, help="Run seed (random if omitted).")
 @click.option("--sample-dt", type=float, default=0.01, show_default=True)
-@click.option("--method", type=click.Choice(["exact", "verlet"]), default="exact",
+@click.option("--method", type=click.Choice(["exact", "verlet", "fast"]), default="exact",
               show_default=True)
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="Write the trajectory to this HDF5 file.")

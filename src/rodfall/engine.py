@@ -16,8 +16,9 @@ from .obstacles import ObstacleField, random_obstacles
 from .params import TRAP_SPEED, TRAP_TIME, ParameterError, Params, State
 from .trajectory import Trajectory
 
-Method = Literal["exact", "verlet"]
-METHODS = ("exact", "verlet")
+Method = Literal["exact", "verlet", "fast"]
+METHODS = ("exact", "verlet", "fast")
+_MODES = {"verlet": _k.MODE_VERLET, "exact": _k.MODE_EXACT, "fast": _k.MODE_FAST}
 #: Steps per kernel call; fixed so that showing progress never changes a trajectory.
 CHUNK_STEPS = 1 << 27
 #: Redraws of theta allowed before giving up on an overlap-free start.
@@ -127,10 +128,13 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         Run length (default: ``params.run_time``); a multiple of ``dt``.
     sample_dt : float
         Sampling interval, a multiple of ``dt``.
-    method : {"exact", "verlet"}
+    method : {"exact", "verlet", "fast"}
         ``"exact"`` jumps collision-free stretches analytically (velocity Verlet is
         exact under constant gravity), ``"verlet"`` steps every ``dt``; both give the
-        same samples to rounding.
+        same samples to rounding. ``"fast"`` (opt-in) also integrates sustained
+        contacts, once their impact has damped out, with coarse steps of up to 64 dt
+        (``omega_max step <= 1``); impacts stay at ``dt``. It is a different
+        discretisation, validated statistically (see the README), not sample by sample.
     vx_std, omega_std : float
         Spread of the random initial ``v_x`` and ``omega`` (``omega_std = 1/l`` if None).
     progress : bool
@@ -176,7 +180,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         before = ist[_k.I_STEP]
         n_stop = min(n_end, before + CHUNK_STEPS)
         _k.run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every,
-                     method == "exact", field.sorted_xy, field.sorted_ids,
+                     _MODES[method], field.sorted_xy, field.sorted_ids,
                      field.cell_start, field.n_cells, hist_id, hist_xi, hist_seen,
                      out, out_nc)
         if bar is not None:
@@ -221,6 +225,8 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             "contact_steps": int(stats[_k.S_CONTACT_STEPS]),
             "far_list_builds": int(stats[_k.S_FAR_BUILDS]),
             "near_list_builds": int(stats[_k.S_NEAR_BUILDS]),
+            "coarse_steps": int(stats[_k.S_COARSE_STEPS]),
+            "steps_coarse_covered": int(stats[_k.S_COARSE_COVERED]),
             "wall_seconds": wall,
             "theta_redraws": redraws,
             "n_obstacles": len(field),

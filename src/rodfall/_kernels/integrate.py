@@ -41,16 +41,27 @@ N_PAR = 16
 # velocities, the force at the step, the axis ``u``, the Kahan compensations, and the
 # displacement bounds of the neighbour lists.
 F_X, F_Y, F_TH, F_VX, F_VY, F_OM, F_FX, F_FY, F_TAU, F_SHIFTX, F_SHIFTY = range(11)
-F_UX, F_UY, F_CX, F_CY, F_CTH, F_CVY, F_DISP_FAR, F_DISP_NEAR = range(11, 19)
-N_FST = 19
+F_UX, F_UY, F_CX, F_CY, F_CTH, F_CVY, F_DISP_FAR, F_DISP_NEAR, F_STIFFNESS = range(11, 20)
+N_FST = 20
 # Layout of the integer state ``ist``.
-I_STEP, I_TRAP_COUNT, I_NEXT_SAMPLE, I_STATUS, I_N_OVERLAP, I_N_HIST = range(6)
-N_IST = 6
+I_STEP, I_TRAP_COUNT, I_NEXT_SAMPLE, I_STATUS, I_N_OVERLAP, I_N_HIST, I_CONTACT_AGE = range(7)
+N_IST = 7
 # Layout of the counters ``stats``.
 S_INTEGRATED, S_JUMPED, S_JUMPS, S_EPISODES, S_CONTACT_STEPS, S_FAR_BUILDS, S_NEAR_BUILDS = (
     range(7)
 )
-N_STATS = 7
+S_COARSE_STEPS, S_COARSE_COVERED = 7, 8
+N_STATS = 9
+#: Integration modes: step every dt; exact free-flight jumps; jumps plus coarse steps
+#: through sustained contacts.
+MODE_VERLET, MODE_EXACT, MODE_FAST = 0, 1, 2
+#: Fast mode: a contact counts as sustained after this many steps (about 7 damping times
+#: 2 m / eta of the paper's contact, so the impact oscillation has decayed 1000-fold) ...
+SETTLE_STEPS = 1000
+#: ... and is then stepped with at most this many dt per step, keeping
+#: omega_max * step <= FAST_OMEGA_STEP (velocity Verlet is stable below 2).
+FAST_MAX_STEPS = 64
+FAST_OMEGA_STEP = 1.0
 
 #: Smallest jump worth planning, and the free-flight margin (in steps) that ends stepping.
 K_MIN = 16
@@ -120,9 +131,30 @@ def rotate_axis(ux, uy, angle):
 
 
 @jit
-def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
+def coarse_substeps(stiffness, dt, n_left, vx, vy, om, h, g, r, min_q2, near_left):
+    """Number of dt in the next coarse step of a sustained contact (1 when none is safe).
+
+    ``stiffness`` bounds ``omega_max^2`` of the contact modes; the step must also stay
+    clear of every obstacle not yet touched: none can be reached within it.
+    """
+    n_sub = FAST_MAX_STEPS
+    if stiffness > 0.0:
+        n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
+    gap = min(math.sqrt(min_q2) - r, near_left)
+    # half the free-flight bound: contact forces act during the step too
+    n_sub = min(n_sub, n_left, safe_free_steps(0.5 * gap, abs(vx) + abs(vy), abs(om), h, g, dt))
+    return max(n_sub, 1)
+
+
+@jit
+def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
                     near_x, near_y, near_id, n_near, hist_id, hist_xi, hist_seen):
     """Velocity-Verlet steps at ``dt`` until ``n_limit``, an event, or the near list expires.
+
+    In ``MODE_FAST``, a contact that has lasted ``SETTLE_STEPS`` (its impact oscillation
+    has damped out) is integrated with coarse steps of up to ``FAST_MAX_STEPS`` dt, as
+    long as ``omega_max * step <= FAST_OMEGA_STEP`` for the stiffest contact mode and no
+    other obstacle can be reached within the step (new contacts always start at ``dt``).
 
     Each step is the LAMMPS order: half kick with the current force, drift, forces from
     the new positions and half-step velocities, half kick. Positions, ``theta`` and
@@ -130,9 +162,11 @@ def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
     increments per step are ~1e-6 of the values, and plain summation would drift from
     the exact free-flight solution by ~1e-10 per time unit, which contacts amplify.
 
-    Returns one of ``R_LIMIT, R_NEAR_LIST, R_FREE`` (exact mode: free flight is safe for
-    ``K_EXIT`` steps) or ``R_STOP`` (``ist[I_STATUS]`` says trapped or broken).
+    Returns one of ``R_LIMIT, R_NEAR_LIST, R_FREE`` (exact and fast modes: free flight
+    is safe for ``K_EXIT`` steps) or ``R_STOP`` (``ist[I_STATUS]`` says trapped or broken).
     """
+    exact = mode != MODE_VERLET
+    fast = mode == MODE_FAST
     h = par[P_HALF_LENGTH]
     r = par[P_RADIUS]
     inv_m = 1.0 / par[P_M]
@@ -148,7 +182,6 @@ def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
     trap_speed2 = par[P_TRAP_SPEED2]
     arm2 = par[P_SPEED_ARM] ** 2
     r2 = r * r
-    hdt = 0.5 * dt
     t_exit = K_EXIT * dt
     exit_gravity = 0.5 * g * t_exit * t_exit
 
@@ -163,38 +196,68 @@ def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
     trap_count = ist[I_TRAP_COUNT]
     n_overlap = ist[I_N_OVERLAP]
     n_hist = ist[I_N_HIST]
+    contact_age = ist[I_CONTACT_AGE]
     status = STATUS_RUNNING
     n_start = n
     episodes = 0
     contact_steps = 0
+    coarse_steps = 0
+    coarse_covered = 0
+    free_jumps = 0
+    free_jumped = 0
     reason = R_LIMIT
+    stiffness = fst[F_STIFFNESS]
+    min_q2 = 0.0  # unknown until the first force evaluation: no coarse step before it
 
     while n < n_limit:
         if disp_near >= margin_near:
             reason = R_NEAR_LIST
             break
-        vx += hdt * fx * inv_m
-        vy, cvy = compensated_add(vy, cvy, hdt * (fy * inv_m - g))
-        om += hdt * tau * inv_i
-        x, cx = compensated_add(x, cx, dt * vx)
-        y, cy = compensated_add(y, cy, dt * vy)
-        dth = dt * om
+        n_sub = 1
+        if n_overlap == 0:
+            if exact:
+                # No contact force: a step of any length is exact while it provably
+                # stays clear of every obstacle (the same bound as a jump).
+                gap = min(math.sqrt(min_q2) - r, margin_near - disp_near)
+                n_sub = safe_free_steps(gap * (1.0 - 1e-9), math.sqrt(vx * vx + vy * vy),
+                                        abs(om), h, g, dt)
+                n_sub = max(1, min(n_sub, n_limit - n))
+                if n_sub > 1:
+                    free_jumps += 1
+                    free_jumped += n_sub
+        elif fast and contact_age >= SETTLE_STEPS:
+            n_sub = coarse_substeps(stiffness, dt, n_limit - n, vx, vy, om, h, g, r,
+                                    min_q2, margin_near - disp_near)
+            if n_sub > 1:
+                coarse_steps += 1
+                coarse_covered += n_sub
+        step = n_sub * dt
+        hstep = 0.5 * step
+        vx += hstep * fx * inv_m
+        vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
+        om += hstep * tau * inv_i
+        x, cx = compensated_add(x, cx, step * vx)
+        y, cy = compensated_add(y, cy, step * vy)
+        dth = step * om
         th, cth = compensated_add(th, cth, dth)
-        n += 1
-        if n & (AXIS_RESYNC - 1) == 0:
+        n_before = n
+        n += n_sub
+        if (n_before ^ n) >= AXIS_RESYNC:
             ux = math.cos(th)
             uy = math.sin(th)
         else:
             ux, uy = rotate_axis(ux, uy, dth)
-        moved = dt * (abs(vx) + abs(vy) + h * abs(om))
+        moved = step * (abs(vx) + abs(vy) + h * abs(om))
         disp_far += moved
         disp_near += moved
         was_overlapping = n_overlap > 0
+        n_overlap_before = n_overlap
         # contact_forces() inline: calling a function with arrays every step costs
         # reference counting that would dominate the step.
         fx = fy = tau = 0.0
         n_overlap = 0
         min_q2 = math.inf
+        stiffness = 0.0
         for j in range(n_near):
             s, nx, ny, q2 = pair_geometry(near_x[j] - x, near_y[j] - y, ux, uy, h)
             if q2 >= r2:
@@ -209,10 +272,11 @@ def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
             fx += dfx
             fy += dfy
             tau += dtau
+            stiffness += inv_m + s * s * inv_i
             if mu > 0.0:
                 dfx, dfy, dtau, n_hist, ok = pair_friction_force(
                     near_id[j], s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t, mu,
-                    dt, hist_id, hist_xi, hist_seen, n_hist, n)
+                    step, hist_id, hist_xi, hist_seen, n_hist, n)
                 if not ok:
                     status = STATUS_HISTORY_FULL
                 fx += dfx
@@ -220,18 +284,21 @@ def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
                 tau += dtau
         if mu > 0.0 and n_hist > 0:
             n_hist = drop_separated(hist_id, hist_xi, hist_seen, n_hist, n)
-        vx += hdt * fx * inv_m
-        vy, cvy = compensated_add(vy, cvy, hdt * (fy * inv_m - g))
-        om += hdt * tau * inv_i
+        vx += hstep * fx * inv_m
+        vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
+        om += hstep * tau * inv_i
+        # omega_max^2 <= trace(M^-1 K) = sum_i k (1/m + s_i^2/I) (+ the tangential springs)
+        stiffness *= k + k_t if mu > 0.0 else k
         if status != STATUS_RUNNING:
             reason = R_STOP
             break
         if n_overlap > 0:
-            contact_steps += 1
+            contact_steps += n_sub
             if not was_overlapping:
                 episodes += 1
+            contact_age = contact_age + n_sub if n_overlap <= n_overlap_before else 0
             if vx * vx + vy * vy + arm2 * om * om < trap_speed2:
-                trap_count += 1
+                trap_count += n_sub
                 if trap_count >= trap_steps:
                     status = STATUS_TRAPPED
                     reason = R_STOP
@@ -240,6 +307,7 @@ def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
                 trap_count = 0
         else:
             trap_count = 0
+            contact_age = 0
             if exact:
                 # Free flight is safe for K_EXIT steps if the nearest candidate and the
                 # near margin are both farther than the (L1-bounded) reach by then.
@@ -260,7 +328,13 @@ def integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
     ist[I_N_OVERLAP] = n_overlap
     ist[I_N_HIST] = n_hist
     ist[I_STATUS] = status
-    stats[S_INTEGRATED] += n - n_start
+    ist[I_CONTACT_AGE] = contact_age
+    fst[F_STIFFNESS] = stiffness
+    stats[S_INTEGRATED] += n - n_start - coarse_covered + coarse_steps - free_jumped
+    stats[S_JUMPED] += free_jumped
+    stats[S_JUMPS] += free_jumps
+    stats[S_COARSE_STEPS] += coarse_steps
+    stats[S_COARSE_COVERED] += coarse_covered
     stats[S_EPISODES] += episodes
     stats[S_CONTACT_STEPS] += contact_steps
     return reason
@@ -307,7 +381,7 @@ def free_flight(fst, n_jump, g, dt, half_length):
 
 
 @jit
-def run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every, exact,
+def run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every, mode,
               xy_sorted, ids_sorted, cell_start, n_cells,
               hist_id, hist_xi, hist_seen, out, out_nc):
     """Advance one run to step ``n_stop``; see the module docstring for the arrays."""
@@ -330,7 +404,7 @@ def run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every, exact,
     n_near = 0
     fst[F_DISP_FAR] = math.inf
     fst[F_DISP_NEAR] = math.inf
-    planning = exact and ist[I_N_OVERLAP] == 0
+    planning = mode != MODE_VERLET and ist[I_N_OVERLAP] == 0
 
     while ist[I_STEP] < n_stop and ist[I_STATUS] == STATUS_RUNNING:
         n = ist[I_STEP]
@@ -410,7 +484,7 @@ def run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every, exact,
 
         # -- contact or near contact: step every dt ----------------------------------------
         n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
-        reason = integrate_steps(fst, ist, stats, par, n_limit, exact, trap_steps,
+        reason = integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
                                  near_x, near_y, near_id, n_near, hist_id, hist_xi, hist_seen)
         if reason == R_FREE:
             planning = True

@@ -1,0 +1,81 @@
+"""method="fast": coarse steps through sustained contacts, checked against the exact method."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rodfall
+
+from .scenes import center, obstacles, rod_point
+from .test_methods import _assert_same, _cradle
+
+ALPHA = math.radians(30)
+
+
+def _slide_on(n_supports, alpha=ALPHA, T=2.0, method="fast"):
+    p = rodfall.Params(l=30.0, rho_l2=0.01)
+    x, y = center(p)
+    below = -(0.5 * p.d + 1e-6)
+    s_list = [0.0] if n_supports == 1 else [-7.5, 7.5]
+    xy = obstacles(*[rod_point(x, y, alpha, s, below) for s in s_list])
+    return rodfall.simulate(p, obstacles=xy, state=rodfall.State(x, y, alpha, 0, 0, 0),
+                            T=T, sample_dt=1e-3, method=method)
+
+
+def test_fast_slides_down_two_supports_at_g_sin_alpha():
+    alpha = math.radians(30)
+    fast = _slide_on(2, alpha)
+    assert fast.stats["coarse_steps"] > 0
+    assert fast.stats["steps_integrated"] < 0.1 * 2_000_000
+    late = fast.t > 0.05
+    along = -(fast.vx * math.cos(alpha) + fast.vy * math.sin(alpha))
+    slope = np.polyfit(fast.t[late], along[late], 1)[0]
+    assert slope == pytest.approx(math.sin(alpha), rel=1e-4)
+
+
+def test_fast_follows_a_rod_tipping_off_a_single_obstacle():
+    exact = _slide_on(1, method="exact")
+    fast = _slide_on(1, method="fast")
+    assert fast.stats["steps_integrated"] < 0.2 * exact.stats["steps_integrated"]
+    # slow motion over 2 time units: same within 1e-4 of the distance slid (~1)
+    for name in ("x", "y", "theta"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(exact, name), rtol=0,
+                                   atol=1e-4, err_msg=name)
+
+
+def test_fast_settles_into_the_cradle_like_exact():
+    p, xy, state = _cradle()
+    exact = rodfall.simulate(p, obstacles=xy, state=state, T=2.0, method="exact")
+    fast = rodfall.simulate(p, obstacles=xy, state=state, T=2.0, method="fast")
+    assert exact.trapped and fast.trapped
+    assert fast.t_trap == pytest.approx(exact.t_trap, abs=1e-3)
+    assert fast.y_trap == pytest.approx(exact.y_trap, abs=1e-9)
+    np.testing.assert_allclose(fast.final_state[:3], exact.final_state[:3], rtol=0, atol=1e-8)
+    assert fast.stats["steps_integrated"] < 0.1 * exact.stats["steps_integrated"]
+
+
+def test_fast_keeps_impacts_exact():
+    """A bounce is shorter than the settling time: fast is the exact method there."""
+    p = rodfall.Params(l=30.0, rho_l2=0.01, g=0.0)
+    x, y = center(p)
+    xy = obstacles((x + 3.0, y - 0.5 - 1e-3))
+    state = rodfall.State(x, y, 0.0, 0.0, -1.0, 0.0)
+    kwargs = {"obstacles": xy, "state": state, "T": 0.01, "sample_dt": 1e-4}
+    fast = rodfall.simulate(p, method="fast", **kwargs)
+    exact = rodfall.simulate(p, method="exact", **kwargs)
+    assert fast.stats["coarse_steps"] == 0
+    _assert_same(fast, exact, rtol=1e-12)
+
+
+def test_fast_and_exact_give_consistent_descent_speeds():
+    """A small seeded ensemble: mean descent speeds within two combined standard errors."""
+    p = rodfall.Params(l=30.0, rho_l2=5.0)
+    speeds = {"exact": [], "fast": []}
+    for seed in range(12):
+        for method in speeds:
+            traj = rodfall.simulate(p, seed=seed, T=60.0, sample_dt=0.1, method=method)
+            speeds[method].append(traj.fall_distance / traj.t_end)
+    a, b = np.array(speeds["exact"]), np.array(speeds["fast"])
+    se = math.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
+    assert abs(a.mean() - b.mean()) < 2 * se
