@@ -1,0 +1,102 @@
+"""Statistical validation of ``method="fast"`` against the exact method, with wall ratios.
+
+Run: ``.venv/bin/python benchmarks/validate_fast.py [--T 300] [--realizations 32]
+[--workers 2] [--out validate_fast.json]``. For each condition, the same seeds run with
+both methods; the script prints the plateau speed (70% rule, paper definition) of each
+with its standard error and their difference in combined standard errors, ``tau_rot``
+of each, the trapped counts and mean trapping distances, and the wall-time ratio
+exact/fast (summed over the realizations, measured side by side in one run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+import rodfall
+from rodfall.analysis import run_record, summarize_condition
+
+LENGTHS = (30.0, 100.0, 300.0)
+DENSITIES = (0.1, 1.0, 5.0, 30.0)  # plus the densest allowed, rho d l = 1
+
+
+def conditions() -> list[tuple[float, float]]:
+    return [(l, r) for l in LENGTHS for r in sorted({*DENSITIES, l})]
+
+
+def _one(job: tuple[float, float, str, int, float]) -> tuple[tuple, dict, float, dict]:
+    l, rho_l2, method, seed, T = job
+    traj = rodfall.simulate(rodfall.Params(l=l, rho_l2=rho_l2), seed=seed, T=T,
+                            sample_dt=0.01, method=method)
+    record = run_record(traj, max_lag=T / 2)
+    return (l, rho_l2, method), record, traj.stats["wall_seconds"], traj.stats
+
+
+def _z(a: float, sa: float, b: float, sb: float) -> float:
+    se = math.hypot(sa, sb)
+    return abs(a - b) / se if se > 0 else math.nan
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--T", type=float, default=300.0)
+    ap.add_argument("--realizations", type=int, default=32)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default="validate_fast.json")
+    args = ap.parse_args()
+    jobs = [(l, r, m, s, args.T) for l, r in conditions() for m in ("exact", "fast")
+            for s in range(args.realizations)]
+    records: dict[tuple, list] = {}
+    wall: dict[tuple, float] = {}
+    steps: dict[tuple, int] = {}
+    with ProcessPoolExecutor(args.workers) as pool:
+        for key, record, seconds, stats in pool.map(_one, jobs, chunksize=4):
+            records.setdefault(key, []).append(record)
+            wall[key] = wall.get(key, 0.0) + seconds
+            steps[key] = steps.get(key, 0) + stats["steps_integrated"]
+    rows = []
+    print(f"T = {args.T:g}, {args.realizations} realizations per condition and method")
+    print(f"{'l':>5} {'rho_l2':>6} | {'v exact':>14} {'v fast':>14} {'z':>5} | "
+          f"{'tau exact':>9} {'tau fast':>9} | {'traps e/f':>9} {'y_trap e':>9} "
+          f"{'y_trap f':>9} | {'wall e/f':>8} {'steps e/f':>9}")
+    for l, r in conditions():
+        e = summarize_condition(records[(l, r, "exact")], t_max=args.T, max_lag=args.T / 2)
+        f = summarize_condition(records[(l, r, "fast")], t_max=args.T, max_lag=args.T / 2)
+        row = {
+            "l": l, "rho_l2": r, "exact": e, "fast": f,
+            "z_plateau": _z(e["plateau_speed"], e["plateau_speed_se"],
+                            f["plateau_speed"], f["plateau_speed_se"]),
+            "wall_ratio": wall[(l, r, "exact")] / max(wall[(l, r, "fast")], 1e-9),
+            "steps_ratio": steps[(l, r, "exact")] / max(steps[(l, r, "fast")], 1),
+        }
+        rows.append(row)
+        print(f"{l:5g} {r:6g} | {e['plateau_speed']:7.3f}±{e['plateau_speed_se']:<6.3f}"
+              f"{f['plateau_speed']:7.3f}±{f['plateau_speed_se']:<6.3f} "
+              f"{row['z_plateau']:5.2f} | {e['tau_rot']:9.3g} {f['tau_rot']:9.3g} | "
+              f"{e['n_trapped']:4d}/{f['n_trapped']:<4d} {e['y_trap_mean']:9.3g} "
+              f"{f['y_trap_mean']:9.3g} | {row['wall_ratio']:8.1f} {row['steps_ratio']:9.1f}")
+    total_e = sum(wall[k] for k in wall if k[2] == "exact")
+    total_f = sum(wall[k] for k in wall if k[2] == "fast")
+    print(f"all conditions: exact {total_e:.1f} s, fast {total_f:.1f} s, "
+          f"ratio {total_e / total_f:.1f}")
+
+    def clean(value):
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items()}
+        if isinstance(value, float | np.floating):
+            return None if not math.isfinite(value) else float(value)
+        if isinstance(value, np.integer):
+            return int(value)
+        return value
+
+    with open(args.out, "w") as fh:
+        json.dump({"T": args.T, "realizations": args.realizations,
+                   "rows": [clean(r) for r in rows]}, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
