@@ -11,7 +11,8 @@ from tqdm.auto import tqdm
 
 from . import __version__
 from ._kernels import forces as _status
-from ._kernels import integrate as _k
+from ._kernels import integrate as _integrate
+from ._kernels import layout as _k
 from .obstacles import ObstacleField, random_obstacles
 from .params import TRAP_SPEED, TRAP_TIME, ParameterError, Params, State
 from .trajectory import Trajectory
@@ -179,7 +180,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     while ist[_k.I_STEP] < n_end and ist[_k.I_STATUS] == _status.STATUS_RUNNING:
         before = ist[_k.I_STEP]
         n_stop = min(n_end, before + CHUNK_STEPS)
-        _k.run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every,
+        _integrate.run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every,
                      _MODES[method], field.sorted_xy, field.sorted_ids,
                      field.cell_start, field.n_cells, hist_id, hist_xi, hist_seen,
                      out, out_nc)

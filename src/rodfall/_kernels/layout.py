@@ -1,0 +1,43 @@
+"""Layouts of the small arrays the kernels share, and the engine's tuning constants."""
+
+# Layout of the parameter vector ``par``.
+P_HALF_LENGTH, P_RADIUS, P_M, P_INERTIA, P_G, P_K, P_ETA, P_KT, P_ETAT, P_MU = range(10)
+P_DT, P_MARGIN_FAR, P_MARGIN_NEAR, P_TRAP_SPEED2, P_SPEED_ARM, P_BOX = range(10, 16)
+N_PAR = 16
+# Layout of the float state ``fst``: position in a local frame whose origin, on the
+# ORIGIN_GRID, is ``F_SHIFT*`` in unwrapped coordinates (so contacts use small numbers),
+# velocities, the force at the step, the axis ``u``, the Kahan compensations, and the
+# displacement bounds of the neighbour lists.
+F_X, F_Y, F_TH, F_VX, F_VY, F_OM, F_FX, F_FY, F_TAU, F_SHIFTX, F_SHIFTY = range(11)
+F_UX, F_UY, F_CX, F_CY, F_CTH, F_CVY, F_DISP_FAR, F_DISP_NEAR, F_STIFFNESS = range(11, 20)
+N_FST = 20
+# Layout of the integer state ``ist``.
+I_STEP, I_TRAP_COUNT, I_NEXT_SAMPLE, I_STATUS, I_N_OVERLAP, I_N_HIST, I_CONTACT_AGE = range(7)
+N_IST = 7
+# Layout of the counters ``stats``.
+S_INTEGRATED, S_JUMPED, S_JUMPS, S_EPISODES, S_CONTACT_STEPS, S_FAR_BUILDS, S_NEAR_BUILDS = (
+    range(7)
+)
+S_COARSE_STEPS, S_COARSE_COVERED = 7, 8
+N_STATS = 9
+#: Integration modes: step every dt; exact free-flight jumps; jumps plus coarse steps
+#: through sustained contacts.
+MODE_VERLET, MODE_EXACT, MODE_FAST = 0, 1, 2
+#: Fast mode: a contact counts as sustained after this many steps (about 7 damping times
+#: 2 m / eta of the paper's contact, so the impact oscillation has decayed 1000-fold) ...
+SETTLE_STEPS = 1000
+#: ... and is then stepped with at most this many dt per step, keeping
+#: omega_max * step <= FAST_OMEGA_STEP (velocity Verlet is stable below 2).
+FAST_MAX_STEPS = 64
+FAST_OMEGA_STEP = 1.0
+
+#: Smallest jump worth planning, and the free-flight margin (in steps) that ends stepping.
+K_MIN = 16
+K_EXIT = 32
+#: The axis is rotated incrementally each step and recomputed from theta every this many
+#: steps (a power of two), so both methods resynchronise at the same steps.
+AXIS_RESYNC = 4096
+#: Spacing of the local origins (a power of two, so moving the origin is exact).
+ORIGIN_GRID = 2.0**-20
+#: Why :func:`integrate_steps` returned.
+R_LIMIT, R_NEAR_LIST, R_FREE, R_STOP = range(4)

@@ -1,0 +1,306 @@
+"""A stretch of velocity-Verlet steps at ``dt`` (coarse steps in the fast mode)."""
+
+import math
+
+from . import jit
+from .forces import (
+    PENETRATION_Q2,
+    STATUS_HISTORY_FULL,
+    STATUS_PENETRATED,
+    STATUS_RUNNING,
+    STATUS_TRAPPED,
+    drop_separated,
+    pair_friction_force,
+    pair_geometry,
+    pair_normal_force,
+)
+from .geometry import safe_free_steps
+from .layout import (
+    AXIS_RESYNC,
+    F_CTH,
+    F_CVY,
+    F_CX,
+    F_CY,
+    F_DISP_FAR,
+    F_DISP_NEAR,
+    F_FX,
+    F_FY,
+    F_OM,
+    F_STIFFNESS,
+    F_TAU,
+    F_TH,
+    F_UX,
+    F_UY,
+    F_VX,
+    F_VY,
+    F_X,
+    F_Y,
+    FAST_MAX_STEPS,
+    FAST_OMEGA_STEP,
+    I_CONTACT_AGE,
+    I_N_HIST,
+    I_N_OVERLAP,
+    I_STATUS,
+    I_STEP,
+    I_TRAP_COUNT,
+    K_EXIT,
+    MODE_FAST,
+    MODE_VERLET,
+    P_DT,
+    P_ETA,
+    P_ETAT,
+    P_G,
+    P_HALF_LENGTH,
+    P_INERTIA,
+    P_K,
+    P_KT,
+    P_M,
+    P_MARGIN_NEAR,
+    P_MU,
+    P_RADIUS,
+    P_SPEED_ARM,
+    P_TRAP_SPEED2,
+    R_FREE,
+    R_LIMIT,
+    R_NEAR_LIST,
+    R_STOP,
+    S_COARSE_COVERED,
+    S_COARSE_STEPS,
+    S_CONTACT_STEPS,
+    S_EPISODES,
+    S_INTEGRATED,
+    S_JUMPED,
+    S_JUMPS,
+    SETTLE_STEPS,
+)
+
+
+@jit
+def compensated_add(value, compensation, increment):
+    """Kahan summation: ``value + increment`` carrying the lost low-order bits."""
+    y = increment - compensation
+    t = value + y
+    return t, (t - value) - y
+
+
+@jit
+def rotate_axis(ux, uy, angle):
+    """Rotate the unit vector ``(ux, uy)`` by a small ``angle`` (Taylor to double precision)."""
+    if abs(angle) > 1e-3:
+        c = math.cos(angle)
+        s = math.sin(angle)
+    else:
+        a2 = angle * angle
+        c = 1.0 - a2 * (0.5 - a2 * (1.0 / 24.0))
+        s = angle * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0)))
+    return ux * c - uy * s, ux * s + uy * c
+
+
+@jit
+def coarse_substeps(stiffness, dt, n_left, vx, vy, om, h, g, r, min_q2, near_left):
+    """Number of dt in the next coarse step of a sustained contact (1 when none is safe).
+
+    ``stiffness`` bounds ``omega_max^2`` of the contact modes; the step must also stay
+    clear of every obstacle not yet touched: none can be reached within it.
+    """
+    n_sub = FAST_MAX_STEPS
+    if stiffness > 0.0:
+        n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
+    gap = min(math.sqrt(min_q2) - r, near_left)
+    # half the free-flight bound: contact forces act during the step too
+    n_sub = min(n_sub, n_left, safe_free_steps(0.5 * gap, abs(vx) + abs(vy), abs(om), h, g, dt))
+    return max(n_sub, 1)
+
+
+@jit
+def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
+                    near_x, near_y, near_id, n_near, hist_id, hist_xi, hist_seen):
+    """Velocity-Verlet steps at ``dt`` until ``n_limit``, an event, or the near list expires.
+
+    In ``MODE_FAST``, a contact that has lasted ``SETTLE_STEPS`` (its impact oscillation
+    has damped out) is integrated with coarse steps of up to ``FAST_MAX_STEPS`` dt, as
+    long as ``omega_max * step <= FAST_OMEGA_STEP`` for the stiffest contact mode and no
+    other obstacle can be reached within the step (new contacts always start at ``dt``).
+
+    Each step is the LAMMPS order: half kick with the current force, drift, forces from
+    the new positions and half-step velocities, half kick. Positions, ``theta`` and
+    ``v_y`` (which gravity changes every step) are summed with Kahan compensation: the
+    increments per step are ~1e-6 of the values, and plain summation would drift from
+    the exact free-flight solution by ~1e-10 per time unit, which contacts amplify.
+
+    Returns one of ``R_LIMIT, R_NEAR_LIST, R_FREE`` (exact and fast modes: free flight
+    is safe for ``K_EXIT`` steps) or ``R_STOP`` (``ist[I_STATUS]`` says trapped or broken).
+    """
+    exact = mode != MODE_VERLET
+    fast = mode == MODE_FAST
+    h = par[P_HALF_LENGTH]
+    r = par[P_RADIUS]
+    inv_m = 1.0 / par[P_M]
+    inv_i = 1.0 / par[P_INERTIA]
+    g = par[P_G]
+    k = par[P_K]
+    eta = par[P_ETA]
+    k_t = par[P_KT]
+    eta_t = par[P_ETAT]
+    mu = par[P_MU]
+    dt = par[P_DT]
+    margin_near = par[P_MARGIN_NEAR]
+    trap_speed2 = par[P_TRAP_SPEED2]
+    arm2 = par[P_SPEED_ARM] ** 2
+    r2 = r * r
+    t_exit = K_EXIT * dt
+    exit_gravity = 0.5 * g * t_exit * t_exit
+
+    x, y, th = fst[F_X], fst[F_Y], fst[F_TH]
+    cx, cy, cth = fst[F_CX], fst[F_CY], fst[F_CTH]
+    vx, vy, om = fst[F_VX], fst[F_VY], fst[F_OM]
+    cvy = fst[F_CVY]
+    fx, fy, tau = fst[F_FX], fst[F_FY], fst[F_TAU]
+    ux, uy = fst[F_UX], fst[F_UY]
+    disp_far, disp_near = fst[F_DISP_FAR], fst[F_DISP_NEAR]
+    n = ist[I_STEP]
+    trap_count = ist[I_TRAP_COUNT]
+    n_overlap = ist[I_N_OVERLAP]
+    n_hist = ist[I_N_HIST]
+    contact_age = ist[I_CONTACT_AGE]
+    status = STATUS_RUNNING
+    n_start = n
+    episodes = 0
+    contact_steps = 0
+    coarse_steps = 0
+    coarse_covered = 0
+    free_jumps = 0
+    free_jumped = 0
+    reason = R_LIMIT
+    stiffness = fst[F_STIFFNESS]
+    min_q2 = 0.0  # unknown until the first force evaluation: no coarse step before it
+
+    while n < n_limit:
+        if disp_near >= margin_near:
+            reason = R_NEAR_LIST
+            break
+        n_sub = 1
+        if n_overlap == 0:
+            if exact:
+                # No contact force: a step of any length is exact while it provably
+                # stays clear of every obstacle (the same bound as a jump).
+                gap = min(math.sqrt(min_q2) - r, margin_near - disp_near)
+                n_sub = safe_free_steps(gap * (1.0 - 1e-9), math.sqrt(vx * vx + vy * vy),
+                                        abs(om), h, g, dt)
+                n_sub = max(1, min(n_sub, n_limit - n))
+                if n_sub > 1:
+                    free_jumps += 1
+                    free_jumped += n_sub
+        elif fast and contact_age >= SETTLE_STEPS:
+            n_sub = coarse_substeps(stiffness, dt, n_limit - n, vx, vy, om, h, g, r,
+                                    min_q2, margin_near - disp_near)
+            if n_sub > 1:
+                coarse_steps += 1
+                coarse_covered += n_sub
+        step = n_sub * dt
+        hstep = 0.5 * step
+        vx += hstep * fx * inv_m
+        vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
+        om += hstep * tau * inv_i
+        x, cx = compensated_add(x, cx, step * vx)
+        y, cy = compensated_add(y, cy, step * vy)
+        dth = step * om
+        th, cth = compensated_add(th, cth, dth)
+        n_before = n
+        n += n_sub
+        if (n_before ^ n) >= AXIS_RESYNC:
+            ux = math.cos(th)
+            uy = math.sin(th)
+        else:
+            ux, uy = rotate_axis(ux, uy, dth)
+        moved = step * (abs(vx) + abs(vy) + h * abs(om))
+        disp_far += moved
+        disp_near += moved
+        was_overlapping = n_overlap > 0
+        n_overlap_before = n_overlap
+        # contact_forces() inline: calling a function with arrays every step costs
+        # reference counting that would dominate the step.
+        fx = fy = tau = 0.0
+        n_overlap = 0
+        min_q2 = math.inf
+        stiffness = 0.0
+        for j in range(n_near):
+            s, nx, ny, q2 = pair_geometry(near_x[j] - x, near_y[j] - y, ux, uy, h)
+            if q2 >= r2:
+                min_q2 = min(min_q2, q2)
+                continue
+            n_overlap += 1
+            if q2 < PENETRATION_Q2 * r2:
+                status = STATUS_PENETRATED
+                continue
+            f_n, unx, uny, q, dfx, dfy, dtau = pair_normal_force(
+                s, nx, ny, q2, ux, uy, vx, vy, om, r, k, eta)
+            fx += dfx
+            fy += dfy
+            tau += dtau
+            stiffness += inv_m + s * s * inv_i
+            if mu > 0.0:
+                dfx, dfy, dtau, n_hist, ok = pair_friction_force(
+                    near_id[j], s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t, mu,
+                    step, hist_id, hist_xi, hist_seen, n_hist, n)
+                if not ok:
+                    status = STATUS_HISTORY_FULL
+                fx += dfx
+                fy += dfy
+                tau += dtau
+        if mu > 0.0 and n_hist > 0:
+            n_hist = drop_separated(hist_id, hist_xi, hist_seen, n_hist, n)
+        vx += hstep * fx * inv_m
+        vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
+        om += hstep * tau * inv_i
+        # omega_max^2 <= trace(M^-1 K) = sum_i k (1/m + s_i^2/I) (+ the tangential springs)
+        stiffness *= k + k_t if mu > 0.0 else k
+        if status != STATUS_RUNNING:
+            reason = R_STOP
+            break
+        if n_overlap > 0:
+            contact_steps += n_sub
+            if not was_overlapping:
+                episodes += 1
+            contact_age = contact_age + n_sub if n_overlap <= n_overlap_before else 0
+            if vx * vx + vy * vy + arm2 * om * om < trap_speed2:
+                trap_count += n_sub
+                if trap_count >= trap_steps:
+                    status = STATUS_TRAPPED
+                    reason = R_STOP
+                    break
+            else:
+                trap_count = 0
+        else:
+            trap_count = 0
+            contact_age = 0
+            if exact:
+                # Free flight is safe for K_EXIT steps if the nearest candidate and the
+                # near margin are both farther than the (L1-bounded) reach by then.
+                reach = (abs(vx) + abs(vy) + h * abs(om)) * t_exit + exit_gravity
+                if reach < margin_near - disp_near and min_q2 > (r + reach) ** 2:
+                    reason = R_FREE
+                    break
+
+    fst[F_X], fst[F_Y], fst[F_TH] = x, y, th
+    fst[F_CX], fst[F_CY], fst[F_CTH] = cx, cy, cth
+    fst[F_VX], fst[F_VY], fst[F_OM] = vx, vy, om
+    fst[F_CVY] = cvy
+    fst[F_FX], fst[F_FY], fst[F_TAU] = fx, fy, tau
+    fst[F_UX], fst[F_UY] = ux, uy
+    fst[F_DISP_FAR], fst[F_DISP_NEAR] = disp_far, disp_near
+    ist[I_STEP] = n
+    ist[I_TRAP_COUNT] = trap_count
+    ist[I_N_OVERLAP] = n_overlap
+    ist[I_N_HIST] = n_hist
+    ist[I_STATUS] = status
+    ist[I_CONTACT_AGE] = contact_age
+    fst[F_STIFFNESS] = stiffness
+    stats[S_INTEGRATED] += n - n_start - coarse_covered + coarse_steps - free_jumped
+    stats[S_JUMPED] += free_jumped
+    stats[S_JUMPS] += free_jumps
+    stats[S_COARSE_STEPS] += coarse_steps
+    stats[S_COARSE_COVERED] += coarse_covered
+    stats[S_EPISODES] += episodes
+    stats[S_CONTACT_STEPS] += contact_steps
+    return reason
