@@ -1,0 +1,169 @@
+"""Command line for the figures: ``rodfall figure``, ``rodfall demo``, ``rodfall animate``.
+
+The commands only parse and hand off: campaigns run through :mod:`rodfall.sweep`,
+figures are drawn by :mod:`rodfall.figures`. ``rodfall.cli`` mounts them on its group.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+
+__all__ = ["animate", "demo", "figure"]
+
+#: Output files of ``rodfall demo``, inside ``DIR/figures``.
+DEMO_FIGURES = ("fig2", "speed")
+
+
+def _agg() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
+def _open_campaign(directory: str):  # type: ignore[no-untyped-def]
+    from .sweep import load_campaign
+
+    try:
+        return load_campaign(directory)
+    except FileNotFoundError as exc:
+        raise click.ClickException(
+            f"{directory} is not a campaign directory (no manifest.json): {exc}. "
+            f"Run a campaign into it first, e.g. `rodfall demo --out {directory}`.") from None
+
+
+def _echo_notes(notes: list[str]) -> None:
+    for note in notes:
+        click.echo(f"note: {note}", err=True)
+
+
+@click.command("figure")
+@click.argument("number", type=click.IntRange(1, 6), metavar="N")
+@click.argument("directory", type=click.Path(exists=True, file_okay=False), metavar="DIR")
+@click.option("--out", "-o", type=click.Path(dir_okay=False), default=None,
+              help="Output file, .pdf, .png or .svg [default: DIR/figures/figN.pdf].")
+def figure(number: int, directory: str, out: str | None) -> None:
+    """Draw paper figure N (1-6) from the campaign in DIR.
+
+    Fig. 1 needs any stored run; Fig. 2 the 'fig2' preset (or the demo); Figs. 3-5 the
+    'paper' preset; Fig. 6 the 'friction' preset. With part of the data the figure is
+    drawn from what exists and a note names what is missing; with none the command
+    fails and says which conditions and preset it needs.
+    """
+    _agg()
+    from . import figures
+
+    path = Path(out) if out else Path(directory) / "figures" / f"fig{number}.pdf"
+    if path.suffix.lower().lstrip(".") not in figures.FORMATS:
+        raise click.BadParameter(f"{path.name}: use a .pdf, .png or .svg file",
+                                 param_hint="--out")
+    campaign = _open_campaign(directory)
+    try:
+        fig, notes = figures.render(number, campaign)
+    except figures.MissingDataError as exc:
+        raise click.ClickException(str(exc)) from None
+    _echo_notes(notes)
+    figures.save_figure(fig, path)
+    click.echo(f"wrote {path}")
+
+
+def _demo_spec(realizations: int | None, T: float | None):  # type: ignore[no-untyped-def]
+    from .sweep import CampaignSpec, load_spec
+
+    spec = load_spec("demo")
+    if realizations is None and T is None:
+        return spec
+    data = spec.to_dict()
+    if realizations is not None:
+        data["realizations"] = realizations
+    if T is not None:
+        data["T"] = T
+    return CampaignSpec.from_dict(data)
+
+
+@click.command("demo")
+@click.option("--out", "-o", type=click.Path(file_okay=False), default="rodfall-demo",
+              show_default=True, help="Campaign directory (reused: finished runs are kept).")
+@click.option("--workers", "-j", type=int, default=None,
+              help="Local worker processes [default: the CPUs available].")
+@click.option("--format", "fmt", type=click.Choice(["png", "pdf", "svg"]), default="png",
+              show_default=True)
+@click.option("--realizations", type=int, default=None, hidden=True)
+@click.option("--T", "T", type=float, default=None, hidden=True)
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
+         T: float | None, quiet: bool) -> None:
+    """Run the 'demo' campaign and draw Fig. 2 and a speed-vs-density panel from it.
+
+    The demo is Fig. 2's conditions (l/d = 30, 300 at rho l^2 = 0.1, 0.7, 5, 30) with
+    8 realizations of T = 200: a few minutes on 2 cores. DIR is an ordinary campaign
+    directory: `rodfall figure 2 DIR` and `rodfall figure 3 DIR` redraw from it.
+    """
+    _agg()
+    from . import figures
+    from .figures import fig2_dynamics, fig3_speed
+    from .sweep import load_campaign, run_campaign
+
+    spec = _demo_spec(realizations, T)
+    length = "the paper's T" if spec.T is None else f"T = {spec.T:g}"
+    click.echo(f"demo: {spec.n_runs} runs ({len(spec.conditions())} conditions x "
+               f"{spec.realizations} realizations, {length}) into {out}")
+    start = time.perf_counter()
+    report = run_campaign(spec, out, workers=workers, progress=not quiet)
+    if report.n_failed:
+        click.echo(f"warning: {report.n_failed} run(s) failed; see {out}/failed/", err=True)
+    campaign = load_campaign(out)
+    figdir = Path(out) / "figures"
+    written = []
+    try:
+        fig, notes = fig2_dynamics.from_campaign(campaign)
+        _echo_notes(notes)
+        written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[0]}.{fmt}"))
+        fig, notes = fig3_speed.from_campaign(campaign, panels=("l",))
+        written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[1]}.{fmt}"))
+    except figures.MissingDataError as exc:
+        raise click.ClickException(str(exc)) from None
+    wall = time.perf_counter() - start
+    click.echo(f"demo done in {wall:.0f} s ({report.n_done} runs simulated, "
+               f"{report.n_skipped} already there)")
+    for path in written:
+        click.echo(f"wrote {path}")
+    click.echo(f"redraw with: rodfall figure 2 {out} --out fig2.pdf; "
+               f"rodfall figure 3 {out} --out fig3.pdf")
+
+
+@click.command("animate")
+@click.argument("run", type=click.Path(exists=True, dir_okay=False), metavar="RUN.h5")
+@click.option("--out", "-o", type=click.Path(dir_okay=False), required=True,
+              help="Output .mp4 (needs ffmpeg; else a .gif is written) or .gif.")
+@click.option("--fps", type=click.IntRange(1, 120), default=25, show_default=True)
+@click.option("--frames", "max_frames", type=click.IntRange(1), default=300,
+              show_default=True, help="Most frames, evenly spaced in time.")
+@click.option("--t-max", type=float, default=None, help="Last time shown [default: the end].")
+def animate(run: str, out: str, fps: int, max_frames: int, t_max: float | None) -> None:
+    """Animate one run file: the rod and the obstacles around it, with the time shown.
+
+    The obstacles are regenerated from the run's parameters and seed.
+    """
+    _agg()
+    from .figures.animation import animate as write_animation
+    from .figures.animation import resolve_output
+    from .trajectory import Trajectory
+
+    try:
+        resolve_output(out)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--out") from None
+    try:
+        trajectory = Trajectory.load(run)
+    except (OSError, ValueError, KeyError) as exc:
+        raise click.ClickException(f"cannot read {run} as a run file: {exc}") from None
+    if trajectory.seed is None:
+        raise click.ClickException(f"{run} has no seed (its obstacles were supplied), so "
+                                   f"they cannot be regenerated for the animation")
+    path, note = write_animation(trajectory, out, fps=fps, max_frames=max_frames, t_max=t_max)
+    if note:
+        click.echo(f"note: {note}", err=True)
+    click.echo(f"wrote {path}")

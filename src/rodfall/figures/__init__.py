@@ -1,0 +1,75 @@
+"""The paper's figures, one module per figure (matplotlib; no physics computed here).
+
+====  =========================  ==============================================  ========
+fig   module                     draws                                           preset
+====  =========================  ==============================================  ========
+1     :mod:`.fig1_model`         the model, from a stored configuration          any
+2     :mod:`.fig2_dynamics`      trajectories and cumulative descent speeds      fig2
+3     :mod:`.fig3_speed`         plateau speed in three scalings                 paper
+4     :mod:`.fig4_rotation`      rotational relaxation time                      paper
+5     :mod:`.fig5_trapping`      survival against trapping, mean trap distance   paper
+6     :mod:`.fig6_friction`      plateau speed with friction                     friction
+====  =========================  ==============================================  ========
+
+Each module has ``draw(...)`` on plain data (summary ``DataFrame``, run records,
+trajectories), taking the axes to draw on or making its own figure and returning
+``(figure, axes)``, and ``from_campaign(campaign)`` returning ``(figure, notes)``; notes
+say what the campaign lacks. :func:`render` picks the module by number; the animation
+of a single run is :mod:`.animation`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from matplotlib.figure import Figure
+
+from . import (
+    data,
+    fig1_model,
+    fig2_dynamics,
+    fig3_speed,
+    fig4_rotation,
+    fig5_trapping,
+    fig6_friction,
+    style,
+)
+from .data import MissingDataError
+from .style import FORMATS, save_figure
+
+__all__ = [
+    "FIGURES",
+    "FORMATS",
+    "MissingDataError",
+    "data",
+    "fig1_model",
+    "fig2_dynamics",
+    "fig3_speed",
+    "fig4_rotation",
+    "fig5_trapping",
+    "fig6_friction",
+    "render",
+    "save_figure",
+    "style",
+]
+
+#: Figure number -> ``from_campaign`` of its module.
+FIGURES: dict[int, Callable[[Any], tuple[Figure, list[str]]]] = {
+    1: fig1_model.from_campaign,
+    2: fig2_dynamics.from_campaign,
+    3: fig3_speed.from_campaign,
+    4: fig4_rotation.from_campaign,
+    5: fig5_trapping.from_campaign,
+    6: fig6_friction.from_campaign,
+}
+
+
+def render(number: int, campaign: Any) -> tuple[Figure, list[str]]:
+    """Draw paper figure ``number`` (1-6) from a campaign; returns ``(figure, notes)``.
+
+    Raises :class:`MissingDataError` when the campaign has none of the figure's data.
+    """
+    if number not in FIGURES:
+        raise ValueError(f"no figure {number}; the paper has figures 1-6")
+    return FIGURES[number](campaign)

@@ -1,0 +1,134 @@
+"""Fig. 3: mean descent speed before trapping, in the paper's three scalings.
+
+(a) ``-<vbar_y>/sqrt(gd)`` vs ``rho d^2``; (b) ``-<vbar_y>/sqrt(gl)`` vs ``rho l^2`` with
+guides of slopes -1/2 (dashed) and 1 (solid); (c) ``-<vbar_y> d^(1/3)/(sqrt(g) l^(5/6))``
+vs ``rho d^(1/3) l^(5/3)`` with guides of slopes 1 (solid) and -1/2 (dotted). The speed is
+the plateau speed of :func:`rodfall.analysis.summarize_condition` (the ``plateau_speed``
+and ``plateau_speed_se`` columns of a campaign summary), the error bars its standard
+error across the untrapped realizations; scaled with :mod:`rodfall.analysis.scaling`.
+Units ``d = g = 1``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from ..analysis import scaling
+from . import data, style
+
+__all__ = ["REQUIREMENT", "SCALINGS", "draw", "draw_panel", "from_campaign"]
+
+REQUIREMENT = data.Requirement("Fig. 3", "paper")
+
+#: Panel name -> (x function, y function, x label, y label, guides).
+#: Guides are (slope key in PAPER_SLOPES, style, x range, placement factor).
+SCALINGS: dict[str, tuple[Any, Any, str, str, tuple[tuple[str, str, tuple[float, float],
+                                                        float], ...]]] = {
+    "d": (lambda rho, l: scaling.rho_d2(rho), lambda v, l: np.asarray(v, dtype=float),
+          "rho_d2", "speed_d", ()),
+    "l": (scaling.rho_l2, scaling.scaled_speed_dilute, "rho_l2", "speed_l",
+          (("speed_dilute", "dashed", (0.05, 1.0), 0.5),
+           ("speed_intermediate", "solid", (1.0, 30.0), 0.5))),
+    "dense": (scaling.rho_d13_l53, scaling.scaled_speed_dense, "rho_d13_l53", "speed_dense",
+              (("speed_intermediate", "solid", (0.1, 1.0), 0.5),
+               ("speed_dense", "dotted", (1.0, 100.0), 2.0))),
+}
+
+
+def _finite(table: pd.DataFrame, column: str) -> pd.DataFrame:
+    values = table[column].to_numpy(dtype=float)
+    return table[np.isfinite(values) & (values > 0)].sort_values(["l", "rho_l2"])
+
+
+@style.styled
+def draw_panel(
+    ax: Axes,
+    summary: pd.DataFrame,
+    scaling_name: str = "l",
+    guides: bool = True,
+    legend: bool = True,
+) -> Axes:
+    """One speed-vs-density panel on ``ax``.
+
+    Parameters
+    ----------
+    ax : Axes
+    summary : DataFrame
+        Rows with ``l, rho_l2, plateau_speed, plateau_speed_se`` (a campaign summary).
+    scaling_name : {"d", "l", "dense"}
+        Panel (a), (b) or (c) of Fig. 3.
+    guides : bool
+        Draw the paper's guide lines of this panel.
+
+    Returns
+    -------
+    Axes
+        One errorbar per ``l/d``; its data line has ``gid = "speed l=<l>"``.
+    """
+    fx, fy, xlabel, ylabel, guide_specs = SCALINGS[scaling_name]
+    table = _finite(summary, "plateau_speed")
+    all_x, all_y = [], []
+    for l, rows in table.groupby("l", sort=True):
+        rho = rows["rho_l2"].to_numpy(dtype=float) / float(l) ** 2
+        x = fx(rho, l)
+        y = fy(rows["plateau_speed"].to_numpy(dtype=float), l)
+        se = fy(rows["plateau_speed_se"].to_numpy(dtype=float), l)
+        se = np.where(np.isfinite(se), se, 0.0)
+        lower = np.minimum(se, 0.95 * y)  # keep bars on the log axis
+        bars = ax.errorbar(x, y, yerr=[lower, se], marker=style.marker_for_l(l),
+                           color=style.color_for_l(l), ls="-", lw=0.6, mfc="none",
+                           elinewidth=0.6, label=rf"$l/d={l:g}$")
+        bars.lines[0].set_gid(f"speed l={float(l):g}")
+        all_x.append(x)
+        all_y.append(y)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(style.LABELS[xlabel])
+    ax.set_ylabel(style.LABELS[ylabel])
+    if guides and all_x:
+        x, y = np.concatenate(all_x), np.concatenate(all_y)
+        for key, line_style, x_range, factor in guide_specs:
+            style.guide_through_data(ax, scaling.PAPER_SLOPES[key], x, y, x_range,
+                                     style=line_style, factor=factor)
+    if legend:
+        style.l_legend(ax, sorted(table["l"].unique()))
+    return ax
+
+
+@style.styled
+def draw(
+    summary: pd.DataFrame,
+    axes: Sequence[Axes] | None = None,
+    panels: Sequence[str] = ("d", "l", "dense"),
+) -> tuple[Figure, Sequence[Axes]]:
+    """Fig. 3: one panel per scaling in ``panels`` (default (a), (b), (c)).
+
+    Returns ``(figure, axes)``.
+    """
+    if axes is None:
+        fig = style.new_figure((3.4, 2.5 * len(panels)))
+        axes = list(np.atleast_1d(fig.subplots(len(panels), 1)))
+    fig = axes[0].figure
+    for i, (ax, name) in enumerate(zip(axes, panels, strict=True)):
+        draw_panel(ax, summary, name, legend=(i == 0))
+        if len(panels) > 1:
+            ax.text(0.03, 0.05, f"({'abc'[i]})", transform=ax.transAxes)
+    return fig, axes
+
+
+def from_campaign(campaign: data.CampaignLike, mu: float = 0.0,
+                  panels: Sequence[str] = ("d", "l", "dense"),
+                  ) -> tuple[Figure, list[str]]:
+    """Fig. 3 from a campaign's summary (``mu = 0`` rows); returns ``(figure, notes)``."""
+    table = data.summary_rows(campaign, [mu])
+    _, notes = data.check_any(REQUIREMENT, data.conditions_of(table))
+    if not np.isfinite(table["plateau_speed"].to_numpy(dtype=float)).any():
+        notes.append("Fig. 3: no condition has a plateau speed (all trap too early?)")
+    fig, _ = draw(table, panels=panels)
+    return fig, notes

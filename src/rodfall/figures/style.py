@@ -1,0 +1,330 @@
+"""Shared look of the paper's figures: symbols per ``l/d``, colours, labels, guide lines.
+
+Conventions (kept the same in every figure so that a rod length is recognised at a
+glance):
+
+- one marker per ``l/d`` (:func:`marker_for_l`), and in Figs. 3, 4, 5(b), 6 one colour
+  per ``l/d`` as well (:func:`color_for_l`);
+- one colour per ``rho l^2`` in Fig. 2 (:func:`color_for_rho`); Fig. 5(a) follows its
+  caption: colours denote ``l/d`` and symbols ``rho l^2`` (:func:`marker_for_rho`);
+- guides are straight lines on log-log axes, ``y = y0 (x / x0)^slope``, drawn by
+  :func:`guide` between two abscissae; the returned ``Line2D`` holds exactly those two
+  points, so the slope can be read back from it (:func:`line_slope`).
+
+Plotting never computes physics: the numbers come from :mod:`rodfall.analysis`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import matplotlib as mpl
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "FORMATS",
+    "GUIDE_STYLE",
+    "LABELS",
+    "L_MARKERS",
+    "RC",
+    "color_for_l",
+    "color_for_rho",
+    "guide",
+    "guide_through_data",
+    "inset_style",
+    "l_legend",
+    "line_slope",
+    "marker_for_l",
+    "marker_for_rho",
+    "new_figure",
+    "positive",
+    "rho_legend",
+    "rho_marker_legend",
+    "save_figure",
+    "styled",
+]
+
+#: Output formats of :func:`save_figure`.
+FORMATS = ("pdf", "png", "svg")
+
+#: Markers of the paper's rod lengths; other lengths take :data:`EXTRA_MARKERS` in turn.
+L_MARKERS = {10.0: "o", 30.0: "s", 100.0: "^", 300.0: "D", 1000.0: "v", 3000.0: "p",
+             10000.0: "h"}
+EXTRA_MARKERS = ("<", ">", "*", "P", "X", "d", "8", "H")
+#: Colours of the paper's rod lengths.
+L_COLORS = dict(zip(L_MARKERS, ("tab:blue", "tab:orange", "tab:green", "tab:red",
+                                "tab:purple", "tab:brown", "tab:pink"), strict=True))
+#: Markers for ``rho l^2`` (Fig. 5(a)), by rank of the value among those drawn.
+RHO_MARKERS = ("o", "s", "^", "D", "v", "p", "h", "<", ">", "*", "P", "X", "d")
+#: Ranges of the colour scales: ``l/d`` and ``rho l^2`` of the paper's grid.
+L_RANGE = (10.0, 10000.0)
+RHO_RANGE = (0.05, 500.0)
+#: Line styles of the guides, named as the captions name them.
+GUIDE_STYLE = {"solid": "-", "dashed": "--", "dotted": ":"}
+
+#: Axis labels in mathtext (units m = d = g = 1 are kept explicit as in the paper).
+LABELS = {
+    "x": r"$x/d$",
+    "y": r"$y/d$",
+    "t": r"$t\sqrt{g/d}$",
+    "vbar": r"$-\bar v_y/\sqrt{gd}$",
+    "speed_d": r"$-\langle\bar v_y\rangle/\sqrt{gd}$",
+    "speed_l": r"$-\langle\bar v_y\rangle/\sqrt{gl}$",
+    "speed_dense": r"$-\langle\bar v_y\rangle d^{1/3}/(\sqrt{g}\,l^{5/6})$",
+    "rho_d2": r"$\rho d^2$",
+    "rho_l2": r"$\rho l^2$",
+    "rho_d13_l53": r"$\rho d^{1/3} l^{5/3}$",
+    "tau_l": r"$\tau_\mathrm{rot}\sqrt{g/l}$",
+    "tau_d": r"$\tau_\mathrm{rot}\sqrt{g/d}$",
+    "survival": r"$P(-y_\mathrm{trap}>-y)$",
+    "fall_scaled": r"$-y\rho^3 l^2 d^3$",
+    "fall": r"$-y/d$",
+    "trap_scaled": r"$-\langle y_\mathrm{trap}\rangle l^2/d^3$",
+    "trap": r"$-\langle y_\mathrm{trap}\rangle/d$",
+}
+
+#: rcParams of the figures (a compact, print-like look).
+RC = {
+    "font.size": 8,
+    "axes.labelsize": 9,
+    "axes.titlesize": 9,
+    "legend.fontsize": 6.5,
+    "legend.frameon": False,
+    "xtick.direction": "in",
+    "ytick.direction": "in",
+    "xtick.top": True,
+    "ytick.right": True,
+    "lines.markersize": 4,
+    "lines.linewidth": 1.0,
+    "errorbar.capsize": 1.5,
+    "savefig.dpi": 200,
+    "savefig.bbox": "tight",
+    "mathtext.fontset": "cm",
+}
+
+_L_CMAP = "plasma"
+_RHO_CMAP = "viridis"
+
+
+def _key(value: float) -> float:
+    return float(f"{float(value):.6g}")
+
+
+def marker_for_l(l: float) -> str:
+    """Marker of rod length ``l`` (in ``d``): fixed for the paper's lengths."""
+    key = _key(l)
+    if key in L_MARKERS:
+        return L_MARKERS[key]
+    return EXTRA_MARKERS[int(abs(hash(key))) % len(EXTRA_MARKERS)]
+
+
+def _log_position(value: float, lo: float, hi: float) -> float:
+    if not value > 0:
+        return 0.0
+    pos = (math.log10(value) - math.log10(lo)) / (math.log10(hi) - math.log10(lo))
+    return min(max(pos, 0.0), 1.0)
+
+
+def color_for_l(l: float) -> str | tuple[float, float, float, float]:
+    """Colour of rod length ``l``: fixed, distinct colours for the paper's lengths (in
+    order blue, orange, green, red, purple, brown, pink); other lengths take grey-free
+    ``plasma`` shades on a log scale over ``l/d`` in [10, 1e4]."""
+    key = _key(l)
+    if key in L_COLORS:
+        return L_COLORS[key]
+    return mpl.colormaps[_L_CMAP](0.05 + 0.8 * _log_position(l, *L_RANGE))
+
+
+def color_for_rho(rho_l2: float, values: Iterable[float] | None = None,
+                  ) -> tuple[float, float, float, float]:
+    """Colour of ``rho l^2``: ``viridis`` on a log scale over [0.05, 500], or, given the
+    ``values`` drawn together, by rank among them (evenly spread, so that a few densities
+    are told apart easily)."""
+    cmap = mpl.colormaps[_RHO_CMAP]
+    if values is None:
+        return cmap(0.9 * _log_position(rho_l2, *RHO_RANGE))
+    ranks = sorted({_key(v) for v in values})
+    pos = ranks.index(_key(rho_l2)) / max(len(ranks) - 1, 1)
+    return cmap(0.88 * pos)
+
+
+def marker_for_rho(rho_l2: float, values: Iterable[float]) -> str:
+    """Marker of ``rho l^2`` among the sorted distinct ``values`` drawn (Fig. 5(a))."""
+    ranks = sorted({_key(v) for v in values})
+    return RHO_MARKERS[ranks.index(_key(rho_l2)) % len(RHO_MARKERS)]
+
+
+def positive(*arrays: ArrayLike) -> tuple[NDArray[np.float64], ...]:
+    """The arrays as floats, keeping only the entries where all are finite and > 0.
+
+    Log axes cannot show the others; dropping them here keeps matplotlib from warning.
+    """
+    arrs = [np.asarray(a, dtype=float).reshape(-1) for a in arrays]
+    keep = np.ones(arrs[0].shape, dtype=bool)
+    for a in arrs:
+        keep &= np.isfinite(a) & (a > 0)
+    return tuple(a[keep] for a in arrs)
+
+
+def guide(
+    ax: Axes,
+    slope: float,
+    anchor: tuple[float, float],
+    x_range: tuple[float, float],
+    style: str = "solid",
+    color: str = "0.25",
+    label: str | None = None,
+) -> Line2D:
+    """Draw the power law ``y = y0 (x / x0)^slope`` through ``anchor = (x0, y0)``.
+
+    Parameters
+    ----------
+    ax : Axes
+        Log-log axes to draw on.
+    slope : float
+        Exponent of the guide.
+    anchor : (float, float)
+        A point the line passes through.
+    x_range : (float, float)
+        Abscissae of its two ends.
+    style : {"solid", "dashed", "dotted"}
+        Line style, as the captions name them.
+
+    Returns
+    -------
+    Line2D
+        Two points, the ends; its ``gid`` is ``"guide"`` and :func:`line_slope` reads the
+        slope back.
+    """
+    x0, y0 = anchor
+    xs = np.asarray(x_range, dtype=float)
+    ys = y0 * (xs / x0) ** slope
+    (line,) = ax.plot(xs, ys, GUIDE_STYLE[style], color=color, lw=0.9, label=label,
+                      zorder=1)
+    line.set_gid("guide")
+    return line
+
+
+def guide_through_data(
+    ax: Axes,
+    slope: float,
+    x: ArrayLike,
+    y: ArrayLike,
+    x_range: tuple[float, float],
+    style: str = "solid",
+    factor: float = 0.5,
+    label: str | None = None,
+) -> Line2D | None:
+    """A :func:`guide` of ``slope`` over ``x_range``, placed beside the data.
+
+    The anchor is the largest ``y / x^slope`` over the data inside ``x_range`` (the
+    upper envelope: the branch that follows the power law, where shorter rods fall
+    below it), times ``factor`` (below it for ``factor < 1``), so the guide sits next
+    to the points it is a guide for. The ends span the data inside ``x_range``, widened
+    to at least a factor 3 but kept inside ``x_range`` where it allows. Returns None (no
+    guide) when no positive data lie inside ``x_range``.
+    """
+    xs, ys = positive(x, y)
+    inside = (xs >= x_range[0]) & (xs <= x_range[1])
+    if not inside.any():
+        return None
+    log_amp = float(np.max(np.log(ys[inside]) - slope * np.log(xs[inside])))
+    lo, hi = float(xs[inside].min()), float(xs[inside].max())
+    width = max(hi / lo, 3.0)
+    if width >= x_range[1] / x_range[0]:
+        lo, hi = x_range
+    else:
+        mid = math.sqrt(lo * hi)
+        lo, hi = mid / math.sqrt(width), mid * math.sqrt(width)
+        shift = max(x_range[0] / lo, 1.0) * min(x_range[1] / hi, 1.0)
+        lo, hi = lo * shift, hi * shift
+    mid = math.sqrt(lo * hi)
+    y_mid = factor * math.exp(log_amp) * mid**slope
+    return guide(ax, slope, (mid, y_mid), (lo, hi), style=style, label=label)
+
+
+def inset_style(ax: Axes) -> None:
+    """Small tick labels and no minor-tick labels (an inset's log axes are crowded)."""
+    from matplotlib.ticker import NullFormatter
+
+    ax.tick_params(labelsize=6, pad=1.5)
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_minor_formatter(NullFormatter())
+        axis.label.set_fontsize(7)
+    ax.xaxis.labelpad = 1.0
+    ax.yaxis.labelpad = 1.0
+
+
+def line_slope(line: Line2D) -> float:
+    """Log-log slope of a straight line through its first and last points."""
+    x, y = (np.asarray(a, dtype=float) for a in line.get_data())
+    return float(np.log(y[-1] / y[0]) / np.log(x[-1] / x[0]))
+
+
+def l_legend(ax: Axes, ls: Sequence[float], loc: str = "best", **kwargs: object) -> None:
+    """Legend of rod lengths: one (open) marker and colour per ``l/d``."""
+    handles = [
+        Line2D([], [], marker=marker_for_l(l), color=color_for_l(l), ls="-", lw=0.6,
+               mfc="none", label=rf"$l/d={l:g}$")
+        for l in sorted(ls)
+    ]
+    if handles:
+        ax.legend(handles=handles, loc=loc, **kwargs)
+
+
+def rho_marker_legend(ax: Axes, rhos: Sequence[float], loc: str = "best",
+                      **kwargs: object) -> None:
+    """Legend of densities by symbol (Fig. 5(a)): black open markers per ``rho l^2``."""
+    handles = [Line2D([], [], marker=marker_for_rho(r, rhos), color="k", ls="none",
+                      mfc="none", label=rf"$\rho l^2={r:g}$") for r in sorted(rhos)]
+    if handles:
+        ax.add_artist(ax.legend(handles=handles, loc=loc, **kwargs))
+
+
+def rho_legend(ax: Axes, rhos: Sequence[float], loc: str = "best",
+               palette: Sequence[float] | None = None, **kwargs: object) -> None:
+    """Legend of densities: one colour per ``rho l^2``, ranked among ``palette``
+    (default ``rhos``) as in :func:`color_for_rho`."""
+    palette = rhos if palette is None else palette
+    handles = [Line2D([], [], color=color_for_rho(r, palette), label=rf"$\rho l^2={r:g}$")
+               for r in sorted(rhos)]
+    if handles:
+        ax.legend(handles=handles, loc=loc, **kwargs)
+
+
+def styled(fn):  # type: ignore[no-untyped-def]
+    """Run a drawing function under :data:`RC` (fonts, ticks) without touching global state."""
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):  # type: ignore[no-untyped-def]
+        with mpl.rc_context(RC):
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
+def new_figure(figsize: tuple[float, float]) -> Figure:
+    """A figure not registered with pyplot (no display, no global state), styled by RC."""
+    with mpl.rc_context(RC):
+        return Figure(figsize=figsize, layout="constrained")
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str]) -> Path:
+    """Write ``fig`` to ``path``; the format follows the suffix (pdf, png, svg)."""
+    path = Path(path)
+    fmt = path.suffix.lower().lstrip(".")
+    if fmt not in FORMATS:
+        raise ValueError(f"unsupported figure format {path.suffix!r}; use one of "
+                         f"{', '.join('.' + f for f in FORMATS)}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with mpl.rc_context(RC):
+        fig.savefig(path, format=fmt)
+    return path
