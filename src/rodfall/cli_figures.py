@@ -39,7 +39,7 @@ def _echo_notes(notes: list[str]) -> None:
         click.echo(f"note: {note}", err=True)
 
 
-@click.command("figure")
+@click.command("figure", short_help="Draw paper figure N (1-6) from a campaign directory.")
 @click.argument("number", type=click.IntRange(1, 6), metavar="N")
 @click.argument("directory", type=click.Path(exists=True, file_okay=False), metavar="DIR")
 @click.option("--out", "-o", type=click.Path(dir_okay=False), default=None,
@@ -83,7 +83,7 @@ def _demo_spec(realizations: int | None, T: float | None):  # type: ignore[no-un
     return CampaignSpec.from_dict(data)
 
 
-@click.command("demo")
+@click.command("demo", short_help="Run the demo campaign; draw Figure 2 and a speed panel.")
 @click.option("--out", "-o", type=click.Path(file_okay=False), default="rodfall-demo",
               show_default=True, help="Campaign directory (reused: finished runs are kept).")
 @click.option("--workers", "-j", type=int, default=None,
@@ -119,7 +119,7 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     written = []
     try:
         fig, notes = fig2_dynamics.from_campaign(campaign)
-        _echo_notes(notes)
+        _echo_notes(notes + figures.data.unfinished_note(campaign))
         written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[0]}.{fmt}"))
         fig, notes = fig3_speed.from_campaign(campaign, panels=("l",))
         written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[1]}.{fmt}"))
@@ -134,7 +134,7 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
                f"rodfall figure 3 {out} --out fig3.pdf")
 
 
-@click.command("animate")
+@click.command("animate", short_help="Animate one run file (MP4, or GIF without ffmpeg).")
 @click.argument("run", type=click.Path(exists=True, dir_okay=False), metavar="RUN.h5")
 @click.option("--out", "-o", type=click.Path(dir_okay=False), required=True,
               help="Output .mp4 (needs ffmpeg; else a .gif is written) or .gif.")

@@ -212,3 +212,17 @@ def check_any(requirement: Requirement, available: Sequence[Condition]) -> tuple
     notes = ([requirement.missing_message(missing, total=False, n_drawn=len(available))]
              if missing else [])
     return available, notes
+
+
+def unfinished_note(campaign: Any) -> list[str]:
+    """A note on the campaign's planned runs without a result (``campaign.missing()``),
+    grouped by condition; empty when all are there or the campaign cannot tell."""
+    missing = getattr(campaign, "missing", None)
+    runs = list(missing()) if callable(missing) else []
+    if not runs:
+        return []
+    failed = sum(bool(r.get("failed")) for r in runs)
+    conds = sorted({(float(r["l"]), float(r["rho_l2"]), float(r["mu"])) for r in runs})
+    why = f" ({failed} failed; see the campaign's failed/ folder)" if failed else ""
+    return [f"{len(runs)} planned run(s) of this campaign have no result{why}, in "
+            f"{describe_conditions(conds)}; averages use the runs there are."]

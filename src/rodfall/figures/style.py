@@ -317,8 +317,10 @@ def new_figure(figsize: tuple[float, float]) -> Figure:
         return Figure(figsize=figsize, layout="constrained")
 
 
-def save_figure(fig: Figure, path: str | os.PathLike[str]) -> Path:
-    """Write ``fig`` to ``path``; the format follows the suffix (pdf, png, svg)."""
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: float | None = None) -> Path:
+    """Write ``fig`` to ``path``; the format follows the suffix (pdf, png, svg).
+
+    ``dpi`` sets the resolution of a PNG (default ``RC["savefig.dpi"]``, 200)."""
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in FORMATS:
@@ -326,5 +328,5 @@ def save_figure(fig: Figure, path: str | os.PathLike[str]) -> Path:
                          f"{', '.join('.' + f for f in FORMATS)}")
     path.parent.mkdir(parents=True, exist_ok=True)
     with mpl.rc_context(RC):
-        fig.savefig(path, format=fmt)
+        fig.savefig(path, format=fmt, dpi=RC["savefig.dpi"] if dpi is None else dpi)
     return path
