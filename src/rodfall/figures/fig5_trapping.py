@@ -71,8 +71,11 @@ def draw_survival(ax: Axes, records: Records, min_traps: int = MIN_TRAPS,
         sub.set_xlabel(style.LABELS["fall"])
         style.inset_style(sub)
     ls = sorted({float(l) for l, _ in keep})
-    style.rho_marker_legend(ax, rhos, loc="center right")
-    style.l_legend(ax, ls, loc="upper right")
+    colours = style.l_legend(ax, ls, loc="upper right")
+    if colours is not None:
+        ax.add_artist(colours)  # kept when the symbol legend below becomes ax's legend
+    style.rho_marker_legend(ax, rhos, loc="upper left", bbox_to_anchor=(1.0, 1.02),
+                            handletextpad=0.2, borderaxespad=0.2, labelspacing=0.25)
     return ax
 
 

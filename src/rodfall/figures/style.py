@@ -25,6 +25,7 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.legend import Legend
 from matplotlib.lines import Line2D
 from numpy.typing import ArrayLike, NDArray
 
@@ -268,24 +269,26 @@ def line_slope(line: Line2D) -> float:
     return float(np.log(y[-1] / y[0]) / np.log(x[-1] / x[0]))
 
 
-def l_legend(ax: Axes, ls: Sequence[float], loc: str = "best", **kwargs: object) -> None:
-    """Legend of rod lengths: one (open) marker and colour per ``l/d``."""
+def l_legend(ax: Axes, ls: Sequence[float], loc: str = "best", **kwargs: object,
+             ) -> Legend | None:
+    """Legend of rod lengths: one (open) marker and colour per ``l/d``; returns it."""
     handles = [
         Line2D([], [], marker=marker_for_l(l), color=color_for_l(l), ls="-", lw=0.6,
                mfc="none", label=rf"$l/d={l:g}$")
         for l in sorted(ls)
     ]
-    if handles:
-        ax.legend(handles=handles, loc=loc, **kwargs)
+    return ax.legend(handles=handles, loc=loc, **kwargs) if handles else None
 
 
 def rho_marker_legend(ax: Axes, rhos: Sequence[float], loc: str = "best",
                       **kwargs: object) -> None:
     """Legend of densities by symbol (Fig. 5(a)): black open markers per ``rho l^2``."""
     handles = [Line2D([], [], marker=marker_for_rho(r, rhos), color="k", ls="none",
-                      mfc="none", label=rf"$\rho l^2={r:g}$") for r in sorted(rhos)]
+                      mfc="none", label=f"{r:.3g}") for r in sorted(rhos)]
     if handles:
-        ax.add_artist(ax.legend(handles=handles, loc=loc, **kwargs))
+        kwargs.setdefault("title", r"$\rho l^2$")
+        kwargs.setdefault("title_fontsize", 6.5)
+        ax.legend(handles=handles, loc=loc, **kwargs)
 
 
 def rho_legend(ax: Axes, rhos: Sequence[float], loc: str = "best",
