@@ -73,9 +73,10 @@ def _terminate(signum: int, frame: Any) -> None:
               help="Campaign directory (created; rerun to resume).")
 @click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
               help="Local worker processes (default: CPUs here; 1 = in this process).")
-@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
-              help="Run on an existing Dask distributed scheduler instead of a local pool; "
-                   "the workers must see --out under the same path.")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT|FILE",
+              help="Run on an existing Dask distributed scheduler (its address or its "
+                   "scheduler file) instead of a local pool; the workers must see --out "
+                   "under the same path.")
 @click.option("--progress/--no-progress", default=True, show_default=True,
               help="Progress bar: runs done, failed, ETA.")
 @click.option("--redo-failed/--skip-failed", default=True, show_default=True,
@@ -97,6 +98,12 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
         raise click.ClickException(str(exc)) from None
     finally:
         signal.signal(signal.SIGTERM, previous)
+    if report.spec_changed:
+        click.echo(f"note: {report.out} held another campaign spec; its finished runs that "
+                   f"this spec shares were reused, the others are kept and ignored", err=True)
+    if report.summary_error:
+        click.echo(f"summary not rebuilt ({report.summary_error}); "
+                   f"see `rodfall analyze {report.out}`", err=True)
     click.echo(f"{report.out}: {report.n_done} run, {report.n_skipped} already done, "
                f"{report.n_failed} failed, of {report.n_planned} "
                f"({report.wall_seconds:.1f} s)")

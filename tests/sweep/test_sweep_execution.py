@@ -147,3 +147,17 @@ def test_dask_worker_killed_mid_campaign_still_completes(tiny_spec, tmp_path, cl
     assert assert_same_runs(tmp_path / "ref", tmp_path / "dask") == 12
     arrays = run_arrays(next((tmp_path / "dask" / "runs").glob("*.h5")))
     assert arrays["samples/t"][-1] > 3.0
+
+
+def test_extending_a_campaign_reuses_its_runs(serial_dir, tiny_spec, tmp_path):
+    import shutil
+
+    out = tmp_path / "c"
+    shutil.copytree(serial_dir, out)
+    more = replace(tiny_spec, realizations=4, rho_l2=(2.0, 8.0, 4.0))
+    report = run_campaign(more, out, workers=1)
+    assert report.spec_changed and report.complete
+    assert (report.n_skipped, report.n_done) == (12, 24 - 12)
+    campaign = load_campaign(out)
+    assert campaign.spec == more and len(campaign.summary()) == 6
+    assert [r["realization"] for r in campaign.records(10, 2.0)] == [0, 1, 2, 3]

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from ..analysis import SUMMARY_KEYS, summarize_condition
 from ..trajectory import Trajectory
@@ -22,6 +21,9 @@ from .storage import (
     run_path,
     temp_files,
 )
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["SUMMARY_COLUMNS", "Campaign", "load_campaign", "write_summary"]
 
@@ -141,6 +143,8 @@ class Campaign:
         """One row per condition with finished runs: ``mu`` and the columns of
         :func:`rodfall.analysis.summarize_condition` (``options`` go to it), plus
         ``n_planned``."""
+        import pandas as pd
+
         rows = []
         for c in self.conditions():
             row = summarize_condition(self.records(*c), **options)

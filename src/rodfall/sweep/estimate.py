@@ -23,7 +23,7 @@ __all__ = ["CampaignEstimate", "estimate", "run_seconds"]
 
 STEP_SECONDS = 120e-9
 SETUP_SECONDS = 0.05
-PER_OBSTACLE_SECONDS = 2e-7
+PER_OBSTACLE_SECONDS = 3.5e-7
 PER_SAMPLE_SECONDS = 1.5e-6
 F_SCALE = 0.012
 F_POWER = 0.75

@@ -59,6 +59,10 @@ class CampaignReport:
     n_failed: int = 0
     wall_seconds: float = 0.0
     failed: list[str] = field(default_factory=list)
+    #: The directory held another spec before; its runs not in this one are ignored.
+    spec_changed: bool = False
+    #: Why the summary table could not be rebuilt (empty when it was).
+    summary_error: str = ""
 
     @property
     def complete(self) -> bool:
@@ -112,7 +116,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
     workers : int, optional
         Local processes (default: the CPUs available); 1 runs in this process.
     scheduler : str or distributed.Client, optional
-        Address of a Dask distributed scheduler (``tcp://HOST:PORT``) or a client; the
+        Address of a Dask distributed scheduler (``tcp://HOST:PORT``), a scheduler file
+        (``dask scheduler --scheduler-file``) or a client; the
         workers must see ``out`` under the same path (a shared file system).
     redo_failed : bool
         Rerun runs that failed before (default) or leave them failed.
@@ -141,11 +146,13 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             previous = read_manifest(out)
         except FileNotFoundError:
             previous = {}
+        report.spec_changed = bool(previous) and previous.get("spec") != spec.to_dict()
         manifest = _manifest(spec, plan, previous, out)
-        backend = "dask" if scheduler is not None else (
-            "serial" if (workers or default_workers()) <= 1 or len(todo) <= 1 else "pool")
+        n_workers = min(workers or default_workers(), max(1, len(todo)))
+        backend = "dask" if scheduler is not None else ("serial" if n_workers <= 1 else "pool")
         session = {"started": _now(), "host": socket.gethostname(), "backend": backend,
-                   "workers": workers, "n_todo": len(todo), "status": "running"}
+                   "workers": None if backend == "dask" else n_workers, "n_todo": len(todo),
+                   "status": "running"}
         manifest["sessions"].append(session)
         write_manifest(out, manifest)
 
@@ -183,7 +190,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                 for task in todo:
                     handle(execute_task(task))
             else:
-                _run_pool(todo, min(workers or default_workers(), len(todo)), handle)
+                _run_pool(todo, n_workers, handle)
             status = "complete" if report.complete else "incomplete"
         finally:
             bar.close()
@@ -192,7 +199,10 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         if summarize:
             from .campaign import write_summary
 
-            write_summary(out)
+            try:
+                write_summary(out)
+            except Exception as exc:  # the runs are safe; `rodfall analyze` can retry
+                report.summary_error = f"{type(exc).__name__}: {exc}"
         return report
 
 
@@ -228,6 +238,9 @@ def _run_pool(todo: Iterable[RunTask], workers: int,
                 handle(outcome)
             clean = True
         finally:
+            if not clean:  # interrupted: do not wait for the runs in flight
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.terminate()
             pool.shutdown(wait=clean, cancel_futures=True)
         if not broken:
             return
@@ -245,7 +258,10 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any,
     from distributed import as_completed as dask_completed
 
     own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
+    if own and Path(str(scheduler)).is_file():
+        client = Client(scheduler_file=str(scheduler))
+    else:
+        client = Client(scheduler) if own else scheduler
     futures: list[Any] = []
     try:
         if not todo:

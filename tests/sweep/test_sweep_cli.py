@@ -1,0 +1,71 @@
+"""`rodfall sweep show|run|status|presets` and `rodfall analyze` through click."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from conftest import TINY, toml_text
+
+from rodfall.cli_sweep import analyze, sweep
+
+
+def _invoke(command, *args):
+    return CliRunner().invoke(command, [str(a) for a in args])
+
+
+def test_show_prints_runs_cpu_disk_and_cut_conditions():
+    result = _invoke(sweep, "show", "paper", "--workers", 64)
+    assert result.exit_code == 0, result.output
+    assert "runs: 4768 (32 realizations per condition)" in result.output
+    assert "estimated CPU time:" in result.output and "on 64 worker(s)" in result.output
+    assert "estimated disk:" in result.output
+    assert "26 cut by rho d l <= 1" in result.output
+    assert "l = 10: rho_l2 = 10.7722, 15.8114" in result.output
+
+
+def test_presets_are_listed():
+    result = _invoke(sweep, "presets")
+    assert result.exit_code == 0
+    assert [line.split()[0] for line in result.output.splitlines()] == [
+        "paper", "fig2", "friction", "demo"]
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    (toml_text({**TINY, "colour": 1}), "sweep.colour: unknown key"),
+    (toml_text({**TINY, "l": [30, -10]}), "sweep.l[1]: must be > 0"),
+    (toml_text({**TINY, "realizations": 0}), "sweep.realizations: must be >= 1"),
+    ("[sweep]\nl = [30, 300\n", "malformed TOML"),
+])
+def test_bad_campaign_files_exit_nonzero_and_write_nothing(tmp_path, text, message):
+    spec = tmp_path / "campaign.toml"
+    spec.write_text(text)
+    out = tmp_path / "out"
+    for args in (("run", spec, "--out", out), ("show", spec)):
+        result = _invoke(sweep, *args)
+        assert result.exit_code != 0
+        assert message in result.output and str(spec) in result.output
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["campaign.toml"]
+
+
+def test_run_status_analyze_round_trip(tmp_path):
+    spec = tmp_path / "campaign.toml"
+    spec.write_text(toml_text(TINY))
+    out = tmp_path / "out"
+    result = _invoke(sweep, "run", spec, "--out", out, "--workers", 1, "--no-progress")
+    assert result.exit_code == 0, result.output
+    assert "12 run, 0 already done, 0 failed, of 12" in result.output
+    again = _invoke(sweep, "run", spec, "--out", out, "--workers", 1, "--no-progress")
+    assert "0 run, 12 already done" in again.output and "note:" not in again.output
+    status = _invoke(sweep, "status", out, "--missing")
+    assert status.exit_code == 0
+    assert "12 done, 0 failed, 0 missing of 12 planned" in status.output
+    (out / "summary.csv").unlink()
+    result = _invoke(analyze, out)
+    assert result.exit_code == 0, result.output
+    assert "summary of 4 conditions" in result.output
+    table = pd.read_csv(out / "summary.csv")
+    assert list(table[["l", "rho_l2"]].itertuples(index=False, name=None)) == [
+        (10, 2), (10, 8), (30, 2), (30, 8)]
+    assert _invoke(sweep, "status", tmp_path).exit_code != 0  # not a campaign directory
