@@ -22,8 +22,9 @@ METHODS = ("exact", "verlet", "fast")
 _MODES = {"verlet": _k.MODE_VERLET, "exact": _k.MODE_EXACT, "fast": _k.MODE_FAST}
 #: Steps per kernel call; fixed so that showing progress never changes a trajectory.
 CHUNK_STEPS = 1 << 27
-#: Redraws of theta allowed before giving up on an overlap-free start.
-MAX_THETA_REDRAWS = 100_000
+#: Redraws of theta, then of the whole field, allowed before giving up on a free start.
+MAX_THETA_REDRAWS = 10_000
+MAX_FIELD_REDRAWS = 100
 #: Size of the per-contact friction history (simultaneous contacts).
 HISTORY_CAPACITY = 64
 
@@ -36,6 +37,13 @@ def run_seeds(seed: int) -> tuple[np.random.SeedSequence, np.random.SeedSequence
     """Independent seed sequences for the obstacle field and the initial state."""
     obstacles_seq, state_seq = np.random.SeedSequence(seed).spawn(2)
     return obstacles_seq, state_seq
+
+
+def _field_seed(obstacle_seq: np.random.SeedSequence, attempt: int) -> np.random.SeedSequence:
+    if attempt == 0:
+        return obstacle_seq
+    return np.random.SeedSequence(obstacle_seq.entropy,
+                                  spawn_key=(*obstacle_seq.spawn_key, attempt))
 
 
 def overlapping(field: ObstacleField, params: Params, x: float, y: float, theta: float) -> int:
@@ -54,18 +62,57 @@ def initial_state(params: Params, field: ObstacleField, rng: np.random.Generator
     Returns
     -------
     (state, redraws) : the state and how many times ``theta`` was redrawn.
+
+    Raises
+    ------
+    SimulationError
+        When no orientation is free: an obstacle within ``d/2`` of the center, or
+        ``MAX_THETA_REDRAWS`` draws all overlapping.
     """
     if omega_std is None:
         omega_std = 1.0 / params.l
     vx = rng.normal(0.0, vx_std)
     omega = rng.normal(0.0, omega_std)
     center = 0.5 * params.box
+    if field.near_segment(center, center, 0.0, 0.0, 0.5 * params.d)[0].shape[0]:
+        raise SimulationError("an obstacle lies within d/2 of the box center: "
+                              "every orientation overlaps it")
     for redraws in range(MAX_THETA_REDRAWS):
         theta = rng.uniform(0.0, math.pi)
         if overlapping(field, params, center, center, theta) == 0:
             return State(center, center, theta, vx, 0.0, omega), redraws
     raise SimulationError(
         f"no overlap-free orientation at the box center after {MAX_THETA_REDRAWS} draws")
+
+
+def seeded_start(params: Params, seed: int, vx_std: float = 1.0,
+                 omega_std: float | None = None) -> tuple[np.ndarray, State, dict[str, int]]:
+    """Obstacle field and initial state of run ``seed``, as :func:`simulate` draws them.
+
+    When the field leaves no free orientation at the box center (an obstacle within
+    ``d/2`` of it: a chance of about ``pi rho d^2 / 4``, 2.6% at ``rho d l = 1`` for
+    ``l = 30``), the field is redrawn from the next child seed: runs are conditioned
+    on a free start, as the paper's "no rod-obstacle overlap" requires.
+
+    Returns ``(obstacles, state, counts)`` with ``counts = {"field_redraws": ...,
+    "theta_redraws": ...}``.
+    """
+    obstacle_seq, state_seq = run_seeds(seed)
+    rng = np.random.default_rng(state_seq)
+    for attempt in range(MAX_FIELD_REDRAWS):
+        xy = random_obstacles(params, np.random.default_rng(_field_seed(obstacle_seq, attempt)))
+        field = ObstacleField(xy, params.box)
+        try:
+            state, redraws = initial_state(params, field, rng, vx_std, omega_std)
+        except SimulationError:
+            continue
+        return field.xy, state, {"field_redraws": attempt, "theta_redraws": redraws}
+    raise SimulationError(f"no field with a free start in {MAX_FIELD_REDRAWS} draws")
+
+
+def run_obstacles(params: Params, seed: int) -> np.ndarray:
+    """The obstacle positions (N, 2) that run ``seed`` of ``params`` used."""
+    return seeded_start(params, seed)[0]
 
 
 def list_margins(params: Params, n_obstacles: int) -> tuple[float, float]:
@@ -148,14 +195,15 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     sample_every = _steps(sample_dt, params.dt, "sample_dt")
     if seed is None:
         seed = int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
-    obstacle_seq, state_seq = run_seeds(seed)
-    if obstacles is None:
-        obstacles = random_obstacles(params, np.random.default_rng(obstacle_seq))
+    counts = {"field_redraws": 0, "theta_redraws": 0}
+    if obstacles is None and state is None:
+        obstacles, state, counts = seeded_start(params, seed, vx_std, omega_std)
+    elif obstacles is None:
+        obstacles = random_obstacles(params, np.random.default_rng(run_seeds(seed)[0]))
     field = ObstacleField(obstacles, params.box)
-    redraws = 0
     if state is None:
-        state, redraws = initial_state(params, field, np.random.default_rng(state_seq),
-                                       vx_std, omega_std)
+        state, counts["theta_redraws"] = initial_state(
+            params, field, np.random.default_rng(run_seeds(seed)[1]), vx_std, omega_std)
     elif overlapping(field, params, state.x, state.y, state.theta):
         raise ParameterError("state overlaps an obstacle; start the rod in free space")
 
@@ -229,7 +277,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             "coarse_steps": int(stats[_k.S_COARSE_STEPS]),
             "steps_coarse_covered": int(stats[_k.S_COARSE_COVERED]),
             "wall_seconds": wall,
-            "theta_redraws": redraws,
+            **counts,
             "n_obstacles": len(field),
             "vx_std": vx_std,
             "omega_std": 1.0 / params.l if omega_std is None else omega_std,

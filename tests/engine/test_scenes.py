@@ -113,3 +113,21 @@ def test_random_start_follows_the_paper():
     omega = np.array([t.omega[0] for t in starts])
     assert 0.5 < vx.std() < 1.5 and 0.5 / p.l < omega.std() < 1.5 / p.l
     assert all(t.n_contacts[0] == 0 for t in starts)
+
+
+def test_a_field_with_no_free_start_is_redrawn_from_the_next_child_seed():
+    p = rodfall.Params(l=30.0, rho_l2=30.0)
+    seed = 149  # its first field has an obstacle within d/2 of the box center
+    first = rodfall.random_obstacles(
+        p, np.random.default_rng(rodfall.engine.run_seeds(seed)[0]))
+    c = 0.5 * p.box
+    assert np.min(np.hypot(first[:, 0] - c, first[:, 1] - c)) < 0.5 * p.d
+    traj = rodfall.simulate(p, seed=seed, T=1.0)
+    assert traj.stats["field_redraws"] >= 1 and traj.n_contacts[0] == 0
+    xy = rodfall.engine.run_obstacles(p, seed)
+    assert np.min(np.hypot(xy[:, 0] - c, xy[:, 1] - c)) >= 0.5 * p.d
+    start = rodfall.State(traj.x[0], traj.y[0], traj.theta[0], traj.vx[0], 0.0, traj.omega[0])
+    again = rodfall.simulate(p, obstacles=xy, state=start, T=1.0)
+    np.testing.assert_array_equal(again.y, traj.y)
+    # a seed whose first field is fine keeps it
+    assert rodfall.simulate(p, seed=148, T=1e-3, sample_dt=1e-3).stats["field_redraws"] == 0

@@ -2,7 +2,7 @@
 
 The rod (a spherocylinder of length ``l`` and diameter ``d``, to scale) at one sample of
 a stored trajectory, the obstacles of that run near it (regenerated from the run's
-parameters and seed: :func:`rodfall.engine.run_seeds`, :func:`rodfall.random_obstacles`,
+parameters and seed: :func:`rodfall.engine.run_obstacles`,
 selected with :meth:`rodfall.ObstacleField.near_segment`), and, for the obstacle
 closest to the rod, the contact coordinate ``s`` along the axis and the contact normal
 ``u_n`` (from the rod toward the obstacle); an arrow shows gravity ``g``. The sample is
@@ -21,8 +21,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch, Polygon
 
 from .._kernels.geometry import closest_axial_coordinate
-from ..engine import run_seeds
-from ..obstacles import ObstacleField, random_obstacles
+from ..engine import run_obstacles
+from ..obstacles import ObstacleField
 from . import data, style
 
 __all__ = ["REQUIREMENT", "Configuration", "capsule", "configuration", "draw",
@@ -49,8 +49,7 @@ def obstacles_of(trajectory: Any) -> np.ndarray:
     """The run's obstacle field, regenerated from its parameters and seed, shape (N, 2)."""
     if trajectory.seed is None:
         raise ValueError("the run has no seed (obstacles were supplied); cannot regenerate")
-    obstacle_seq, _ = run_seeds(int(trajectory.seed))
-    return random_obstacles(trajectory.params, np.random.default_rng(obstacle_seq))
+    return run_obstacles(trajectory.params, int(trajectory.seed))
 
 
 def configuration(trajectory: Any, index: int | None = None, window: float | None = None,
