@@ -1,4 +1,7 @@
-"""Shared helpers of the sweep tests: tiny campaigns and run-file comparison."""
+"""Shared helpers of the sweep tests: tiny campaigns and run-file comparison.
+
+(A uniquely named module, not ``conftest``: other test folders have their own conftest.)
+"""
 
 from __future__ import annotations
 
@@ -6,9 +9,6 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-import pytest
-
-from rodfall.sweep import parse_spec
 
 #: A dozen runs of a few time units: milliseconds each once numba is warm.
 TINY = {"l": [10, 30], "rho_l2": [2.0, 8.0], "realizations": 3, "T": 3.0,
@@ -20,11 +20,6 @@ def toml_text(sweep: dict) -> str:
     def value(v):
         return "[" + ", ".join(map(repr, v)) + "]" if isinstance(v, list) else repr(v)
     return "[sweep]\n" + "".join(f"{k} = {value(v)}\n" for k, v in sweep.items())
-
-
-@pytest.fixture
-def tiny_spec():
-    return parse_spec({"sweep": dict(TINY)})
 
 
 def run_arrays(path: Path) -> dict[str, np.ndarray]:

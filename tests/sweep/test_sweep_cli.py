@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 from click.testing import CliRunner
-from conftest import TINY, toml_text
+from sweep_helpers import TINY, toml_text
 
 from rodfall.cli_sweep import analyze, sweep
 

@@ -15,7 +15,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import assert_same_runs, run_arrays
+from sweep_helpers import assert_same_runs, run_arrays
 
 from rodfall.analysis import SUMMARY_KEYS
 from rodfall.sweep import SUMMARY_COLUMNS, load_campaign, plan_tasks, run_campaign
@@ -32,7 +32,7 @@ def cluster():
 
 @pytest.fixture(scope="module")
 def serial_dir(tmp_path_factory):
-    from conftest import TINY
+    from sweep_helpers import TINY
 
     from rodfall.sweep import parse_spec
 

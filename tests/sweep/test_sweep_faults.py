@@ -10,7 +10,7 @@ import sys
 import time
 
 import pytest
-from conftest import TINY, assert_same_runs, toml_text
+from sweep_helpers import TINY, assert_same_runs, toml_text
 
 from rodfall.sweep import load_campaign, parse_spec, plan_tasks, run_campaign
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import TINY, toml_text
+from sweep_helpers import TINY, toml_text
 
 from rodfall.sweep import (
     PRESETS,

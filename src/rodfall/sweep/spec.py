@@ -20,30 +20,27 @@ unless ``allow_dense = true``.
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
-import numpy as np
-
 from ..params import ParameterError, Params
+from ._checks import (
+    SpecError,
+    axis,
+    integer,
+    multiple,
+    non_negative,
+    number,
+    positive,
+)
 
 __all__ = ["PHYSICS_KEYS", "CampaignSpec", "Condition", "RunPoint", "SpecError", "load_spec",
            "parse_spec"]
 
 #: Params fields a campaign may override (everything else keeps the paper's default).
 PHYSICS_KEYS = ("d", "m", "g", "k", "eps", "dt", "box_factor")
-#: Significant digits kept from a ``logspace`` rule, so that every platform gets the
-#: same grid values (and hence the same run hashes and seeds).
-LOGSPACE_DIGITS = 12
-
-
-class SpecError(ValueError):
-    """A campaign file that cannot be run; the message names the key."""
-
-
 class Condition(NamedTuple):
     """One point of the grid."""
 
@@ -158,70 +155,6 @@ class CampaignSpec:
 
 
 # -- parsing ------------------------------------------------------------------------------
-def _number(value: Any, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise SpecError(f"{key}: must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise SpecError(f"{key}: must be finite, got {value!r}")
-    return float(value)
-
-
-def _positive(value: Any, key: str) -> float:
-    x = _number(value, key)
-    if x <= 0:
-        raise SpecError(f"{key}: must be > 0, got {value!r}")
-    return x
-
-
-def _axis(value: Any, key: str, check: Any) -> tuple[float, ...]:
-    """A number, a non-empty list, or ``{logspace = [start, stop, n]}``."""
-    if isinstance(value, dict):
-        if set(value) != {"logspace"}:
-            raise SpecError(f"{key}: a table must be {{logspace = [start, stop, n]}}, "
-                            f"got keys {sorted(value)}")
-        spec = value["logspace"]
-        if not isinstance(spec, list) or len(spec) != 3:
-            raise SpecError(f"{key}.logspace: must be [start, stop, n], got {spec!r}")
-        start = _positive(spec[0], f"{key}.logspace[0]")
-        stop = _positive(spec[1], f"{key}.logspace[1]")
-        n = spec[2]
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise SpecError(f"{key}.logspace[2]: must be an integer >= 1, got {n!r}")
-        grid = np.logspace(math.log10(start), math.log10(stop), n)
-        values = [float(f"{v:.{LOGSPACE_DIGITS}g}") for v in grid]
-    elif isinstance(value, list):
-        if not value:
-            raise SpecError(f"{key}: must not be empty")
-        values = [check(v, f"{key}[{i}]") for i, v in enumerate(value)]
-    else:
-        values = [check(value, key)]
-    if len(set(values)) != len(values):
-        raise SpecError(f"{key}: duplicate values in {values}")
-    return tuple(values)
-
-
-def _non_negative(value: Any, key: str) -> float:
-    x = _number(value, key)
-    if x < 0:
-        raise SpecError(f"{key}: must be >= 0, got {value!r}")
-    return x
-
-
-def _integer(value: Any, key: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise SpecError(f"{key}: must be an integer, got {value!r}")
-    if value < minimum:
-        raise SpecError(f"{key}: must be >= {minimum}, got {value!r}")
-    return value
-
-
-def _multiple(x: float, step: float, key: str, step_name: str) -> None:
-    n = round(x / step)
-    if n < 1 or abs(n * step - x) > 1e-9 * max(x, step):
-        raise SpecError(f"{key}: must be a positive multiple of {step_name} = {step:g}, "
-                        f"got {x!r}")
-
-
 _SWEEP_KEYS = {
     "l", "rho_l2", "mu", "realizations", "seed", "T", "sample_dt", "store_dt", "method",
     "vx_std", "omega_std", "coarse_dt", "max_lag", "allow_dense", *PHYSICS_KEYS,
@@ -256,22 +189,19 @@ def _parse(data: dict[str, Any]) -> CampaignSpec:
         if key not in sweep:
             raise SpecError(f"sweep.{key}: required")
     kw: dict[str, Any] = {
-        "l": _axis(sweep["l"], "sweep.l", _positive),
-        "rho_l2": _axis(sweep["rho_l2"], "sweep.rho_l2", _positive),
-        "mu": _axis(sweep.get("mu", 0.0), "sweep.mu", _non_negative),
-        "realizations": _integer(sweep["realizations"], "sweep.realizations", 1),
-        "seed": _integer(sweep["seed"], "sweep.seed", 0),
+        "l": axis(sweep["l"], "sweep.l", positive),
+        "rho_l2": axis(sweep["rho_l2"], "sweep.rho_l2", positive),
+        "mu": axis(sweep.get("mu", 0.0), "sweep.mu", non_negative),
+        "realizations": integer(sweep["realizations"], "sweep.realizations", 1),
+        "seed": integer(sweep["seed"], "sweep.seed", 0),
         "name": data.get("name", ""),
         "description": data.get("description", ""),
     }
-    for key in ("sample_dt", "store_dt", "coarse_dt", "vx_std"):
-        if key in sweep:
-            kw[key] = (_non_negative if key == "vx_std" else _positive)(sweep[key],
-                                                                        f"sweep.{key}")
-    for key in ("T", "omega_std", "max_lag"):
-        if key in sweep:
-            kw[key] = (_non_negative if key == "omega_std" else _positive)(sweep[key],
-                                                                           f"sweep.{key}")
+    checks = {"sample_dt": positive, "store_dt": positive, "coarse_dt": positive,
+              "T": positive, "max_lag": positive, "vx_std": non_negative,
+              "omega_std": non_negative}
+    kw.update({key: check(sweep[key], f"sweep.{key}") for key, check in checks.items()
+               if key in sweep})
     if "method" in sweep:
         if sweep["method"] not in METHODS:
             raise SpecError(f"sweep.method: must be one of {METHODS}, got {sweep['method']!r}")
@@ -281,7 +211,7 @@ def _parse(data: dict[str, Any]) -> CampaignSpec:
             raise SpecError(f"sweep.allow_dense: must be true or false, "
                             f"got {sweep['allow_dense']!r}")
         kw["allow_dense"] = sweep["allow_dense"]
-    kw["physics"] = {k: _number(sweep[k], f"sweep.{k}") for k in PHYSICS_KEYS if k in sweep}
+    kw["physics"] = {k: number(sweep[k], f"sweep.{k}") for k in PHYSICS_KEYS if k in sweep}
     spec = CampaignSpec(**kw)
     _check_runs(spec)
     return spec
@@ -302,11 +232,11 @@ def _check_runs(spec: CampaignSpec) -> None:
             key = field_name if field_name in _SWEEP_KEYS else "parameters"
             raise SpecError(f"sweep.{key}: {exc} (condition l={c.l:g}, rho_l2={c.rho_l2:g}, "
                             f"mu={c.mu:g})") from None
-        _multiple(spec.sample_dt, p.dt, "sweep.sample_dt", "dt")
-        _multiple(p.run_time, p.dt, "sweep.T", "dt")
+        multiple(spec.sample_dt, p.dt, "sweep.sample_dt", "dt")
+        multiple(p.run_time, p.dt, "sweep.T", "dt")
         if p.run_time < 2 * spec.sample_dt:
             raise SpecError(f"sweep.T: must cover at least two samples, got {p.run_time!r}")
-    _multiple(spec.store_dt, spec.sample_dt, "sweep.store_dt", "sample_dt")
+    multiple(spec.store_dt, spec.sample_dt, "sweep.store_dt", "sample_dt")
 
 
 def load_spec(source: str | Path) -> CampaignSpec:
