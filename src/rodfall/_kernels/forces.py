@@ -38,15 +38,15 @@ def pair_normal_force(s, nx, ny, q2, ux, uy, vx, vy, om, radius, k, eta):
     """Normal force of one overlapping obstacle (paper Eq. 3).
 
     ``F = -max(0, k delta + eta v_n) u_n`` with ``delta = d/2 - q`` and
-    ``v_n = (v + omega e_z x (s u)) . u_n``. Returns ``(f_n, unx, uny, q, fx, fy, torque)``
-    with ``torque = (s u x F)_z``.
+    ``v_n = (v + omega e_z x (s u)) . u_n``. Returns
+    ``(f_n, unx, uny, q, v_n, fx, fy, torque)`` with ``torque = (s u x F)_z``.
     """
     q = math.sqrt(q2)
     unx = nx / q
     uny = ny / q
     v_n = (vx - om * s * uy) * unx + (vy + om * s * ux) * uny
     f_n = normal_force_magnitude(radius - q, v_n, k, eta)
-    return f_n, unx, uny, q, -f_n * unx, -f_n * uny, -f_n * s * (ux * uny - uy * unx)
+    return f_n, unx, uny, q, v_n, -f_n * unx, -f_n * uny, -f_n * s * (ux * uny - uy * unx)
 
 
 @jit
@@ -125,7 +125,7 @@ def contact_forces(x, y, ux, uy, vx, vy, om, cand_x, cand_y, cand_id, n_cand,
         if q2 < PENETRATION_Q2 * r2:
             status = STATUS_PENETRATED
             continue
-        f_n, unx, uny, q, dfx, dfy, dtau = pair_normal_force(
+        f_n, unx, uny, q, _, dfx, dfy, dtau = pair_normal_force(
             s, nx, ny, q2, ux, uy, vx, vy, om, radius, k, eta)
         fx += dfx
         fy += dfy

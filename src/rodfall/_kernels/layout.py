@@ -12,7 +12,7 @@ F_X, F_Y, F_TH, F_VX, F_VY, F_OM, F_FX, F_FY, F_TAU, F_SHIFTX, F_SHIFTY = range(
 F_UX, F_UY, F_CX, F_CY, F_CTH, F_CVY, F_DISP_FAR, F_DISP_NEAR, F_STIFFNESS = range(11, 20)
 N_FST = 20
 # Layout of the integer state ``ist``.
-I_STEP, I_TRAP_COUNT, I_NEXT_SAMPLE, I_STATUS, I_N_OVERLAP, I_N_HIST, I_CONTACT_AGE = range(7)
+I_STEP, I_TRAP_COUNT, I_NEXT_SAMPLE, I_STATUS, I_N_OVERLAP, I_N_HIST, I_GENTLE = range(7)
 N_IST = 7
 # Layout of the counters ``stats``.
 S_INTEGRATED, S_JUMPED, S_JUMPS, S_EPISODES, S_CONTACT_STEPS, S_FAR_BUILDS, S_NEAR_BUILDS = (
@@ -23,9 +23,12 @@ N_STATS = 9
 #: Integration modes: step every dt; exact free-flight jumps; jumps plus coarse steps
 #: through sustained contacts.
 MODE_VERLET, MODE_EXACT, MODE_FAST = 0, 1, 2
-#: Fast mode: a contact counts as sustained after this many steps (about 7 damping times
-#: 2 m / eta of the paper's contact, so the impact oscillation has decayed 1000-fold) ...
-SETTLE_STEPS = 1000
+#: Fast mode: contacts count as sustained once every overlapping obstacle has had a
+#: normal velocity below GENTLE_SPEED (in sqrt(g d)) for GENTLE_STEPS consecutive steps:
+#: an impact's compression passes through v_n = 0 far quicker than that, so impacts,
+#: and any contact that starts faster, stay at dt ...
+GENTLE_SPEED = 1e-3
+GENTLE_STEPS = 300
 #: ... and is then stepped with at most this many dt per step, keeping
 #: omega_max * step <= FAST_OMEGA_STEP (velocity Verlet is stable below 2).
 FAST_MAX_STEPS = 64

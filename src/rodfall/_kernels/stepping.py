@@ -37,7 +37,9 @@ from .layout import (
     F_Y,
     FAST_MAX_STEPS,
     FAST_OMEGA_STEP,
-    I_CONTACT_AGE,
+    GENTLE_SPEED,
+    GENTLE_STEPS,
+    I_GENTLE,
     I_N_HIST,
     I_N_OVERLAP,
     I_STATUS,
@@ -71,7 +73,6 @@ from .layout import (
     S_INTEGRATED,
     S_JUMPED,
     S_JUMPS,
-    SETTLE_STEPS,
 )
 
 
@@ -117,10 +118,12 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
                     near_x, near_y, near_id, n_near, hist_id, hist_xi, hist_seen):
     """Velocity-Verlet steps at ``dt`` until ``n_limit``, an event, or the near list expires.
 
-    In ``MODE_FAST``, a contact that has lasted ``SETTLE_STEPS`` (its impact oscillation
-    has damped out) is integrated with coarse steps of up to ``FAST_MAX_STEPS`` dt, as
-    long as ``omega_max * step <= FAST_OMEGA_STEP`` for the stiffest contact mode and no
-    other obstacle can be reached within the step (new contacts always start at ``dt``).
+    In ``MODE_FAST``, sustained contacts (every overlapping obstacle's normal velocity
+    below ``GENTLE_SPEED`` for ``GENTLE_STEPS`` steps: no impact in progress) are
+    integrated with coarse steps of up to ``FAST_MAX_STEPS`` dt, as long as
+    ``omega_max * step <= FAST_OMEGA_STEP`` for the stiffest contact mode and no other
+    obstacle can be reached within the step (a new contact starts at ``dt`` unless its
+    approach is itself gentle).
 
     Each step is the LAMMPS order: half kick with the current force, drift, forces from
     the new positions and half-step velocities, half kick. Positions, ``theta`` and
@@ -162,7 +165,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     trap_count = ist[I_TRAP_COUNT]
     n_overlap = ist[I_N_OVERLAP]
     n_hist = ist[I_N_HIST]
-    contact_age = ist[I_CONTACT_AGE]
+    gentle = ist[I_GENTLE]
+    gentle2 = (GENTLE_SPEED * math.sqrt(g * 2.0 * r) if g > 0.0 else GENTLE_SPEED) ** 2
     status = STATUS_RUNNING
     n_start = n
     episodes = 0
@@ -191,7 +195,7 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
                 if n_sub > 1:
                     free_jumps += 1
                     free_jumped += n_sub
-        elif fast and contact_age >= SETTLE_STEPS:
+        elif fast and gentle >= GENTLE_STEPS:
             n_sub = coarse_substeps(stiffness, dt, n_limit - n, vx, vy, om, h, g, r,
                                     min_q2, margin_near - disp_near)
             if n_sub > 1:
@@ -217,13 +221,13 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
         disp_far += moved
         disp_near += moved
         was_overlapping = n_overlap > 0
-        n_overlap_before = n_overlap
         # contact_forces() inline: calling a function with arrays every step costs
         # reference counting that would dominate the step.
         fx = fy = tau = 0.0
         n_overlap = 0
         min_q2 = math.inf
         stiffness = 0.0
+        vn2_max = 0.0
         for j in range(n_near):
             s, nx, ny, q2 = pair_geometry(near_x[j] - x, near_y[j] - y, ux, uy, h)
             if q2 >= r2:
@@ -233,12 +237,13 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             if q2 < PENETRATION_Q2 * r2:
                 status = STATUS_PENETRATED
                 continue
-            f_n, unx, uny, q, dfx, dfy, dtau = pair_normal_force(
+            f_n, unx, uny, q, v_n, dfx, dfy, dtau = pair_normal_force(
                 s, nx, ny, q2, ux, uy, vx, vy, om, r, k, eta)
             fx += dfx
             fy += dfy
             tau += dtau
             stiffness += inv_m + s * s * inv_i
+            vn2_max = max(vn2_max, v_n * v_n)
             if mu > 0.0:
                 dfx, dfy, dtau, n_hist, ok = pair_friction_force(
                     near_id[j], s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t, mu,
@@ -262,7 +267,7 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             contact_steps += n_sub
             if not was_overlapping:
                 episodes += 1
-            contact_age = contact_age + n_sub if n_overlap <= n_overlap_before else 0
+            gentle = gentle + n_sub if vn2_max < gentle2 else 0
             if vx * vx + vy * vy + arm2 * om * om < trap_speed2:
                 trap_count += n_sub
                 if trap_count >= trap_steps:
@@ -273,7 +278,6 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
                 trap_count = 0
         else:
             trap_count = 0
-            contact_age = 0
             if exact:
                 # Free flight is safe for K_EXIT steps if the nearest candidate and the
                 # near margin are both farther than the (L1-bounded) reach by then.
@@ -294,7 +298,7 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     ist[I_N_OVERLAP] = n_overlap
     ist[I_N_HIST] = n_hist
     ist[I_STATUS] = status
-    ist[I_CONTACT_AGE] = contact_age
+    ist[I_GENTLE] = gentle
     fst[F_STIFFNESS] = stiffness
     stats[S_INTEGRATED] += n - n_start - coarse_covered + coarse_steps - free_jumped
     stats[S_JUMPED] += free_jumped
