@@ -1,4 +1,5 @@
-"""Contact force and torque on the rod from one obstacle, and from a list of them."""
+"""Contact force and torque on the rod from one obstacle (the sum over obstacles is in
+:func:`rodfall._kernels.stepping.integrate_steps`)."""
 
 import math
 
@@ -97,48 +98,3 @@ def drop_separated(hist_id, hist_xi, hist_seen, n_hist, stamp):
             hist_seen[kept] = stamp
             kept += 1
     return kept
-
-
-@jit
-def contact_forces(x, y, ux, uy, vx, vy, om, cand_x, cand_y, cand_id, n_cand,
-                   half_length, radius, k, eta, k_t, eta_t, mu, dt,
-                   hist_id, hist_xi, hist_seen, n_hist, stamp):
-    """Total contact force and torque of a list of candidate obstacles.
-
-    The reference form of the loop that :func:`integrate.integrate_steps` runs inline
-    (there, passing the arrays to a function each step would cost more than the step).
-
-    Returns ``(fx, fy, torque, n_overlap, min_q2, n_hist, status)``; ``min_q2`` is the
-    smallest squared center-line distance among the non-overlapping candidates.
-    """
-    r2 = radius * radius
-    fx = fy = tau = 0.0
-    n_overlap = 0
-    min_q2 = math.inf
-    status = STATUS_RUNNING
-    for j in range(n_cand):
-        s, nx, ny, q2 = pair_geometry(cand_x[j] - x, cand_y[j] - y, ux, uy, half_length)
-        if q2 >= r2:
-            min_q2 = min(min_q2, q2)
-            continue
-        n_overlap += 1
-        if q2 < PENETRATION_Q2 * r2:
-            status = STATUS_PENETRATED
-            continue
-        f_n, unx, uny, q, _, dfx, dfy, dtau = pair_normal_force(
-            s, nx, ny, q2, ux, uy, vx, vy, om, radius, k, eta)
-        fx += dfx
-        fy += dfy
-        tau += dtau
-        if mu > 0.0:
-            dfx, dfy, dtau, n_hist, ok = pair_friction_force(
-                cand_id[j], s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t, mu, dt,
-                hist_id, hist_xi, hist_seen, n_hist, stamp)
-            if not ok:
-                status = STATUS_HISTORY_FULL
-            fx += dfx
-            fy += dfy
-            tau += dtau
-    if mu > 0.0:
-        n_hist = drop_separated(hist_id, hist_xi, hist_seen, n_hist, stamp)
-    return fx, fy, tau, n_overlap, min_q2, n_hist, status

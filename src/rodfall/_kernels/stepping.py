@@ -221,8 +221,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
         disp_far += moved
         disp_near += moved
         was_overlapping = n_overlap > 0
-        # contact_forces() inline: calling a function with arrays every step costs
-        # reference counting that would dominate the step.
+        # The sum over candidates stays inline: calling a function with arrays every
+        # step costs reference counting that would dominate the step.
         fx = fy = tau = 0.0
         n_overlap = 0
         min_q2 = math.inf

@@ -38,12 +38,7 @@ def _points(ax: Axes, table: pd.DataFrame, scaled_by_l: bool, gid: str,
         else:
             x, y, e = scaling.rho_d2(rho), scaling.scaled_tau_rot_d(tau), \
                 scaling.scaled_tau_rot_d(err)
-        e = np.where(np.isfinite(e), e, 0.0)
-        bars = ax.errorbar(x, y, yerr=[np.minimum(e, 0.95 * y), e],
-                           marker=style.marker_for_l(l), color=style.color_for_l(l),
-                           ls="-", lw=0.6, mfc="none", elinewidth=0.6,
-                           ms=4 if label else 2.5, label=rf"$l/d={l:g}$" if label else None)
-        bars.lines[0].set_gid(f"{gid} l={float(l):g}")
+        style.errorbar_series(ax, l, x, y, e, gid, label)
         xs.append(x)
         ys.append(y)
     ax.set_xscale("log")

@@ -333,3 +333,16 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: float | None = N
     with mpl.rc_context(RC):
         fig.savefig(path, format=fmt, dpi=RC["savefig.dpi"] if dpi is None else dpi)
     return path
+
+
+def errorbar_series(ax: Axes, l: float, x: np.ndarray, y: np.ndarray, e: np.ndarray,
+                    gid: str, label: bool) -> None:
+    """One ``l/d`` series with error bars on log axes (the lower bar kept above zero).
+
+    The data line gets ``gid = "<gid> l=<l>"`` so tests can find it; NaN errors draw none.
+    """
+    e = np.where(np.isfinite(e), e, 0.0)
+    bars = ax.errorbar(x, y, yerr=[np.minimum(e, 0.95 * y), e], marker=marker_for_l(l),
+                       color=color_for_l(l), ls="-", lw=0.6, mfc="none", elinewidth=0.6,
+                       ms=4 if label else 2.5, label=rf"$l/d={l:g}$" if label else None)
+    bars.lines[0].set_gid(f"{gid} l={float(l):g}")
