@@ -17,8 +17,9 @@ import math
 import numpy as np
 
 from . import jit
+from .flight import free_flight_steps
 from .forces import STATUS_NONFINITE, STATUS_RUNNING
-from .geometry import safe_free_steps, segment_distance_sq
+from .geometry import segment_distance_sq
 from .layout import (
     F_CTH,
     F_CVY,
@@ -83,16 +84,6 @@ def _wrap(coordinate, box):
     """``coordinate mod box`` in ``[0, box)``, exactly (fmod is exact)."""
     w = np.fmod(coordinate, box)
     return w + box if w < 0.0 else w
-
-
-@jit
-def _min_q2(x, y, ux, uy, half_length, cand_x, cand_y, n):
-    best = math.inf
-    for j in range(n):
-        q2 = segment_distance_sq(cand_x[j] - x, cand_y[j] - y, ux, uy, half_length)
-        if q2 < best:
-            best = q2
-    return best
 
 
 @jit
@@ -211,10 +202,9 @@ def run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every, mode,
 
         if planning:
             # -- exact free flight: jump as many steps as provably stay collision-free ---
-            q2 = _min_q2(fst[F_X], fst[F_Y], fst[F_UX], fst[F_UY], h, far_x, far_y, n_far)
-            gap = min(math.sqrt(q2) - r, margin_far - fst[F_DISP_FAR])
-            speed = math.sqrt(fst[F_VX] ** 2 + fst[F_VY] ** 2)
-            n_jump = safe_free_steps(gap * (1.0 - 1e-9), speed, abs(fst[F_OM]), h, g, dt)
+            n_jump = free_flight_steps(
+                fst[F_X], fst[F_Y], fst[F_UX], fst[F_UY], fst[F_VX], fst[F_VY], fst[F_OM],
+                far_x, far_y, n_far, h, r, g, dt, margin_far - fst[F_DISP_FAR])
             n_jump = min(n_jump, n_stop - n)
             if n_jump < K_MIN:
                 planning = False

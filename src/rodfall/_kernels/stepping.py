@@ -3,6 +3,7 @@
 import math
 
 from . import jit
+from .flight import free_flight_steps
 from .forces import (
     PENETRATION_Q2,
     STATUS_HISTORY_FULL,
@@ -188,9 +189,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             if exact:
                 # No contact force: a step of any length is exact while it provably
                 # stays clear of every obstacle (the same bound as a jump).
-                gap = min(math.sqrt(min_q2) - r, margin_near - disp_near)
-                n_sub = safe_free_steps(gap * (1.0 - 1e-9), math.sqrt(vx * vx + vy * vy),
-                                        abs(om), h, g, dt)
+                n_sub = free_flight_steps(x, y, ux, uy, vx, vy, om, near_x, near_y, n_near,
+                                          h, r, g, dt, margin_near - disp_near)
                 n_sub = max(1, min(n_sub, n_limit - n))
                 if n_sub > 1:
                     free_jumps += 1
