@@ -15,7 +15,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 import pytest
-from sweep_helpers import assert_same_runs, run_arrays
+from sweep_helpers import TINY, assert_same_runs, run_arrays
 
 from rodfall.analysis import SUMMARY_KEYS
 from rodfall.sweep import SUMMARY_COLUMNS, load_campaign, plan_tasks, run_campaign
@@ -161,3 +161,14 @@ def test_extending_a_campaign_reuses_its_runs(serial_dir, tiny_spec, tmp_path):
     campaign = load_campaign(out)
     assert campaign.spec == more and len(campaign.summary()) == 6
     assert [r["realization"] for r in campaign.records(10, 2.0)] == [0, 1, 2, 3]
+
+
+def test_campaign_with_the_fast_method_runs_it(tmp_path):
+    from rodfall.sweep import parse_spec
+
+    sweep = dict(TINY, l=[30], rho_l2=[8.0], realizations=2, method="fast")
+    out = tmp_path / "fast"
+    run_campaign(parse_spec({"sweep": sweep}), out, workers=1)
+    trajectories = load_campaign(out).trajectories(30, 8.0)
+    assert len(trajectories) == 2
+    assert all(t.stats["method"] == "fast" for t in trajectories)
