@@ -1,9 +1,10 @@
-"""Exact free-flight jumps vs stepping every dt, side by side in one process.
+"""Exact free-flight jumps, the fast method and stepping every dt, side by side.
 
 Run: ``.venv/bin/python benchmarks/bench_engine.py [--T 30] [--seeds 3]``. Prints, per
 condition, the wall ratio verlet/exact, the fraction of steps the exact method
-integrates, the contact fraction, ns per integrated step of each method, and how close
-the exact method comes to (integrated steps x the verlet cost per step). Then builds
+integrates, the contact fraction, ns per integrated step of each method, how close
+the exact method comes to (integrated steps x the verlet cost per step), and the wall
+ratios exact/fast and verlet/fast (same seeds, one process). Then builds
 and queries the paper's largest field (l = 10000, rho l^2 = 500: five million obstacles)
 and reports its memory.
 """
@@ -18,7 +19,8 @@ import numpy as np
 
 import rodfall
 
-CONDITIONS = [(10.0, 0.1), (100.0, 1.0), (30.0, 5.0), (300.0, 30.0)]
+CONDITIONS = [(10.0, 0.1), (100.0, 1.0), (30.0, 5.0), (100.0, 5.0), (100.0, 30.0),
+              (300.0, 30.0)]
 
 
 def _peak_rss_mb() -> float:
@@ -27,26 +29,28 @@ def _peak_rss_mb() -> float:
 
 def bench_condition(l: float, rho_l2: float, T: float, seeds: list[int]) -> dict[str, float]:
     p = rodfall.Params(l=l, rho_l2=rho_l2)
-    wall = {"exact": 0.0, "verlet": 0.0}
-    integrated = {"exact": 0, "verlet": 0}
-    contact = 0
+    wall = {"exact": 0.0, "verlet": 0.0, "fast": 0.0}
+    integrated = {"exact": 0, "verlet": 0, "fast": 0}
+    contact = {"exact": 0, "verlet": 0, "fast": 0}
     for seed in seeds:
-        for method in ("verlet", "exact"):
+        for method in ("verlet", "exact", "fast"):
             traj = rodfall.simulate(p, seed=seed, T=T, method=method)
             wall[method] += traj.stats["wall_seconds"]
             integrated[method] += traj.stats["steps_integrated"]
-            if method == "verlet":
-                contact += traj.stats["contact_steps"]
+            contact[method] += traj.stats["contact_steps"]
     total = integrated["verlet"]
     ns_verlet = 1e9 * wall["verlet"] / total
     ns_exact = 1e9 * wall["exact"] / max(integrated["exact"], 1)
     return {
         "ratio": wall["verlet"] / wall["exact"],
         "integrated": integrated["exact"] / total,
-        "contact": contact / total,
+        "contact": contact["verlet"] / total,
+        "contact_exact": contact["exact"] / total,
         "ns_verlet": ns_verlet,
         "ns_exact": ns_exact,
         "overhead": wall["exact"] / (integrated["exact"] * ns_verlet * 1e-9),
+        "exact_fast": wall["exact"] / wall["fast"],
+        "verlet_fast": wall["verlet"] / wall["fast"],
     }
 
 
@@ -71,16 +75,21 @@ def main() -> None:
     ap.add_argument("--T", type=float, default=30.0, help="simulated time per run")
     ap.add_argument("--seeds", type=int, default=3, help="realizations per condition")
     args = ap.parse_args()
-    rodfall.simulate(rodfall.Params(l=30.0, rho_l2=5.0), seed=0, T=0.01)  # compile
-    print(f"T = {args.T:g} per run, {args.seeds} seeds per condition, dt = 1e-6")
+    for method in ("exact", "verlet", "fast"):  # compile
+        rodfall.simulate(rodfall.Params(l=30.0, rho_l2=5.0), seed=0, T=0.01, method=method)
+    print(f"T = {args.T:g} per run, {args.seeds} seeds per condition, dt = 1e-6; "
+          "integrated and the first contact column: exact; second contact column: verlet")
+    print("(after a few collisions the methods follow different, equally valid trajectories:"
+          " contact fractions are given for each)")
     print(f"{'l':>6} {'rho_l2':>7} | {'verlet/exact':>12} {'integrated':>10} "
-          f"{'contact':>8} | {'ns/step verlet':>14} {'ns/step exact':>13} "
-          f"{'exact/(int x verlet)':>20}")
+          f"{'contact':>8} {'contact':>8} | {'ns/step verlet':>14} {'ns/step exact':>13} "
+          f"{'exact/(int x verlet)':>20} | {'exact/fast':>10} {'verlet/fast':>11}")
     for l, rho_l2 in CONDITIONS:
         r = bench_condition(l, rho_l2, args.T, list(range(1, args.seeds + 1)))
         print(f"{l:6g} {rho_l2:7g} | {r['ratio']:12.1f} {r['integrated']:10.2e} "
-              f"{r['contact']:8.2e} | {r['ns_verlet']:14.1f} {r['ns_exact']:13.1f} "
-              f"{r['overhead']:20.2f}")
+              f"{r['contact_exact']:8.2e} {r['contact']:8.2e} | "
+              f"{r['ns_verlet']:14.1f} {r['ns_exact']:13.1f} "
+              f"{r['overhead']:20.2f} | {r['exact_fast']:10.1f} {r['verlet_fast']:11.0f}")
     big = bench_big_field()
     print(f"l = 10000, rho l^2 = 500: {big['n']:,} obstacles, field + grid "
           f"{big['field_mb']:.0f} MiB, built in {big['build_s']:.1f} s; a T = 2 run "
