@@ -152,6 +152,7 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     trap_speed2 = par[P_TRAP_SPEED2]
     arm2 = par[P_SPEED_ARM] ** 2
     r2 = r * r
+    hdt = 0.5 * dt
     t_exit = K_EXIT * dt
     exit_gravity = 0.5 * g * t_exit * t_exit
 
@@ -201,8 +202,12 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             if n_sub > 1:
                 coarse_steps += 1
                 coarse_covered += n_sub
-        step = n_sub * dt
-        hstep = 0.5 * step
+        if n_sub == 1:
+            step = dt
+            hstep = hdt
+        else:
+            step = n_sub * dt
+            hstep = 0.5 * step
         vx += hstep * fx * inv_m
         vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
         om += hstep * tau * inv_i
@@ -242,8 +247,9 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             fx += dfx
             fy += dfy
             tau += dtau
-            stiffness += inv_m + s * s * inv_i
-            vn2_max = max(vn2_max, v_n * v_n)
+            if fast:
+                stiffness += inv_m + s * s * inv_i
+                vn2_max = max(vn2_max, v_n * v_n)
             if mu > 0.0:
                 dfx, dfy, dtau, n_hist, ok = pair_friction_force(
                     near_id[j], s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t, mu,
@@ -259,7 +265,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
         vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
         om += hstep * tau * inv_i
         # omega_max^2 <= trace(M^-1 K) = sum_i k (1/m + s_i^2/I) (+ the tangential springs)
-        stiffness *= k + k_t if mu > 0.0 else k
+        if fast:
+            stiffness *= k + k_t if mu > 0.0 else k
         if status != STATUS_RUNNING:
             reason = R_STOP
             break
@@ -267,7 +274,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             contact_steps += n_sub
             if not was_overlapping:
                 episodes += 1
-            gentle = gentle + n_sub if vn2_max < gentle2 else 0
+            if fast:
+                gentle = gentle + n_sub if vn2_max < gentle2 else 0
             if vx * vx + vy * vy + arm2 * om * om < trap_speed2:
                 trap_count += n_sub
                 if trap_count >= trap_steps:
