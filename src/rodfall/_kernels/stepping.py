@@ -215,9 +215,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
         y, cy = compensated_add(y, cy, step * vy)
         dth = step * om
         th, cth = compensated_add(th, cth, dth)
-        n_before = n
         n += n_sub
-        if (n_before ^ n) >= AXIS_RESYNC:
+        if n_sub > 1 or n & (AXIS_RESYNC - 1) == 0:
             ux = math.cos(th)
             uy = math.sin(th)
         else:
