@@ -37,8 +37,9 @@ FAST_OMEGA_STEP = 1.0
 #: Smallest jump worth planning, and the free-flight margin (in steps) that ends stepping.
 K_MIN = 16
 K_EXIT = 32
-#: The axis is rotated incrementally each dt step and recomputed from theta every this many
-#: steps (a power of two), so both methods resynchronise at the same steps.
+#: The axis is rotated incrementally each dt step and recomputed from theta after every
+#: multi-dt step and every this many steps (a power of two), so both methods
+#: resynchronise at the same steps.
 AXIS_RESYNC = 4096
 #: Spacing of the local origins (a power of two, so moving the origin is exact).
 ORIGIN_GRID = 2.0**-20
