@@ -27,7 +27,7 @@ INSET_BOUNDS = (0.13, 0.56, 0.36, 0.38)
 
 def _points(ax: Axes, table: pd.DataFrame, scaled_by_l: bool, gid: str,
             label: bool) -> tuple[np.ndarray, np.ndarray]:
-    xs, ys = [], []
+    series = []
     for l, rows in table.groupby("l", sort=True):
         rho = rows["rho_l2"].to_numpy(dtype=float) / float(l) ** 2
         tau = rows["tau_rot"].to_numpy(dtype=float)
@@ -38,14 +38,8 @@ def _points(ax: Axes, table: pd.DataFrame, scaled_by_l: bool, gid: str,
         else:
             x, y, e = scaling.rho_d2(rho), scaling.scaled_tau_rot_d(tau), \
                 scaling.scaled_tau_rot_d(err)
-        style.errorbar_series(ax, l, x, y, e, gid, label)
-        xs.append(x)
-        ys.append(y)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    if not xs:
-        return np.zeros(0), np.zeros(0)
-    return np.concatenate(xs), np.concatenate(ys)
+        series.append((l, x, y, e))
+    return style.loglog_series(ax, series, gid, label)
 
 
 @style.styled

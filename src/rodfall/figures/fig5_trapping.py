@@ -81,7 +81,7 @@ def draw_survival(ax: Axes, records: Records, min_traps: int = MIN_TRAPS,
 
 def _mean_points(ax: Axes, table: pd.DataFrame, scaled: bool, gid: str, label: bool,
                  ) -> tuple[np.ndarray, np.ndarray]:
-    xs, ys = [], []
+    series = []
     for l, rows in table.groupby("l", sort=True):
         rho = rows["rho_l2"].to_numpy(dtype=float) / float(l) ** 2
         mean = -rows["y_trap_mean"].to_numpy(dtype=float)
@@ -89,14 +89,8 @@ def _mean_points(ax: Axes, table: pd.DataFrame, scaled: bool, gid: str, label: b
         x = scaling.rho_d2(rho)
         y = scaling.scaled_trap_distance(mean, l) if scaled else mean
         e = scaling.scaled_trap_distance(se, l) if scaled else se
-        style.errorbar_series(ax, l, x, y, e, gid, label)
-        xs.append(x)
-        ys.append(y)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    if not xs:
-        return np.zeros(0), np.zeros(0)
-    return np.concatenate(xs), np.concatenate(ys)
+        series.append((l, x, y, e))
+    return style.loglog_series(ax, series, gid, label)
 
 
 @style.styled

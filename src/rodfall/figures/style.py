@@ -346,3 +346,21 @@ def errorbar_series(ax: Axes, l: float, x: np.ndarray, y: np.ndarray, e: np.ndar
                        color=color_for_l(l), ls="-", lw=0.6, mfc="none", elinewidth=0.6,
                        ms=4 if label else 2.5, label=rf"$l/d={l:g}$" if label else None)
     bars.lines[0].set_gid(f"{gid} l={float(l):g}")
+
+
+def loglog_series(ax: Axes, series: Iterable[tuple[float, np.ndarray, np.ndarray, np.ndarray]],
+                  gid: str, label: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Draw ``(l, x, y, err)`` series with :func:`errorbar_series` on log-log axes.
+
+    Returns all plotted ``x`` and ``y`` concatenated (empty arrays when there is none).
+    """
+    xs, ys = [], []
+    for l, x, y, e in series:
+        errorbar_series(ax, l, x, y, e, gid, label)
+        xs.append(x)
+        ys.append(y)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    if not xs:
+        return np.zeros(0), np.zeros(0)
+    return np.concatenate(xs), np.concatenate(ys)
