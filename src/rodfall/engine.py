@@ -276,6 +276,8 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             "near_list_builds": int(stats[_k.S_NEAR_BUILDS]),
             "coarse_steps": int(stats[_k.S_COARSE_STEPS]),
             "steps_coarse_covered": int(stats[_k.S_COARSE_COVERED]),
+            "dt_steps_contact_unsettled": int(stats[_k.S_DT_UNSETTLED]),
+            "dt_steps_contact_settled": int(stats[_k.S_DT_SETTLED]),
             "wall_seconds": wall,
             **counts,
             "n_obstacles": len(field),

@@ -15,13 +15,14 @@ def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_len
 
     - any center-line point moves at most ``D(t) = (|v| + (l/2)|omega|) t + g t^2/2``,
       so the distance ``q`` to the segment shrinks at most that much;
-    - the distance ``|w|`` to the rod's *line* (which never exceeds ``q``) changes at
-      rate ``|dw/dt| = |v_perp + omega s| <= |v_perp| + |omega||s|`` with ``s`` the
-      axial coordinate of the obstacle, and that rate itself drifts by at most
-      ``B = g + 2|omega| V + omega^2 W`` per unit time (``V``, ``W``: bounds on ``|v|``
-      and the obstacle's distance from the center over the jump). A rod sliding along
-      its axis between obstacles (the tube regime) keeps ``|w|`` nearly constant, so
-      this bound allows jumps far longer than ``D`` does.
+    - the signed distance ``w`` to the rod's *line* (``|w|`` never exceeds ``q``)
+      changes at the rate ``dw/dt = v_perp - omega s`` (``s``: the obstacle's axial
+      coordinate), which itself drifts by at most ``B = g + 2|omega| V + omega^2 W`` per
+      unit time (``V``, ``W``: bounds on ``|v|`` and the obstacle's distance from the
+      center over the jump), so ``|w(t)| >= |w| - a t - B t^2/2`` with ``a`` the rate
+      at which ``|w|`` shrinks now (zero when it grows). A rod sliding along its axis
+      between obstacles (the tube regime), or leaving one, keeps or increases ``|w|``,
+      so this bound allows jumps far longer than ``D`` does.
 
     Obstacles not in the list are at least ``margin_left`` away. Returns 0 when even
     one step is not provably safe.
@@ -34,7 +35,7 @@ def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_len
     t_cap = n_cap * dt
     v_max = speed + g * t_cap
     reach = speed * t_cap + 0.5 * g * t_cap * t_cap
-    v_perp = abs(vy * ux - vx * uy)
+    v_perp = vx * uy - vy * ux
     best = n_cap
     for j in range(n_cand):
         dx = cand_x[j] - x
@@ -45,9 +46,12 @@ def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_len
         k = safe_free_steps((q - radius) * (1.0 - 1e-9), speed, om_abs, half_length, g, dt)
         if k >= best:
             continue
-        gap_line = abs(dy * ux - dx * uy) - radius
+        w = dy * ux - dx * uy
+        gap_line = abs(w) - radius
         if gap_line > 0.0:
-            a = v_perp + om_abs * abs(s_line)
+            # |w| shrinks at the rate -sign(w) dw/dt (negative when the line recedes)
+            dw = v_perp - om * s_line
+            a = max(0.0, -dw if w > 0.0 else dw)
             w_max = math.sqrt(dx * dx + dy * dy) + reach
             b = g + 2.0 * om_abs * v_max + om_abs * om_abs * w_max
             gap_line *= 1.0 - 1e-9

@@ -19,7 +19,9 @@ S_INTEGRATED, S_JUMPED, S_JUMPS, S_EPISODES, S_CONTACT_STEPS, S_FAR_BUILDS, S_NE
     range(7)
 )
 S_COARSE_STEPS, S_COARSE_COVERED = 7, 8
-N_STATS = 9
+# steps at dt while in contact (fast mode: before it counts as sustained) / after
+S_DT_UNSETTLED, S_DT_SETTLED = 9, 10
+N_STATS = 11
 #: Integration modes: step every dt; exact free-flight jumps; jumps plus coarse steps
 #: through sustained contacts.
 MODE_VERLET, MODE_EXACT, MODE_FAST = 0, 1, 2

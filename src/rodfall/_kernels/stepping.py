@@ -70,6 +70,8 @@ from .layout import (
     S_COARSE_COVERED,
     S_COARSE_STEPS,
     S_CONTACT_STEPS,
+    S_DT_SETTLED,
+    S_DT_UNSETTLED,
     S_EPISODES,
     S_INTEGRATED,
     S_JUMPED,
@@ -175,6 +177,7 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     contact_steps = 0
     coarse_steps = 0
     coarse_covered = 0
+    dt_settled = 0
     free_jumps = 0
     free_jumped = 0
     reason = R_LIMIT
@@ -274,6 +277,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             if not was_overlapping:
                 episodes += 1
             if fast:
+                if n_sub == 1 and gentle >= GENTLE_STEPS:
+                    dt_settled += 1
                 gentle = gentle + n_sub if vn2_max < gentle2 else 0
             if vx * vx + vy * vy + arm2 * om * om < trap_speed2:
                 trap_count += n_sub
@@ -314,4 +319,6 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     stats[S_COARSE_COVERED] += coarse_covered
     stats[S_EPISODES] += episodes
     stats[S_CONTACT_STEPS] += contact_steps
+    stats[S_DT_SETTLED] += dt_settled
+    stats[S_DT_UNSETTLED] += contact_steps - coarse_covered - dt_settled
     return reason
