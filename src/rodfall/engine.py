@@ -13,6 +13,7 @@ from . import __version__
 from ._kernels import forces as _status
 from ._kernels import integrate as _integrate
 from ._kernels import layout as _k
+from ._kernels.implicit import CONTACT_COLUMNS, MAX_CONTACTS
 from .obstacles import ObstacleField, random_obstacles
 from .params import TRAP_SPEED, TRAP_TIME, ParameterError, Params, State
 from .trajectory import Trajectory
@@ -218,6 +219,8 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     hist_id = np.full(HISTORY_CAPACITY, -1, dtype=np.int64)
     hist_xi = np.zeros(HISTORY_CAPACITY)
     hist_seen = np.zeros(HISTORY_CAPACITY, dtype=np.int64)
+    contacts = np.zeros((MAX_CONTACTS, CONTACT_COLUMNS))  # fast method: the sustained contacts
+    contact_ids = np.full(MAX_CONTACTS, -1, dtype=np.int64)
     par = _parameter_vector(params, list_margins(params, len(field)))
     trap_steps = round(TRAP_TIME / params.dt)
 
@@ -231,7 +234,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         _integrate.run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every,
                      _MODES[method], field.sorted_xy, field.sorted_ids,
                      field.cell_start, field.n_cells, hist_id, hist_xi, hist_seen,
-                     out, out_nc)
+                     contacts, contact_ids, out, out_nc)
         if bar is not None:
             bar.update((ist[_k.I_STEP] - before) * params.dt)
     wall = time.perf_counter() - start

@@ -49,7 +49,10 @@ def test_fast_settles_into_the_cradle_like_exact():
     exact = rodfall.simulate(p, obstacles=xy, state=state, T=2.0, method="exact")
     fast = rodfall.simulate(p, obstacles=xy, state=state, T=2.0, method="fast")
     assert exact.trapped and fast.trapped
-    assert fast.t_trap == pytest.approx(exact.t_trap, abs=1e-3)
+    # The settling oscillation is damped by the dashpot from GENTLE_SPEED down to the
+    # trapping speed over ~8000 steps (exact: t_trap = 0.514); backward Euler removes
+    # that residue within a step, so fast traps up to 0.01 earlier, at the same place.
+    assert exact.t_trap - 0.01 <= fast.t_trap <= exact.t_trap
     assert fast.y_trap == pytest.approx(exact.y_trap, abs=1e-9)
     np.testing.assert_allclose(fast.final_state[:3], exact.final_state[:3], rtol=0, atol=1e-8)
     assert fast.stats["steps_integrated"] < 0.1 * exact.stats["steps_integrated"]

@@ -129,7 +129,7 @@ def free_flight(fst, n_jump, g, dt, half_length):
 @jit
 def run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every, mode,
               xy_sorted, ids_sorted, cell_start, n_cells,
-              hist_id, hist_xi, hist_seen, out, out_nc):
+              hist_id, hist_xi, hist_seen, con, con_id, out, out_nc):
     """Advance one run to step ``n_stop``; see the module docstring for the arrays."""
     h = par[P_HALF_LENGTH]
     r = par[P_RADIUS]
@@ -230,7 +230,8 @@ def run_chunk(fst, ist, stats, par, n_stop, trap_steps, sample_every, mode,
         # -- contact or near contact: step every dt ----------------------------------------
         n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
         reason = integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
-                                 near_x, near_y, near_id, n_near, hist_id, hist_xi, hist_seen)
+                                 near_x, near_y, near_id, n_near, hist_id, hist_xi, hist_seen,
+                                 con, con_id)
         if reason == R_FREE:
             planning = True
 

@@ -13,13 +13,14 @@ F_UX, F_UY, F_CX, F_CY, F_CTH, F_CVY, F_DISP_FAR, F_DISP_NEAR, F_STIFFNESS = ran
 N_FST = 20
 # Layout of the integer state ``ist``.
 I_STEP, I_TRAP_COUNT, I_NEXT_SAMPLE, I_STATUS, I_N_OVERLAP, I_N_HIST, I_GENTLE = range(7)
-N_IST = 7
+I_N_CON, I_N_TOUCH = 7, 8
+N_IST = 9
 # Layout of the counters ``stats``.
 S_INTEGRATED, S_JUMPED, S_JUMPS, S_EPISODES, S_CONTACT_STEPS, S_FAR_BUILDS, S_NEAR_BUILDS = (
     range(7)
 )
 S_COARSE_STEPS, S_COARSE_COVERED = 7, 8
-# steps at dt while in contact (fast mode: before it counts as sustained) / after
+# fast mode: steps at dt in contact before it counts as sustained / after
 S_DT_UNSETTLED, S_DT_SETTLED = 9, 10
 N_STATS = 11
 #: Integration modes: step every dt; exact free-flight jumps; jumps plus coarse steps
@@ -31,8 +32,14 @@ MODE_VERLET, MODE_EXACT, MODE_FAST = 0, 1, 2
 #: and any contact that starts faster, stay at dt ...
 GENTLE_SPEED = 1e-3
 GENTLE_STEPS = 300
-#: ... and is then stepped with at most this many dt per step, keeping
-#: omega_max * step <= FAST_OMEGA_STEP (velocity Verlet is stable below 2).
+#: ... and is then stepped with backward-Euler steps (frictionless contacts, see
+#: :mod:`rodfall._kernels.implicit`) of at most IMPLICIT_MAX_STEPS dt, each moving no
+#: point of the rod farther than FAST_MOVE * d, so the contact geometry changes little
+#: within a step ...
+IMPLICIT_MAX_STEPS = 1024
+FAST_MOVE = 0.005
+#: ... or, with friction, with velocity-Verlet steps of at most FAST_MAX_STEPS dt,
+#: keeping omega_max * step <= FAST_OMEGA_STEP (velocity Verlet is stable below 2).
 FAST_MAX_STEPS = 64
 FAST_OMEGA_STEP = 1.0
 

@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+
 from . import jit
 from .flight import free_flight_steps
 from .forces import (
@@ -16,6 +18,7 @@ from .forces import (
     pair_normal_force,
 )
 from .geometry import safe_free_steps
+from .implicit import MAX_CONTACTS, implicit_contact_kick
 from .layout import (
     AXIS_RESYNC,
     F_CTH,
@@ -37,15 +40,19 @@ from .layout import (
     F_X,
     F_Y,
     FAST_MAX_STEPS,
+    FAST_MOVE,
     FAST_OMEGA_STEP,
     GENTLE_SPEED,
     GENTLE_STEPS,
     I_GENTLE,
+    I_N_CON,
     I_N_HIST,
     I_N_OVERLAP,
+    I_N_TOUCH,
     I_STATUS,
     I_STEP,
     I_TRAP_COUNT,
+    IMPLICIT_MAX_STEPS,
     K_EXIT,
     MODE_FAST,
     MODE_VERLET,
@@ -101,15 +108,23 @@ def rotate_axis(ux, uy, angle):
 
 
 @jit
-def coarse_substeps(stiffness, dt, n_left, vx, vy, om, h, g, r, min_q2, near_left):
+def coarse_substeps(implicit, stiffness, dt, n_left, vx, vy, om, h, g, r, min_q2, near_left):
     """Number of dt in the next coarse step of a sustained contact (1 when none is safe).
 
-    ``stiffness`` bounds ``omega_max^2`` of the contact modes; the step must also stay
-    clear of every obstacle not yet touched: none can be reached within it.
+    A backward-Euler step (``implicit``) is stable at any length; a velocity-Verlet
+    one needs ``omega_max * step <= FAST_OMEGA_STEP``, with ``stiffness`` bounding
+    ``omega_max^2``. Either moves no point of the rod farther than ``FAST_MOVE * d``
+    and must stay clear of every obstacle not yet touched: none can be reached within it.
     """
-    n_sub = FAST_MAX_STEPS
-    if stiffness > 0.0:
-        n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
+    if implicit:
+        n_sub = IMPLICIT_MAX_STEPS
+    else:
+        n_sub = FAST_MAX_STEPS
+        if stiffness > 0.0:
+            n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
+    speed = abs(vx) + abs(vy) + h * abs(om)
+    if speed * n_sub * dt > FAST_MOVE * 2.0 * r:
+        n_sub = int(FAST_MOVE * 2.0 * r / (speed * dt))
     gap = min(math.sqrt(min_q2) - r, near_left)
     # half the free-flight bound: contact forces act during the step too
     n_sub = min(n_sub, n_left, safe_free_steps(0.5 * gap, abs(vx) + abs(vy), abs(om), h, g, dt))
@@ -117,22 +132,51 @@ def coarse_substeps(stiffness, dt, n_left, vx, vy, om, h, g, r, min_q2, near_lef
 
 
 @jit
+def overlap_curvature(s, unx, uny, q, side, ux, uy, vx, vy, om, half_length):
+    """``d^2 delta / dt^2`` of one contact at fixed velocity (see :mod:`.implicit`)."""
+    if abs(s) < half_length:  # beside the rod: the contact point slides along the axis
+        return om * om * q - 2.0 * om * (vx * ux + vy * uy) * side
+    px = vx - om * s * uy  # velocity of the end point
+    py = vy + om * s * ux
+    p_n = px * unx + py * uny
+    return -(px * px + py * py - p_n * p_n) / q - om * om * s * (ux * unx + uy * uny)
+
+
+@jit
+def nearest_untouched_q2(x, y, ux, uy, h, r2, near_x, near_y, n_near):
+    """Smallest ``q^2`` of the near obstacles not touching the rod (``inf`` if none)."""
+    best = math.inf
+    for j in range(n_near):
+        q2 = pair_geometry(near_x[j] - x, near_y[j] - y, ux, uy, h)[3]
+        if r2 <= q2 < best:
+            best = q2
+    return best
+
+
+@jit
 def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
-                    near_x, near_y, near_id, n_near, hist_id, hist_xi, hist_seen):
+                    near_x, near_y, near_id, n_near, hist_id, hist_xi, hist_seen,
+                    con, con_id):
     """Velocity-Verlet steps at ``dt`` until ``n_limit``, an event, or the near list expires.
 
-    In ``MODE_FAST``, sustained contacts (every overlapping obstacle's normal velocity
-    below ``GENTLE_SPEED`` for ``GENTLE_STEPS`` steps: no impact in progress) are
-    integrated with coarse steps of up to ``FAST_MAX_STEPS`` dt, as long as
-    ``omega_max * step <= FAST_OMEGA_STEP`` for the stiffest contact mode and no other
-    obstacle can be reached within the step (a new contact starts at ``dt`` unless its
-    approach is itself gentle).
+    In ``MODE_FAST``, a contact counts as sustained once every overlapping obstacle's
+    normal velocity stayed below ``GENTLE_SPEED`` for ``GENTLE_STEPS`` steps (no impact
+    in progress) and stays so until an obstacle not touched before is hit faster than
+    that. Sustained frictionless contacts are integrated with backward-Euler steps
+    (:func:`rodfall._kernels.implicit.implicit_contact_kick`) of up to
+    ``IMPLICIT_MAX_STEPS`` dt; with friction, with velocity-Verlet steps of up to
+    ``FAST_MAX_STEPS`` dt and ``omega_max * step <= FAST_OMEGA_STEP``. Either kind moves
+    no rod point farther than ``FAST_MOVE * d`` and cannot reach an obstacle not yet
+    touched (a new contact is met within a single dt). ``con`` and ``con_id`` carry
+    the pushing contacts ``(G, f_n)`` and the ids of the touching obstacles from one
+    call to the next (counts in ``ist[I_N_CON]``, ``ist[I_N_TOUCH]``).
 
-    Each step is the LAMMPS order: half kick with the current force, drift, forces from
-    the new positions and half-step velocities, half kick. Positions, ``theta`` and
-    ``v_y`` (which gravity changes every step) are summed with Kahan compensation: the
-    increments per step are ~1e-6 of the values, and plain summation would drift from
-    the exact free-flight solution by ~1e-10 per time unit, which contacts amplify.
+    Each velocity-Verlet step is the LAMMPS order: half kick with the current force,
+    drift, forces from the new positions and half-step velocities, half kick. Positions,
+    ``theta`` and ``v_y`` (which gravity changes every step) are summed with Kahan
+    compensation: the increments per step are ~1e-6 of the values, and plain summation
+    would drift from the exact free-flight solution by ~1e-10 per time unit, which
+    contacts amplify.
 
     Returns one of ``R_LIMIT, R_NEAR_LIST, R_FREE`` (exact and fast modes: free flight
     is safe for ``K_EXIT`` steps) or ``R_STOP`` (``ist[I_STATUS]`` says trapped or broken).
@@ -141,8 +185,10 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     fast = mode == MODE_FAST
     h = par[P_HALF_LENGTH]
     r = par[P_RADIUS]
-    inv_m = 1.0 / par[P_M]
-    inv_i = 1.0 / par[P_INERTIA]
+    m = par[P_M]
+    inertia = par[P_INERTIA]
+    inv_m = 1.0 / m
+    inv_i = 1.0 / inertia
     g = par[P_G]
     k = par[P_K]
     eta = par[P_ETA]
@@ -170,6 +216,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     n_overlap = ist[I_N_OVERLAP]
     n_hist = ist[I_N_HIST]
     gentle = ist[I_GENTLE]
+    n_con = ist[I_N_CON]
+    n_touch = ist[I_N_TOUCH]
     gentle2 = (GENTLE_SPEED * math.sqrt(g * 2.0 * r) if g > 0.0 else GENTLE_SPEED) ** 2
     status = STATUS_RUNNING
     n_start = n
@@ -177,18 +225,26 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     contact_steps = 0
     coarse_steps = 0
     coarse_covered = 0
+    dt_unsettled = 0
     dt_settled = 0
     free_jumps = 0
     free_jumped = 0
     reason = R_LIMIT
     stiffness = fst[F_STIFFNESS]
-    min_q2 = 0.0  # unknown until the first force evaluation: no coarse step before it
+    implicit_ok = fast and mu == 0.0
+    touched_before = np.empty(MAX_CONTACTS, dtype=np.int64)
+    # the near list may be new: the coarse steps need the nearest untouched obstacle
+    min_q2 = 0.0
+    if fast and n_overlap > 0 and gentle >= GENTLE_STEPS:
+        min_q2 = nearest_untouched_q2(x, y, ux, uy, h, r2, near_x, near_y, n_near)
+    dvx = dvy = dom = lag_x = lag_y = lag_th = 0.0
 
     while n < n_limit:
         if disp_near >= margin_near:
             reason = R_NEAR_LIST
             break
         n_sub = 1
+        implicit = False
         if n_overlap == 0:
             if exact:
                 # No contact force: a step of any length is exact while it provably
@@ -200,23 +256,41 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
                     free_jumps += 1
                     free_jumped += n_sub
         elif fast and gentle >= GENTLE_STEPS:
-            n_sub = coarse_substeps(stiffness, dt, n_limit - n, vx, vy, om, h, g, r,
-                                    min_q2, margin_near - disp_near)
+            implicit = implicit_ok and n_con <= MAX_CONTACTS
+            n_sub = coarse_substeps(implicit, stiffness, dt, n_limit - n, vx, vy, om, h, g,
+                                    r, min_q2, margin_near - disp_near)
+            if implicit:
+                dvx, dvy, dom, lag_x, lag_y, lag_th = implicit_contact_kick(
+                    con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k, eta, n_sub * dt)
             if n_sub > 1:
                 coarse_steps += 1
                 coarse_covered += n_sub
+            else:
+                dt_settled += 1
+        else:
+            dt_unsettled += 1
         if n_sub == 1:
             step = dt
             hstep = hdt
         else:
             step = n_sub * dt
             hstep = 0.5 * step
-        vx += hstep * fx * inv_m
-        vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
-        om += hstep * tau * inv_i
-        x, cx = compensated_add(x, cx, step * vx)
-        y, cy = compensated_add(y, cy, step * vy)
-        dth = step * om
+        if implicit:
+            vx += dvx
+            vy, cvy = compensated_add(vy, cvy, dvy)
+            om += dom
+        else:
+            vx += hstep * fx * inv_m
+            vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
+            om += hstep * tau * inv_i
+        if implicit:
+            x, cx = compensated_add(x, cx, step * (vx - lag_x))
+            y, cy = compensated_add(y, cy, step * (vy - lag_y))
+            dth = step * (om - lag_th)
+        else:
+            x, cx = compensated_add(x, cx, step * vx)
+            y, cy = compensated_add(y, cy, step * vy)
+            dth = step * om
         th, cth = compensated_add(th, cth, dth)
         n += n_sub
         if n_sub > 1 or n & (AXIS_RESYNC - 1) == 0:
@@ -235,6 +309,12 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
         min_q2 = math.inf
         stiffness = 0.0
         vn2_max = 0.0
+        if fast:
+            n_before = min(n_touch, MAX_CONTACTS)
+            for i in range(n_before):
+                touched_before[i] = con_id[i]
+            n_con = 0
+            n_touch = 0
         for j in range(n_near):
             s, nx, ny, q2 = pair_geometry(near_x[j] - x, near_y[j] - y, ux, uy, h)
             if q2 >= r2:
@@ -251,7 +331,30 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             tau += dtau
             if fast:
                 stiffness += inv_m + s * s * inv_i
-                vn2_max = max(vn2_max, v_n * v_n)
+                # After a sustained step only an obstacle not touched before can bring
+                # an impact: the others' v_n reflects the step's first-order geometry.
+                new = not implicit or n_before == MAX_CONTACTS
+                if not new:
+                    new = True
+                    for i in range(n_before):
+                        if touched_before[i] == near_id[j]:
+                            new = False
+                            break
+                if new:
+                    vn2_max = max(vn2_max, v_n * v_n)
+                if n_touch < MAX_CONTACTS:
+                    con_id[n_touch] = near_id[j]
+                n_touch += 1
+                if f_n > 0.0:
+                    if n_con < MAX_CONTACTS:
+                        side = ux * uny - uy * unx
+                        con[n_con, 0] = unx
+                        con[n_con, 1] = uny
+                        con[n_con, 2] = s * side
+                        con[n_con, 3] = f_n
+                        con[n_con, 4] = overlap_curvature(s, unx, uny, q, side, ux, uy,
+                                                          vx, vy, om, h)
+                    n_con += 1
             if mu > 0.0:
                 dfx, dfy, dtau, n_hist, ok = pair_friction_force(
                     near_id[j], s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t, mu,
@@ -263,9 +366,10 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
                 tau += dtau
         if mu > 0.0 and n_hist > 0:
             n_hist = drop_separated(hist_id, hist_xi, hist_seen, n_hist, n)
-        vx += hstep * fx * inv_m
-        vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
-        om += hstep * tau * inv_i
+        if not implicit:
+            vx += hstep * fx * inv_m
+            vy, cvy = compensated_add(vy, cvy, hstep * (fy * inv_m - g))
+            om += hstep * tau * inv_i
         # omega_max^2 <= trace(M^-1 K) = sum_i k (1/m + s_i^2/I) (+ the tangential springs)
         if fast:
             stiffness *= k + k_t if mu > 0.0 else k
@@ -277,8 +381,6 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
             if not was_overlapping:
                 episodes += 1
             if fast:
-                if n_sub == 1 and gentle >= GENTLE_STEPS:
-                    dt_settled += 1
                 gentle = gentle + n_sub if vn2_max < gentle2 else 0
             if vx * vx + vy * vy + arm2 * om * om < trap_speed2:
                 trap_count += n_sub
@@ -311,6 +413,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     ist[I_N_HIST] = n_hist
     ist[I_STATUS] = status
     ist[I_GENTLE] = gentle
+    ist[I_N_CON] = n_con
+    ist[I_N_TOUCH] = n_touch
     fst[F_STIFFNESS] = stiffness
     stats[S_INTEGRATED] += n - n_start - coarse_covered + coarse_steps - free_jumped
     stats[S_JUMPED] += free_jumped
@@ -319,6 +423,6 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     stats[S_COARSE_COVERED] += coarse_covered
     stats[S_EPISODES] += episodes
     stats[S_CONTACT_STEPS] += contact_steps
+    stats[S_DT_UNSETTLED] += dt_unsettled
     stats[S_DT_SETTLED] += dt_settled
-    stats[S_DT_UNSETTLED] += contact_steps - coarse_covered - dt_settled
     return reason
