@@ -1,10 +1,11 @@
 """Statistical validation of ``method="fast"`` against the exact method, with wall ratios.
 
 Run: ``.venv/bin/python benchmarks/validate_fast.py [--T 300] [--realizations 32]
-[--workers 2] [--out validate_fast.json]``. For each condition, the same seeds run with
-both methods; the script prints the plateau speed (70% rule, paper definition) of each
-with its standard error and their difference in combined standard errors, ``tau_rot``
-of each, the trapped counts and mean trapping distances, and the wall-time ratio
+[--first-seed 0] [--conditions 30:5,100:30] [--workers 2] [--out validate_fast.json]``.
+For each condition, the same seeds run with both methods; the script prints the plateau
+speed (70% rule, paper definition) of each with its standard error and their difference
+in combined standard errors, ``tau_rot`` of each with its error, the trapped counts and
+mean trapping distances with their z, and the wall-time and integrated-step ratios
 exact/fast (summed over the realizations, measured side by side in one run).
 """
 
@@ -24,7 +25,10 @@ LENGTHS = (30.0, 100.0, 300.0)
 DENSITIES = (0.1, 1.0, 5.0, 30.0)  # plus the densest allowed, rho d l = 1
 
 
-def conditions() -> list[tuple[float, float]]:
+def conditions(selected: str | None = None) -> list[tuple[float, float]]:
+    """The validation grid, or the ``l:rho_l2`` pairs of ``selected`` (comma-separated)."""
+    if selected:
+        return [tuple(float(v) for v in pair.split(":")) for pair in selected.split(",")]
     return [(l, r) for l in LENGTHS for r in sorted({*DENSITIES, l})]
 
 
@@ -45,11 +49,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--T", type=float, default=300.0)
     ap.add_argument("--realizations", type=int, default=32)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--conditions", default=None, help="l:rho_l2 pairs, comma-separated")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="validate_fast.json")
     args = ap.parse_args()
-    jobs = [(l, r, m, s, args.T) for l, r in conditions() for m in ("exact", "fast")
-            for s in range(args.realizations)]
+    grid = conditions(args.conditions)
+    seeds = range(args.first_seed, args.first_seed + args.realizations)
+    jobs = [(l, r, m, s, args.T) for l, r in grid for m in ("exact", "fast") for s in seeds]
     records: dict[tuple, list] = {}
     wall: dict[tuple, float] = {}
     steps: dict[tuple, int] = {}
@@ -61,24 +68,35 @@ def main() -> None:
     rows = []
     print(f"T = {args.T:g}, {args.realizations} realizations per condition and method")
     print(f"{'l':>5} {'rho_l2':>6} | {'v exact':>14} {'v fast':>14} {'z':>5} | "
-          f"{'tau exact':>9} {'tau fast':>9} | {'traps e/f':>9} {'y_trap e':>9} "
-          f"{'y_trap f':>9} | {'wall e/f':>8} {'steps e/f':>9}")
-    for l, r in conditions():
+          f"{'tau exact':>12} {'tau fast':>12} {'rel':>6} | {'traps e/f':>9} {'z':>5} | "
+          f"{'y_trap exact':>14} {'y_trap fast':>14} {'z':>5} | {'wall e/f':>8} "
+          f"{'steps e/f':>9}")
+    for l, r in grid:
         e = summarize_condition(records[(l, r, "exact")], t_max=args.T, max_lag=args.T / 2)
         f = summarize_condition(records[(l, r, "fast")], t_max=args.T, max_lag=args.T / 2)
+        n = args.realizations
+        pooled = (e["n_trapped"] + f["n_trapped"]) / (2 * n)
+        trap_se = math.sqrt(2 * pooled * (1 - pooled) / n)
         row = {
             "l": l, "rho_l2": r, "exact": e, "fast": f,
             "z_plateau": _z(e["plateau_speed"], e["plateau_speed_se"],
                             f["plateau_speed"], f["plateau_speed_se"]),
+            "tau_rel": abs(f["tau_rot"] - e["tau_rot"]) / e["tau_rot"],
+            "z_trapped": (abs(e["n_trapped"] - f["n_trapped"]) / n / trap_se
+                          if trap_se > 0 else 0.0),
+            "z_y_trap": _z(e["y_trap_mean"], e["y_trap_se"], f["y_trap_mean"], f["y_trap_se"]),
             "wall_ratio": wall[(l, r, "exact")] / max(wall[(l, r, "fast")], 1e-9),
             "steps_ratio": steps[(l, r, "exact")] / max(steps[(l, r, "fast")], 1),
         }
         rows.append(row)
         print(f"{l:5g} {r:6g} | {e['plateau_speed']:7.3f}±{e['plateau_speed_se']:<6.3f}"
               f"{f['plateau_speed']:7.3f}±{f['plateau_speed_se']:<6.3f} "
-              f"{row['z_plateau']:5.2f} | {e['tau_rot']:9.3g} {f['tau_rot']:9.3g} | "
-              f"{e['n_trapped']:4d}/{f['n_trapped']:<4d} {e['y_trap_mean']:9.3g} "
-              f"{f['y_trap_mean']:9.3g} | {row['wall_ratio']:8.1f} {row['steps_ratio']:9.1f}")
+              f"{row['z_plateau']:5.2f} | {e['tau_rot']:6.3g}±{e['tau_rot_err']:<5.2g}"
+              f"{f['tau_rot']:6.3g}±{f['tau_rot_err']:<5.2g} {row['tau_rel']:6.1%} | "
+              f"{e['n_trapped']:4d}/{f['n_trapped']:<4d} {row['z_trapped']:5.2f} | "
+              f"{e['y_trap_mean']:7.3g}±{e['y_trap_se']:<6.2g}"
+              f"{f['y_trap_mean']:7.3g}±{f['y_trap_se']:<6.2g} {row['z_y_trap']:5.2f} | "
+              f"{row['wall_ratio']:8.1f} {row['steps_ratio']:9.1f}")
     total_e = sum(wall[k] for k in wall if k[2] == "exact")
     total_f = sum(wall[k] for k in wall if k[2] == "fast")
     print(f"all conditions: exact {total_e:.1f} s, fast {total_f:.1f} s, "
@@ -95,6 +113,7 @@ def main() -> None:
 
     with open(args.out, "w") as fh:
         json.dump({"T": args.T, "realizations": args.realizations,
+                   "first_seed": args.first_seed,
                    "rows": [clean(r) for r in rows]}, fh, indent=1)
 
 

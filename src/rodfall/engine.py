@@ -181,9 +181,12 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         ``"exact"`` jumps collision-free stretches analytically (velocity Verlet is
         exact under constant gravity), ``"verlet"`` steps every ``dt``; both give the
         same samples to rounding. ``"fast"`` (opt-in) also integrates sustained
-        contacts, once their impact has damped out, with coarse steps of up to 64 dt
-        (``omega_max step <= 1``); impacts stay at ``dt``. It is a different
-        discretisation, validated statistically (see the README), not sample by sample.
+        contacts, once their impact has damped out, with backward-Euler steps of up to
+        1024 dt in which the overlaps follow their quasi-static values (with friction:
+        velocity-Verlet steps of up to 64 dt, ``omega_max step <= 1``); impacts stay at
+        ``dt``. It is a different discretisation of the same model, validated
+        statistically (see the README), not sample by sample; its step boundaries
+        include the samples, so its trajectory also depends on ``sample_dt``.
     vx_std, omega_std : float
         Spread of the random initial ``v_x`` and ``omega`` (``omega_std = 1/l`` if None).
     progress : bool

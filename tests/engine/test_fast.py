@@ -31,7 +31,12 @@ def test_fast_slides_down_two_supports_at_g_sin_alpha():
     late = fast.t > 0.05
     along = -(fast.vx * math.cos(alpha) + fast.vy * math.sin(alpha))
     slope = np.polyfit(fast.t[late], along[late], 1)[0]
-    assert slope == pytest.approx(math.sin(alpha), rel=1e-4)
+    # the contacts do not resist sliding: that direction moves as in velocity Verlet
+    assert slope == pytest.approx(math.sin(alpha), rel=1e-9)
+    exact = _slide_on(2, alpha, method="exact")
+    for name in ("x", "y"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(exact, name), rtol=0,
+                                   atol=1e-7, err_msg=name)
 
 
 def test_fast_follows_a_rod_tipping_off_a_single_obstacle():
@@ -82,3 +87,22 @@ def test_fast_and_exact_give_consistent_descent_speeds():
     a, b = np.array(speeds["exact"]), np.array(speeds["fast"])
     se = math.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
     assert abs(a.mean() - b.mean()) < 2 * se
+
+
+def test_fast_keeps_a_spinning_rod_on_the_obstacle_it_slides_over():
+    """Sliding at 2 while spinning at 0.3 curves the contact path (kappa ~ 1): the
+    overlap (~1e-9) survives the coarse steps only because they follow that curvature."""
+    p = rodfall.Params(l=30.0, rho_l2=0.01)
+    x, y = center(p)
+    xy = obstacles(rod_point(x, y, 0.0, 0.0, -(0.5 * p.d + 1e-6)))
+    state = rodfall.State(x, y, 0.0, 2.0, 0.0, 0.3)
+    runs = {m: rodfall.simulate(p, obstacles=xy, state=state, T=1.0, sample_dt=1e-3, method=m)
+            for m in ("exact", "fast")}
+    exact, fast = runs["exact"], runs["fast"]
+    assert exact.stats["contact_steps"] > 990_000  # in contact nearly throughout
+    assert fast.stats["contact_steps"] == pytest.approx(exact.stats["contact_steps"], rel=2e-3)
+    assert fast.stats["contact_episodes"] <= exact.stats["contact_episodes"]
+    assert fast.stats["steps_integrated"] < 0.01 * exact.stats["steps_integrated"]
+    for name in ("x", "y", "theta"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(exact, name), rtol=0,
+                                   atol=2e-4, err_msg=name)
