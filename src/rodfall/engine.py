@@ -191,6 +191,16 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         Spread of the random initial ``v_x`` and ``omega`` (``omega_std = 1/l`` if None).
     progress : bool
         Show a progress bar in simulated time.
+
+    Returns
+    -------
+    Trajectory
+        Samples, trapping, and ``stats``: ``steps_integrated`` (steps computed one at a
+        time, a coarse step counting once), ``steps_jumped`` / ``n_jumps`` (free flight
+        done analytically), ``contact_steps`` and ``contact_episodes``, the list
+        rebuilds, ``coarse_steps`` / ``steps_coarse_covered`` (fast method: sustained
+        steps longer than dt and the dt they cover), ``contact_steps_at_dt`` (contact
+        steps by velocity Verlet at dt), ``sustained_steps_at_dt``, ``wall_seconds``.
     """
     if method not in METHODS:
         raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
@@ -282,8 +292,8 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             "near_list_builds": int(stats[_k.S_NEAR_BUILDS]),
             "coarse_steps": int(stats[_k.S_COARSE_STEPS]),
             "steps_coarse_covered": int(stats[_k.S_COARSE_COVERED]),
-            "dt_steps_contact_unsettled": int(stats[_k.S_DT_UNSETTLED]),
-            "dt_steps_contact_settled": int(stats[_k.S_DT_SETTLED]),
+            "contact_steps_at_dt": int(stats[_k.S_DT_UNSETTLED]),
+            "sustained_steps_at_dt": int(stats[_k.S_DT_SETTLED]),
             "wall_seconds": wall,
             **counts,
             "n_obstacles": len(field),
