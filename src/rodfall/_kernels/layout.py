@@ -21,7 +21,7 @@ S_INTEGRATED, S_JUMPED, S_JUMPS, S_EPISODES, S_CONTACT_STEPS, S_FAR_BUILDS, S_NE
 )
 S_COARSE_STEPS, S_COARSE_COVERED = 7, 8
 # velocity-Verlet steps at dt in contact / sustained (fast-mode) steps of a single dt
-S_DT_UNSETTLED, S_DT_SETTLED = 9, 10
+S_CONTACT_AT_DT, S_SUSTAINED_AT_DT = 9, 10
 N_STATS = 11
 #: Integration modes: step every dt; exact free-flight jumps; jumps plus coarse steps
 #: through sustained contacts.

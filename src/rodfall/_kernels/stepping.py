@@ -76,13 +76,13 @@ from .layout import (
     R_STOP,
     S_COARSE_COVERED,
     S_COARSE_STEPS,
+    S_CONTACT_AT_DT,
     S_CONTACT_STEPS,
-    S_DT_SETTLED,
-    S_DT_UNSETTLED,
     S_EPISODES,
     S_INTEGRATED,
     S_JUMPED,
     S_JUMPS,
+    S_SUSTAINED_AT_DT,
 )
 
 
@@ -225,8 +225,8 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     contact_steps = 0
     coarse_steps = 0
     coarse_covered = 0
-    dt_unsettled = 0
-    dt_settled = 0
+    contact_at_dt = 0
+    sustained_at_dt = 0
     free_jumps = 0
     free_jumped = 0
     reason = R_LIMIT
@@ -266,9 +266,9 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
                 coarse_steps += 1
                 coarse_covered += n_sub
             else:
-                dt_settled += 1
+                sustained_at_dt += 1
         else:
-            dt_unsettled += 1
+            contact_at_dt += 1
         if n_sub == 1:
             step = dt
             hstep = hdt
@@ -423,6 +423,6 @@ def integrate_steps(fst, ist, stats, par, n_limit, mode, trap_steps,
     stats[S_COARSE_COVERED] += coarse_covered
     stats[S_EPISODES] += episodes
     stats[S_CONTACT_STEPS] += contact_steps
-    stats[S_DT_UNSETTLED] += dt_unsettled
-    stats[S_DT_SETTLED] += dt_settled
+    stats[S_CONTACT_AT_DT] += contact_at_dt
+    stats[S_SUSTAINED_AT_DT] += sustained_at_dt
     return reason
