@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from sweep_helpers import TINY, toml_text
@@ -22,7 +24,7 @@ def _spec(**changes):
 
 
 def test_presets_load_and_match_the_paper_grid():
-    assert PRESETS == ("paper", "fig2", "friction", "demo")
+    assert PRESETS == ("paper", "paper-fast", "fig2", "friction", "demo")
     paper = load_spec("paper")
     assert paper.l == (10, 30, 100, 300, 1000, 3000, 10000)
     assert len(paper.rho_l2) == 25 and paper.rho_l2[0] == 0.05 and paper.rho_l2[-1] == 500
@@ -30,6 +32,9 @@ def test_presets_load_and_match_the_paper_grid():
     # rho d l <= 1 keeps rho l^2 <= l: 14, 17, 20, 23 of 25 values for l = 10 ... 300
     assert len(paper.conditions()) == 14 + 17 + 20 + 23 + 3 * 25 and paper.n_runs == 149 * 32
     assert all(c.rho_l2 > c.l for c in paper.cut())
+    fast = load_spec("paper-fast")
+    assert fast.method == "fast" and fast.conditions() == paper.conditions()
+    assert (fast.seed, fast.realizations) == (paper.seed, paper.realizations)
     fig2 = load_spec("fig2")
     assert fig2.T == 600 and fig2.rho_l2 == (0.1, 0.7, 5, 30) and fig2.l == (30, 300)
     assert load_spec("friction").mu == (0.1, 0.3, 1.0)
@@ -121,3 +126,12 @@ def test_estimate_scales_with_runs_and_length():
     assert big.cpu_seconds > 2 * small.cpu_seconds and big.disk_bytes > 2 * small.disk_bytes
     paper = estimate(load_spec("paper"))
     assert 1e5 < paper.cpu_seconds < 1e7 and 1e8 < paper.disk_bytes < 1e10
+
+
+def test_estimate_of_the_fast_method_is_the_measured_order():
+    """The paper grid with method = "fast" measured 464 CPU-s for 2 realizations (the
+    README's Cost section); exact is estimated ~50x dearer."""
+    exact = load_spec("paper")
+    fast = dataclasses.replace(load_spec("paper-fast"), realizations=2)
+    assert 400 < estimate(fast).cpu_seconds < 1200
+    assert estimate(exact).cpu_seconds > 30 * 16 * estimate(fast).cpu_seconds

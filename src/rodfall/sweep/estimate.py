@@ -7,7 +7,9 @@ integrated fraction ``f = min(F_MAX, F_SCALE * (rho l^2)^F_POWER)``, calibrated 
 ``demo`` preset (2-core x86 machine, l = 30 and 300; measured f = 0.05 at rho l^2 = 5 and
 0.05-0.16 at 30, about 110-145 ns per integrated step). Runs that trap stop early, so
 this is an upper-side estimate; real campaigns at high density finish sooner.
-``method = "verlet"`` integrates every step (``f = 1``).
+``method = "verlet"`` integrates every step (``f = 1``); ``method = "fast"`` integrates
+the contact steps about ``FAST_STEP_GAIN`` times more cheaply (calibrated on the paper
+grid with 2 realizations: 464 CPU-s measured, 600 s estimated).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
 compressed, plus a fixed HDF5 overhead per file.
@@ -28,6 +30,7 @@ PER_SAMPLE_SECONDS = 1.5e-6
 F_SCALE = 0.012
 F_POWER = 0.75
 F_MAX = 0.9
+FAST_STEP_GAIN = 100.0
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
 RECORD_POINT_BYTES = 10.0
@@ -47,6 +50,8 @@ def run_seconds(spec: CampaignSpec, c: Condition) -> float:
     """Estimated CPU seconds of one untrapped run of condition ``c``."""
     p = spec.params(c)
     fraction = 1.0 if spec.method == "verlet" else min(F_MAX, F_SCALE * c.rho_l2**F_POWER)
+    if spec.method == "fast":
+        fraction /= FAST_STEP_GAIN
     steps = p.run_time / p.dt
     return (SETUP_SECONDS + p.n_obstacles * PER_OBSTACLE_SECONDS
             + p.run_time / spec.sample_dt * PER_SAMPLE_SECONDS + steps * fraction * STEP_SECONDS)

@@ -1,11 +1,12 @@
-"""Built-in campaigns: ``paper``, ``fig2``, ``friction``, ``demo`` (TOML files here)."""
+"""Built-in campaigns (TOML files here): ``paper``, ``paper-fast``, ``fig2``, ``friction``,
+``demo``."""
 
 from __future__ import annotations
 
 from importlib.resources import files
 from pathlib import Path
 
-NAMES = ("paper", "fig2", "friction", "demo")
+NAMES = ("paper", "paper-fast", "fig2", "friction", "demo")
 
 
 def path(name: str) -> Path:
