@@ -11,30 +11,35 @@ from .scenes import center, kinetic_energy, obstacles, rod_point
 from .test_methods import _assert_same
 
 
-def _on_slope(alpha, mu, T=1.0):
+def _on_slope(alpha, mu, T=1.0, method="exact"):
     """Rod resting across two obstacles below it, its axis tilted by alpha."""
     p = rodfall.Params(l=30.0, rho_l2=0.01, mu=mu)
     x, y = center(p)
     below = -(0.5 * p.d + 1e-7)
     xy = obstacles(rod_point(x, y, alpha, -7.5, below), rod_point(x, y, alpha, 7.5, below))
     traj = rodfall.simulate(p, obstacles=xy, state=rodfall.State(x, y, alpha, 0, 0, 0),
-                            T=T, sample_dt=1e-3)
+                            T=T, sample_dt=1e-3, method=method)
     along = -(traj.vx * math.cos(alpha) + traj.vy * math.sin(alpha))
     return p, traj, along
 
 
-def test_rod_on_a_slope_sticks_when_mu_exceeds_tan_alpha():
+@pytest.mark.parametrize("method", ["exact", "fast"])
+def test_rod_on_a_slope_sticks_when_mu_exceeds_tan_alpha(method):
     alpha = math.radians(20)  # tan = 0.364
-    _, traj, along = _on_slope(alpha, mu=0.5, T=1.0)
+    _, traj, along = _on_slope(alpha, mu=0.5, T=1.0, method=method)
     assert traj.trapped
     assert np.max(np.abs(along[traj.t > 0.02])) < 1e-6  # after the landing transient
 
 
+@pytest.mark.parametrize("method", ["exact", "fast"])
 @pytest.mark.parametrize("mu", [0.0, 0.1, 0.3])
-def test_rod_on_a_slope_slides_at_g_sin_minus_mu_cos(mu):
+def test_rod_on_a_slope_slides_at_g_sin_minus_mu_cos(mu, method):
+    """Fast: backward-Euler steps at mu = 0, velocity-Verlet coarse steps with friction."""
     alpha = math.radians(30)  # tan = 0.577
-    p, traj, along = _on_slope(alpha, mu=mu, T=1.0)
+    p, traj, along = _on_slope(alpha, mu=mu, T=1.0, method=method)
     assert not traj.trapped
+    if method == "fast":
+        assert traj.stats["steps_coarse_covered"] > 0.5 * 1_000_000
     late = traj.t > 0.05
     slope = np.polyfit(traj.t[late], along[late], 1)[0]
     expected = p.g * (math.sin(alpha) - mu * math.cos(alpha))
