@@ -47,7 +47,7 @@ def list_presets() -> None:
     """List the built-in campaigns."""
     for name in presets.NAMES:
         spec = load_spec(name)
-        click.echo(f"{name:9s} {spec.n_runs:6d} runs  {spec.description}")
+        click.echo(f"{name:10s} {spec.n_runs:6d} runs  {spec.description}")
 
 
 @sweep.command("show")
