@@ -97,7 +97,7 @@ def draw_panel(
             style.guide_through_data(ax, scaling.PAPER_SLOPES[key], x, y, x_range,
                                      style=line_style, factor=factor)
     if legend:
-        style.l_legend(ax, sorted(table["l"].unique()))
+        style.l_legend(ax, sorted(table["l"].unique()), loc="upper right")
     return ax
 
 
