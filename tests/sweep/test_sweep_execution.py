@@ -94,6 +94,22 @@ def test_rerun_skips_finished_and_redoes_missing_or_corrupt(serial_dir, tiny_spe
     assert assert_same_runs(serial_dir, out) == 12
 
 
+def test_a_temporary_file_left_during_the_campaign_is_removed_at_its_end(tiny_spec, tmp_path):
+    """What a worker killed mid-write leaves behind (its pid dead by the end)."""
+    out = tmp_path / "c"
+    stale = []
+
+    def leave_temp(outcome):
+        if not stale:
+            name = f".{outcome.run_id}.{os.uname().nodename}.999999999.part.h5"
+            stale.append(out / "runs" / name)
+            stale[0].write_bytes(b"partial")
+
+    report = run_campaign(tiny_spec, out, workers=1, on_outcome=leave_temp)
+    assert report.complete and stale and not stale[0].exists()
+    assert load_campaign(out).status()["temporary"] == 0
+
+
 def test_failing_run_is_recorded_and_the_rest_finish(serial_dir, tiny_spec, tmp_path):
     from click.testing import CliRunner
 
@@ -144,6 +160,8 @@ def test_dask_worker_killed_mid_campaign_still_completes(tiny_spec, tmp_path, cl
 
         report = run_campaign(spec, tmp_path / "dask", scheduler=client, on_outcome=kill_one)
     assert killed and report.complete and report.n_failed == 0, report
+    # a kill during a write leaves a temporary file: the driver removes it at the end
+    assert load_campaign(tmp_path / "dask").status()["temporary"] == 0
     assert assert_same_runs(tmp_path / "ref", tmp_path / "dask") == 12
     arrays = run_arrays(next((tmp_path / "dask" / "runs").glob("*.h5")))
     assert arrays["samples/t"][-1] > 3.0

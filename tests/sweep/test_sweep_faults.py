@@ -84,4 +84,5 @@ def test_pool_worker_killed_mid_campaign_still_completes(tmp_path):
     report = run_campaign(spec, tmp_path / "pool", workers=2, on_outcome=kill_worker)
     assert killed and killed[0] != os.getpid()
     assert report.complete and report.n_failed == 0 and report.n_done == 12, report
+    assert load_campaign(tmp_path / "pool").status()["temporary"] == 0  # removed at the end
     assert assert_same_runs(tmp_path / "ref", tmp_path / "pool") == 12

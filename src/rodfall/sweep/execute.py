@@ -194,6 +194,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             status = "complete" if report.complete else "incomplete"
         finally:
             bar.close()
+            # a worker killed mid-write leaves its temporary file (its pid is dead by now)
+            remove_stale_temp(out)
             report.wall_seconds = time.perf_counter() - start
             _refresh(out, manifest, session, report, status)
         if summarize:
