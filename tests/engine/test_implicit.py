@@ -8,8 +8,12 @@ import pytest
 
 import rodfall
 from rodfall._kernels.forces import pair_geometry
-from rodfall._kernels.implicit import CONTACT_COLUMNS, MAX_CONTACTS, implicit_contact_kick
-from rodfall._kernels.stepping import overlap_curvature
+from rodfall._kernels.implicit import (
+    CONTACT_COLUMNS,
+    MAX_CONTACTS,
+    implicit_contact_kick,
+    overlap_curvature,
+)
 
 P = rodfall.Params(l=30.0, rho_l2=1.0)
 M, INERTIA, G, K, ETA = P.m, P.inertia, P.g, P.k, P.eta

@@ -38,6 +38,17 @@ CONTACT_COLUMNS = 5
 
 
 @jit
+def overlap_curvature(s, unx, uny, q, side, ux, uy, vx, vy, om, half_length):
+    """``kappa``: ``d^2 delta / dt^2`` of one contact at fixed velocity (module docstring)."""
+    if abs(s) < half_length:  # beside the rod: the contact point slides along the axis
+        return om * om * q - 2.0 * om * (vx * ux + vy * uy) * side
+    px = vx - om * s * uy  # velocity of the end point
+    py = vy + om * s * ux
+    p_n = px * unx + py * uny
+    return -(px * px + py * py - p_n * p_n) / q - om * om * s * (ux * unx + uy * uny)
+
+
+@jit
 def _solve_sym3(s11, s12, s13, s22, s23, s33, b1, b2, b3):
     """Solve the symmetric positive definite 3x3 system by Cramer's rule."""
     c11 = s22 * s33 - s23 * s23

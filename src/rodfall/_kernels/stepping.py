@@ -18,7 +18,7 @@ from .forces import (
     pair_normal_force,
 )
 from .geometry import safe_free_steps
-from .implicit import MAX_CONTACTS, implicit_contact_kick
+from .implicit import MAX_CONTACTS, implicit_contact_kick, overlap_curvature
 from .layout import (
     AXIS_RESYNC,
     F_CTH,
@@ -129,17 +129,6 @@ def coarse_substeps(implicit, stiffness, dt, n_left, vx, vy, om, h, g, r, min_q2
     # half the free-flight bound: contact forces act during the step too
     n_sub = min(n_sub, n_left, safe_free_steps(0.5 * gap, abs(vx) + abs(vy), abs(om), h, g, dt))
     return max(n_sub, 1)
-
-
-@jit
-def overlap_curvature(s, unx, uny, q, side, ux, uy, vx, vy, om, half_length):
-    """``d^2 delta / dt^2`` of one contact at fixed velocity (see :mod:`.implicit`)."""
-    if abs(s) < half_length:  # beside the rod: the contact point slides along the axis
-        return om * om * q - 2.0 * om * (vx * ux + vy * uy) * side
-    px = vx - om * s * uy  # velocity of the end point
-    py = vy + om * s * ux
-    p_n = px * unx + py * uny
-    return -(px * px + py * py - p_n * p_n) / q - om * om * s * (ux * unx + uy * uny)
 
 
 @jit
