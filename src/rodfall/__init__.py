@@ -1,18 +1,15 @@
 """rodfall: a dissipative spherocylinder falling through random fixed point obstacles."""
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("rodfall")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
-
+from ._version import __version__
 from .engine import SimulationError, simulate
+from .methods import ALGORITHM_VERSIONS, METHODS
 from .obstacles import ObstacleField, random_obstacles
 from .params import ParameterError, Params, State
 from .trajectory import Trajectory
 
 __all__ = [
+    "ALGORITHM_VERSIONS",
+    "METHODS",
     "ObstacleField",
     "ParameterError",
     "Params",

@@ -4,22 +4,19 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Literal
-
 import numpy as np
 from tqdm.auto import tqdm
 
-from . import __version__
 from ._kernels import forces as _status
 from ._kernels import integrate as _integrate
 from ._kernels import layout as _k
 from ._kernels.implicit import CONTACT_COLUMNS, MAX_CONTACTS
+from ._version import __version__
+from .methods import METHODS, Method, algorithm_version
 from .obstacles import ObstacleField, random_obstacles
 from .params import TRAP_SPEED, TRAP_TIME, ParameterError, Params, State
 from .trajectory import Trajectory
 
-Method = Literal["exact", "verlet", "fast"]
-METHODS = ("exact", "verlet", "fast")
 _MODES = {"verlet": _k.MODE_VERLET, "exact": _k.MODE_EXACT, "fast": _k.MODE_FAST}
 #: Steps per kernel call; fixed so that showing progress never changes a trajectory.
 CHUNK_STEPS = 1 << 27
@@ -301,4 +298,5 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             "omega_std": 1.0 / params.l if omega_std is None else omega_std,
         },
         version=__version__,
+        algorithm_version=algorithm_version(method),
     )

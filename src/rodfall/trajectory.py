@@ -38,6 +38,11 @@ class Trajectory:
     params : Params
     seed : int or None
         Seed the run was drawn from (None when obstacles and state were supplied).
+    version : str
+        The ``rodfall`` version that made the run.
+    algorithm_version : int
+        The algorithm version of its method (:mod:`rodfall.methods`); 0 when unknown
+        (files written before versions were recorded).
     stats : dict
         Engine counters: ``steps_integrated``, ``steps_jumped``, ``n_jumps``,
         ``contact_episodes``, ``contact_steps``, ``far_list_builds``,
@@ -64,6 +69,7 @@ class Trajectory:
     final_state: np.ndarray = field(default_factory=lambda: np.full(6, np.nan))
     stats: dict[str, Any] = field(default_factory=dict)
     version: str = ""
+    algorithm_version: int = 0
 
     def __len__(self) -> int:
         return self.t.shape[0]
@@ -99,6 +105,8 @@ class Trajectory:
             f.attrs["format"] = "rodfall-trajectory"
             f.attrs["format_version"] = FORMAT_VERSION
             f.attrs["rodfall_version"] = self.version
+            f.attrs["method"] = str(self.stats.get("method", ""))
+            f.attrs["algorithm_version"] = int(self.algorithm_version)
             f.attrs["params"] = json.dumps(self.params.to_dict(), sort_keys=True)
             f.attrs["seed"] = -1 if self.seed is None else int(self.seed)
             f.attrs["stats"] = json.dumps(self.stats, sort_keys=True)
@@ -137,4 +145,5 @@ class Trajectory:
                 final_state=f["final_state"][()],
                 stats=json.loads(f.attrs["stats"]),
                 version=str(f.attrs["rodfall_version"]),
+                algorithm_version=int(f.attrs.get("algorithm_version", 0)),
             )

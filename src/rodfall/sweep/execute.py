@@ -24,7 +24,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from .. import __version__
+from .._version import __version__
 from .estimate import run_seconds
 from .plan import RunTask, plan_tasks
 from .spec import CampaignSpec, Condition

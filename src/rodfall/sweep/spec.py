@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from ..methods import METHODS
 from ..params import ParameterError, Params
 from ._checks import (
     SpecError,
@@ -170,7 +171,6 @@ def parse_spec(data: dict[str, Any], source: str = "campaign") -> CampaignSpec:
 
 
 def _parse(data: dict[str, Any]) -> CampaignSpec:
-    from ..engine import METHODS
 
     unknown = set(data) - {"sweep", "name", "description"}
     if unknown:

@@ -1,0 +1,75 @@
+"""Pinned trajectories: a change that moves what a seed gives must bump the method's version.
+
+Each case is a short run with contacts (impacts, sustained contacts, friction, trapping).
+Its checksum covers every sample, the end time and the outcome. When a change of the
+engine moves one of them beyond rounding-free identity, the test fails: bump that
+method's entry in :data:`rodfall.methods.ALGORITHM_VERSIONS`, record what changed in
+``CHANGELOG.md``, and pin the new checksums under the new version below.
+"""
+
+import hashlib
+
+import numpy as np
+import pytest
+
+import rodfall
+from rodfall.methods import ALGORITHM_VERSIONS
+
+# (method, Params fields, seed, T) -> checksum, per algorithm version
+CASES = [
+    ("exact", {"l": 30.0, "rho_l2": 5.0}, 3, 20.0),
+    ("exact", {"l": 300.0, "rho_l2": 30.0}, 1, 20.0),
+    ("exact", {"l": 30.0, "rho_l2": 30.0}, 1, 300.0),          # traps
+    ("exact", {"l": 30.0, "rho_l2": 30.0, "mu": 0.3}, 5, 20.0),
+    ("verlet", {"l": 30.0, "rho_l2": 5.0}, 3, 5.0),
+    ("fast", {"l": 100.0, "rho_l2": 100.0}, 2, 50.0),
+    ("fast", {"l": 30.0, "rho_l2": 30.0}, 1, 300.0),           # traps
+    ("fast", {"l": 30.0, "rho_l2": 30.0, "mu": 0.3}, 5, 50.0),
+]
+PINNED = {
+    ("exact", 1): ["614fab3a13cc1840", "2739baad6d0ab00c", "44e02dab94e62302",
+                   "1ad944bfbf30e626"],
+    ("verlet", 1): ["6528e48a44234c1f"],
+    ("fast", 3): ["d3dc42fecd06f2b7", "7eaa1f78927c2930", "0cf976ef007d8888"],
+}
+
+
+def trajectory_digest(traj: rodfall.Trajectory) -> str:
+    """SHA-256 (16 hex digits) of every sample, the end time and the outcome."""
+    h = hashlib.sha256()
+    for a in (traj.x, traj.y, traj.theta, traj.vx, traj.vy, traj.omega, traj.n_contacts):
+        h.update(np.ascontiguousarray(a).tobytes())
+    h.update(np.array([traj.t_end, float(traj.trapped)]).tobytes())
+    return h.hexdigest()[:16]
+
+
+@pytest.mark.parametrize("method", sorted(ALGORITHM_VERSIONS))
+def test_trajectories_match_the_pinned_checksums_of_the_installed_version(method):
+    version = ALGORITHM_VERSIONS[method]
+    assert (method, version) in PINNED, (
+        f"no checksums pinned for {method} version {version}: pin the new ones below")
+    cases = [c for c in CASES if c[0] == method]
+    got = []
+    for _, fields, seed, T in cases:
+        traj = rodfall.simulate(rodfall.Params(**fields), seed=seed, T=T, method=method)
+        assert traj.algorithm_version == version
+        assert traj.stats["contact_steps"] > 0  # the case exercises contacts
+        got.append(trajectory_digest(traj))
+    assert got == PINNED[(method, version)], (
+        f"the trajectories of method {method!r} changed: if that is intended, bump "
+        f"ALGORITHM_VERSIONS[{method!r}] in rodfall/methods.py (now {version}), say why in "
+        f"CHANGELOG.md and pin these checksums under the new version: {got}")
+
+
+def test_every_version_pins_distinct_trajectories():
+    """A bump without a change (or a change without a bump) shows as equal checksums."""
+    for method in ALGORITHM_VERSIONS:
+        seen = [tuple(v) for (m, _), v in PINNED.items() if m == method]
+        assert len(seen) == len(set(seen))
+
+
+def test_run_files_record_the_method_and_its_algorithm_version(tmp_path):
+    traj = rodfall.simulate(rodfall.Params(l=30.0, rho_l2=1.0), seed=1, T=1.0, method="fast")
+    back = rodfall.Trajectory.load(traj.save(tmp_path / "run.h5"))
+    assert back.algorithm_version == ALGORITHM_VERSIONS["fast"]
+    assert back.stats["method"] == "fast"
