@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from rodfall.cli_figures import animate, demo, figure
+from rodfall.cli.figures import animate, demo, figure
 from rodfall.sweep import CampaignSpec, load_campaign, run_campaign
 
 

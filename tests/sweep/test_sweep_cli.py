@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 from sweep_helpers import TINY, toml_text
 
-from rodfall.cli_sweep import analyze, sweep
+from rodfall.cli.sweep import analyze, sweep
 
 
 def _invoke(command, *args):

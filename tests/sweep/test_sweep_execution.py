@@ -113,7 +113,7 @@ def test_a_temporary_file_left_during_the_campaign_is_removed_at_its_end(tiny_sp
 def test_failing_run_is_recorded_and_the_rest_finish(serial_dir, tiny_spec, tmp_path):
     from click.testing import CliRunner
 
-    from rodfall.cli_sweep import sweep
+    from rodfall.cli.sweep import sweep
 
     out = tmp_path / "c"
     tasks = plan_tasks(tiny_spec, out)

@@ -36,7 +36,7 @@ def test_driver_killed_then_rerun_gives_the_uninterrupted_campaign(tmp_path):
     out = tmp_path / "out"
     log = open(tmp_path / "driver.log", "w")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "rodfall.cli_sweep", "sweep", "run", str(spec_file), "--out",
+        [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
          str(out), "--workers", "2", "--no-progress"],
         stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:

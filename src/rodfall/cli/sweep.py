@@ -1,7 +1,7 @@
 """CLI of campaigns: ``rodfall sweep show|run|status|presets`` and ``rodfall analyze``.
 
-The commands parse their arguments and hand off to :mod:`rodfall.sweep`. For use
-without the main ``rodfall`` entry point: ``python -m rodfall.cli_sweep sweep ...``.
+The commands parse their arguments and hand off to :mod:`rodfall.sweep`;
+:mod:`rodfall.cli` mounts them on the ``rodfall`` group.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Any
 
 import click
 
-from .sweep import SpecError, load_spec, presets
+from ..sweep import SpecError, load_spec, presets
 
 __all__ = ["analyze", "sweep"]
 
@@ -26,7 +26,7 @@ def _spec(source: str):  # type: ignore[no-untyped-def]
 
 
 def _campaign(directory: str):  # type: ignore[no-untyped-def]
-    from .sweep import load_campaign
+    from ..sweep import load_campaign
 
     try:
         return load_campaign(directory)
@@ -56,8 +56,8 @@ def list_presets() -> None:
               help="Workers for the wall-time estimate (default: CPUs here).")
 def show(spec: str, workers: int | None) -> None:
     """Print the run count, the grid, the cut conditions and CPU / disk estimates."""
-    from .sweep import default_workers
-    from .sweep.text import describe_spec
+    from ..sweep import default_workers
+    from ..sweep.text import describe_spec
 
     click.echo(describe_spec(_spec(spec), workers or default_workers()))
 
@@ -87,7 +87,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
 
     Exits 0 when every run of the campaign is finished, 1 when some failed.
     """
-    from .sweep import CampaignBusyError, run_campaign
+    from ..sweep import CampaignBusyError, run_campaign
 
     campaign = _spec(spec)
     previous = signal.signal(signal.SIGTERM, _terminate)
@@ -118,7 +118,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
 @click.option("--missing", "list_missing", is_flag=True, help="List the missing runs.")
 def status(directory: str, verbose: bool, list_missing: bool) -> None:
     """List done / failed / missing runs of a campaign directory."""
-    from .sweep.text import describe_status
+    from ..sweep.text import describe_status
 
     click.echo(describe_status(_campaign(directory), verbose=verbose,
                                list_missing=list_missing))
@@ -128,7 +128,7 @@ def status(directory: str, verbose: bool, list_missing: bool) -> None:
 @click.argument("directory", type=click.Path(file_okay=False, exists=True))
 def analyze(directory: str) -> None:
     """Rebuild DIRECTORY/summary.csv and summary.parquet from the run files."""
-    from .sweep import write_summary
+    from ..sweep import write_summary
 
     _campaign(directory)
     table = write_summary(directory)
@@ -138,15 +138,3 @@ def analyze(directory: str) -> None:
         cols = ["l", "rho_l2", "mu", "n_runs", "n_trapped", "plateau_speed", "tau_rot",
                 "y_trap_mean"]
         click.echo(table[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
-
-
-@click.group("rodfall-sweep")
-def _main() -> None:
-    """Campaign commands (mounted as `rodfall sweep` and `rodfall analyze`)."""
-
-
-_main.add_command(sweep)
-_main.add_command(analyze)
-
-if __name__ == "__main__":
-    _main()

@@ -1,7 +1,7 @@
 """Command line for the figures: ``rodfall figure``, ``rodfall demo``, ``rodfall animate``.
 
 The commands only parse and hand off: campaigns run through :mod:`rodfall.sweep`,
-figures are drawn by :mod:`rodfall.figures`. ``rodfall.cli`` mounts them on its group.
+figures are drawn by :mod:`rodfall.figures`. :mod:`rodfall.cli` mounts them on its group.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ def _agg() -> None:
 
 
 def _open_campaign(directory: str):  # type: ignore[no-untyped-def]
-    from .sweep import load_campaign
+    from ..sweep import load_campaign
 
     try:
         return load_campaign(directory)
@@ -53,7 +53,7 @@ def figure(number: int, directory: str, out: str | None) -> None:
     fails and says which conditions and preset it needs.
     """
     _agg()
-    from . import figures
+    from .. import figures
 
     path = Path(out) if out else Path(directory) / "figures" / f"fig{number}.pdf"
     if path.suffix.lower().lstrip(".") not in figures.FORMATS:
@@ -70,7 +70,7 @@ def figure(number: int, directory: str, out: str | None) -> None:
 
 
 def _demo_spec(realizations: int | None, T: float | None):  # type: ignore[no-untyped-def]
-    from .sweep import CampaignSpec, load_spec
+    from ..sweep import CampaignSpec, load_spec
 
     spec = load_spec("demo")
     if realizations is None and T is None:
@@ -102,9 +102,9 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     directory: `rodfall figure 2 DIR` and `rodfall figure 3 DIR` redraw from it.
     """
     _agg()
-    from . import figures
-    from .figures import fig2_dynamics, fig3_speed
-    from .sweep import load_campaign, run_campaign
+    from .. import figures
+    from ..figures import fig2_dynamics, fig3_speed
+    from ..sweep import load_campaign, run_campaign
 
     spec = _demo_spec(realizations, T)
     length = "the paper's T" if spec.T is None else f"T = {spec.T:g}"
@@ -148,9 +148,9 @@ def animate(run: str, out: str, fps: int, max_frames: int, t_max: float | None) 
     The obstacles are regenerated from the run's parameters and seed.
     """
     _agg()
-    from .figures.animation import animate as write_animation
-    from .figures.animation import resolve_output
-    from .trajectory import Trajectory
+    from ..figures.animation import animate as write_animation
+    from ..figures.animation import resolve_output
+    from ..trajectory import Trajectory
 
     try:
         resolve_output(out)

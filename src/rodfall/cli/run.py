@@ -1,4 +1,4 @@
-"""Command line: `rodfall run`, and the sweep and figure commands. It only parses and hands off."""
+"""``rodfall run``: one simulation from the command line (parses and hands off)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 
 import click
 
-from .params import ParameterError, Params
+from ..params import ParameterError, Params
 
 
 def _params_options(fn):
@@ -27,13 +27,10 @@ def _params_options(fn):
     return fn
 
 
-@click.group()
-@click.version_option(package_name="rodfall")
-def main() -> None:
-    """rodfall: a dissipative rod falling through random fixed obstacles."""
+__all__ = ["run"]
 
 
-@main.command()
+@click.command("run")
 @_params_options
 @click.option("--seed", type=int, default=None, help="Run seed (random if omitted).")
 @click.option("--sample-dt", type=float, default=0.01, show_default=True)
@@ -44,7 +41,7 @@ def main() -> None:
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run(seed, sample_dt, method, out, quiet, **fields) -> None:
     """Simulate one rod and print a summary."""
-    from .engine import SimulationError, simulate
+    from ..engine import SimulationError, simulate
 
     given = {k: v for k, v in fields.items() if v is not None and v is not False}
     try:
@@ -70,28 +67,3 @@ def run(seed, sample_dt, method, out, quiet, **fields) -> None:
         click.echo(f"  written              {traj.save(out)}")
     if not math.isfinite(s["fall_distance"]):
         sys.exit(1)
-
-
-def _mount_optional() -> None:
-    """Attach the sweep and figure commands (their own modules)."""
-    try:
-        from .cli_sweep import analyze, sweep
-
-        main.add_command(sweep)
-        main.add_command(analyze)
-    except ImportError:
-        pass
-    try:
-        from .cli_figures import animate, demo, figure
-
-        main.add_command(figure)
-        main.add_command(demo)
-        main.add_command(animate)
-    except ImportError:
-        pass
-
-
-_mount_optional()
-
-if __name__ == "__main__":
-    main()

@@ -1,0 +1,36 @@
+"""The ``rodfall`` command line. It only parses and hands off.
+
+==================  ==========================================================
+module              commands
+==================  ==========================================================
+:mod:`.run`         ``rodfall run`` (one simulation)
+:mod:`.sweep`       ``rodfall sweep presets|show|run|status|export``, ``rodfall analyze``
+:mod:`.figures`     ``rodfall figure``, ``rodfall demo``, ``rodfall animate``
+==================  ==========================================================
+
+Entry point ``rodfall = "rodfall.cli:main"``; ``python -m rodfall.cli`` does the same.
+"""
+
+from __future__ import annotations
+
+import click
+
+from . import figures as _figures
+from . import run as _run
+from . import sweep as _sweep
+
+__all__ = ["main"]
+
+
+@click.group()
+@click.version_option(package_name="rodfall")
+def main() -> None:
+    """rodfall: a dissipative rod falling through random fixed obstacles."""
+
+
+main.add_command(_run.run)
+main.add_command(_sweep.sweep)
+main.add_command(_sweep.analyze)
+main.add_command(_figures.figure)
+main.add_command(_figures.demo)
+main.add_command(_figures.animate)

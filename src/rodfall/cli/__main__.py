@@ -1,0 +1,5 @@
+"""``python -m rodfall.cli ...``: the ``rodfall`` command without its entry point."""
+
+from . import main
+
+main()
