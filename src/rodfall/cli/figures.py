@@ -111,7 +111,11 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     click.echo(f"demo: {spec.n_runs} runs ({len(spec.conditions())} conditions x "
                f"{spec.realizations} realizations, {length}) into {out}")
     start = time.perf_counter()
-    report = run_campaign(spec, out, workers=workers, progress=not quiet)
+    # the demo redoes runs of an older algorithm version instead of refusing them
+    report = run_campaign(spec, out, workers=workers, progress=not quiet, stale="rerun")
+    if report.n_stale_rerun:
+        click.echo(f"note: {report.n_stale_rerun} run(s) of an older algorithm version "
+                   f"redone", err=True)
     if report.n_failed:
         click.echo(f"warning: {report.n_failed} run(s) failed; see {out}/failed/", err=True)
     campaign = load_campaign(out)

@@ -81,23 +81,38 @@ def _terminate(signum: int, frame: Any) -> None:
               help="Progress bar: runs done, failed, ETA.")
 @click.option("--redo-failed/--skip-failed", default=True, show_default=True,
               help="Rerun runs that failed in an earlier session.")
+@click.option("--rerun-stale", is_flag=True,
+              help="Redo finished runs made with another algorithm version (stale).")
+@click.option("--keep-stale", is_flag=True,
+              help="Keep stale runs as they are (recorded in the manifest).")
 def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
-        redo_failed: bool) -> None:
+        redo_failed: bool, rerun_stale: bool, keep_stale: bool) -> None:
     """Run the missing runs of SPEC into --out; finished runs are skipped.
 
-    Exits 0 when every run of the campaign is finished, 1 when some failed.
+    Exits 0 when every run of the campaign is finished, 1 when some failed, 2 when
+    finished runs are stale (made with another algorithm version than the installed
+    one) and neither --rerun-stale nor --keep-stale is given (nothing is run then).
     """
-    from ..sweep import CampaignBusyError, run_campaign
+    from ..sweep import CampaignBusyError, StaleRunsError, run_campaign
 
+    if rerun_stale and keep_stale:
+        raise click.UsageError("give --rerun-stale or --keep-stale, not both")
     campaign = _spec(spec)
+    stale = "rerun" if rerun_stale else ("keep" if keep_stale else "refuse")
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         report = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
-                              progress=progress, redo_failed=redo_failed)
-    except CampaignBusyError as exc:
+                              progress=progress, redo_failed=redo_failed, stale=stale)
+    except StaleRunsError as exc:
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(2)
+    except (CampaignBusyError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
     finally:
         signal.signal(signal.SIGTERM, previous)
+    if report.n_stale_rerun or report.n_stale_kept:
+        click.echo(f"note: stale runs: {report.n_stale_rerun} redone, {report.n_stale_kept} "
+                   f"kept", err=True)
     if report.spec_changed:
         click.echo(f"note: {report.out} held another campaign spec; its finished runs that "
                    f"this spec shares were reused, the others are kept and ignored", err=True)
@@ -130,7 +145,8 @@ def analyze(directory: str) -> None:
     """Rebuild DIRECTORY/summary.csv and summary.parquet from the run files."""
     from ..sweep import write_summary
 
-    _campaign(directory)
+    for note in _campaign(directory).stale_note():
+        click.echo(f"note: {note}", err=True)
     table = write_summary(directory)
     click.echo(f"{directory}: summary of {len(table)} conditions -> summary.csv, "
                f"summary.parquet")

@@ -14,8 +14,8 @@ fig   module                     draws                                          
 Each module has ``draw(...)`` on plain data (summary ``DataFrame``, run records,
 trajectories), taking the axes to draw on or making its own figure and returning
 ``(figure, axes)``, and ``from_campaign(campaign)`` returning ``(figure, notes)``; notes
-say what the campaign lacks. :func:`render` picks the module by number and adds a note
-on the campaign's unfinished runs; the animation of a single run is :mod:`.animation`.
+say what the campaign lacks. :func:`render` picks the module by number and adds notes
+on the campaign's unfinished and stale runs; the animation of a single run is :mod:`.animation`.
 """
 
 from __future__ import annotations
@@ -73,4 +73,5 @@ def render(number: int, campaign: Any) -> tuple[Figure, list[str]]:
     if number not in FIGURES:
         raise ValueError(f"no figure {number}; the paper has figures 1-6")
     fig, notes = FIGURES[number](campaign)
-    return fig, notes + data.unfinished_note(campaign)
+    stale = getattr(campaign, "stale_note", None)
+    return fig, notes + data.unfinished_note(campaign) + (stale() if callable(stale) else [])

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..analysis import SUMMARY_KEYS, summarize_condition
+from ..methods import ALGORITHM_VERSIONS
 from ..trajectory import Trajectory
 from .spec import CampaignSpec, Condition
 from .storage import (
@@ -18,6 +19,7 @@ from .storage import (
     read_failures,
     read_manifest,
     read_record,
+    run_info,
     run_path,
     temp_files,
 )
@@ -59,6 +61,7 @@ class Campaign:
     def refresh(self) -> None:
         """Look at the directory again (runs finished since loading)."""
         self._finished = finished_ids(self.out)
+        self._infos: dict[str, dict[str, Any]] | None = None
 
     def __repr__(self) -> str:
         s = self.status()
@@ -114,6 +117,53 @@ class Campaign:
         the first ``n`` finished ones if ``n`` is given."""
         done = [r for r in self._condition_runs(l, rho_l2, mu) if r["done"]]
         return [Trajectory.load(self.path(r["run_id"])) for r in done[:n]]
+
+    # -- provenance ------------------------------------------------------------------------
+    @property
+    def current_version(self) -> int:
+        """The installed algorithm version of the spec's method."""
+        return ALGORITHM_VERSIONS.get(self.spec.method, 0)
+
+    def run_infos(self) -> dict[str, dict[str, Any]]:
+        """Finished planned runs: run id -> ``method, algorithm_version, rodfall_version``
+        from each file's HDF5 attributes (no dataset read; cached until :meth:`refresh`)."""
+        if self._infos is None:
+            planned = {r["run_id"] for r in self._runs}
+            infos = {rid: run_info(self.path(rid)) for rid in sorted(planned & self._finished)}
+            self._infos = {rid: info for rid, info in infos.items() if info is not None}
+        return self._infos
+
+    def stale(self) -> list[dict[str, Any]]:
+        """Finished runs made with another method or algorithm version than the installed
+        one: planned-run dicts plus ``method``, ``algorithm_version`` and ``kept`` (kept
+        with ``--keep-stale``)."""
+        current = (self.spec.method, self.current_version)
+        kept = self.manifest.get("kept_stale", {})
+        infos = self.run_infos()
+        out = []
+        for r in self.runs():
+            info = infos.get(r["run_id"])
+            if info and (info["method"], info["algorithm_version"]) != current:
+                out.append(dict(r, method=info["method"],
+                                algorithm_version=info["algorithm_version"],
+                                kept=r["run_id"] in kept))
+        return out
+
+    def algorithm_versions(self) -> dict[str, Any]:
+        """Method -> algorithm version of the finished runs (a sorted list when they
+        differ), e.g. ``{"exact": 1}``."""
+        found: dict[str, set[int]] = {}
+        for info in self.run_infos().values():
+            found.setdefault(info["method"] or "(unknown)", set()).add(info["algorithm_version"])
+        return {m: (min(v) if len(v) == 1 else sorted(v)) for m, v in sorted(found.items())}
+
+    def stale_note(self) -> list[str]:
+        """A note for readers of the results (``analyze``, ``figure``) when some are stale."""
+        from .text import describe_stale
+
+        text = describe_stale(self)
+        return [f"{text}; results mix algorithms (`rodfall sweep status` lists them)"] if text \
+            else []
 
     def failed(self) -> dict[str, dict[str, Any]]:
         """Failed planned runs without a result: run id -> error info (with traceback)."""

@@ -25,22 +25,38 @@ from typing import Any
 from tqdm import tqdm
 
 from .._version import __version__
+from ..methods import ALGORITHM_VERSIONS, algorithm_version
 from .estimate import run_seconds
 from .plan import RunTask, plan_tasks
 from .spec import CampaignSpec, Condition
 from .storage import (
+    FORMAT_VERSION,
     campaign_lock,
     clear_failure,
-    is_finished,
     read_failures,
     read_manifest,
     remove_stale_temp,
+    run_info,
     write_failure,
     write_manifest,
 )
 from .worker import RunOutcome, execute_task, watch_parent
 
-__all__ = ["CampaignReport", "default_workers", "run_campaign"]
+__all__ = ["STALE_CHOICES", "CampaignReport", "StaleRunsError", "default_workers",
+           "run_campaign"]
+
+#: What :func:`run_campaign` does with stale runs (made with another algorithm version).
+STALE_CHOICES = ("refuse", "rerun", "keep")
+
+
+class StaleRunsError(RuntimeError):
+    """Finished runs of the campaign were made with another algorithm than the installed
+    one; ``runs`` lists them (dicts with ``run_id, l, rho_l2, mu, realization, method,
+    algorithm_version``). Nothing was run."""
+
+    def __init__(self, message: str, runs: list[dict[str, Any]]) -> None:
+        super().__init__(message)
+        self.runs = runs
 
 #: Times a broken local pool (a worker process died) is rebuilt before giving up.
 MAX_POOL_RESTARTS = 3
@@ -63,6 +79,9 @@ class CampaignReport:
     spec_changed: bool = False
     #: Why the summary table could not be rebuilt (empty when it was).
     summary_error: str = ""
+    #: Stale runs redone (``stale="rerun"``) or kept (``stale="keep"``) by this call.
+    n_stale_rerun: int = 0
+    n_stale_kept: int = 0
 
     @property
     def complete(self) -> bool:
@@ -86,8 +105,9 @@ def _manifest(spec: CampaignSpec, plan: Sequence[RunTask], previous: dict[str, A
     planned = {t.run_id for t in plan}
     return {
         "format": "rodfall-campaign",
-        "format_version": 1,
+        "format_version": FORMAT_VERSION,
         "rodfall_version": __version__,
+        "algorithm_versions": dict(ALGORITHM_VERSIONS),
         "created": previous.get("created", _now()),
         "spec": spec.to_dict(),
         "runs": [{"run_id": t.run_id, "l": t.point.l, "rho_l2": t.point.rho_l2,
@@ -95,6 +115,8 @@ def _manifest(spec: CampaignSpec, plan: Sequence[RunTask], previous: dict[str, A
                  for t in plan],
         "cut": [c._asdict() for c in spec.cut()],
         "failures": {k: v for k, v in failures.items() if k in planned},
+        "kept_stale": {k: v for k, v in previous.get("kept_stale", {}).items()
+                       if k in planned},
         "sessions": list(previous.get("sessions", [])),
     }
 
@@ -108,7 +130,8 @@ def _failure(task: RunTask, exc: BaseException) -> RunOutcome:
 def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = None,
                  scheduler: Any = None, progress: bool = False, redo_failed: bool = True,
                  tasks: Sequence[RunTask] | None = None, summarize: bool = True,
-                 on_outcome: Callable[[RunOutcome], None] | None = None) -> CampaignReport:
+                 on_outcome: Callable[[RunOutcome], None] | None = None,
+                 stale: str = "refuse") -> CampaignReport:
     """Run the missing runs of ``spec`` into the campaign directory ``out``.
 
     Parameters
@@ -127,7 +150,15 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         Rebuild ``summary.csv`` / ``summary.parquet`` at the end.
     on_outcome : callable, optional
         Called with each :class:`~.worker.RunOutcome` as it arrives.
+    stale : {"refuse", "rerun", "keep"}
+        Finished runs whose file records another method or algorithm version than the
+        installed one (:mod:`rodfall.methods`) are *stale*. ``"refuse"`` (default) raises
+        :class:`StaleRunsError` before anything runs, unless each of them was kept
+        before; ``"rerun"`` redoes them; ``"keep"`` keeps them and records them in the
+        manifest (``kept_stale``).
     """
+    if stale not in STALE_CHOICES:
+        raise ValueError(f"stale must be one of {STALE_CHOICES}, got {stale!r}")
     start = time.perf_counter()
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -137,17 +168,34 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         plan = plan_tasks(spec, out)
         todo_all = list(plan if tasks is None else tasks)
         failed_before = read_failures(out)
-        todo = [t for t in todo_all if not is_finished(t.path, t.run_id)
-                and (redo_failed or t.run_id not in failed_before)]
-        cost = {c: run_seconds(spec, c) for c in spec.conditions()}
-        todo.sort(key=lambda t: -cost.get(Condition(*t.point[:3]), 0.0))
-        report = CampaignReport(out, len(todo_all), len(todo_all) - len(todo))
         try:
             previous = read_manifest(out)
         except FileNotFoundError:
             previous = {}
+        infos = {t.run_id: run_info(t.path) for t in todo_all}
+        done = {rid for rid, info in infos.items() if info and info["run_id"] == rid}
+        current = (spec.method, algorithm_version(spec.method))
+        stale_runs = _stale_runs(todo_all, infos, current)
+        kept = dict(previous.get("kept_stale", {}))
+        unresolved = [r for rid, r in stale_runs.items() if rid not in kept]
+        if unresolved and stale == "refuse":
+            raise StaleRunsError(stale_message(out, unresolved, current), unresolved)
+        if stale == "rerun":
+            done -= set(stale_runs)
+            kept = {k: v for k, v in kept.items() if k not in stale_runs}
+        elif stale == "keep":
+            kept.update({rid: {"method": r["method"], "algorithm_version":
+                               r["algorithm_version"], "kept": _now()}
+                         for rid, r in stale_runs.items() if rid not in kept})
+        todo = [t for t in todo_all if t.run_id not in done
+                and (redo_failed or t.run_id not in failed_before)]
+        cost = {c: run_seconds(spec, c) for c in spec.conditions()}
+        todo.sort(key=lambda t: -cost.get(Condition(*t.point[:3]), 0.0))
+        report = CampaignReport(out, len(todo_all), len(todo_all) - len(todo))
+        report.n_stale_rerun = len(stale_runs) if stale == "rerun" else 0
+        report.n_stale_kept = len(unresolved) if stale == "keep" else 0
         report.spec_changed = bool(previous) and previous.get("spec") != spec.to_dict()
-        manifest = _manifest(spec, plan, previous, out)
+        manifest = _manifest(spec, plan, {**previous, "kept_stale": kept}, out)
         n_workers = min(workers or default_workers(), max(1, len(todo)))
         backend = "dask" if scheduler is not None else ("serial" if n_workers <= 1 else "pool")
         session = {"started": _now(), "host": socket.gethostname(), "backend": backend,
@@ -206,6 +254,34 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             except Exception as exc:  # the runs are safe; `rodfall analyze` can retry
                 report.summary_error = f"{type(exc).__name__}: {exc}"
         return report
+
+
+def _stale_runs(tasks: Sequence[RunTask], infos: dict[str, dict[str, Any] | None],
+                current: tuple[str, int]) -> dict[str, dict[str, Any]]:
+    """Finished tasks whose file records another ``(method, algorithm_version)``."""
+    out = {}
+    for t in tasks:
+        info = infos.get(t.run_id)
+        if info and info["run_id"] == t.run_id and (
+                (info["method"], info["algorithm_version"]) != current):
+            out[t.run_id] = {**t.point._asdict(), "run_id": t.run_id, "method": info["method"],
+                             "algorithm_version": info["algorithm_version"]}
+    return out
+
+
+def stale_message(out: str | Path, runs: Sequence[dict[str, Any]],
+                  current: tuple[str, int]) -> str:
+    """What :class:`StaleRunsError` says: how many, which versions, which conditions, and
+    the two ways on."""
+    from .text import describe_runs
+
+    found = sorted({f"{r['method'] or '(no method)'} version {r['algorithm_version']}"
+                    for r in runs})
+    ids = ", ".join(r["run_id"] for r in list(runs)[:3]) + (", ..." if len(runs) > 3 else "")
+    return (f"{out}: {len(runs)} finished run(s) are stale: made with {', '.join(found)}, "
+            f"not the installed {current[0]} version {current[1]} (rodfall {__version__}); "
+            f"in {describe_runs(runs)} (runs {ids}). Nothing was run. Use --rerun-stale to "
+            f"redo them, or --keep-stale to keep them (recorded in the manifest)")
 
 
 def _refresh(out: Path, manifest: dict[str, Any], session: dict[str, Any],

@@ -32,9 +32,10 @@ import numpy as np
 from ..trajectory import Trajectory
 
 __all__ = [
-    "CampaignBusyError", "atomic_write_text", "campaign_lock", "finished_ids", "is_finished",
-    "read_failures", "read_manifest", "read_record", "remove_stale_temp", "run_path",
-    "temp_files", "write_failure", "write_manifest", "write_run",
+    "FORMAT_VERSION", "CampaignBusyError", "atomic_write_text", "campaign_lock",
+    "finished_ids", "is_finished", "read_failures", "read_manifest", "read_record",
+    "remove_stale_temp", "run_info", "run_path", "temp_files", "write_failure",
+    "write_manifest", "write_run",
 ]
 
 MANIFEST = "manifest.json"
@@ -43,6 +44,9 @@ FAILED = "failed"
 SUMMARY_CSV = "summary.csv"
 SUMMARY_PARQUET = "summary.parquet"
 LOCK = ".lock"
+#: Version of the directory layout and manifest this rodfall writes and reads; a
+#: directory written by a newer one is refused (its meaning may have changed).
+FORMAT_VERSION = 1
 RUN_FILE = re.compile(r"^(?P<id>[0-9a-f]{32})\.h5$")
 #: Temporary names: ours, and Trajectory.save's own ``.<name>.tmp<pid>`` around it.
 TEMP_FILE = re.compile(r"^\.+(?P<id>[0-9a-f]{32})\.(?P<host>[A-Za-z0-9-]*)\.(?P<pid>\d+)\.")
@@ -128,17 +132,30 @@ def read_record(path: str | Path) -> dict[str, Any]:
     return record
 
 
-def is_finished(path: str | Path, run_id: str | None = None) -> bool:
-    """A complete run file: the final name, readable, with its record and ``run_id``."""
+def run_info(path: str | Path) -> dict[str, Any] | None:
+    """What a run file says of itself, from its HDF5 attributes only (cheap: no dataset
+    is read): ``run_id``, ``method``, ``algorithm_version`` (0 for files from before
+    versions were recorded), ``rodfall_version``. None when ``path`` is no complete run
+    file (missing, not the final name, unreadable, truncated, or without its record)."""
     path = Path(path)
     if not (path.is_file() and RUN_FILE.match(path.name)):
-        return False
+        return None
     try:
         with h5py.File(path, "r") as f:
-            ok = "record" in f and "samples" in f
-            return ok and (run_id is None or f.attrs.get("run_id") == run_id)
-    except OSError:
-        return False
+            if "record" not in f or "samples" not in f:
+                return None
+            a = f.attrs
+            return {"run_id": str(a.get("run_id", "")), "method": str(a.get("method", "")),
+                    "algorithm_version": int(a.get("algorithm_version", 0)),
+                    "rodfall_version": str(a.get("rodfall_version", ""))}
+    except (OSError, KeyError, ValueError, TypeError):
+        return None
+
+
+def is_finished(path: str | Path, run_id: str | None = None) -> bool:
+    """A complete run file: the final name, readable, with its record and ``run_id``."""
+    info = run_info(path)
+    return info is not None and (run_id is None or info["run_id"] == run_id)
 
 
 def finished_ids(out: str | Path) -> set[str]:
@@ -210,9 +227,20 @@ def read_manifest(out: str | Path) -> dict[str, Any]:
     path = Path(out) / MANIFEST
     if not path.is_file():
         raise FileNotFoundError(f"{out} is not a campaign directory (no {MANIFEST})")
-    data = json.loads(path.read_text(encoding="utf-8"))
-    if data.get("format") != "rodfall-campaign":
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: cannot read the campaign manifest: {exc}") from None
+    if not isinstance(data, dict) or data.get("format") != "rodfall-campaign":
         raise ValueError(f"{path} is not a rodfall campaign manifest")
+    version = data.get("format_version", 1)
+    if not isinstance(version, int) or version > FORMAT_VERSION:
+        from .._version import __version__
+
+        raise ValueError(
+            f"{out}: campaign format version {version!r} was written by a newer rodfall "
+            f"({data.get('rodfall_version', '?')}); this rodfall ({__version__}) reads "
+            f"format version {FORMAT_VERSION}: upgrade rodfall to use this directory")
     return data
 
 

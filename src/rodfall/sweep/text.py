@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 from .campaign import Campaign
 from .estimate import estimate
 from .spec import CampaignSpec
 
-__all__ = ["describe_spec", "describe_status", "human_bytes", "human_seconds"]
+__all__ = ["describe_runs", "describe_spec", "describe_stale", "describe_status",
+           "human_bytes", "human_seconds"]
 
 
 def human_seconds(s: float) -> str:
@@ -23,6 +26,31 @@ def human_bytes(b: float) -> str:
         if b >= size:
             return f"{b / size:.3g} {unit}"
     return f"{b:.0f} B"
+
+
+def describe_runs(runs: Sequence[Mapping[str, Any]], max_conditions: int = 6) -> str:
+    """The conditions of ``runs`` (dicts with ``l, rho_l2, mu``) with their run counts,
+    e.g. ``2 conditions: l=30 rho_l2=5 mu=0 (3 runs), l=300 rho_l2=5 mu=0 (1 run)``."""
+    counts = Counter((float(r["l"]), float(r["rho_l2"]), float(r["mu"])) for r in runs)
+    parts = [f"l={l:g} rho_l2={rho:.4g} mu={mu:g} ({n} run{'s' if n > 1 else ''})"
+             for (l, rho, mu), n in sorted(counts.items())[:max_conditions]]
+    more = len(counts) - max_conditions
+    return (f"{len(counts)} condition{'s' if len(counts) > 1 else ''}: " + ", ".join(parts)
+            + (f", and {more} more" if more > 0 else ""))
+
+
+def describe_stale(campaign: Campaign) -> str:
+    """One line on the campaign's stale runs (empty when there are none)."""
+    runs = campaign.stale()
+    if not runs:
+        return ""
+    kept = sum(bool(r["kept"]) for r in runs)
+    found = sorted({f"{r['method'] or '(no method)'} v{r['algorithm_version']}" for r in runs})
+    method = campaign.spec.method
+    return (f"{len(runs)} stale run(s) (made with {', '.join(found)}; installed {method} "
+            f"v{campaign.current_version}"
+            + (f"; {kept} kept with --keep-stale" if kept else "")
+            + f") in {describe_runs(runs)}")
 
 
 def _values(xs: tuple[float, ...]) -> str:
@@ -67,6 +95,12 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
     s = campaign.status()
     lines = [f"{campaign.out}: {s['done']} done, {s['failed']} failed, {s['missing']} missing "
              f"of {s['planned']} planned"]
+    stale = describe_stale(campaign)
+    if stale:
+        lines.append(f"  stale: {stale}")
+        if any(not r["kept"] for r in campaign.stale()):
+            lines.append("  `rodfall sweep run SPEC --out DIR` refuses them: add --rerun-stale "
+                         "to redo them or --keep-stale to keep them")
     if s["temporary"] or s["unplanned"]:
         lines.append(f"  ({s['temporary']} temporary files, not counted; {s['unplanned']} "
                      f"finished files not in the current spec, ignored)")
