@@ -101,37 +101,66 @@ class Trajectory:
         """Write to ``path`` atomically (a temporary name, renamed when complete)."""
         path = Path(path)
         tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = "rodfall-trajectory"
-            f.attrs["format_version"] = FORMAT_VERSION
-            f.attrs["rodfall_version"] = self.version
-            f.attrs["method"] = str(self.stats.get("method", ""))
-            f.attrs["algorithm_version"] = int(self.algorithm_version)
-            f.attrs["params"] = json.dumps(self.params.to_dict(), sort_keys=True)
-            f.attrs["seed"] = -1 if self.seed is None else int(self.seed)
-            f.attrs["stats"] = json.dumps(self.stats, sort_keys=True)
-            for name in ("trapped", "t_trap", "y_trap", "sample_dt", "t_end"):
-                f.attrs[name] = getattr(self, name)
-            g = f.create_group("samples")
-            for name in ("t", *COLUMNS, "n_contacts"):
-                g.create_dataset(name, data=getattr(self, name), compression="gzip",
-                                 compression_opts=4, shuffle=True)
-            f.create_dataset("final_state", data=self.final_state)
-            if extra:
-                e = f.create_group("extra")
-                for key, value in extra.items():
-                    e.create_dataset(key, data=value)
-        os.replace(tmp, path)
+        try:
+            with h5py.File(tmp, "w") as f:
+                self.to_group(f)
+                if extra:
+                    e = f.create_group("extra")
+                    for key, value in extra.items():
+                        e.create_dataset(key, data=value)
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
         return path
+
+    def to_group(self, g: h5py.Group) -> None:
+        """Write the trajectory into an HDF5 file or group (what :meth:`save` writes)."""
+        g.attrs["format"] = "rodfall-trajectory"
+        g.attrs["format_version"] = FORMAT_VERSION
+        g.attrs["rodfall_version"] = self.version
+        g.attrs["method"] = str(self.stats.get("method", ""))
+        g.attrs["algorithm_version"] = int(self.algorithm_version)
+        g.attrs["params"] = json.dumps(self.params.to_dict(), sort_keys=True)
+        g.attrs["seed"] = -1 if self.seed is None else int(self.seed)
+        g.attrs["stats"] = json.dumps(self.stats, sort_keys=True)
+        for name in ("trapped", "t_trap", "y_trap", "sample_dt", "t_end"):
+            g.attrs[name] = getattr(self, name)
+        s = g.create_group("samples")
+        for name in ("t", *COLUMNS, "n_contacts"):
+            s.create_dataset(name, data=getattr(self, name), compression="gzip",
+                             compression_opts=4, shuffle=True)
+        g.create_dataset("final_state", data=self.final_state)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trajectory:
-        """Read a file written by :meth:`save`."""
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("format") != "rodfall-trajectory":
-                raise ValueError(f"{path} is not a rodfall trajectory file")
+        """Read a file written by :meth:`save`.
+
+        Raises :class:`ValueError` (naming the file and what is wrong) for a file that is
+        no HDF5 file, no rodfall run or a damaged one, :class:`FileNotFoundError` for a
+        missing one.
+        """
+        if not Path(path).exists():
+            raise FileNotFoundError(f"{path}: no such file")
+        try:
+            f = h5py.File(path, "r")
+        except OSError as exc:
+            raise ValueError(f"{path} is not a readable HDF5 file (not a rodfall run, or "
+                             f"truncated): {exc}") from None
+        with f:
+            return cls.from_group(f, str(path))
+
+    @classmethod
+    def from_group(cls, f: h5py.Group, name: str = "") -> Trajectory:
+        """Read a trajectory written by :meth:`to_group`; ``name`` labels errors."""
+        name = name or f.name
+        if f.attrs.get("format") != "rodfall-trajectory":
+            what = f.attrs.get("format")
+            raise ValueError(f"{name} is not a rodfall run file (an HDF5 file"
+                             + (f" of format {what!r}" if what is not None else
+                                " without rodfall's 'format' attribute") + ")")
+        try:
             g = f["samples"]
-            arrays = {name: g[name][()] for name in ("t", *COLUMNS, "n_contacts")}
+            arrays = {col: g[col][()] for col in ("t", *COLUMNS, "n_contacts")}
             seed = int(f.attrs["seed"])
             return cls(
                 **arrays,
@@ -147,3 +176,6 @@ class Trajectory:
                 version=str(f.attrs["rodfall_version"]),
                 algorithm_version=int(f.attrs.get("algorithm_version", 0)),
             )
+        except (KeyError, OSError, ValueError, TypeError) as exc:
+            raise ValueError(f"{name}: damaged rodfall run file ({type(exc).__name__}: "
+                             f"{exc})") from None

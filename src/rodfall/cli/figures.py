@@ -32,6 +32,8 @@ def _open_campaign(directory: str):  # type: ignore[no-untyped-def]
         raise click.ClickException(
             f"{directory} is not a campaign directory (no manifest.json): {exc}. "
             f"Run a campaign into it first, e.g. `rodfall demo --out {directory}`.") from None
+    except ValueError as exc:
+        raise click.ClickException(str(exc)) from None
 
 
 def _echo_notes(notes: list[str]) -> None:
@@ -39,13 +41,14 @@ def _echo_notes(notes: list[str]) -> None:
         click.echo(f"note: {note}", err=True)
 
 
-@click.command("figure", short_help="Draw paper figure N (1-6) from a campaign directory.")
+@click.command("figure", short_help="Draw paper figure N (1-6) from a campaign.")
 @click.argument("number", type=click.IntRange(1, 6), metavar="N")
-@click.argument("directory", type=click.Path(exists=True, file_okay=False), metavar="DIR")
+@click.argument("directory", type=click.Path(exists=True), metavar="DIR|EXPORT.h5")
 @click.option("--out", "-o", type=click.Path(dir_okay=False), default=None,
-              help="Output file, .pdf, .png or .svg [default: DIR/figures/figN.pdf].")
+              help="Output file, .pdf, .png or .svg [default: DIR/figures/figN.pdf, or "
+                   "EXPORT-figures/figN.pdf beside an export].")
 def figure(number: int, directory: str, out: str | None) -> None:
-    """Draw paper figure N (1-6) from the campaign in DIR.
+    """Draw paper figure N (1-6) from the campaign in DIR (or an export of it).
 
     Fig. 1 needs any stored run; Fig. 2 the 'fig2' preset (or the demo); Figs. 3-5 the
     'paper' preset; Fig. 6 the 'friction' preset. With part of the data the figure is
@@ -55,7 +58,9 @@ def figure(number: int, directory: str, out: str | None) -> None:
     _agg()
     from .. import figures
 
-    path = Path(out) if out else Path(directory) / "figures" / f"fig{number}.pdf"
+    src = Path(directory)
+    folder = src / "figures" if src.is_dir() else src.with_name(f"{src.stem}-figures")
+    path = Path(out) if out else folder / f"fig{number}.pdf"
     if path.suffix.lower().lstrip(".") not in figures.FORMATS:
         raise click.BadParameter(f"{path.name}: use a .pdf, .png or .svg file",
                                  param_hint="--out")

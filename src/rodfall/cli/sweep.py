@@ -127,12 +127,56 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
         sys.exit(1)
 
 
+@sweep.command("export")
+@click.argument("sources", nargs=-1, required=True, metavar="SOURCE... OUT.h5")
+@click.option("--trajectories", "-t", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Also keep the first N stored trajectories of every condition.")
+@click.option("--full-records", is_flag=True,
+              help="Keep every record's vbar_y exactly (else thinned outside Fig. 2's "
+                   "conditions: a few MB instead of ~100 MB for the paper grid).")
+@click.option("--name", default=None, help="Campaign name of the export [default: the "
+                                            "parts' names joined by +].")
+def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
+           name: str | None) -> None:
+    """Write campaign directories (or exports) SOURCE... into one compact file OUT.h5.
+
+    The file holds the manifests with provenance, the summary table, every run's record
+    and the trajectories the figures draw; `rodfall figure N OUT.h5` and
+    `load_campaign("OUT.h5")` read it as they read the directory. Several sources (the
+    parts of one grid, e.g. campaigns/paper-exact-*.toml) are combined into one file.
+    """
+    from ..sweep.export import export_campaign
+    from ..sweep.text import human_bytes
+
+    if len(sources) < 2:
+        raise click.UsageError("give the campaign(s) to export and the output file")
+    *inputs, out = sources
+    if not out.endswith((".h5", ".hdf5")):
+        raise click.BadParameter(f"{out}: the output must be an .h5 file (the last argument)",
+                                 param_hint="OUT.h5")
+    for src in inputs:
+        if not Path(src).exists():
+            raise click.BadParameter(f"{src}: no such campaign directory or export",
+                                     param_hint="SOURCE")
+        if Path(src).resolve() == Path(out).resolve():
+            raise click.BadParameter(f"{out} is also a source", param_hint="OUT.h5")
+    try:
+        report = export_campaign(inputs, out, trajectories=trajectories,
+                                 full_records=full_records, name=name)
+    except (FileNotFoundError, ValueError, OSError) as exc:
+        raise click.ClickException(str(exc)) from None
+    click.echo(f"wrote {report.path}: {human_bytes(report.bytes)}, {report.parts} part(s), "
+               f"{report.records} records of {report.runs} planned runs in "
+               f"{report.conditions} conditions, {report.trajectories} trajectories"
+               + (f", {report.thinned} records with vbar_y thinned" if report.thinned else ""))
+
+
 @sweep.command("status")
-@click.argument("directory", type=click.Path(file_okay=False, exists=True))
+@click.argument("directory", type=click.Path(exists=True))
 @click.option("--verbose", "-v", is_flag=True, help="Show the tracebacks of failed runs.")
 @click.option("--missing", "list_missing", is_flag=True, help="List the missing runs.")
 def status(directory: str, verbose: bool, list_missing: bool) -> None:
-    """List done / failed / missing runs of a campaign directory."""
+    """List done / failed / missing / stale runs of a campaign directory (or export)."""
     from ..sweep.text import describe_status
 
     click.echo(describe_status(_campaign(directory), verbose=verbose,

@@ -20,7 +20,7 @@ on the campaign's unfinished and stale runs; the animation of a single run is :m
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from matplotlib.figure import Figure
@@ -43,6 +43,7 @@ __all__ = [
     "FORMATS",
     "MissingDataError",
     "data",
+    "export_needs",
     "fig1_model",
     "fig2_dynamics",
     "fig3_speed",
@@ -63,6 +64,26 @@ FIGURES: dict[int, Callable[[Any], tuple[Figure, list[str]]]] = {
     5: fig5_trapping.from_campaign,
     6: fig6_friction.from_campaign,
 }
+
+
+def export_needs(available: Sequence[data.Condition]) -> tuple[list[Any], list[Any]]:
+    """What an export must keep exactly for the figures to be drawn from it as from the
+    directory: ``(trajectory conditions, full-record conditions)`` among ``available``.
+
+    Fig. 1 draws the first stored trajectory of its preferred condition, Fig. 2 the first
+    trajectory and the records' ``vbar_y`` of each of its conditions; Figs. 3-6 read the
+    summary table and the records' scalars only.
+    """
+    available = list(available)
+    fig2 = [m for c in fig2_dynamics.REQUIREMENT.conditions
+            if (m := data.match_condition(c, available)) is not None]
+    fig2 = [c for c in available if any(tuple(map(float, c)) == m for m in fig2)]
+    trajs = list(fig2)
+    if available:
+        pick = sorted(available, key=fig1_model._preference)[0]
+        if pick not in trajs:
+            trajs.append(pick)
+    return trajs, fig2
 
 
 def render(number: int, campaign: Any) -> tuple[Figure, list[str]]:

@@ -8,9 +8,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._version import __version__
 from ..analysis import SUMMARY_KEYS, summarize_condition
 from ..methods import ALGORITHM_VERSIONS
 from ..trajectory import Trajectory
+from .plan import spec_hash
 from .spec import CampaignSpec, Condition
 from .storage import (
     SUMMARY_CSV,
@@ -157,6 +159,25 @@ class Campaign:
             found.setdefault(info["method"] or "(unknown)", set()).add(info["algorithm_version"])
         return {m: (min(v) if len(v) == 1 else sorted(v)) for m, v in sorted(found.items())}
 
+    @property
+    def name(self) -> str:
+        """The campaign's name (its spec's, else the directory's)."""
+        return self.spec.name or self.out.name
+
+    @property
+    def spec_hash(self) -> str:
+        """:func:`~rodfall.sweep.plan.spec_hash` of the spec."""
+        return spec_hash(self.spec)
+
+    def provenance(self) -> dict[str, Any]:
+        """What results drawn from this campaign rest on: ``source`` (name and spec hash),
+        ``campaign``, ``spec_hash``, ``runs`` (finished), ``conditions``, ``rodfall_version``
+        (installed), ``run_rodfall_versions`` (that made the runs), ``algorithm_versions``
+        (method -> version of the runs) and ``stale`` (count)."""
+        return provenance(self.name, self.spec_hash, len(self.run_infos()), len(self.conditions()),
+                          sorted({i["rodfall_version"] for i in self.run_infos().values()}),
+                          self.algorithm_versions(), len(self.stale()))
+
     def stale_note(self) -> list[str]:
         """A note for readers of the results (``analyze``, ``figure``) when some are stale."""
         from .text import describe_stale
@@ -193,19 +214,45 @@ class Campaign:
         """One row per condition with finished runs: ``mu`` and the columns of
         :func:`rodfall.analysis.summarize_condition` (``options`` go to it), plus
         ``n_planned``."""
-        import pandas as pd
 
-        rows = []
-        for c in self.conditions():
-            row = summarize_condition(self.records(*c), **options)
-            rows.append({**row, "l": c.l, "rho_l2": c.rho_l2, "mu": c.mu,
-                         "n_planned": self.spec.realizations})
-        return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+        rows = [summary_row(c, self.records(*c), self.spec.realizations, **options)
+                for c in self.conditions()]
+        return summary_table(rows)
 
 
-def load_campaign(out: str | Path) -> Campaign:
-    """Open a campaign directory (see :class:`Campaign`)."""
-    return Campaign(out)
+def summary_row(c: Condition, records: list[dict[str, Any]], n_planned: int,
+                **options: Any) -> dict[str, Any]:
+    """One row of the summary table from a condition's records."""
+    row = summarize_condition(records, **options)
+    return {**row, "l": c.l, "rho_l2": c.rho_l2, "mu": c.mu, "n_planned": n_planned}
+
+
+def summary_table(rows: list[dict[str, Any]]) -> pd.DataFrame:
+    import pandas as pd
+
+    return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+
+
+def provenance(name: str, hash_: str, runs: int, conditions: int, run_versions: list[str],
+               algorithm_versions: dict[str, Any], stale: int) -> dict[str, Any]:
+    """The provenance dict of :meth:`Campaign.provenance` (figures carry it)."""
+    return {"source": f"rodfall campaign {name} (spec {hash_})", "campaign": name,
+            "spec_hash": hash_, "runs": runs, "conditions": conditions,
+            "rodfall_version": __version__, "run_rodfall_versions": run_versions,
+            "algorithm_versions": algorithm_versions, "stale": stale}
+
+
+def load_campaign(out: str | Path) -> Any:
+    """Open a campaign: a directory (:class:`Campaign`) or an export file written by
+    ``rodfall sweep export`` (:class:`~rodfall.sweep.export.ExportedCampaign`, read the
+    same way). Several parts of one grid are combined by exporting them together
+    (``rodfall sweep export DIR1 DIR2 ... OUT.h5``)."""
+    path = Path(out)
+    if path.is_file():
+        from .export import ExportedCampaign
+
+        return ExportedCampaign(path)
+    return Campaign(path)
 
 
 def write_summary(out: str | Path, **options: Any) -> pd.DataFrame:

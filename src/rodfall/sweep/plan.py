@@ -19,7 +19,8 @@ from ..analysis import lag_window
 from .seeding import run_seed
 from .spec import CampaignSpec, Condition, RunPoint
 
-__all__ = ["STATE_POINT_VERSION", "RunTask", "plan_tasks", "run_id", "state_point"]
+__all__ = ["STATE_POINT_VERSION", "RunTask", "plan_tasks", "run_id", "spec_hash",
+           "state_point"]
 
 #: Bumped when the meaning of a state point (and hence the file content) changes.
 STATE_POINT_VERSION = 1
@@ -72,6 +73,15 @@ def canonical_json(data: dict[str, Any]) -> str:
 def run_id(point_state: dict[str, Any]) -> str:
     """32 hex digits of the SHA-256 of the canonical state point."""
     return hashlib.sha256(canonical_json(point_state).encode()).hexdigest()[:32]
+
+
+def spec_hash(spec: CampaignSpec | dict[str, Any]) -> str:
+    """16 hex digits of the SHA-256 of a spec's canonical JSON (:meth:`CampaignSpec.to_dict`
+    without ``name`` and ``description``): campaigns with the same runs share it."""
+    data = dict(spec if isinstance(spec, dict) else spec.to_dict())
+    data.pop("name", None)
+    data.pop("description", None)
+    return hashlib.sha256(canonical_json(data).encode()).hexdigest()[:16]
 
 
 def plan_tasks(spec: CampaignSpec, out: str | Path) -> list[RunTask]:

@@ -1,0 +1,169 @@
+"""`rodfall sweep export`: one file read like the campaign directory, parts combined."""
+
+from __future__ import annotations
+
+import json
+
+import h5py
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from rodfall.cli import main
+from rodfall.sweep import load_campaign, parse_spec, run_campaign
+from rodfall.sweep.export import THIN_POINTS, ExportedCampaign, export_campaign
+
+matplotlib.use("Agg")
+
+#: Fig. 2's conditions plus l = 10 (thinned in the export), 2 realizations of T = 3.
+GRID = {"rho_l2": [0.1, 0.7, 5.0, 30.0], "realizations": 2, "T": 3.0, "sample_dt": 0.01,
+        "store_dt": 0.1, "coarse_dt": 0.05, "seed": 5}
+
+
+def _spec(ls, name):
+    return parse_spec({"name": name, "sweep": {**GRID, "l": ls}})
+
+
+@pytest.fixture(scope="module")
+def campaigns(tmp_path_factory):
+    root = tmp_path_factory.mktemp("export")
+    whole = root / "whole"
+    run_campaign(_spec([10, 30, 300], "whole"), whole, workers=1)
+    parts = [root / "part-a", root / "part-b"]
+    run_campaign(_spec([30], "part-a"), parts[0], workers=1)
+    run_campaign(_spec([10, 300], "part-b"), parts[1], workers=1)
+    out = root / "whole.h5"
+    export_campaign(whole, out)
+    return root, whole, out, parts
+
+
+def _same_record(a, b):
+    assert a.keys() == b.keys()
+    for key in a:
+        if isinstance(a[key], np.ndarray):
+            assert a[key].dtype == b[key].dtype and a[key].tobytes() == b[key].tobytes(), key
+        else:
+            assert type(a[key]) is type(b[key]) and (a[key] == b[key] or a[key] != a[key]), key
+
+
+def _figure_data(fig):
+    """Every line's and collection's data of a figure, in drawing order."""
+    out = []
+    for ax in fig.axes:
+        out += [np.asarray(line.get_xydata()) for line in ax.get_lines()]
+        out += [np.asarray(c.get_offsets()) for c in ax.collections]
+        out.append(np.asarray([ax.get_xlim(), ax.get_ylim()]))
+    return out
+
+
+def test_export_reads_like_the_directory(campaigns):
+    _, whole, out, _ = campaigns
+    d, e = load_campaign(whole), load_campaign(out)
+    assert isinstance(e, ExportedCampaign)
+    assert e.conditions() == d.conditions() and e.status()["done"] == d.status()["done"] == 22
+    pd.testing.assert_frame_equal(e.summary(), d.summary())
+    thinned = 0
+    for c in d.conditions():
+        for a, b in zip(d.records(*c), e.records(*c), strict=True):
+            if c.l == 10:  # not one of Fig. 2's conditions: vbar_y thinned
+                assert b.pop("vbar_y_thinned") is True
+                assert b["vbar_y"].size == b["t_coarse"].size <= THIN_POINTS < a["vbar_y"].size
+                idx = np.searchsorted(a["t_coarse"], b["t_coarse"])
+                assert np.array_equal(a["vbar_y"][idx], b["vbar_y"])
+                a = {k: v for k, v in a.items() if k not in ("vbar_y", "t_coarse")}
+                b = {k: v for k, v in b.items() if k not in ("vbar_y", "t_coarse")}
+                thinned += 1
+            _same_record(a, b)
+    assert thinned == 6
+    first = d.trajectories(30, 5.0, 0.0, n=1)[0]
+    stored = e.trajectories(30, 5.0, 0.0, n=5)
+    assert len(stored) == 1 and np.array_equal(stored[0].y, first.y)
+    assert stored[0].params == first.params and stored[0].stats == first.stats
+    meta = e.manifest
+    assert meta["parts"][0]["spec"] == d.spec.to_dict()
+    assert meta["parts"][0]["spec_hash"] == d.spec_hash == e.spec_hash
+    assert meta["counts"]["records"] == 22 and meta["rodfall_version"]
+    assert e.algorithm_versions() == d.algorithm_versions() == {"exact": 1}
+
+
+@pytest.mark.parametrize("number", [1, 2, 3, 4, 5])
+def test_figures_from_export_and_directory_draw_the_same_data(campaigns, number):
+    from rodfall import figures
+
+    _, whole, out, _ = campaigns
+    fig_d, notes_d = figures.render(number, load_campaign(whole))
+    fig_e, notes_e = figures.render(number, load_campaign(out))
+    a, b = _figure_data(fig_d), _figure_data(fig_e)
+    assert len(a) == len(b) and (number in (4, 5) or len(a) > 2)  # T = 3: no tau, no trap
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert notes_d == notes_e
+
+
+def test_parts_combine_into_the_whole_campaign(campaigns, tmp_path):
+    _, whole, _, parts = campaigns
+    runner = CliRunner()
+    out = tmp_path / "combined.h5"
+    result = runner.invoke(main, ["sweep", "export", *map(str, parts), str(out),
+                                  "--full-records", "--name", "whole"])
+    assert result.exit_code == 0, result.output
+    assert "2 part(s), 22 records of 22 planned runs in 11 conditions" in result.output
+    d, e = load_campaign(whole), load_campaign(out)
+    assert sorted(map(tuple, e.conditions())) == sorted(map(tuple, d.conditions()))
+    assert e.spec.l == (10.0, 30.0, 300.0) and e.name == "whole"
+    for c in d.conditions():
+        for a, b in zip(d.records(*c), e.records(*c), strict=True):
+            _same_record(a, b)
+    key = ["mu", "l", "rho_l2"]
+    pd.testing.assert_frame_equal(e.summary().sort_values(key).reset_index(drop=True),
+                                  d.summary().sort_values(key).reset_index(drop=True))
+    assert [p["name"] for p in e.parts] == ["part-a", "part-b"]
+    # an export of exports gives the same content
+    a_h5, b_h5, again = tmp_path / "a.h5", tmp_path / "b.h5", tmp_path / "again.h5"
+    export_campaign(parts[0], a_h5, full_records=True)
+    export_campaign(parts[1], b_h5, full_records=True)
+    export_campaign([a_h5, b_h5], again, name="whole")
+    f = load_campaign(again)
+    pd.testing.assert_frame_equal(f.summary(), e.summary())
+    assert f.runs() == e.runs()
+
+
+def test_overlapping_parts_with_other_runs_are_refused(campaigns, tmp_path):
+    _, whole, _, _ = campaigns
+    other = tmp_path / "other-seed"
+    run_campaign(parse_spec({"name": "other", "sweep": {**GRID, "l": [30], "seed": 6,
+                                                       "rho_l2": [5.0], "realizations": 1}}),
+                 other, workers=1)
+    with pytest.raises(ValueError, match="plan the condition l=30, rho_l2=5"):
+        export_campaign([whole, other], tmp_path / "x.h5")
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_export_is_self_describing_and_figure_cli_reads_it(campaigns, tmp_path):
+    _, _, out, _ = campaigns
+    with h5py.File(out) as f:
+        assert f.attrs["format"] == "rodfall-campaign-export"
+        manifest = json.loads(f.attrs["manifest"])
+        assert set(f) == {"runs", "records", "summary", "trajectories"}
+    assert manifest["parts"][0]["counts"]["done"] == 22
+    result = CliRunner().invoke(main, ["figure", "2", str(out), "--out",
+                                       str(tmp_path / "f2.png")])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "f2.png").stat().st_size > 1000
+    status = CliRunner().invoke(main, ["sweep", "status", str(out)])
+    assert status.exit_code == 0 and "22 done, 0 failed, 0 missing of 22" in status.output
+
+
+def test_export_cli_refuses_bad_arguments(tmp_path):
+    runner = CliRunner()
+    r = runner.invoke(main, ["sweep", "export", str(tmp_path / "nope"), str(tmp_path / "o.h5")])
+    assert r.exit_code == 2 and "no such campaign" in r.output
+    r = runner.invoke(main, ["sweep", "export", str(tmp_path)])
+    assert r.exit_code == 2
+    r = runner.invoke(main, ["sweep", "export", str(tmp_path), str(tmp_path / "o.txt")])
+    assert r.exit_code == 2 and ".h5" in r.output
+    (tmp_path / "x.h5").write_bytes(b"not hdf5")
+    r = runner.invoke(main, ["figure", "3", str(tmp_path / "x.h5")])
+    assert r.exit_code == 1 and "not a readable HDF5" in r.output
