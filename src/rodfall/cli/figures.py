@@ -36,6 +36,14 @@ def _open_campaign(directory: str):  # type: ignore[no-untyped-def]
         raise click.ClickException(str(exc)) from None
 
 
+def _provenance_line(prov: dict) -> str:  # type: ignore[type-arg]
+    """The figure's provenance (what its metadata holds) in one line."""
+    versions = ", ".join(f"{m} v{v}" for m, v in prov["algorithm_versions"].items())
+    return (f"{prov['source']}: {prov['runs']} runs, {prov['conditions']} conditions, "
+            f"algorithms {versions or '-'}, rodfall {prov['rodfall_version']}"
+            + (f", {prov['stale']} stale" if prov.get("stale") else ""))
+
+
 def _echo_notes(notes: list[str]) -> None:
     for note in notes:
         click.echo(f"note: {note}", err=True)
@@ -70,8 +78,10 @@ def figure(number: int, directory: str, out: str | None) -> None:
     except figures.MissingDataError as exc:
         raise click.ClickException(str(exc)) from None
     _echo_notes(notes)
-    figures.save_figure(fig, path)
+    prov = campaign.provenance()
+    figures.save_figure(fig, path, provenance=prov)
     click.echo(f"wrote {path}")
+    click.echo(f"provenance: {_provenance_line(prov)}")
 
 
 def _demo_spec(realizations: int | None, T: float | None):  # type: ignore[no-untyped-def]
@@ -129,9 +139,12 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     try:
         fig, notes = fig2_dynamics.from_campaign(campaign)
         _echo_notes(notes + figures.data.unfinished_note(campaign))
-        written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[0]}.{fmt}"))
+        prov = campaign.provenance()
+        written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[0]}.{fmt}",
+                                           provenance=prov))
         fig, notes = fig3_speed.from_campaign(campaign, panels=("l",))
-        written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[1]}.{fmt}"))
+        written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[1]}.{fmt}",
+                                           provenance=prov))
     except figures.MissingDataError as exc:
         raise click.ClickException(str(exc)) from None
     wall = time.perf_counter() - start

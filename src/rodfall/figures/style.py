@@ -16,10 +16,12 @@ Plotting never computes physics: the numbers come from :mod:`rodfall.analysis`.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib as mpl
 import numpy as np
@@ -320,10 +322,30 @@ def new_figure(figsize: tuple[float, float]) -> Figure:
         return Figure(figsize=figsize, layout="constrained")
 
 
-def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: float | None = None) -> Path:
+def figure_metadata(fmt: str, provenance: dict[str, Any] | None) -> dict[str, str]:
+    """File metadata carrying ``provenance`` (:meth:`rodfall.sweep.Campaign.provenance`).
+
+    PNG: text chunks ``Source`` (campaign name and spec hash) and ``rodfall`` (the JSON).
+    PDF: ``Subject`` = the source, ``Keywords`` = ``rodfall `` + the JSON (the PDF info
+    dictionary has no free keys). SVG: ``Source`` and ``Description`` (the JSON).
+    """
+    if not provenance:
+        return {}
+    source = str(provenance.get("source", ""))
+    blob = json.dumps(provenance, sort_keys=True)
+    if fmt == "png":
+        return {"Source": source, "rodfall": blob}
+    if fmt == "pdf":
+        return {"Subject": source, "Keywords": f"rodfall {blob}"}
+    return {"Source": source, "Description": blob}
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: float | None = None,
+                provenance: dict[str, Any] | None = None) -> Path:
     """Write ``fig`` to ``path``; the format follows the suffix (pdf, png, svg).
 
-    ``dpi`` sets the resolution of a PNG (default ``RC["savefig.dpi"]``, 200)."""
+    ``dpi`` sets the resolution of a PNG (default ``RC["savefig.dpi"]``, 200);
+    ``provenance`` goes into the file's metadata (:func:`figure_metadata`)."""
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in FORMATS:
@@ -331,7 +353,8 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: float | None = N
                          f"{', '.join('.' + f for f in FORMATS)}")
     path.parent.mkdir(parents=True, exist_ok=True)
     with mpl.rc_context(RC):
-        fig.savefig(path, format=fmt, dpi=RC["savefig.dpi"] if dpi is None else dpi)
+        fig.savefig(path, format=fmt, dpi=RC["savefig.dpi"] if dpi is None else dpi,
+                    metadata=figure_metadata(fmt, provenance) or None)
     return path
 
 
