@@ -7,6 +7,10 @@ from .obstacles import ObstacleField, random_obstacles
 from .params import ParameterError, Params, State
 from .trajectory import Trajectory
 
+#: Subpackages loaded on first attribute access (``rodfall.sweep`` ...), so that
+#: ``import rodfall`` does not pay for pandas, matplotlib or dask.
+_LAZY = ("analysis", "cli", "figures", "sweep")
+
 __all__ = [
     "ALGORITHM_VERSIONS",
     "METHODS",
@@ -20,3 +24,17 @@ __all__ = [
     "random_obstacles",
     "simulate",
 ]
+
+
+def __getattr__(name: str):  # type: ignore[no-untyped-def]
+    if name in _LAZY:
+        import importlib
+
+        module = importlib.import_module(f".{name}", __name__)
+        globals()[name] = module
+        return module
+    raise AttributeError(f"module 'rodfall' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
