@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
-# The test suite: installs what it needs, lints, then runs pytest (extra arguments go to pytest).
+# The test suite: installs what it needs, lints, runs pytest (extra arguments go to pytest;
+# the tutorial tests leave their outputs in docs/_build/tutorial-output), then builds the
+# docs with warnings as errors (scripts/docs.sh --no-run; RODFALL_DOCS=0 skips it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh test
-.venv/bin/ruff check src tests benchmarks
-exec .venv/bin/python -m pytest "$@"
+.venv/bin/ruff check src tests benchmarks docs
+RODFALL_TUTORIAL_OUTPUT="$PWD/docs/_build/tutorial-output" .venv/bin/python -m pytest "$@"
+if [ "${RODFALL_DOCS:-1}" != 0 ]; then
+    bash scripts/docs.sh --no-run
+fi
