@@ -15,6 +15,14 @@ DT_LIMIT = 0.05
 #: Trapping rule of the paper: speed threshold and the time it must hold.
 TRAP_SPEED = 1e-5
 TRAP_TIME = 0.5
+#: Largest box side ``L = box_factor l`` (in ``d``): positions keep a resolution of
+#: ~1e-4 d in float64 (and ``l**2`` cannot overflow).
+MAX_BOX = 2.0**40
+#: Most obstacles in a field (``N = rho_l2 box_factor^2``); 1e8 take ~5 GB with the grid.
+MAX_OBSTACLES = 10**8
+#: Bytes of memory one sample of a run takes (the trajectory's 8 columns and the
+#: engine's sample buffer).
+SAMPLE_BYTES = 112
 
 
 class ParameterError(ValueError):
@@ -73,7 +81,7 @@ class Params:
             if not math.isfinite(value):
                 raise ParameterError(f"{name} must be finite, got {value!r}")
             object.__setattr__(self, name, float(value))
-        for name in ("l", "rho_l2", "d", "m", "k", "dt"):
+        for name in ("l", "rho_l2", "d", "m", "k", "dt", "box_factor"):
             if getattr(self, name) <= 0:
                 raise ParameterError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if self.g < 0:
@@ -82,6 +90,19 @@ class Params:
             raise ParameterError(f"eps must be in (0, 1], got {self.eps!r}")
         if self.mu < 0:
             raise ParameterError(f"mu must be >= 0, got {self.mu!r}")
+        blame = "box_factor" if self.box_factor > 1e4 else None  # the paper's is 100
+        if self.box_factor * self.l > MAX_BOX:
+            name = blame or "l"
+            raise ParameterError(
+                f"{name} must keep the box side L = box_factor l <= 2^40 = {MAX_BOX:.3g} d, "
+                f"got {name} = {getattr(self, name):g} (L = {self.box_factor * self.l:.3g})")
+        if self.d > self.l * 1e6 or self.m > 1e150 or self.k > 1e150:
+            name = "d" if self.d > self.l * 1e6 else ("m" if self.m > 1e150 else "k")
+            raise ParameterError(f"{name} is out of range, got {getattr(self, name)!r}")
+        if self.rho_l2 * self.box_factor**2 > MAX_OBSTACLES:
+            raise ParameterError(
+                f"{blame or 'rho_l2'} must give at most {MAX_OBSTACLES:.0e} obstacles (N = rho_l2 "
+                f"box_factor^2), got N = {self.rho_l2 * self.box_factor**2:.3g}")
         if self.box_factor * self.l < 4.0 * (self.l + self.d):
             raise ParameterError(
                 f"box_factor must give a box side L >= 4 (l + d) = {4 * (self.l + self.d):g}, "
@@ -161,6 +182,50 @@ class Params:
         if unknown:
             raise ParameterError(f"unknown Params field(s): {sorted(unknown)}")
         return cls(**data)
+
+
+def check_run_size(params: Params, T: float | None = None, sample_dt: float = 0.01,
+                   memory: int | None = None) -> int:
+    """Refuse a run whose samples would not fit in memory, before anything is allocated.
+
+    ``T`` defaults to ``params.run_time``; ``memory`` (bytes) to half of this machine's
+    physical memory. Returns the bytes the samples need; raises :class:`ParameterError`
+    naming ``T`` with the memory needed and how to lower it.
+    """
+    T = params.run_time if T is None else T
+    for name, value in (("T", T), ("sample_dt", sample_dt)):
+        if isinstance(value, bool) or not isinstance(value, int | float) or not (
+                math.isfinite(value) and value > 0):
+            raise ParameterError(f"{name} must be > 0 and finite, got {value!r}")
+    n = T / sample_dt + 1
+    need = n * SAMPLE_BYTES
+    if memory is None:
+        memory = _physical_memory() // 2
+    if need > memory:
+        fit = T * SAMPLE_BYTES / memory
+        raise ParameterError(
+            f"T = {T:g} with sample_dt = {sample_dt:g} needs {n:.3g} samples, "
+            f"{_human(need)} of memory (limit {_human(memory)}, half of this machine's): "
+            + (f"lower T or raise sample_dt to >= {fit:.3g}" if math.isfinite(fit) and
+               fit < T / 2 else "lower T"))
+    return int(need)
+
+
+def _physical_memory() -> int:
+    import os
+
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):  # not POSIX: assume 8 GiB
+        return 8 * 2**30
+
+
+def _human(b: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
+        if b < 1024 or unit == "EiB":
+            return f"{b:.3g} {unit}"
+        b /= 1024
+    return f"{b:.3g} EiB"
 
 
 @dataclass(frozen=True)

@@ -4,11 +4,27 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import sys
+from pathlib import Path
 
 import click
 
-from ..params import ParameterError, Params
+from ..params import ParameterError, Params, check_run_size
+
+
+def _check_writable(out: str) -> None:
+    """Refuse an output path that cannot be written, before simulating (a probe file)."""
+    path = Path(out)
+    if path.is_dir():
+        raise click.BadParameter(f"{out} is a directory", param_hint="--out")
+    probe = path.with_name(f".{path.name}.probe{os.getpid()}")
+    try:
+        probe.open("w").close()
+    except OSError as err:
+        raise click.BadParameter(f"{out}: cannot write there ({err.strerror or err})",
+                                 param_hint="--out") from None
+    probe.unlink(missing_ok=True)
 
 
 def _params_options(fn):
@@ -32,7 +48,8 @@ __all__ = ["run"]
 
 @click.command("run")
 @_params_options
-@click.option("--seed", type=int, default=None, help="Run seed (random if omitted).")
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=None,
+              help="Run seed, 0 <= seed < 2^63 (random if omitted).")
 @click.option("--sample-dt", type=float, default=0.01, show_default=True)
 @click.option("--method", type=click.Choice(["exact", "verlet", "fast"]), default="exact",
               show_default=True)
@@ -46,10 +63,16 @@ def run(seed, sample_dt, method, out, quiet, **fields) -> None:
     given = {k: v for k, v in fields.items() if v is not None and v is not False}
     try:
         params = Params(**given)
+        check_run_size(params, params.run_time, sample_dt)
+    except ParameterError as err:
+        raise click.ClickException(str(err)) from None
+    if out:
+        _check_writable(out)
+    try:
         traj = simulate(params, seed=seed, sample_dt=sample_dt, method=method,
                         progress=not quiet)
     except (ParameterError, SimulationError) as err:
-        raise click.ClickException(str(err)) from err
+        raise click.ClickException(str(err)) from None
     s = traj.summary()
     click.echo(f"l = {params.l:g}, rho l^2 = {params.rho_l2:g}, seed = {traj.seed}, "
                f"method = {method}")
@@ -64,6 +87,9 @@ def run(seed, sample_dt, method, out, quiet, **fields) -> None:
     click.echo(f"  contact episodes     {traj.stats['contact_episodes']:,}")
     click.echo(f"  wall time            {s['wall_seconds']:.3g} s")
     if out:
-        click.echo(f"  written              {traj.save(out)}")
+        try:
+            click.echo(f"  written              {traj.save(out)}")
+        except OSError as err:
+            raise click.ClickException(f"--out {out}: cannot write: {err}") from None
     if not math.isfinite(s["fall_distance"]):
         sys.exit(1)

@@ -77,6 +77,9 @@ def integer(value: Any, key: str, minimum: int) -> int:
 
 
 def multiple(x: float, step: float, key: str, step_name: str) -> None:
+    if not math.isfinite(x / step) or x / step > 2**62:
+        raise SpecError(f"{key}: too large: {x!r} is {x / step:.3g} times {step_name} = "
+                        f"{step:g}")
     n = round(x / step)
     if n < 1 or abs(n * step - x) > 1e-9 * max(x, step):
         raise SpecError(f"{key}: must be a positive multiple of {step_name} = {step:g}, "

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from ..methods import METHODS
-from ..params import ParameterError, Params
+from ..params import MAX_BOX, ParameterError, Params, check_run_size
 from ._checks import (
     SpecError,
     axis,
@@ -115,6 +115,8 @@ class CampaignSpec:
     def is_cut(self, c: Condition) -> bool:
         """The paper's cut ``rho d l > 1`` (same arithmetic as :class:`~rodfall.Params`)."""
         d = self.physics.get("d", 1.0)
+        if c.l > MAX_BOX:  # l**2 would overflow; Params refuses such an l, naming it
+            return False
         return not self.allow_dense and (c.rho_l2 / c.l**2) * d * c.l > 1.0
 
     def conditions(self) -> list[Condition]:
@@ -227,6 +229,7 @@ def _check_runs(spec: CampaignSpec) -> None:
     for c in spec.conditions():
         try:
             p = spec.params(c)
+            check_run_size(p, p.run_time, spec.sample_dt)
         except ParameterError as exc:
             field_name = str(exc).split(" ", 1)[0]
             key = field_name if field_name in _SWEEP_KEYS else "parameters"
@@ -236,6 +239,10 @@ def _check_runs(spec: CampaignSpec) -> None:
         multiple(p.run_time, p.dt, "sweep.T", "dt")
         if p.run_time < 2 * spec.sample_dt:
             raise SpecError(f"sweep.T: must cover at least two samples, got {p.run_time!r}")
+        for key in ("coarse_dt", "max_lag"):
+            value = getattr(spec, key)
+            if value is not None and value > p.run_time:
+                raise SpecError(f"sweep.{key}: must be <= T = {p.run_time:g}, got {value!r}")
     multiple(spec.store_dt, spec.sample_dt, "sweep.store_dt", "sample_dt")
 
 
