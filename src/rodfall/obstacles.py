@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._kernels.geometry import closest_point
 from ._kernels.neighbors import build_cell_grid, query_capsule
 from .params import ParameterError, Params
 
@@ -17,6 +18,23 @@ def random_obstacles(params: Params, rng: np.random.Generator) -> np.ndarray:
     # uniform() may return the upper bound after rounding; keep the half-open box.
     np.copyto(xy, 0.0, where=xy >= params.box)
     return xy
+
+
+def closest_points(x: float, y: float, theta: float, half_length: float,
+                   points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closest center-line points of a rod at ``(x, y, theta)`` to ``points`` (k, 2).
+
+    Returns ``(s, q)``, each of shape (k,): the axial coordinate in ``[-l/2, l/2]`` of
+    the closest point and the distance to it (no periodic images: pass the nearest).
+    """
+    ux, uy = math.cos(theta), math.sin(theta)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    s = np.empty(len(pts))
+    q = np.empty(len(pts))
+    for i, (px, py) in enumerate(pts):
+        s[i], _, _, q2 = closest_point(px - x, py - y, ux, uy, half_length)
+        q[i] = math.sqrt(q2)
+    return s, q
 
 
 def validate_obstacles(xy: np.ndarray, box: float) -> np.ndarray:

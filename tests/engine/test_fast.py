@@ -7,8 +7,7 @@ import pytest
 
 import rodfall
 
-from .scenes import center, obstacles, rod_point
-from .test_methods import _assert_same, _cradle
+from .scenes import assert_same_samples, center, cradle, obstacles, rod_point
 
 ALPHA = math.radians(30)
 
@@ -50,7 +49,7 @@ def test_fast_follows_a_rod_tipping_off_a_single_obstacle():
 
 
 def test_fast_settles_into_the_cradle_like_exact():
-    p, xy, state = _cradle()
+    p, xy, state = cradle()
     exact = rodfall.simulate(p, obstacles=xy, state=state, T=2.0, method="exact")
     fast = rodfall.simulate(p, obstacles=xy, state=state, T=2.0, method="fast")
     assert exact.trapped and fast.trapped
@@ -73,7 +72,7 @@ def test_fast_keeps_impacts_exact():
     fast = rodfall.simulate(p, method="fast", **kwargs)
     exact = rodfall.simulate(p, method="exact", **kwargs)
     assert fast.stats["coarse_steps"] == 0
-    _assert_same(fast, exact, rtol=1e-12)
+    assert_same_samples(fast, exact, rtol=1e-12)
 
 
 def test_fast_and_exact_give_consistent_descent_speeds():

@@ -4,8 +4,7 @@ import math
 
 import numpy as np
 
-from rodfall._kernels.flight import free_flight_steps
-from rodfall._kernels.geometry import safe_free_steps
+from rodfall._kernels.flight import free_flight_steps, safe_free_steps
 
 
 def _min_distance_along_flight(state, xy, K, dt, h, g, n_checks=3000):

@@ -7,8 +7,7 @@ import pytest
 
 import rodfall
 
-from .scenes import center, kinetic_energy, obstacles, rod_point
-from .test_methods import _assert_same
+from .scenes import assert_same_samples, center, kinetic_energy, obstacles, rod_point
 
 
 def _on_slope(alpha, mu, T=1.0, method="exact"):
@@ -95,4 +94,4 @@ def test_mu_zero_is_the_frictionless_law_and_methods_agree_with_friction():
     exact = rodfall.simulate(fr, seed=3, T=6.0, method="exact")
     verlet = rodfall.simulate(fr, seed=3, T=6.0, method="verlet")
     assert exact.stats["contact_episodes"] >= 1
-    _assert_same(exact, verlet)
+    assert_same_samples(exact, verlet)

@@ -7,29 +7,26 @@ import numpy as np
 import pytest
 
 import rodfall
-from rodfall._kernels.forces import pair_geometry
-from rodfall._kernels.implicit import (
-    CONTACT_COLUMNS,
-    MAX_CONTACTS,
-    implicit_contact_kick,
-    overlap_curvature,
-)
+from rodfall._kernels.geometry import closest_point
+from rodfall._kernels.implicit import implicit_contact_kick, overlap_curvature
+from rodfall._kernels.records import CONTACT
+from rodfall._kernels.sustained import MAX_CONTACTS
 
 P = rodfall.Params(l=30.0, rho_l2=1.0)
 M, INERTIA, G, K, ETA = P.m, P.inertia, P.g, P.k, P.eta
 
 
 def _rows(*contacts):
-    con = np.zeros((MAX_CONTACTS, CONTACT_COLUMNS))
+    con = np.zeros(MAX_CONTACTS, dtype=CONTACT)
     for i, row in enumerate(contacts):
-        con[i] = row
+        con[i] = tuple(row)
     return con, len(contacts)
 
 
 def _kick(con, n, v, h):
-    fx = -sum(con[i, 3] * con[i, 0] for i in range(n))
-    fy = -sum(con[i, 3] * con[i, 1] for i in range(n))
-    tau = -sum(con[i, 3] * con[i, 2] for i in range(n))
+    fx = -sum(con[i]["f_n"] * con[i]["gx"] for i in range(n))
+    fy = -sum(con[i]["f_n"] * con[i]["gy"] for i in range(n))
+    tau = -sum(con[i]["f_n"] * con[i]["gtheta"] for i in range(n))
     return np.array(implicit_contact_kick(con, n, fx, fy, tau, *v, M, INERTIA, G, K, ETA, h))
 
 
@@ -95,12 +92,12 @@ def test_overlap_curvature_is_the_second_derivative_along_free_motion():
         ox, oy = s0 * ux - side * uy, s0 * uy + side * ux
 
         def q(t, ox=ox, oy=oy, vx=vx, vy=vy, th=th, om=om):
-            return math.sqrt(pair_geometry(ox - vx * t, oy - vy * t, math.cos(th + om * t),
+            return math.sqrt(closest_point(ox - vx * t, oy - vy * t, math.cos(th + om * t),
                                            math.sin(th + om * t), h)[3])
 
         e = 1e-4
         fd = -(q(e) - 2 * q(0) + q(-e)) / e**2
-        s, nx, ny, q2 = pair_geometry(ox, oy, ux, uy, h)
+        s, nx, ny, q2 = closest_point(ox, oy, ux, uy, h)
         qq = math.sqrt(q2)
         unx, uny = nx / qq, ny / qq
         kappa = overlap_curvature(s, unx, uny, qq, ux * uny - uy * unx, ux, uy, vx, vy, om, h)

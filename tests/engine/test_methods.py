@@ -5,7 +5,7 @@ import pytest
 
 import rodfall
 
-from .scenes import center, obstacles, rod_point
+from .scenes import assert_same_samples, cradle
 
 COLUMNS = ("x", "y", "theta", "vx", "vy", "omega")
 
@@ -14,16 +14,6 @@ def _both(params, **kwargs):
     exact = rodfall.simulate(params, method="exact", **kwargs)
     verlet = rodfall.simulate(params, method="verlet", **kwargs)
     return exact, verlet
-
-
-def _assert_same(exact, verlet, rtol=1e-9, columns=COLUMNS):
-    assert len(exact) == len(verlet)
-    assert exact.trapped == verlet.trapped
-    np.testing.assert_array_equal(exact.n_contacts, verlet.n_contacts)
-    for name in columns:
-        a, b = getattr(exact, name), getattr(verlet, name)
-        scale = max(np.max(np.abs(b)), 1.0)
-        np.testing.assert_allclose(a, b, rtol=0, atol=rtol * scale, err_msg=name)
 
 
 @pytest.mark.parametrize(
@@ -42,7 +32,7 @@ def test_exact_matches_verlet_over_collisions(l, rho_l2, seed, T, vx_std, episod
     assert verlet.stats["contact_episodes"] == episodes
     assert exact.stats["contact_episodes"] == episodes
     assert exact.stats["steps_integrated"] < 0.01 * verlet.stats["steps_integrated"]
-    _assert_same(exact, verlet)
+    assert_same_samples(exact, verlet)
 
 
 def test_exact_matches_verlet_across_the_periodic_edges():
@@ -56,31 +46,20 @@ def test_exact_matches_verlet_across_the_periodic_edges():
     exact, verlet = _both(p, obstacles=xy, state=state, T=5.5, sample_dt=0.01)
     assert verlet.stats["contact_episodes"] >= 1
     assert verlet.x.max() > L + 3 or verlet.x.min() < -3  # it crossed into an image box
-    _assert_same(exact, verlet)
-
-
-def _cradle(theta=0.4, l=10.0):
-    """A tilted rod just above two side obstacles and one at its lower end."""
-    p = rodfall.Params(l=l, rho_l2=0.01)
-    x, y = center(p)
-    gap = 1e-6
-    below = -(0.5 * p.d + gap)
-    xy = obstacles(rod_point(x, y, theta, -l / 4, below), rod_point(x, y, theta, l / 4, below),
-                   rod_point(x, y, theta, -l / 2 - 0.5 * p.d - gap, 0.0))
-    return p, xy, rodfall.State(x, y, theta, 0.0, 0.0, 0.0)
+    assert_same_samples(exact, verlet)
 
 
 def test_exact_matches_verlet_on_a_run_that_ends_trapped():
     """Settling takes 9 contact episodes: the samples agree to the rounding amplified by
     them, and the trapping time (a threshold crossing of a decaying oscillation) to a
     few tens of steps."""
-    p, xy, state = _cradle()
+    p, xy, state = cradle()
     exact, verlet = _both(p, obstacles=xy, state=state, T=2.0, sample_dt=1e-3)
     assert exact.trapped and verlet.trapped
     assert exact.t_trap == pytest.approx(verlet.t_trap, abs=1e-4)
     assert exact.y_trap == pytest.approx(verlet.y_trap, abs=1e-9)
-    _assert_same(exact, verlet, rtol=1e-9, columns=("x", "y", "theta"))
-    _assert_same(exact, verlet, rtol=2e-5, columns=("vx", "vy", "omega"))
+    assert_same_samples(exact, verlet, rtol=1e-9, columns=("x", "y", "theta"))
+    assert_same_samples(exact, verlet, rtol=2e-5, columns=("vx", "vy", "omega"))
 
 
 def test_jumps_are_most_of_a_dilute_run():

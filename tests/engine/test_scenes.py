@@ -7,13 +7,13 @@ import pytest
 
 import rodfall
 from rodfall.params import TRAP_TIME
+from rodfall.start import run_obstacles, seed_sequences
 
-from .scenes import center, obstacles, rod_point
-from .test_methods import _cradle
+from .scenes import center, cradle, obstacles, rod_point
 
 
 def test_rod_in_a_three_contact_cradle_is_trapped_after_half_a_time_unit():
-    p, xy, state = _cradle()
+    p, xy, state = cradle()
     traj = rodfall.simulate(p, obstacles=xy, state=state, T=3.0, sample_dt=1e-3)
     assert traj.trapped
     # settling takes a few damping times (2m/eta ~ 4e-4) plus the 0.5 of the rule
@@ -83,7 +83,7 @@ def test_unwrapped_start_in_an_image_box_gives_the_translated_trajectory(shift):
     base = rodfall.simulate(p, seed=11, T=3.0, sample_dt=0.01)
     s0 = base.final_state  # not used; the start is the box center
     del s0
-    xy = rodfall.random_obstacles(p, np.random.default_rng(rodfall.engine.run_seeds(11)[0]))
+    xy = rodfall.random_obstacles(p, np.random.default_rng(seed_sequences(11)[0]))
     start = rodfall.State(base.x[0] + shift[0] * p.box, base.y[0] + shift[1] * p.box,
                           base.theta[0], base.vx[0], base.vy[0], base.omega[0])
     moved = rodfall.simulate(p, obstacles=xy, state=start, T=3.0, sample_dt=0.01)
@@ -119,12 +119,12 @@ def test_a_field_with_no_free_start_is_redrawn_from_the_next_child_seed():
     p = rodfall.Params(l=30.0, rho_l2=30.0)
     seed = 149  # its first field has an obstacle within d/2 of the box center
     first = rodfall.random_obstacles(
-        p, np.random.default_rng(rodfall.engine.run_seeds(seed)[0]))
+        p, np.random.default_rng(seed_sequences(seed)[0]))
     c = 0.5 * p.box
     assert np.min(np.hypot(first[:, 0] - c, first[:, 1] - c)) < 0.5 * p.d
     traj = rodfall.simulate(p, seed=seed, T=1.0)
     assert traj.stats["field_redraws"] >= 1 and traj.n_contacts[0] == 0
-    xy = rodfall.engine.run_obstacles(p, seed)
+    xy = run_obstacles(p, seed)
     assert np.min(np.hypot(xy[:, 0] - c, xy[:, 1] - c)) >= 0.5 * p.d
     start = rodfall.State(traj.x[0], traj.y[0], traj.theta[0], traj.vx[0], 0.0, traj.omega[0])
     again = rodfall.simulate(p, obstacles=xy, state=start, T=1.0)

@@ -1,4 +1,25 @@
-"""Numba kernels: small pure functions on arrays and floats.
+"""Numba kernels: small pure functions on arrays and floats, one file per concept.
+
+==================  =============================================================
+concept             file
+==================  =============================================================
+records             ``records.py``: parameters (NamedTuple), the rod's state,
+                    counters and contact rows (structured records), status codes
+geometry            ``geometry.py``: closest center-line point to an obstacle
+contact law         ``contact.py``: the normal spring-dashpot force (paper Eq. 3)
+friction            ``friction.py``: Cundall-Strack spring, Coulomb cap, history
+contact sum         ``contact_sum.py``: force and torque of all near obstacles
+free flight         ``flight.py``: the exact jump and the bounds that allow it
+velocity Verlet     ``verlet.py``: half kick, drift, axis update (Kahan sums)
+trapping rule       ``trapping.py``: the paper's rule, counted in time
+sustained contacts  ``sustained.py``: the fast method's step choice and bookkeeping
+implicit step       ``implicit.py``: backward Euler of sustained contacts
+stepping            ``stepping.py``: the loop of steps near obstacles
+neighbour lists     ``neighbors.py``: cell grid, capsule query, near list
+samples             ``sampling.py``: samples, also inside a jump
+run driver          ``driver.py``: jumps, stepping and lists for one chunk of a run
+workspace           ``workspace.py``: (Python) the arrays and constants of one run
+==================  =============================================================
 
 Every kernel is compiled with the same flags (:data:`JIT`). IEEE semantics are kept
 (no fastmath) so that the exact and step-every-dt methods round alike.
@@ -34,6 +55,12 @@ numba.config.CACHE_DIR = os.path.join(_base, _kernel_digest())
 JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-def jit(fn):
-    """Compile ``fn`` with the package's shared numba flags."""
+def jit(fn=None, *, inline="never"):
+    """Compile ``fn`` with the package's shared numba flags.
+
+    ``@jit(inline="always")`` marks a small helper of a hot loop: numba inlines it at
+    the IR level, so the loop compiles as if written in one piece.
+    """
+    if fn is None:
+        return lambda f: njit(inline=inline, **JIT)(f)
     return njit(**JIT)(fn)

@@ -1,4 +1,4 @@
-"""Contact forces between the rod and one fixed point obstacle.
+"""The normal contact law between the rod and one fixed point obstacle (paper Eq. 3).
 
 Sign conventions: ``u_n`` is the unit vector from the rod's center line toward the
 obstacle, ``delta = d/2 - q`` the overlap, ``v_n`` the velocity of the center-line
@@ -6,7 +6,13 @@ point at ``s`` along ``u_n`` (positive when approaching). The normal force on th
 is ``-F_n u_n`` with ``F_n = max(0, k delta + eta v_n)``.
 """
 
+import math
+
 from . import jit
+
+#: An overlap beyond d/4 (q < d/4) means the contact is not resolved (dt too large or
+#: an impact too fast); physical overlaps stay below ~v sqrt(m/k), about 1e-4 d.
+PENETRATION_Q2 = 0.25
 
 
 @jit
@@ -17,30 +23,16 @@ def normal_force_magnitude(delta, v_n, k, eta):
 
 
 @jit
-def tangential_force(xi, v_t, f_n, k_t, eta_t, mu):
-    """Cundall-Strack tangential force with a Coulomb cap.
+def pair_normal_force(s, nx, ny, q2, ux, uy, vx, vy, om, radius, k, eta):
+    """Normal force of one overlapping obstacle.
 
-    Parameters
-    ----------
-    xi : float
-        Tangential spring elongation along ``u_t`` after this step's increment.
-    v_t : float
-        Tangential velocity of the rod's material point at the obstacle, along ``u_t``.
-    f_n : float
-        Normal force magnitude (>= 0).
-
-    Returns
-    -------
-    (f_t, xi) : the force along ``u_t`` and the spring, reset on sliding so that
-        ``-k_t xi - eta_t v_t`` equals the capped force (the usual Cundall-Strack
-        practice: the spring holds what the Coulomb cap lets it hold).
+    ``(s, nx, ny, q2)`` is its closest point (:func:`~.geometry.closest_point`),
+    ``v_n = (v + omega e_z x (s u)) . u_n``. Returns
+    ``(f_n, unx, uny, q, v_n, fx, fy, torque)`` with ``torque = (s u x F)_z``.
     """
-    f_t = -k_t * xi - eta_t * v_t
-    cap = mu * f_n
-    if f_t > cap:
-        f_t = cap
-        xi = -(f_t + eta_t * v_t) / k_t
-    elif f_t < -cap:
-        f_t = -cap
-        xi = -(f_t + eta_t * v_t) / k_t
-    return f_t, xi
+    q = math.sqrt(q2)
+    unx = nx / q
+    uny = ny / q
+    v_n = (vx - om * s * uy) * unx + (vy + om * s * ux) * uny
+    f_n = normal_force_magnitude(radius - q, v_n, k, eta)
+    return f_n, unx, uny, q, v_n, -f_n * unx, -f_n * uny, -f_n * s * (ux * uny - uy * unx)

@@ -1,9 +1,38 @@
-"""How many steps of free flight provably stay clear of every candidate obstacle."""
+"""Free flight: the exact jump under gravity and the bounds that prove it collision-free.
+
+Between contacts the only force is gravity, and velocity Verlet is exact for a constant
+force, so ``K`` free steps are one analytic jump (:func:`jump`). A jump is taken only
+when a lower bound on every candidate obstacle's distance proves that none comes
+within ``d/2`` of the center line at any of those steps (:func:`free_flight_steps`).
+The same bound makes force-free steps near obstacles exact multi-dt steps, and
+:func:`flight_is_safe` decides when stepping can hand back to jumping.
+"""
 
 import math
 
 from . import jit
-from .geometry import safe_free_steps
+from .geometry import closest_point
+
+#: Smallest jump worth planning, and the free-flight margin (in steps) that ends stepping.
+K_MIN = 16
+K_EXIT = 32
+
+
+@jit
+def safe_free_steps(gap, speed, omega_abs, half_length, g, dt):
+    """Largest number of steps ``K`` during which free flight cannot close ``gap``.
+
+    No point of the center line moves farther than
+    ``D(t) = (|v| + (l/2)|omega|) t + g t^2 / 2`` in time ``t``, so no contact can
+    start while ``D(K dt) < gap`` (conservative advancement).
+    """
+    if gap <= 0.0:
+        return 0
+    a = speed + half_length * omega_abs
+    denominator = a + math.sqrt(a * a + 2.0 * g * gap)
+    if denominator * 4e18 * dt <= 2.0 * gap:
+        return 4_000_000_000_000_000_000
+    return math.floor(2.0 * gap / denominator / dt)
 
 
 @jit
@@ -40,25 +69,56 @@ def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_len
     for j in range(n_cand):
         dx = cand_x[j] - x
         dy = cand_y[j] - y
-        s_line = dx * ux + dy * uy
-        s = min(max(s_line, -half_length), half_length)
-        q = math.sqrt((dx - s * ux) ** 2 + (dy - s * uy) ** 2)
-        k = safe_free_steps((q - radius) * (1.0 - 1e-9), speed, om_abs, half_length, g, dt)
-        if k >= best:
+        q = math.sqrt(closest_point(dx, dy, ux, uy, half_length)[3])
+        n_steps = safe_free_steps((q - radius) * (1.0 - 1e-9), speed, om_abs, half_length,
+                                  g, dt)
+        if n_steps >= best:
             continue
         w = dy * ux - dx * uy
         gap_line = abs(w) - radius
         if gap_line > 0.0:
             # |w| shrinks at the rate -sign(w) dw/dt (negative when the line recedes)
-            dw = v_perp - om * s_line
+            dw = v_perp - om * (dx * ux + dy * uy)
             a = max(0.0, -dw if w > 0.0 else dw)
             w_max = math.sqrt(dx * dx + dy * dy) + reach
             b = g + 2.0 * om_abs * v_max + om_abs * om_abs * w_max
             gap_line *= 1.0 - 1e-9
             t = 2.0 * gap_line / (a + math.sqrt(a * a + 2.0 * b * gap_line))
             if t >= t_cap:
-                k = best
+                n_steps = best
             else:
-                k = max(k, math.floor(t / dt))
-        best = min(best, k)
+                n_steps = max(n_steps, math.floor(t / dt))
+        best = min(best, n_steps)
     return best
+
+
+@jit(inline="always")
+def flight_is_safe(vx, vy, om, half_length, radius, g, dt, margin_left, min_q2):
+    """Whether free flight is safe for ``K_EXIT`` steps: the nearest candidate (at
+    ``sqrt(min_q2)``) and the list margin are both farther than the L1-bounded reach."""
+    t_exit = K_EXIT * dt
+    reach = (abs(vx) + abs(vy) + half_length * abs(om)) * t_exit + 0.5 * g * t_exit * t_exit
+    return reach < margin_left and min_q2 > (radius + reach) ** 2
+
+
+@jit
+def jump(rod, n_jump, g, dt, half_length):
+    """Jump ``n_jump`` collision-free steps at once: velocity Verlet is exact under gravity.
+
+    ``r += v K dt - (g/2)(K dt)^2 e_y``, ``v -= g K dt e_y``, ``theta += omega K dt``
+    on the state record ``rod``. Returns the bound on the center-line displacement used
+    by the neighbour lists.
+    """
+    tk = n_jump * dt
+    dx = rod.vx * tk
+    dy = rod.vy * tk - 0.5 * g * tk * tk
+    dth = rod.omega * tk
+    rod.x += dx
+    rod.y += dy
+    rod.theta += dth
+    rod.comp_x = rod.comp_y = rod.comp_theta = 0.0
+    rod.vy -= g * tk
+    rod.comp_vy = 0.0
+    rod.ux = math.cos(rod.theta)
+    rod.uy = math.sin(rod.theta)
+    return abs(dx) + abs(dy) + half_length * abs(dth)

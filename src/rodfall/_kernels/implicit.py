@@ -31,11 +31,6 @@ active set): contacts open, never pull.
 
 from . import jit
 
-#: Most contacts one implicit step handles (more: the caller steps at dt).
-MAX_CONTACTS = 8
-#: Columns of the contact rows: ``G_x, G_y, G_theta, f_n, kappa``.
-CONTACT_COLUMNS = 5
-
 
 @jit
 def overlap_curvature(s, unx, uny, q, side, ux, uy, vx, vy, om, half_length):
@@ -46,6 +41,15 @@ def overlap_curvature(s, unx, uny, q, side, ux, uy, vx, vy, om, half_length):
     py = vy + om * s * ux
     p_n = px * unx + py * uny
     return -(px * px + py * py - p_n * p_n) / q - om * om * s * (ux * unx + uy * uny)
+
+
+@jit
+def contact_row(s, unx, uny, q, f_n, ux, uy, vx, vy, om, half_length):
+    """The :data:`~.records.CONTACT` row ``(G_x, G_y, G_theta, f_n, kappa)`` of a pushing
+    contact at axial coordinate ``s`` with normal ``u_n`` and distance ``q``."""
+    side = ux * uny - uy * unx
+    return (unx, uny, s * side, f_n,
+            overlap_curvature(s, unx, uny, q, side, ux, uy, vx, vy, om, half_length))
 
 
 @jit
@@ -69,8 +73,8 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
 
     Parameters
     ----------
-    con : ndarray, shape (MAX_CONTACTS, CONTACT_COLUMNS)
-        Rows ``(G_x, G_y, G_theta, f_n, kappa)`` of the ``n_con <= MAX_CONTACTS``
+    con : ndarray of :data:`~.records.CONTACT`, shape (MAX_CONTACTS,)
+        Rows ``(gx, gy, gtheta, f_n, kappa)`` of the ``n_con <= MAX_CONTACTS``
         contacts pushing now.
     fx, fy, tau : float
         Their total force and torque (``-sum f_i G_i``), gravity excluded.
@@ -95,7 +99,7 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
         a11 = a12 = a13 = a22 = a23 = a33 = 0.0
         f1, f2, f3 = fx, fy, tau
         for i in range(n_con):
-            gx, gy, gt = con[i, 0], con[i, 1], con[i, 2]
+            gx, gy, gt = con[i].gx, con[i].gy, con[i].gtheta
             if active & (1 << i):
                 a11 += gx * gx
                 a12 += gx * gy
@@ -103,14 +107,14 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
                 a22 += gy * gy
                 a23 += gy * gt
                 a33 += gt * gt
-                e = e_scale * con[i, 4]
+                e = e_scale * con[i].kappa
                 f1 -= e * gx
                 f2 -= e * gy
                 f3 -= e * gt
             else:  # released: take its force out of the total
-                f1 += con[i, 3] * gx
-                f2 += con[i, 3] * gy
-                f3 += con[i, 3] * gt
+                f1 += con[i].f_n * gx
+                f2 += con[i].f_n * gy
+                f3 += con[i].f_n * gt
         dvx, dvy, dom = _solve_sym3(
             m + c * a11, c * a12, c * a13, m + c * a22, c * a23, inertia + c * a33,
             h * (f1 - hk * (a11 * vx + a12 * vy + a13 * om)),
@@ -119,15 +123,22 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
         released = 0
         for i in range(n_con):
             if active & (1 << i):
-                gx, gy, gt = con[i, 0], con[i, 1], con[i, 2]
+                gx, gy, gt = con[i].gx, con[i].gy, con[i].gtheta
                 g_dv = gx * dvx + gy * dvy + gt * dom
                 g_v = gx * vx + gy * vy + gt * om + g_dv
-                if con[i, 3] + hk * g_v + eta * g_dv + e_scale * con[i, 4] < 0.0:
+                if con[i].f_n + hk * g_v + eta * g_dv + e_scale * con[i].kappa < 0.0:
                     released |= 1 << i
         if released == 0:
             break
         active &= ~released
 
+    lag_x, lag_y, lag_t = _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, h)
+    return dvx, dvy, dom, lag_x, lag_y, lag_t
+
+
+@jit
+def _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, h):
+    """``dv_f / 2 - sum_i (h kappa_i / 2) w_i`` of the ``active`` contacts (a bit mask)."""
     # Gram-Schmidt of the active G_i in the metric <a, b> = a . M^-1 b gives the contact
     # directions e_0..e_2 (scalars, not arrays: this runs once per coarse step and
     # allocations would cost more than the arithmetic), with G = e_j + sum_l m_jl e_l.
@@ -141,7 +152,7 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
             break
         if not active & (1 << i):
             continue
-        ex, ey, et = con[i, 0], con[i, 1], con[i, 2]
+        ex, ey, et = con[i].gx, con[i].gy, con[i].gtheta
         full = (ex * ex + ey * ey) * inv_m + et * et * inv_i
         p0 = p1 = 0.0
         if n_basis > 0:
@@ -154,11 +165,11 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
         if norm <= 1e-12 * full:
             continue  # dependent on the contacts before it
         if n_basis == 0:
-            e0x, e0y, e0t, n0, t0 = ex, ey, et, norm, 0.5 * h * con[i, 4]
+            e0x, e0y, e0t, n0, t0 = ex, ey, et, norm, 0.5 * h * con[i].kappa
         elif n_basis == 1:
-            e1x, e1y, e1t, n1, t1, m10 = ex, ey, et, norm, 0.5 * h * con[i, 4], p0
+            e1x, e1y, e1t, n1, t1, m10 = ex, ey, et, norm, 0.5 * h * con[i].kappa, p0
         else:
-            e2x, e2y, e2t, n2, t2, m20, m21 = ex, ey, et, norm, 0.5 * h * con[i, 4], p0, p1
+            e2x, e2y, e2t, n2, t2, m20, m21 = ex, ey, et, norm, 0.5 * h * con[i].kappa, p0, p1
         n_basis += 1
     # d = sum_j c_j M^-1 e_j with G_j . d = t_j; dv_f = dv minus its projection on the
     # e_j; lag = dv_f / 2 - d = dv / 2 - sum_j (<e_j, dv>/(2 n_j) + c_j) M^-1 e_j
@@ -175,4 +186,4 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
     lag_x = 0.5 * dvx - (w0 * e0x + w1 * e1x + w2 * e2x) * inv_m
     lag_y = 0.5 * dvy - (w0 * e0y + w1 * e1y + w2 * e2y) * inv_m
     lag_t = 0.5 * dom - (w0 * e0t + w1 * e1t + w2 * e2t) * inv_i
-    return dvx, dvy, dom, lag_x, lag_y, lag_t
+    return lag_x, lag_y, lag_t

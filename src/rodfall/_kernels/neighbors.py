@@ -1,4 +1,12 @@
-"""Cell grid over the periodic box and the capsule query that feeds the neighbour lists.
+"""Neighbour lists: the cell grid over the periodic box, the capsule query that builds
+the far list, and the near list filtered from it.
+
+Lists are two-level and conservative. The *far* list holds every obstacle within
+``d/2 + margin_far`` of the center line when it was built (from the cell grid); the
+*near* list, filtered from it, those within ``d/2 + margin_near``. The state's
+``disp_far``, ``disp_near`` bound how far any center-line point moved since each list
+was built (``|dx| + |dy| + (l/2)|dtheta|`` per step or jump), so a list stays exact
+while its margin exceeds that bound.
 
 The grid is a CSR layout: obstacles sorted by cell, ``cell_start[c]:cell_start[c+1]``
 indexes the obstacles of cell ``c = iy * n_cells + ix``.
@@ -112,3 +120,24 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
                     out_id[count] = ids_sorted[j]
                     count += 1
     return count, out_x, out_y, out_id
+
+
+@jit
+def filter_near(x, y, ux, uy, h, reach, far_x, far_y, far_id, n_far, near_x, near_y, near_id):
+    """The near list: obstacles of the far list closer than ``reach`` to the segment.
+
+    Output buffers grow as needed and are returned with the count.
+    """
+    reach2 = reach * reach
+    n_near = 0
+    for j in range(n_far):
+        if segment_distance_sq(far_x[j] - x, far_y[j] - y, ux, uy, h) < reach2:
+            if n_near == near_x.shape[0]:
+                near_x = np.concatenate((near_x, np.empty(n_near)))
+                near_y = np.concatenate((near_y, np.empty(n_near)))
+                near_id = np.concatenate((near_id, np.empty(n_near, np.int64)))
+            near_x[n_near] = far_x[j]
+            near_y[n_near] = far_y[j]
+            near_id[n_near] = far_id[j]
+            n_near += 1
+    return n_near, near_x, near_y, near_id

@@ -2,7 +2,7 @@
 
 The rod (a spherocylinder of length ``l`` and diameter ``d``, to scale) at one sample of
 a stored trajectory, the obstacles of that run near it (regenerated from the run's
-parameters and seed: :func:`rodfall.engine.run_obstacles`,
+parameters and seed: :func:`rodfall.start.run_obstacles`,
 selected with :meth:`rodfall.ObstacleField.near_segment`), and, for the obstacle
 closest to the rod, the contact coordinate ``s`` along the axis and the contact normal
 ``u_n`` (from the rod toward the obstacle); an arrow shows gravity ``g``. The sample is
@@ -20,9 +20,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch, Polygon
 
-from .._kernels.geometry import closest_axial_coordinate
-from ..engine import run_obstacles
-from ..obstacles import ObstacleField
+from ..obstacles import ObstacleField, closest_points
+from ..start import run_obstacles
 from . import data, style
 
 __all__ = ["REQUIREMENT", "Configuration", "capsule", "configuration", "draw",
@@ -113,10 +112,7 @@ def draw(config: Configuration, ax: Axes | None = None) -> tuple[Figure, Axes]:
     pts.set_gid("obstacles")
     scale = 0.5 * c.l + c.d
     if len(obs):
-        rel = obs - center
-        s_all = np.array([closest_axial_coordinate(dx, dy, u[0], u[1], 0.5 * c.l)
-                          for dx, dy in rel])
-        q = np.hypot(*(rel - s_all[:, None] * u).T)
+        s_all, q = closest_points(c.x, c.y, c.theta, 0.5 * c.l, obs)
         i = int(np.argmin(q))
         s_i, foot = float(s_all[i]), center + s_all[i] * u
         normal = (obs[i] - foot) / max(q[i], 1e-300)

@@ -1,0 +1,136 @@
+"""The run driver: one kernel call advances a run to a given step.
+
+It alternates exact free-flight jumps (:mod:`.flight`) with stepping near obstacles
+(:mod:`.stepping`), keeps the neighbour lists exact (:mod:`.neighbors`), and writes the
+samples (:mod:`.sampling`). The Python layer calls it in chunks so it can show
+progress; everything a chunk needs to continue is carried in the state record, the
+counters and the friction history, so the chunking never changes the trajectory.
+"""
+
+import math
+
+import numpy as np
+
+from . import jit
+from .flight import K_MIN, free_flight_steps, jump
+from .neighbors import filter_near, query_capsule
+from .records import MODE_VERLET, R_FREE, STATUS_NONFINITE, STATUS_RUNNING
+from .sampling import is_finite, record_flight_samples, record_sample
+from .stepping import integrate_steps
+
+#: Spacing of the local origins (a power of two, so moving the origin is exact).
+ORIGIN_GRID = 2.0**-20
+
+
+@jit
+def _wrap(coordinate, box):
+    """``coordinate mod box`` in ``[0, box)``, exactly (fmod is exact)."""
+    w = np.fmod(coordinate, box)
+    return w + box if w < 0.0 else w
+
+
+@jit
+def _recenter(rod):
+    """Move the local origin next to the rod by a multiple of ORIGIN_GRID, which is
+    exact, so every method keeps identical physics whenever it recentres."""
+    kx = round(rod.x / ORIGIN_GRID) * ORIGIN_GRID
+    ky = round(rod.y / ORIGIN_GRID) * ORIGIN_GRID
+    rod.x -= kx
+    rod.y -= ky
+    rod.shift_x += kx
+    rod.shift_y += ky
+
+
+@jit
+def _next_sample(i_sample, n_samples, sample_every):
+    return i_sample * sample_every if i_sample < n_samples else -1
+
+
+@jit
+def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_cells,
+              hist_id, hist_xi, hist_seen, con, con_id, out, out_nc):
+    """Advance the run in ``state[0]`` to step ``n_stop`` (or trapping, or an error).
+
+    ``xy_sorted, ids_sorted, cell_start, n_cells`` are the obstacle field's cell grid;
+    ``hist_*`` the friction springs; ``con, con_id`` the fast method's contacts;
+    ``out`` (n_samples, 6) and ``out_nc`` (n_samples,) receive the samples.
+    """
+    rod = state[0]
+    ctr = counters[0]
+    h = p.half_length
+    n_samples = out.shape[0]
+    far_x, far_y, far_id = np.empty(64), np.empty(64), np.empty(64, dtype=np.int64)
+    near_x, near_y, near_id = np.empty(16), np.empty(16), np.empty(16, dtype=np.int64)
+    n_far = n_near = 0
+    rod.disp_far = math.inf
+    rod.disp_near = math.inf
+    planning = p.mode != MODE_VERLET and rod.n_overlap == 0
+
+    while rod.step < n_stop and rod.status == STATUS_RUNNING:
+        n = rod.step
+        next_sample = _next_sample(rod.next_sample, n_samples, p.sample_every)
+        if n == next_sample:
+            if not is_finite(rod):
+                rod.status = STATUS_NONFINITE
+                break
+            record_sample(out, out_nc, rod.next_sample, rod)
+            rod.next_sample += 1
+            next_sample = _next_sample(rod.next_sample, n_samples, p.sample_every)
+
+        # -- keep the neighbour lists exact -----------------------------------------------
+        if planning:
+            rebuild_far = rod.disp_far > 0.5 * p.margin_far
+        else:
+            rebuild_far = (rod.disp_near >= p.margin_near
+                           and rod.disp_far + p.margin_near >= p.margin_far)
+        if rebuild_far:
+            if not is_finite(rod):
+                rod.status = STATUS_NONFINITE
+                break
+            _recenter(rod)
+            n_far, far_x, far_y, far_id = query_capsule(
+                rod.x, rod.y, _wrap(rod.shift_x, p.box), _wrap(rod.shift_y, p.box),
+                rod.ux, rod.uy, h, p.radius + p.margin_far, xy_sorted, ids_sorted,
+                cell_start, n_cells, p.box, far_x, far_y, far_id)
+            rod.disp_far = 0.0
+            rod.disp_near = math.inf
+            ctr.far_list_builds += 1
+        if not planning and rod.disp_near >= p.margin_near:
+            n_near, near_x, near_y, near_id = filter_near(
+                rod.x, rod.y, rod.ux, rod.uy, h, p.radius + p.margin_near,
+                far_x, far_y, far_id, n_far, near_x, near_y, near_id)
+            rod.disp_near = 0.0
+            ctr.near_list_builds += 1
+
+        if planning:
+            # -- exact free flight: jump as many steps as provably stay collision-free ---
+            n_jump = free_flight_steps(rod.x, rod.y, rod.ux, rod.uy, rod.vx, rod.vy,
+                                       rod.omega, far_x, far_y, n_far, h, p.radius, p.g,
+                                       p.dt, p.margin_far - rod.disp_far)
+            n_jump = min(n_jump, n_stop - n)
+            if n_jump < K_MIN:
+                planning = False
+                continue
+            rod.next_sample = record_flight_samples(out, out_nc, rod.next_sample, n, n_jump,
+                                                    p.sample_every, rod, p.g, p.dt)
+            moved = jump(rod, n_jump, p.g, p.dt, h)
+            rod.disp_far += moved
+            rod.disp_near += moved
+            rod.step = n + n_jump
+            rod.trap_count = 0
+            ctr.steps_jumped += n_jump
+            ctr.n_jumps += 1
+            continue
+
+        # -- contact or near contact: step every dt ----------------------------------------
+        n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
+        reason = integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id,
+                                 n_near, hist_id, hist_xi, hist_seen, con, con_id)
+        if reason == R_FREE:
+            planning = True
+
+    # the final state after the last step is a sample if it falls on the grid
+    i_sample = rod.next_sample
+    if i_sample < n_samples and rod.step == i_sample * p.sample_every:
+        record_sample(out, out_nc, i_sample, rod)
+        rod.next_sample = i_sample + 1

@@ -1,0 +1,89 @@
+"""The named records the kernels share: parameters, the rod's state, counters, contacts.
+
+- :class:`KernelParams`: the run's constants (a NamedTuple; numba passes it by value).
+- :data:`ROD_STATE`: everything a run needs to continue from one kernel call to the
+  next, one record of a structured array of length 1 (numba writes through it).
+- :data:`COUNTERS`: the step counters reported as ``Trajectory.stats`` (same names).
+- :data:`CONTACT`: one row per pushing contact of the fast method's implicit step.
+
+Status codes and the reasons a stretch of stepping ends live here too.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class KernelParams(NamedTuple):
+    """Constants of one run, in the units of :class:`rodfall.Params`."""
+
+    half_length: float   #: l / 2
+    radius: float        #: d / 2
+    m: float
+    inertia: float
+    g: float
+    k: float
+    eta: float
+    k_t: float
+    eta_t: float
+    mu: float
+    dt: float
+    margin_far: float    #: list margins (distances), see ``workspace.list_margins``
+    margin_near: float
+    trap_speed2: float   #: square of the trapping speed threshold
+    speed_arm: float     #: (l + d) / 2, the lever arm of omega in the trapping speed
+    box: float
+    mode: int            #: MODE_VERLET, MODE_EXACT or MODE_FAST
+    trap_steps: int      #: steps the trapping rule must hold
+    sample_every: int    #: steps between samples
+
+
+#: Integration modes: step every dt; exact free-flight jumps; jumps plus sustained steps.
+MODE_VERLET, MODE_EXACT, MODE_FAST = 0, 1, 2
+
+_F8, _I8 = np.float64, np.int64
+#: The rod's state. Positions live in a local frame whose origin, on the ORIGIN_GRID, is
+#: ``shift_x, shift_y`` in unwrapped coordinates (so contacts use small numbers);
+#: ``comp_*`` are the Kahan compensations, ``disp_*`` the displacement bounds of the
+#: neighbour lists, ``fx, fy, torque`` the force of the last step, ``stiffness`` a bound
+#: on ``omega_max^2`` of the contacts (fast method). Integers: the step, the trapping
+#: count, the next sample, the status, the overlapping obstacles, the friction
+#: histories, the steps the contact has been gentle, the pushing and touching contacts.
+ROD_STATE = np.dtype([
+    ("x", _F8), ("y", _F8), ("theta", _F8), ("vx", _F8), ("vy", _F8), ("omega", _F8),
+    ("fx", _F8), ("fy", _F8), ("torque", _F8), ("shift_x", _F8), ("shift_y", _F8),
+    ("ux", _F8), ("uy", _F8), ("comp_x", _F8), ("comp_y", _F8), ("comp_theta", _F8),
+    ("comp_vy", _F8), ("disp_far", _F8), ("disp_near", _F8), ("stiffness", _F8),
+    ("step", _I8), ("trap_count", _I8), ("next_sample", _I8), ("status", _I8),
+    ("n_overlap", _I8), ("n_hist", _I8), ("gentle", _I8), ("n_con", _I8), ("n_touch", _I8),
+], align=True)
+
+#: Counters of one run (``Trajectory.stats`` under the same names).
+COUNTERS = np.dtype([(name, _I8) for name in (
+    "steps_integrated",       # steps computed one at a time (a multi-dt step counts once)
+    "steps_jumped",           # steps covered by exact free flight
+    "n_jumps",
+    "contact_episodes",
+    "contact_steps",
+    "far_list_builds",
+    "near_list_builds",
+    "coarse_steps",           # fast method: sustained steps longer than dt ...
+    "steps_coarse_covered",   # ... and the dt they cover
+    "contact_steps_at_dt",    # velocity-Verlet steps at dt in contact
+    "sustained_steps_at_dt",  # sustained steps no longer than dt
+)])
+
+#: One pushing contact of the implicit step: ``G = (u_n, s (u x u_n)_z)``, the normal
+#: force ``f_n`` and the overlap's path curvature ``kappa`` (see ``implicit``).
+CONTACT = np.dtype([("gx", _F8), ("gy", _F8), ("gtheta", _F8), ("f_n", _F8), ("kappa", _F8)])
+
+#: Status codes of a run.
+STATUS_RUNNING = 0
+STATUS_TRAPPED = 1
+STATUS_NONFINITE = 2
+STATUS_PENETRATED = 3
+STATUS_HISTORY_FULL = 4
+
+#: Why a stretch of stepping returned: the step limit, the near list expired, free
+#: flight is safe, the run stopped (trapped or broken).
+R_LIMIT, R_NEAR_LIST, R_FREE, R_STOP = range(4)

@@ -1,0 +1,89 @@
+"""The Python side of the kernels: the parameters, state and buffers one run needs."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..params import TRAP_SPEED, TRAP_TIME, Params, State
+from .records import CONTACT, COUNTERS, MODE_EXACT, MODE_FAST, MODE_VERLET, ROD_STATE, KernelParams
+from .sustained import MAX_CONTACTS
+
+MODES = {"verlet": MODE_VERLET, "exact": MODE_EXACT, "fast": MODE_FAST}
+#: Size of the per-contact friction history (simultaneous contacts).
+HISTORY_CAPACITY = 64
+
+
+def list_margins(params: Params, n_obstacles: int) -> tuple[float, float]:
+    """Margins ``(far, near)`` of the two neighbour lists, in ``d``.
+
+    The far margin ``~ 1 / (2 rho (l + d))`` is about half a free path, so the far list
+    holds a few obstacles and a free flight needs few list rebuilds; it is capped so
+    that the query capsule spans less than half the box. The near margin keeps the
+    per-step list short.
+    """
+    rho = n_obstacles / params.box**2
+    cap = 0.25 * params.box - 0.5 * params.l - params.d
+    margin_far = 0.5 / (rho * (params.l + params.d)) if rho > 0 else cap
+    margin_far = min(max(margin_far, 2.0 * params.d), cap)
+    return margin_far, min(0.25 * params.d, 0.25 * margin_far)
+
+
+def kernel_params(params: Params, n_obstacles: int, method: str,
+                  sample_every: int) -> KernelParams:
+    """The constants of one run as the kernels take them."""
+    margin_far, margin_near = list_margins(params, n_obstacles)
+    return KernelParams(
+        half_length=0.5 * params.l, radius=0.5 * params.d, m=params.m,
+        inertia=params.inertia, g=params.g, k=params.k, eta=params.eta, k_t=params.k_t,
+        eta_t=params.eta_t, mu=params.mu, dt=params.dt, margin_far=margin_far,
+        margin_near=margin_near, trap_speed2=TRAP_SPEED**2,
+        speed_arm=0.5 * (params.l + params.d), box=params.box, mode=MODES[method],
+        trap_steps=round(TRAP_TIME / params.dt), sample_every=sample_every)
+
+
+@dataclass
+class Workspace:
+    """The arrays one run's kernel calls share, from its initial state.
+
+    ``state`` and ``counters`` are structured arrays of length 1
+    (:data:`~.records.ROD_STATE`, :data:`~.records.COUNTERS`); ``out`` (n, 6) and
+    ``out_nc`` (n,) receive the samples.
+    """
+
+    start: State
+    n_samples: int
+    state: np.ndarray = field(init=False)
+    counters: np.ndarray = field(init=False)
+    hist_id: np.ndarray = field(init=False)
+    hist_xi: np.ndarray = field(init=False)
+    hist_seen: np.ndarray = field(init=False)
+    contacts: np.ndarray = field(init=False)
+    contact_ids: np.ndarray = field(init=False)
+    out: np.ndarray = field(init=False)
+    out_nc: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.state = np.zeros(1, dtype=ROD_STATE)
+        rod = self.state[0]
+        (rod["x"], rod["y"], rod["theta"], rod["vx"], rod["vy"],
+         rod["omega"]) = self.start.as_tuple()
+        rod["ux"], rod["uy"] = math.cos(self.start.theta), math.sin(self.start.theta)
+        self.counters = np.zeros(1, dtype=COUNTERS)
+        self.hist_id = np.full(HISTORY_CAPACITY, -1, dtype=np.int64)
+        self.hist_xi = np.zeros(HISTORY_CAPACITY)
+        self.hist_seen = np.zeros(HISTORY_CAPACITY, dtype=np.int64)
+        self.contacts = np.zeros(MAX_CONTACTS, dtype=CONTACT)
+        self.contact_ids = np.full(MAX_CONTACTS, -1, dtype=np.int64)
+        self.out = np.empty((self.n_samples, 6))
+        self.out_nc = np.zeros(self.n_samples, dtype=np.int32)
+
+    def value(self, name: str) -> float | int:
+        """One field of the rod's state record."""
+        return self.state[0][name].item()
+
+    def stats(self) -> dict[str, int]:
+        """The counters as ``{name: count}``."""
+        return {name: int(self.counters[0][name]) for name in COUNTERS.names}
