@@ -44,9 +44,12 @@ class Trajectory:
         The algorithm version of its method (:mod:`rodfall.methods`); 0 when unknown
         (files written before versions were recorded).
     stats : dict
-        Engine counters: ``steps_integrated``, ``steps_jumped``, ``n_jumps``,
-        ``contact_episodes``, ``contact_steps``, ``far_list_builds``,
-        ``near_list_builds``, ``wall_seconds``, ``theta_redraws``, ``method`` ...
+        ``method``, the engine counters (every field of
+        :data:`rodfall._kernels.records.COUNTERS`: ``steps_integrated``,
+        ``steps_jumped``, ``n_jumps``, ``contact_episodes``, ``contact_steps``, the list
+        builds, the fast method's ``coarse_steps`` ...), ``wall_seconds``, the start's
+        ``field_redraws`` and ``theta_redraws``, ``n_obstacles``, ``vx_std``,
+        ``omega_std``.
     final_state : ndarray, shape (6,)
         State at the end of the run (``t_trap`` or ``T``), unwrapped.
     """

@@ -1,7 +1,6 @@
 """Orientational correlation and tau_rot against analytic and brute-force references."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -117,9 +116,8 @@ def test_ensemble_averages_each_lag_over_the_realizations_that_reach_it():
     assert math.isnan(ens.se[2])
 
 
-def test_half_a_million_samples_in_well_under_a_second():
+def test_half_a_million_samples_give_every_lag_up_to_the_window():
+    """(Its speed is measured in benchmarks/bench_analysis.py, not asserted here.)"""
     theta = np.cumsum(np.random.default_rng(0).normal(0, 0.01, 500_000))
-    start = time.perf_counter()
     lags, c = orientation_correlation(theta, 0.01, 2500.0)
-    assert time.perf_counter() - start < 1.0
     assert lags[-1] == pytest.approx(2500.0) and np.all(np.abs(c) <= 1 + 1e-12)

@@ -35,9 +35,19 @@ def test_moment_of_inertia_matches_area_integral(l):
     assert moment_of_inertia(l, d, 1.0) == pytest.approx(r2, rel=2e-3)
 
 
-def test_params_inertia_uses_the_formula():
+def test_params_inertia_is_the_capsule_integral_for_its_mass():
+    """``Params.inertia`` against the area integral of a capsule, here of mass 2 and
+    length 30 (independent of :func:`moment_of_inertia`)."""
     p = rodfall.Params(l=30.0, rho_l2=1.0, m=2.0)
-    assert p.inertia == pytest.approx(moment_of_inertia(30.0, 1.0, 2.0), rel=1e-15)
+    l, d = 30.0, 1.0
+    # rectangle l x d plus a disk of diameter d split over the two ends (parallel axis)
+    area = l * d + math.pi * d**2 / 4
+    rect = l * d * (l**2 + d**2) / 12
+    caps_disk = math.pi * d**2 / 4
+    half_disk_com = 2 * d / (3 * math.pi)  # centroid of a half disk from its flat side
+    caps = (caps_disk * (d**2 / 8) - caps_disk * half_disk_com**2
+            + caps_disk * (l / 2 + half_disk_com) ** 2)
+    assert p.inertia == pytest.approx(2.0 * (rect + caps) / area, rel=1e-12)
 
 
 def test_moment_of_inertia_thin_rod_limit():

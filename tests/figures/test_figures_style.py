@@ -49,7 +49,9 @@ def test_markers_and_colours_are_fixed_per_rod_length():
     assert [style.marker_for_l(l) for l in (10, 30.0, 1e4)] == ["o", "s", "h"]
     assert len({style.marker_for_l(l) for l in style.L_MARKERS}) == len(style.L_MARKERS)
     assert style.color_for_l(300) == style.color_for_l(300.0000001)
-    assert style.marker_for_l(42.0) == style.marker_for_l(42.0)
+    # a length outside the paper's gets a marker no paper length uses
+    assert style.marker_for_l(42.0) in style.EXTRA_MARKERS
+    assert style.marker_for_l(42.0) not in style.L_MARKERS.values()
 
 
 def test_density_colours_by_rank_are_distinct():

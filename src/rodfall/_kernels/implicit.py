@@ -11,7 +11,8 @@ are only about ``m g / k ~ 1e-9`` d, so this term decides whether a sliding cont
 stays closed.
 
 Backward Euler in the contact coordinates: the normal velocity at the end of the
-step is ``p_i' = G_i . v' + h kappa_i`` and the overlap ``delta_i' = delta_i + h p_i'``,
+step is ``p_i' = G_i . v' + h kappa_i`` and the overlap ``delta_i' = delta_i + h p_i'``
+(``h``: the step length, ``step`` in the code),
 so ``f_i' = k delta_i' + eta p_i'``. Linearized in ``v' = v + dv``,
 
     (M + (h eta + h^2 k) A) dv = h (F + F_gravity - h k A v - sum_i e_i G_i),
@@ -68,8 +69,8 @@ def _solve_sym3(s11, s12, s13, s22, s23, s33, b1, b2, b3):
 
 
 @jit
-def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k, eta, h):
-    """Velocity change and position lag of one backward-Euler step of length ``h``.
+def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k, eta, step):
+    """Velocity change and position lag of one backward-Euler step of length ``step``.
 
     Parameters
     ----------
@@ -80,19 +81,19 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
         Their total force and torque (``-sum f_i G_i``), gravity excluded.
     vx, vy, om : float
         Velocity at the start of the step.
-    m, inertia, g, k, eta, h : float
+    m, inertia, g, k, eta, step : float
         Mass, moment of inertia, gravity, normal stiffness and damping, step.
 
     Returns
     -------
     (dvx, dvy, dom, lag_x, lag_y, lag_theta) : the velocity change ``dv`` and
-        ``dv_f / 2 - sum_i (h kappa_i / 2) w_i``: the position moves by ``h (v' - lag)``.
+        ``dv_f / 2 - sum_i (step kappa_i / 2) w_i``: the position moves by ``step (v' - lag)``.
     """
     inv_m = 1.0 / m
     inv_i = 1.0 / inertia
-    c = h * eta + h * h * k
-    hk = h * k
-    e_scale = h * h * k + h * eta
+    c = step * eta + step * step * k
+    hk = step * k
+    e_scale = step * step * k + step * eta
     active = (1 << n_con) - 1
     dvx = dvy = dom = 0.0
     for _ in range(n_con + 1):
@@ -117,9 +118,9 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
                 f3 += con[i].f_n * gt
         dvx, dvy, dom = _solve_sym3(
             m + c * a11, c * a12, c * a13, m + c * a22, c * a23, inertia + c * a33,
-            h * (f1 - hk * (a11 * vx + a12 * vy + a13 * om)),
-            h * (f2 - m * g - hk * (a12 * vx + a22 * vy + a23 * om)),
-            h * (f3 - hk * (a13 * vx + a23 * vy + a33 * om)))
+            step * (f1 - hk * (a11 * vx + a12 * vy + a13 * om)),
+            step * (f2 - m * g - hk * (a12 * vx + a22 * vy + a23 * om)),
+            step * (f3 - hk * (a13 * vx + a23 * vy + a33 * om)))
         released = 0
         for i in range(n_con):
             if active & (1 << i):
@@ -132,20 +133,20 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
             break
         active &= ~released
 
-    lag_x, lag_y, lag_t = _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, h)
+    lag_x, lag_y, lag_t = _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, step)
     return dvx, dvy, dom, lag_x, lag_y, lag_t
 
 
 @jit
-def _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, h):
-    """``dv_f / 2 - sum_i (h kappa_i / 2) w_i`` of the ``active`` contacts (a bit mask)."""
+def _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, step):
+    """``dv_f / 2 - sum_i (step kappa_i / 2) w_i`` of the ``active`` contacts (a bit mask)."""
     # Gram-Schmidt of the active G_i in the metric <a, b> = a . M^-1 b gives the contact
     # directions e_0..e_2 (scalars, not arrays: this runs once per coarse step and
     # allocations would cost more than the arithmetic), with G = e_j + sum_l m_jl e_l.
     e0x = e0y = e0t = e1x = e1y = e1t = e2x = e2y = e2t = 0.0
     n0 = n1 = n2 = 1.0
     m10 = m20 = m21 = 0.0
-    t0 = t1 = t2 = 0.0  # required G_j . d: h kappa_j / 2
+    t0 = t1 = t2 = 0.0  # required G_j . d: step kappa_j / 2
     n_basis = 0
     for i in range(n_con):
         if n_basis == 3:
@@ -165,11 +166,11 @@ def _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, h):
         if norm <= 1e-12 * full:
             continue  # dependent on the contacts before it
         if n_basis == 0:
-            e0x, e0y, e0t, n0, t0 = ex, ey, et, norm, 0.5 * h * con[i].kappa
+            e0x, e0y, e0t, n0, t0 = ex, ey, et, norm, 0.5 * step * con[i].kappa
         elif n_basis == 1:
-            e1x, e1y, e1t, n1, t1, m10 = ex, ey, et, norm, 0.5 * h * con[i].kappa, p0
+            e1x, e1y, e1t, n1, t1, m10 = ex, ey, et, norm, 0.5 * step * con[i].kappa, p0
         else:
-            e2x, e2y, e2t, n2, t2, m20, m21 = ex, ey, et, norm, 0.5 * h * con[i].kappa, p0, p1
+            e2x, e2y, e2t, n2, t2, m20, m21 = ex, ey, et, norm, 0.5 * step * con[i].kappa, p0, p1
         n_basis += 1
     # d = sum_j c_j M^-1 e_j with G_j . d = t_j; dv_f = dv minus its projection on the
     # e_j; lag = dv_f / 2 - d = dv / 2 - sum_j (<e_j, dv>/(2 n_j) + c_j) M^-1 e_j

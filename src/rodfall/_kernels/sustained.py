@@ -31,8 +31,8 @@ MAX_CONTACTS = 8
 
 
 @jit
-def sustained_step_length(implicit, stiffness, dt, n_left, vx, vy, om, h, g, r, min_q2,
-                          near_left):
+def sustained_step_length(implicit, stiffness, dt, n_left, vx, vy, om, half_length, g, r,
+                          min_q2, near_left):
     """Number of dt in the next step of a sustained contact (1 when none is safe).
 
     A backward-Euler step (``implicit``) is stable at any length; a velocity-Verlet
@@ -47,21 +47,22 @@ def sustained_step_length(implicit, stiffness, dt, n_left, vx, vy, om, h, g, r, 
         n_sub = FAST_MAX_STEPS
         if stiffness > 0.0:
             n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
-    speed = abs(vx) + abs(vy) + h * abs(om)
+    speed = abs(vx) + abs(vy) + half_length * abs(om)
     if speed * n_sub * dt > FAST_MOVE * 2.0 * r:
         n_sub = int(FAST_MOVE * 2.0 * r / (speed * dt))
     gap = min(math.sqrt(min_q2) - r, near_left)
     # half the free-flight bound: contact forces act during the step too
-    n_sub = min(n_sub, n_left, safe_free_steps(0.5 * gap, abs(vx) + abs(vy), abs(om), h, g, dt))
+    n_free = safe_free_steps(0.5 * gap, abs(vx) + abs(vy), abs(om), half_length, g, dt)
+    n_sub = min(n_sub, n_left, n_free)
     return max(n_sub, 1)
 
 
 @jit
-def nearest_untouched_q2(x, y, ux, uy, h, r2, near_x, near_y, n_near):
+def nearest_untouched_q2(x, y, ux, uy, half_length, r2, near_x, near_y, n_near):
     """Smallest ``q^2`` of the near obstacles not touching the rod (``inf`` if none)."""
     best = math.inf
     for j in range(n_near):
-        q2 = closest_point(near_x[j] - x, near_y[j] - y, ux, uy, h)[3]
+        q2 = closest_point(near_x[j] - x, near_y[j] - y, ux, uy, half_length)[3]
         if r2 <= q2 < best:
             best = q2
     return best
