@@ -4,11 +4,21 @@ Modules, one per observable of the paper:
 
 - :mod:`.drift`: cumulative descent speed ``vbar_y``, its ensemble averages, plateau speed;
 - :mod:`.rotation`: orientational correlation ``C(t)`` and ``tau_rot``;
+- :mod:`.diffusion`: mean-square displacements, ``D_cm``, ``D_rot``, velocity
+  autocorrelation and non-Gaussian parameter (the needle-gas limit, ``g = 0``);
 - :mod:`.trapping`: survival against trapping and the mean trapping distance;
 - :mod:`.scaling`: log-log slopes and the scaled variables of the collapses;
 - :mod:`.records`: per-run records and the per-condition summary row.
 """
 
+from .diffusion import (
+    diffusion_coefficient,
+    frame_square_displacement,
+    mean_square_displacement,
+    non_gaussian_parameter,
+    rotational_square_displacement,
+    velocity_autocorrelation,
+)
 from .drift import (
     EnsembleDescentSpeed,
     PlateauSpeed,
@@ -66,11 +76,15 @@ __all__ = [
     "coarse_indices",
     "condition_descent_speed",
     "cumulative_descent_speed",
+    "diffusion_coefficient",
     "ensemble_descent_speed",
     "ensemble_orientation_correlation",
+    "frame_square_displacement",
     "lag_indices",
     "lag_window",
+    "mean_square_displacement",
     "mean_trap_distance",
+    "non_gaussian_parameter",
     "orientation_correlation",
     "plateau_from_vbar",
     "plateau_speed",
@@ -79,6 +93,7 @@ __all__ = [
     "rho_d2",
     "rho_d13_l53",
     "rho_l2",
+    "rotational_square_displacement",
     "run_record",
     "scaled_fall_distance",
     "scaled_speed_dense",
@@ -89,4 +104,5 @@ __all__ = [
     "summarize_condition",
     "tau_rot",
     "trap_survival",
+    "velocity_autocorrelation",
 ]
