@@ -31,6 +31,7 @@ PINNED = {
                    "1ad944bfbf30e626"],
     ("verlet", 1): ["6528e48a44234c1f"],
     ("fast", 3): ["d3dc42fecd06f2b7", "7eaa1f78927c2930", "0cf976ef007d8888"],
+    ("fast", 4): ["d3dc42fecd06f2b7", "7eaa1f78927c2930", "cea3cf400ef2ae8b"],  # mu = 0 same
 }
 
 

@@ -27,7 +27,30 @@ def test_rod_on_a_slope_sticks_when_mu_exceeds_tan_alpha(method):
     alpha = math.radians(20)  # tan = 0.364
     _, traj, along = _on_slope(alpha, mu=0.5, T=1.0, method=method)
     assert traj.trapped
+    assert traj.t_trap == pytest.approx(0.5, abs=0.02)  # the rule holds from the landing on
     assert np.max(np.abs(along[traj.t > 0.02])) < 1e-6  # after the landing transient
+    # axial creep after landing: below 1e-9 d per time unit
+    late = traj.t > 0.05
+    axial = traj.x[late] * math.cos(alpha) + traj.y[late] * math.sin(alpha)
+    creep = abs(axial[-1] - axial[0]) / (traj.t[late][-1] - traj.t[late][0])
+    assert creep < 1e-9
+    if method == "fast":  # in sustained implicit steps, not at dt
+        assert traj.stats["steps_coarse_covered"] > 0.5 * traj.t_trap / 1e-6
+
+
+@pytest.mark.parametrize("method", ["exact", "fast"])
+@pytest.mark.parametrize(("factor", "slides"), [(0.95, True), (1.05, False)])
+def test_rod_on_a_slope_switches_at_mu_equal_tan_alpha(method, factor, slides):
+    alpha = math.radians(25)
+    p, traj, along = _on_slope(alpha, mu=factor * math.tan(alpha), T=1.0, method=method)
+    assert traj.trapped is not slides
+    if slides:
+        late = traj.t > 0.05
+        slope = np.polyfit(traj.t[late], along[late], 1)[0]
+        expected = p.g * (math.sin(alpha) - p.mu * math.cos(alpha))
+        assert slope == pytest.approx(expected, rel=5e-3)
+    else:
+        assert np.max(np.abs(along[traj.t > 0.05])) < 1e-6
 
 
 @pytest.mark.parametrize("method", ["exact", "fast"])
@@ -45,18 +68,20 @@ def test_rod_on_a_slope_slides_at_g_sin_minus_mu_cos(mu, method):
     assert slope == pytest.approx(expected, rel=2e-3)
 
 
-def _oblique_impact(mu):
+def _oblique_impact(mu, method="exact"):
     p = rodfall.Params(l=10.0, rho_l2=0.01, mu=mu, g=0.0)
     x, y = center(p)
     xy = obstacles((x, y - 0.5 - 1e-3))
     state = rodfall.State(x, y, 0.0, 1.0, -1.0, 0.0)
-    traj = rodfall.simulate(p, obstacles=xy, state=state, T=0.01, sample_dt=1e-5)
+    traj = rodfall.simulate(p, obstacles=xy, state=state, T=0.01, sample_dt=1e-5,
+                            method=method)
     return p, traj
 
 
-def test_tangential_impulse_never_exceeds_mu_times_the_normal_one():
+@pytest.mark.parametrize("method", ["exact", "fast"])
+def test_tangential_impulse_never_exceeds_mu_times_the_normal_one(method):
     for mu in (0.05, 0.2, 1.0):
-        p, traj = _oblique_impact(mu)
+        p, traj = _oblique_impact(mu, method)
         vx, vy = traj.final_state[3], traj.final_state[4]
         j_t, j_n = p.m * (vx - 1.0), p.m * (vy + 1.0)
         assert j_n > 0 and abs(j_t) <= mu * j_n * (1 + 1e-9)
@@ -74,10 +99,12 @@ def test_large_mu_sticks_the_contact_point():
     assert vx < 1.0
 
 
-def test_friction_never_creates_energy():
+@pytest.mark.parametrize("method", ["exact", "fast"])
+def test_friction_never_creates_energy(method):
     p = rodfall.Params(l=10.0, rho_l2=5.0, g=0.0, eps=1.0, mu=0.5, box_factor=5.0,
                        allow_dense=True)
-    traj = rodfall.simulate(p, seed=3, T=8.0, sample_dt=1e-3, vx_std=3.0, omega_std=0.5)
+    traj = rodfall.simulate(p, seed=3, T=8.0, sample_dt=1e-3, vx_std=3.0, omega_std=0.5,
+                            method=method)
     free = traj.n_contacts == 0
     energy = kinetic_energy(traj, p)[free]
     assert traj.stats["contact_episodes"] >= 3

@@ -57,12 +57,13 @@ def pair_friction_force(obstacle, s, unx, uny, q, f_n, ux, uy, vx, vy, om,
     point at the obstacle (lever arm ``s u + q u_n``, which also gives the force its
     torque).
 
-    Returns ``(fx, fy, torque, n_hist, ok)``; ``ok`` is False when the history is full.
+    Returns ``(fx, fy, torque, n_hist, ok, f_t, xi)``; ``ok`` is False when the history
+    is full; ``f_t`` and ``xi`` are the force along ``u_t`` and the spring after the step.
     """
     slot = _history_slot(hist_id, n_hist, obstacle)
     if slot < 0:
         if n_hist == hist_id.shape[0]:
-            return 0.0, 0.0, 0.0, n_hist, False
+            return 0.0, 0.0, 0.0, n_hist, False, 0.0, 0.0
         slot = n_hist
         hist_id[slot] = obstacle
         hist_xi[slot] = 0.0
@@ -71,7 +72,8 @@ def pair_friction_force(obstacle, s, unx, uny, q, f_n, ux, uy, vx, vy, om,
     f_t, xi = tangential_force(hist_xi[slot] + v_t * dt, v_t, f_n, k_t, eta_t, mu)
     hist_xi[slot] = xi
     hist_seen[slot] = stamp
-    return -f_t * uny, f_t * unx, f_t * (s * (ux * unx + uy * uny) + q), n_hist, True
+    return (-f_t * uny, f_t * unx, f_t * (s * (ux * unx + uy * uny) + q), n_hist, True, f_t,
+            xi)
 
 
 @jit

@@ -74,8 +74,11 @@ COUNTERS = np.dtype([(name, _I8) for name in (
 )])
 
 #: One pushing contact of the implicit step: ``G = (u_n, s (u x u_n)_z)``, the normal
-#: force ``f_n`` and the overlap's path curvature ``kappa`` (see ``implicit``).
-CONTACT = np.dtype([("gx", _F8), ("gy", _F8), ("gtheta", _F8), ("f_n", _F8), ("kappa", _F8)])
+#: force ``f_n`` and the overlap's path curvature ``kappa`` (see ``implicit``); with
+#: friction also ``T = (u_t, ((s u + q u_n) x u_t)_z)``, the spring ``xi`` and the
+#: tangential force ``f_t`` (see ``implicit_friction``).
+CONTACT = np.dtype([("gx", _F8), ("gy", _F8), ("gtheta", _F8), ("f_n", _F8), ("kappa", _F8),
+                    ("tx", _F8), ("ty", _F8), ("ttheta", _F8), ("xi", _F8), ("f_t", _F8)])
 
 #: Status codes of a run.
 STATUS_RUNNING = 0

@@ -65,7 +65,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     arm2 = p.speed_arm ** 2
     r2 = r * r
     gentle2 = (GENTLE_SPEED * math.sqrt(g * 2.0 * r) if g > 0.0 else GENTLE_SPEED) ** 2
-    implicit_ok = fast and mu == 0.0
+    implicit_ok = fast
 
     x, y, th, cx, cy, cth = rod.x, rod.y, rod.theta, rod.comp_x, rod.comp_y, rod.comp_theta
     vx, vy, om, cvy, ux, uy = rod.vx, rod.vy, rod.omega, rod.comp_vy, rod.ux, rod.uy
@@ -179,7 +179,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                             s, unx, uny, q, f_n, ux, uy, vx, vy, om, h)
                     n_con += 1
             if mu > 0.0:
-                dfx, dfy, dtau, n_hist, ok = pair_friction_force(
+                dfx, dfy, dtau, n_hist, ok, f_t, xi = pair_friction_force(
                     near_id[j], s, unx, uny, q, f_n, ux, uy, vx, vy, om, p.k_t, p.eta_t,
                     mu, step, hist_id, hist_xi, hist_seen, n_hist, n)
                 if not ok:
@@ -187,6 +187,10 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                 fx += dfx
                 fy += dfy
                 tau += dtau
+                if fast and f_n > 0.0 and n_con <= MAX_CONTACTS:
+                    row = con[n_con - 1]  # this contact's row, for the implicit step
+                    row.tx, row.ty, row.ttheta = -uny, unx, s * (ux * unx + uy * uny) + q
+                    row.xi, row.f_t = xi, f_t
         if mu > 0.0 and n_hist > 0:
             n_hist = drop_separated(hist_id, hist_xi, hist_seen, n_hist, n)
         if not implicit:

@@ -18,6 +18,7 @@ from . import jit
 from .flight import safe_free_steps
 from .geometry import closest_point
 from .implicit import implicit_contact_kick
+from .implicit_friction import implicit_friction_kick
 
 GENTLE_SPEED = 1e-3
 GENTLE_STEPS = 300
@@ -76,7 +77,10 @@ def sustained_step(p, implicit, con, n_con, fx, fy, tau, vx, vy, om, stiffness, 
     n_sub = sustained_step_length(implicit, stiffness, p.dt, n_left, vx, vy, om,
                                   p.half_length, p.g, p.radius, min_q2, near_left)
     kick = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if implicit:
+    if implicit and p.mu == 0.0:
         kick = implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, p.m, p.inertia,
                                      p.g, p.k, p.eta, n_sub * p.dt)
+    elif implicit:
+        kick = implicit_friction_kick(con, n_con, vx, vy, om, p.m, p.inertia, p.g, p.k,
+                                      p.eta, p.k_t, p.eta_t, p.mu, n_sub * p.dt)
     return n_sub, implicit, kick
