@@ -57,6 +57,10 @@ class Params:
         Accept ``rho d l > 1`` (excluded by the paper).
     force_dt : bool
         Accept a time step larger than the contact-resolution limit.
+    obstacle_radius : float
+        Radius ``a >= 0`` of the obstacles (fixed disks; 0, the paper's, for points). The
+        contact distance becomes ``d/2 + a`` (:attr:`contact_radius`) and the cut
+        ``rho (d + 2a) l <= 1``; nothing else changes.
     """
 
     l: float
@@ -72,9 +76,11 @@ class Params:
     T: float | None = None
     allow_dense: bool = False
     force_dt: bool = False
+    obstacle_radius: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("l", "rho_l2", "d", "m", "g", "k", "eps", "dt", "mu", "box_factor"):
+        for name in ("l", "rho_l2", "d", "m", "g", "k", "eps", "dt", "mu", "box_factor",
+                     "obstacle_radius"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ParameterError(f"{name} must be a real number, got {value!r}")
@@ -90,6 +96,8 @@ class Params:
             raise ParameterError(f"eps must be in (0, 1], got {self.eps!r}")
         if self.mu < 0:
             raise ParameterError(f"mu must be >= 0, got {self.mu!r}")
+        if self.obstacle_radius < 0:
+            raise ParameterError(f"obstacle_radius must be >= 0, got {self.obstacle_radius!r}")
         blame = "box_factor" if self.box_factor > 1e4 else None  # the paper's is 100
         if self.box_factor * self.l > MAX_BOX:
             name = blame or "l"
@@ -103,7 +111,12 @@ class Params:
             raise ParameterError(
                 f"{blame or 'rho_l2'} must give at most {MAX_OBSTACLES:.0e} obstacles (N = rho_l2 "
                 f"box_factor^2), got N = {self.rho_l2 * self.box_factor**2:.3g}")
-        if self.box_factor * self.l < 4.0 * (self.l + self.d):
+        if self.box_factor * self.l < 4.0 * (self.l + self.d + 2.0 * self.obstacle_radius):
+            if self.box_factor * self.l >= 4.0 * (self.l + self.d):
+                raise ParameterError(
+                    f"obstacle_radius must keep the box side L >= 4 (l + d + 2a) = "
+                    f"{4 * (self.l + self.d + 2 * self.obstacle_radius):g}, got "
+                    f"obstacle_radius = {self.obstacle_radius:g} (L = {self.box:g})")
             raise ParameterError(
                 f"box_factor must give a box side L >= 4 (l + d) = {4 * (self.l + self.d):g}, "
                 f"got L = {self.box_factor * self.l:g}"
@@ -120,11 +133,13 @@ class Params:
                 f"dt must be <= {DT_LIMIT} sqrt(m/k) = {dt_max:.3g} to resolve a contact, "
                 f"got {self.dt!r} (pass force_dt=True to override)"
             )
-        if self.rho * self.d * self.l > 1.0 and not self.allow_dense:
+        if self.rho * self.excluded_width * self.l > 1.0 and not self.allow_dense:
+            a = self.obstacle_radius
+            width, name = (self.d, "d") if a == 0 else (self.excluded_width, "(d + 2a)")
             raise ParameterError(
-                f"rho_l2 must keep rho d l <= 1 (the paper's cut), i.e. rho_l2 <= "
-                f"{self.l / self.d:g} for l = {self.l:g}; got rho d l = "
-                f"{self.rho * self.d * self.l:.3g} (pass allow_dense=True to override)"
+                f"rho_l2 must keep rho {name} l <= 1 (the paper's cut), i.e. rho_l2 <= "
+                f"{self.l / width:g} for l = {self.l:g}; got rho {name} l = "
+                f"{self.rho * width * self.l:.3g} (pass allow_dense=True to override)"
             )
 
     # -- derived quantities ---------------------------------------------------------
@@ -132,6 +147,17 @@ class Params:
     def rho(self) -> float:
         """Obstacle number density ``rho = rho_l2 / l^2``."""
         return self.rho_l2 / self.l**2
+
+    @property
+    def contact_radius(self) -> float:
+        """Contact distance ``d/2 + a`` between the center line and an obstacle's center."""
+        return 0.5 * self.d + self.obstacle_radius
+
+    @property
+    def excluded_width(self) -> float:
+        """Width ``d + 2a`` of the strip an obstacle center cannot enter; the cut is
+        ``rho (d + 2a) l <= 1``."""
+        return self.d + 2.0 * self.obstacle_radius
 
     @property
     def box(self) -> float:
@@ -171,8 +197,15 @@ class Params:
         return 5000.0 if self.l <= 3000.0 else 10000.0
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain dict of the fields (JSON/HDF5 friendly)."""
-        return asdict(self)
+        """Plain dict of the fields (JSON/HDF5 friendly).
+
+        ``obstacle_radius`` is left out at its default 0, so point-obstacle runs keep the
+        form (and the campaign run ids, which hash it) they had before the field existed.
+        """
+        out = asdict(self)
+        if out["obstacle_radius"] == 0.0:
+            del out["obstacle_radius"]
+        return out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Params:

@@ -41,8 +41,9 @@ def _field_seed(obstacle_seq: np.random.SeedSequence, attempt: int) -> np.random
 
 
 def overlapping(field: ObstacleField, params: Params, x: float, y: float, theta: float) -> int:
-    """Number of obstacles overlapping a rod at ``(x, y, theta)``."""
-    pos, _ = field.near_segment(x, y, theta, 0.5 * params.l, 0.5 * params.d)
+    """Number of obstacles overlapping a rod at ``(x, y, theta)`` (centers closer than
+    the contact distance ``d/2 + a`` to its center line)."""
+    pos, _ = field.near_segment(x, y, theta, 0.5 * params.l, params.contact_radius)
     return pos.shape[0]
 
 
@@ -60,7 +61,7 @@ def initial_state(params: Params, field: ObstacleField, rng: np.random.Generator
     Raises
     ------
     SimulationError
-        When no orientation is free: an obstacle within ``d/2`` of the center, or
+        When no orientation is free: an obstacle within ``d/2 + a`` of the center, or
         ``MAX_THETA_REDRAWS`` draws all overlapping.
     """
     if omega_std is None:
@@ -68,8 +69,8 @@ def initial_state(params: Params, field: ObstacleField, rng: np.random.Generator
     vx = rng.normal(0.0, vx_std)
     omega = rng.normal(0.0, omega_std)
     center = 0.5 * params.box
-    if field.near_segment(center, center, 0.0, 0.0, 0.5 * params.d)[0].shape[0]:
-        raise SimulationError("an obstacle lies within d/2 of the box center: "
+    if field.near_segment(center, center, 0.0, 0.0, params.contact_radius)[0].shape[0]:
+        raise SimulationError("an obstacle lies within d/2 + a of the box center: "
                               "every orientation overlaps it")
     for redraws in range(MAX_THETA_REDRAWS):
         theta = rng.uniform(0.0, math.pi)
@@ -84,7 +85,7 @@ def draw_start(params: Params, seed: int, vx_std: float = 1.0,
     """Obstacle field and initial state of run ``seed``, as :func:`simulate` draws them.
 
     When the field leaves no free orientation at the box center (an obstacle within
-    ``d/2`` of it: a chance of about ``pi rho d^2 / 4``, 2.6% at ``rho d l = 1`` for
+    ``d/2 + a`` of it: a chance of about ``pi rho (d/2 + a)^2``, 2.6% at ``rho d l = 1`` for
     ``l = 30``), the field is redrawn from the next child seed: runs are conditioned
     on a free start, as the paper's "no rod-obstacle overlap" requires.
 

@@ -42,7 +42,8 @@ def test_params_field_refused_with_its_name_or_accepted(name, value):
         text = str(exc)
         assert "\n" not in text and text.split(" ", 1)[0] == name, text
         return
-    assert name in ("g", "mu", "T") or (name == "eps" and value is True), (name, value)
+    assert name in ("g", "mu", "T") or (name == "eps" and value is True) or (
+        name == "obstacle_radius" and value == 0.0), (name, value)
     try:  # an accepted Params: its run fits in memory, or check_run_size names T
         check_run_size(p)
     except ParameterError as exc:
@@ -54,7 +55,8 @@ def _run(*args):
 
 
 @pytest.mark.parametrize("option", ["--l", "--rho-l2", "--d", "--m", "--g", "--k", "--eps",
-                                    "--dt", "--mu", "--box-factor", "--T", "--sample-dt",
+                                    "--dt", "--mu", "--box-factor", "--obstacle-radius",
+                                    "--T", "--sample-dt",
                                     "--seed", "--method", "--out"])
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf", "-3", "0", "1e308", "-1e308", "abc",
                                    "1e12", ""], ids=repr)
@@ -90,7 +92,7 @@ def test_reported_cli_tracebacks_are_now_messages(no_simulation, args):
 
 KEYS = ["l", "rho_l2", "mu", "realizations", "seed", "T", "sample_dt", "store_dt", "method",
         "vx_std", "omega_std", "coarse_dt", "max_lag", "allow_dense", "d", "m", "g", "k",
-        "eps", "dt", "box_factor"]
+        "eps", "dt", "box_factor", "obstacle_radius"]
 
 
 @pytest.mark.parametrize("key", KEYS)
@@ -105,9 +107,10 @@ def test_campaign_key_refused_naming_it_or_accepted(key, value):
         parse_spec({"sweep": sweep})
     except SpecError as exc:
         text = str(exc)
-        # the key, or the cut rho d l <= 1 that a huge d applies to every condition
+        # the key, or the cut rho (d + 2a) l <= 1 that a huge d or a applies to every condition
         assert "\n" not in text and (f"sweep.{key}" in text or (
-            key == "d" and "cut by rho d l" in text)), text
+            key in ("d", "obstacle_radius") and "cut by rho d l" in text)), text
         return
     assert value == "missing" or key in ("mu", "g", "vx_std", "omega_std") or (
+        key == "obstacle_radius" and value == 0.0) or (
         key == "allow_dense" and value is True) or (key == "rho_l2" and value == [])

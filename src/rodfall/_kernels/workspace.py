@@ -36,7 +36,7 @@ def kernel_params(params: Params, n_obstacles: int, method: str,
     """The constants of one run as the kernels take them."""
     margin_far, margin_near = list_margins(params, n_obstacles)
     return KernelParams(
-        half_length=0.5 * params.l, radius=0.5 * params.d, m=params.m,
+        half_length=0.5 * params.l, radius=0.5 * params.d + params.obstacle_radius, m=params.m,
         inertia=params.inertia, g=params.g, k=params.k, eta=params.eta, k_t=params.k_t,
         eta_t=params.eta_t, mu=params.mu, dt=params.dt, margin_far=margin_far,
         margin_near=margin_near, trap_speed2=TRAP_SPEED**2,
