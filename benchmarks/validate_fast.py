@@ -17,6 +17,7 @@ import math
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from scipy.stats import ks_2samp
 
 import rodfall
 from rodfall.analysis import run_record, summarize_condition
@@ -32,12 +33,13 @@ def conditions(selected: str | None = None) -> list[tuple[float, float]]:
     return [(l, r) for l in LENGTHS for r in sorted({*DENSITIES, l})]
 
 
-def _one(job: tuple[float, float, str, int, float]) -> tuple[tuple, dict, float, dict]:
-    l, rho_l2, method, seed, T = job
-    traj = rodfall.simulate(rodfall.Params(l=l, rho_l2=rho_l2), seed=seed, T=T,
+def _one(job: tuple[float, float, str, int, float, float]) -> tuple[tuple, dict, float, dict]:
+    l, rho_l2, method, seed, T, mu = job
+    traj = rodfall.simulate(rodfall.Params(l=l, rho_l2=rho_l2, mu=mu), seed=seed, T=T,
                             sample_dt=0.01, method=method)
     record = run_record(traj, max_lag=T / 2)
-    return (l, rho_l2, method), record, traj.stats["wall_seconds"], traj.stats
+    stats = {**traj.stats, "final_vbar": traj.fall_distance / traj.t_end}
+    return (l, rho_l2, method), record, traj.stats["wall_seconds"], stats
 
 
 def _z(a: float, sa: float, b: float, sb: float) -> float:
@@ -51,22 +53,27 @@ def main() -> None:
     ap.add_argument("--realizations", type=int, default=32)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--conditions", default=None, help="l:rho_l2 pairs, comma-separated")
+    ap.add_argument("--mu", type=float, default=0.0, help="friction coefficient (End Matter)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="validate_fast.json")
     args = ap.parse_args()
     grid = conditions(args.conditions)
     seeds = range(args.first_seed, args.first_seed + args.realizations)
-    jobs = [(l, r, m, s, args.T) for l, r in grid for m in ("exact", "fast") for s in seeds]
+    jobs = [(l, r, m, s, args.T, args.mu) for l, r in grid for m in ("exact", "fast")
+            for s in seeds]
     records: dict[tuple, list] = {}
     wall: dict[tuple, float] = {}
     steps: dict[tuple, int] = {}
+    final: dict[tuple, list] = {}
     with ProcessPoolExecutor(args.workers) as pool:
         for key, record, seconds, stats in pool.map(_one, jobs, chunksize=4):
             records.setdefault(key, []).append(record)
             wall[key] = wall.get(key, 0.0) + seconds
             steps[key] = steps.get(key, 0) + stats["steps_integrated"]
+            final.setdefault(key, []).append(stats["final_vbar"])
     rows = []
-    print(f"T = {args.T:g}, {args.realizations} realizations per condition and method")
+    print(f"T = {args.T:g}, mu = {args.mu:g}, {args.realizations} realizations per condition "
+          f"and method")
     print(f"{'l':>5} {'rho_l2':>6} | {'v exact':>14} {'v fast':>14} {'z':>5} | "
           f"{'tau exact':>12} {'tau fast':>12} {'rel':>6} | {'traps e/f':>9} {'z':>5} | "
           f"{'y_trap exact':>14} {'y_trap fast':>14} {'z':>5} | {'wall e/f':>8} "
@@ -87,6 +94,9 @@ def main() -> None:
             "z_y_trap": _z(e["y_trap_mean"], e["y_trap_se"], f["y_trap_mean"], f["y_trap_se"]),
             "wall_ratio": wall[(l, r, "exact")] / max(wall[(l, r, "fast")], 1e-9),
             "steps_ratio": steps[(l, r, "exact")] / max(steps[(l, r, "fast")], 1),
+            # two-sample KS on the mean descent speed over each run (heavy-tailed ensembles)
+            "ks_p_final_vbar": float(ks_2samp(final[(l, r, "exact")],
+                                              final[(l, r, "fast")]).pvalue),
         }
         rows.append(row)
         print(f"{l:5g} {r:6g} | {e['plateau_speed']:7.3f}±{e['plateau_speed_se']:<6.3f}"
@@ -96,7 +106,8 @@ def main() -> None:
               f"{e['n_trapped']:4d}/{f['n_trapped']:<4d} {row['z_trapped']:5.2f} | "
               f"{e['y_trap_mean']:7.3g}±{e['y_trap_se']:<6.2g}"
               f"{f['y_trap_mean']:7.3g}±{f['y_trap_se']:<6.2g} {row['z_y_trap']:5.2f} | "
-              f"{row['wall_ratio']:8.1f} {row['steps_ratio']:9.1f}")
+              f"{row['wall_ratio']:8.1f} {row['steps_ratio']:9.1f} "
+              f"KS p {row['ks_p_final_vbar']:.2f}")
     total_e = sum(wall[k] for k in wall if k[2] == "exact")
     total_f = sum(wall[k] for k in wall if k[2] == "fast")
     print(f"all conditions: exact {total_e:.1f} s, fast {total_f:.1f} s, "
@@ -112,7 +123,7 @@ def main() -> None:
         return value
 
     with open(args.out, "w") as fh:
-        json.dump({"T": args.T, "realizations": args.realizations,
+        json.dump({"T": args.T, "mu": args.mu, "realizations": args.realizations,
                    "first_seed": args.first_seed,
                    "rows": [clean(r) for r in rows]}, fh, indent=1)
 
