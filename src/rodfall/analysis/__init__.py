@@ -8,9 +8,12 @@ Modules, one per observable of the paper:
   autocorrelation and non-Gaussian parameter (the needle-gas limit, ``g = 0``);
 - :mod:`.trapping`: survival against trapping and the mean trapping distance;
 - :mod:`.scaling`: log-log slopes and the scaled variables of the collapses;
-- :mod:`.records`: per-run records and the per-condition summary row.
+- :mod:`.records`: per-run records and the per-condition summary row;
+- :mod:`.fits`: weighted power-law fits on a summary table, the upturn of the speed;
+- :mod:`.claims`: the paper's claims measured on a summary table, with standard errors.
 """
 
+from .claims import Claim, friction_claims, paper_claims
 from .diffusion import (
     diffusion_coefficient,
     frame_square_displacement,
@@ -28,6 +31,7 @@ from .drift import (
     plateau_speed,
     required_untrapped,
 )
+from .fits import LogLogFit, Upturn, loglog_fit, upturn
 from .records import (
     RECORD_KEYS,
     SUMMARY_KEYS,
@@ -66,13 +70,16 @@ __all__ = [
     "PAPER_SLOPES",
     "RECORD_KEYS",
     "SUMMARY_KEYS",
+    "Claim",
     "EnsembleCorrelation",
     "EnsembleDescentSpeed",
+    "LogLogFit",
     "PlateauSpeed",
     "SlopeFit",
     "SurvivalCurve",
     "TauRot",
     "TrapMean",
+    "Upturn",
     "coarse_indices",
     "condition_descent_speed",
     "cumulative_descent_speed",
@@ -80,12 +87,15 @@ __all__ = [
     "ensemble_descent_speed",
     "ensemble_orientation_correlation",
     "frame_square_displacement",
+    "friction_claims",
     "lag_indices",
     "lag_window",
+    "loglog_fit",
     "mean_square_displacement",
     "mean_trap_distance",
     "non_gaussian_parameter",
     "orientation_correlation",
+    "paper_claims",
     "plateau_from_vbar",
     "plateau_speed",
     "power_law_slope",
@@ -104,5 +114,6 @@ __all__ = [
     "summarize_condition",
     "tau_rot",
     "trap_survival",
+    "upturn",
     "velocity_autocorrelation",
 ]

@@ -1,0 +1,344 @@
+"""The paper's claims, measured on a campaign's summary table with standard errors.
+
+:func:`paper_claims` returns one :class:`Claim` per statement of the paper that the
+summary table can test (Figs. 3-6): the measured value with its standard error, the
+points used and why, and a verdict. Conventions (all stated in each row):
+
+- exponents are common slopes of ``ln y`` on ``ln x`` with one amplitude per ``l/d``
+  (:func:`~.fits.loglog_fit`), weighted by the per-condition standard errors of the
+  summary (``plateau_speed_se``, ``tau_rot_err``, ``y_trap_se``), errors scaled by the
+  Birge ratio when the scatter exceeds them; a slope *agrees* when it lies within
+  :data:`Z_AGREE` standard errors of the paper's;
+- crossovers are read where the speed turns (:func:`~.fits.upturn`, the largest rise of
+  each ``l/d``'s speed along ``rho l^2`` that exceeds ``UPTURN_Z`` combined standard
+  errors); a crossover "near 1" *agrees* within a factor :data:`CROSSOVER_FACTOR`;
+- conditions without a value, a standard error or :data:`~.fits.MIN_RUNS` untrapped
+  runs are left out and counted in the row's notes.
+
+Units ``d = g = 1`` (the campaigns'); the table's ``rho = rho_l2 / l^2``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from . import scaling
+from .fits import MIN_RUNS, UPTURN_Z, loglog_fit, power_law_exponents, upturn, usable
+
+__all__ = ["CROSSOVER_FACTOR", "DENSE_MIN", "DILUTE_MAX", "Z_AGREE", "Claim",
+           "friction_claims", "paper_claims", "speed_upturns", "trap_length_claim"]
+
+#: A slope agrees with the paper's when within this many standard errors of it.
+Z_AGREE = 2.0
+#: A crossover "near 1" agrees when within this factor of 1.
+CROSSOVER_FACTOR = 3.0
+#: Dilute fits use ``rho l^2 <= DILUTE_MAX``: half the onset of the upturn at ~1.
+DILUTE_MAX = 0.5
+#: Dense fits use ``rho d^(1/3) l^(5/3) >= DENSE_MIN``: a factor 3 past the crossover.
+DENSE_MIN = 3.0
+#: Intermediate ``tau_rot`` fits start at ``rho l^2 = INTERMEDIATE_MIN``, twice the onset.
+INTERMEDIATE_MIN = 2.0
+
+
+@dataclass
+class Claim:
+    """One row of the claims table.
+
+    ``value`` and ``se`` are the measured number and its standard error (NaN when not
+    measured); ``expected`` the paper's number (NaN for qualitative claims), ``z`` their
+    difference in standard errors; ``verdict`` is ``"agrees"``, ``"differs"`` or
+    ``"not measured"``; ``measured`` is the value as shown in the table (with the
+    lengths it rests on); ``notes`` say which conditions were left out.
+    """
+
+    key: str
+    figure: str
+    claim: str
+    paper: str
+    fit_range: str
+    measured: str
+    value: float
+    se: float
+    expected: float
+    n_points: int
+    verdict: str
+    criterion: str
+    notes: list[str] = field(default_factory=list)
+    detail: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def z(self) -> float:
+        if not (math.isfinite(self.expected) and math.isfinite(self.value) and self.se > 0):
+            return math.nan
+        return (self.value - self.expected) / self.se
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able form (NaN as None)."""
+        out = asdict(self)
+        out["z"] = self.z
+
+        def clean(v: Any) -> Any:
+            if isinstance(v, float) and not math.isfinite(v):
+                return None
+            if isinstance(v, dict):
+                return {str(k): clean(x) for k, x in v.items()}
+            if isinstance(v, list | tuple):
+                return [clean(x) for x in v]
+            if isinstance(v, np.generic):
+                return clean(v.item())
+            return v
+
+        return clean(out)
+
+
+def _lengths(ls: Sequence[float]) -> str:
+    return ", ".join(f"{l:g}" for l in sorted(ls)) or "none"
+
+
+def _rows(summary: pd.DataFrame, mu: float = 0.0) -> pd.DataFrame:
+    """Rows of one ``mu`` with ``rho`` and the paper's abscissae added, sorted."""
+    table = summary.copy()
+    if "mu" in table.columns:
+        table = table[np.isclose(table["mu"].to_numpy(dtype=float), mu, atol=1e-12)]
+    table = table.sort_values(["l", "rho_l2"]).reset_index(drop=True)
+    table["rho"] = table["rho_l2"] / table["l"] ** 2
+    table["x_dense"] = scaling.rho_d13_l53(table["rho"], table["l"])
+    return table
+
+
+def _slope_claim(key: str, figure: str, claim: str, expected: float, table: pd.DataFrame,
+                 value: str, se: str, x: str, window: np.ndarray, fit_range: str,
+                 count: str | None = None) -> Claim:
+    rows = table[np.asarray(window, dtype=bool)]
+    ok, notes = usable(rows, value, se, MIN_RUNS, count)
+    left = [f"left out in range: {note}" for note in notes]
+    rows = rows[ok]
+    sizes = rows.groupby("l")["l"].transform("size")
+    single = rows[sizes < 2]
+    rows = rows[sizes >= 2]
+    if len(single):
+        left.append(f"l/d = {_lengths(single['l'].unique())} with a single point in range")
+    criterion = f"|measured - paper| <= {Z_AGREE:g} SE"
+    if rows.empty:
+        return Claim(key, figure, claim, f"{expected:g}", fit_range, "no points",
+                     math.nan, math.nan, expected, 0, "not measured", criterion, left)
+    fit = loglog_fit(rows[x], rows[value], rows[se], groups=rows["l"])
+    per_l = {}
+    for l, part in rows.groupby("l"):
+        one = loglog_fit(part[x], part[value], part[se])
+        per_l[f"{l:g}"] = {"slope": one.slope, "se": one.se, "n": one.n}
+    ls = rows["l"].unique()
+    measured = (f"{fit.slope:.3f} ± {fit.se:.3f} ({fit.n} points, l/d = {_lengths(ls)}; "
+                f"chi2/dof {fit.chi2_dof:.2g})")
+    verdict = ("not measured" if not math.isfinite(fit.slope) else
+               "agrees" if abs(fit.slope - expected) <= Z_AGREE * fit.se else "differs")
+    return Claim(key, figure, claim, f"{expected:g}", fit_range, measured, fit.slope, fit.se,
+                 expected, fit.n, verdict, criterion, left,
+                 {"per_length": per_l, "chi2_dof": fit.chi2_dof, "se_stat": fit.se_stat,
+                  "x_range": [fit.x_min, fit.x_max]})
+
+
+def speed_upturns(summary: pd.DataFrame, mu: float = 0.0) -> dict[float, dict[str, Any]]:
+    """Per ``l/d``: the :class:`~.fits.Upturn` of its plateau speed along ``rho l^2`` and
+    the rows it was read from (usable conditions only, sorted by ``rho l^2``)."""
+    table = _rows(summary, mu)
+    ok, _ = usable(table, "plateau_speed", "plateau_speed_se", MIN_RUNS, "n_plateau")
+    out = {}
+    for l, rows in table[ok].groupby("l"):
+        rows = rows.reset_index(drop=True)
+        out[float(l)] = {"rows": rows, "upturn": upturn(rows["plateau_speed"],
+                                                        rows["plateau_speed_se"])}
+    return out
+
+
+def _geometric(values: Sequence[float], step: float) -> tuple[float, float]:
+    """Geometric mean and its standard error as a factor: the scatter of ``log10`` over
+    ``sqrt(n)``, at least half the grid step ``step`` (a factor) over ``sqrt(n)``."""
+    logs = np.log10(np.asarray(values, dtype=float))
+    spread = float(np.std(logs, ddof=1)) if logs.size > 1 else 0.0
+    err = max(spread, 0.5 * math.log10(step)) / math.sqrt(logs.size)
+    return float(10 ** logs.mean()), float(10**err)
+
+
+def _grid_step(table: pd.DataFrame) -> float:
+    rhos = np.unique(table["rho_l2"].to_numpy(dtype=float))
+    return float(np.exp(np.median(np.diff(np.log(rhos))))) if rhos.size > 1 else 10.0
+
+
+def _upturn_claims(table: pd.DataFrame, ups: dict[float, dict[str, Any]]) -> list[Claim]:
+    detail = {f"{l:g}": {"ratio": u["upturn"].ratio, "ratio_se": u["upturn"].ratio_se,
+                         "z": u["upturn"].z, "significant": u["upturn"].significant}
+              for l, u in ups.items()}
+    shown = sorted(l for l, u in ups.items() if u["upturn"].significant)
+    long_rods = [l for l in ups if l >= 100]
+    crit = (f"every l/d >= 100 rises by more than {UPTURN_Z:g} SE between its dip and peak, "
+            f"l/d = 10 does not")
+    if not long_rods:
+        verdict = "not measured"
+    else:
+        verdict = ("agrees" if all(ups[l]["upturn"].significant for l in long_rods)
+                   and not (10.0 in ups and ups[10.0]["upturn"].significant) else "differs")
+    ratios = "; ".join(f"{l:g}: ×{ups[l]['upturn'].ratio:.2f}±{ups[l]['upturn'].ratio_se:.2f}"
+                       for l in shown)
+    lengths = Claim(
+        "upturn_lengths", "3(a)", "the speed rises again with density for long rods",
+        "weak at l/d = 30, clear for l/d >= 100", "per l/d, the largest rise of the speed "
+        "along rho l^2 (lowest point before, highest after)",
+        f"l/d = {_lengths(shown)}" + (f" (speed-up {ratios})" if ratios else ""),
+        math.nan, math.nan, math.nan, len(ups), verdict, crit, [],
+        {"per_length": detail})
+    step = _grid_step(table)
+    claims = [lengths]
+    for key, figure, claim, col, which, reading in (
+            ("upturn_onset", "3(b)", "the upturn sets in when rho l^2 is of order unity",
+             "rho_l2", "i_dip", "rho l^2 at the dip"),
+            ("speed_crossover", "3(c)", "intermediate-dense crossover at "
+             "rho d^(1/3) l^(5/3) ~ 1", "x_dense", "i_peak", "rho d^(1/3) l^(5/3) at the peak")):
+        picks = {l: float(u["rows"].iloc[getattr(u["upturn"], which)][col])
+                 for l, u in ups.items() if u["upturn"].significant
+                 and (which == "i_dip" or u["upturn"].peak_interior)}
+        crit = f"within a factor {CROSSOVER_FACTOR:g} of 1"
+        fit_range = (f"{reading} of each l/d with an upturn"
+                     + (" and a downturn after it" if which == "i_peak" else "")
+                     + "; geometric mean, error from the spread (at least half a grid step)")
+        if not picks:
+            claims.append(Claim(key, figure, claim, "~ 1", fit_range, "no upturn", math.nan,
+                                math.nan, 1.0, 0, "not measured", crit))
+            continue
+        mean, factor = _geometric(list(picks.values()), step)
+        ok = 1 / CROSSOVER_FACTOR <= mean <= CROSSOVER_FACTOR
+        each = ", ".join(f"{l:g}: {v:.2g}" for l, v in sorted(picks.items()))
+        claims.append(Claim(key, figure, claim, "~ 1", fit_range,
+                            f"{mean:.2g} ×/÷ {factor:.2g} (l/d {each})", mean,
+                            mean * (factor - 1), 1.0, len(picks),
+                            "agrees" if ok else "differs", crit, [],
+                            {"per_length": picks, "factor_se": factor}))
+    return claims
+
+
+def _intermediate_speed(table: pd.DataFrame, ups: dict[float, dict[str, Any]]) -> Claim:
+    parts, left = [], []
+    for l, u in ups.items():
+        up = u["upturn"]
+        inner = u["rows"].iloc[up.i_dip + 1: up.i_peak] if up.significant else u["rows"][:0]
+        if up.significant and len(inner) < 2:
+            left.append(f"l/d = {l:g}: fewer than 2 points between dip and peak")
+        elif len(inner):
+            parts.append(inner)
+    rows = pd.concat(parts) if parts else table.iloc[:0]
+    claim = _slope_claim(
+        "speed_intermediate", "3(b)", "intermediate upturn -<v> ~ sqrt(g) rho l^(5/2)", 1.0,
+        rows, "plateau_speed", "plateau_speed_se", "rho_l2", np.ones(len(rows), dtype=bool),
+        "points strictly between each l/d's dip and peak (its rising branch, clear of the "
+        "curved turning points); lengths with an upturn only", "n_plateau")
+    claim.notes = left + claim.notes
+    return claim
+
+
+def trap_length_claim(table: pd.DataFrame) -> Claim:
+    """The length exponent of ``-<y_trap>`` at fixed ``rho`` (paper: ``l^-2``)."""
+    ok, notes = usable(table, "y_trap_mean_pos", "y_trap_se")
+    rows = table[ok]
+    crit = f"|measured - paper| <= {Z_AGREE:g} SE"
+    fit_range = "every condition with >= 3 traps; fit -<y_trap> = A rho^a l^b"
+    if rows["l"].nunique() < 2 or len(rows) < 4:
+        return Claim("trap_length", "5(b)", "-<y_trap> ~ (rho^3 d^3 l^2)^-1: the l^2",
+                     "-2", fit_range, "too few lengths", math.nan, math.nan, -2.0, len(rows),
+                     "not measured", crit, notes)
+    exps, errs, chi2 = power_law_exponents([rows["rho"], rows["l"]], rows["y_trap_mean_pos"],
+                                           rows["y_trap_se"])
+    value, se = float(exps[1]), float(errs[1])
+    return Claim("trap_length", "5(b)", "-<y_trap> ~ (rho^3 d^3 l^2)^-1: the l^2", "-2",
+                 fit_range, f"{value:.3f} ± {se:.3f} (rho exponent {exps[0]:.3f} ± "
+                 f"{errs[0]:.3f}; {len(rows)} points)", value, se, -2.0, len(rows),
+                 "agrees" if abs(value + 2.0) <= Z_AGREE * se else "differs", crit, notes,
+                 {"rho_exponent": float(exps[0]), "rho_exponent_se": float(errs[0]),
+                  "chi2_dof": chi2})
+
+
+def paper_claims(summary: pd.DataFrame, mu: float = 0.0) -> list[Claim]:
+    """The claims of Figs. 3-5 measured on a summary table (rows of friction ``mu``).
+
+    ``summary`` has the columns of :data:`rodfall.sweep.SUMMARY_COLUMNS` (a campaign's
+    ``summary()``, ``summary.csv`` or an export's).
+    """
+    table = _rows(summary, mu)
+    ups = speed_upturns(summary, mu)
+    rl2, xd = table["rho_l2"].to_numpy(), table["x_dense"].to_numpy()
+    claims = [_slope_claim(
+        "speed_dilute", "3(b)", "dilute: -<v> ~ sqrt(g/(rho l))", -0.5, table,
+        "plateau_speed", "plateau_speed_se", "rho_l2", rl2 <= DILUTE_MAX,
+        f"rho l^2 <= {DILUTE_MAX:g}, half the onset of the upturn (~1); all l/d",
+        "n_plateau")]
+    upturn_rows = _upturn_claims(table, ups)
+    claims += [upturn_rows[0], upturn_rows[1], _intermediate_speed(table, ups)]
+    claims.append(_slope_claim(
+        "speed_dense", "3(c)", "dense: -<v> ~ sqrt(g/(rho d))", -0.5, table,
+        "plateau_speed", "plateau_speed_se", "x_dense", xd >= DENSE_MIN,
+        f"rho d^(1/3) l^(5/3) >= {DENSE_MIN:g}, a factor 3 past the crossover (~1); all l/d",
+        "n_plateau"))
+    claims.append(upturn_rows[2])
+    claims.append(_slope_claim(
+        "tau_rot_dilute", "4", "tau_rot sqrt(g/l) ~ (rho l^2)^(1/2) for rho l^2 < 1", 0.5,
+        table, "tau_rot", "tau_rot_err", "rho_l2", rl2 <= DILUTE_MAX,
+        f"rho l^2 <= {DILUTE_MAX:g}, below the crossover at ~1; all l/d"))
+    claims.append(_slope_claim(
+        "tau_rot_intermediate", "4", "tau_rot sqrt(g/l) ~ rho l^2 for rho l^2 > 1", 1.0,
+        table, "tau_rot", "tau_rot_err", "rho_l2", (rl2 >= INTERMEDIATE_MIN) & (xd <= 1.0),
+        f"rho l^2 >= {INTERMEDIATE_MIN:g} (twice the crossover) up to rho d^(1/3) l^(5/3) = 1,"
+        " where the shorter rods leave the collapse"))
+    table["y_trap_mean_pos"] = -table["y_trap_mean"]
+    claims.append(_slope_claim(
+        "trap_distance", "5(b)", "-<y_trap> l^2/d^3 ~ (rho d^2)^-3", -3.0, table,
+        "y_trap_mean_pos", "y_trap_se", "rho", np.ones(len(table), dtype=bool),
+        "every condition with >= 3 traps (the paper's fits); slope within each l/d"))
+    claims.append(trap_length_claim(table))
+    return claims
+
+
+def friction_claims(summary: pd.DataFrame) -> list[Claim]:
+    """Fig. 6's statement: the upturn stays at mu = 0.1, 0.3 and weakens at mu = 1.
+
+    The speed-up of a length is its :class:`~.fits.Upturn` ratio (peak over dip speed).
+    """
+    ups = {mu: speed_upturns(summary, mu) for mu in (0.1, 0.3, 1.0)}
+    best = {}
+    for mu, per_l in ups.items():
+        sig = {l: u["upturn"] for l, u in per_l.items() if u["upturn"].significant}
+        best[mu] = max(sig.items(), key=lambda kv: kv[1].ratio) if sig else None
+    crit = f"a rise of more than {UPTURN_Z:g} SE for some l/d at both mu"
+    text = "; ".join(f"mu={mu:g}: " + (f"×{b[1].ratio:.2f}±{b[1].ratio_se:.2f} at l/d={b[0]:g}"
+                                       if b else "none")
+                     for mu, b in best.items() if mu < 1)
+    measured_any = any(ups[mu] for mu in (0.1, 0.3))
+    moderate = Claim(
+        "friction_moderate", "6", "the nonmonotonic drift remains pronounced at mu = 0.1, 0.3",
+        "upturn at mu = 0.1 and 0.3", "per mu, the largest speed-up (peak over dip speed) "
+        "among the l/d", text or "no data",
+        min((b[1].ratio for mu, b in best.items() if mu < 1 and b), default=math.nan),
+        math.nan, math.nan, sum(len(ups[mu]) for mu in (0.1, 0.3)),
+        "not measured" if not measured_any else
+        "agrees" if best[0.1] and best[0.3] else "differs", crit)
+    crit = f"speed-up at mu = 1 below that at mu = 0.3 by more than {Z_AGREE:g} SE, same l/d"
+    strong = Claim("friction_strong", "6", "strong friction (mu = 1) weakens the speed-up",
+                   "smaller speed-up at mu = 1", "the l/d with the largest speed-up at "
+                   "mu = 0.3, compared with mu = 1", "no data", math.nan, math.nan, math.nan,
+                   0, "not measured", crit)
+    if best[0.3] and best[0.3][0] in ups[1.0]:
+        l, at3 = best[0.3]
+        at1 = ups[1.0][l]["upturn"]
+        diff = at1.ratio - at3.ratio
+        se1 = at1.ratio_se if math.isfinite(at1.ratio_se) else 0.0
+        se = math.hypot(at3.ratio_se, se1)
+        strong.measured = (f"×{at1.ratio:.2f}±{se1:.2f} "
+                           f"at mu=1 vs ×{at3.ratio:.2f}±{at3.ratio_se:.2f} at mu=0.3 "
+                           f"(l/d={l:g})")
+        strong.value, strong.se, strong.n_points = diff, se, 2
+        strong.verdict = "agrees" if diff < -Z_AGREE * se else "differs"
+    return [moderate, strong]

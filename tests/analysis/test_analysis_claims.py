@@ -1,0 +1,167 @@
+"""The claims table: weighted log-log fits recover known slopes within their standard
+errors, and the paper's claims measured on a synthetic paper-grid summary (built to obey
+the paper's scaling laws, :mod:`paper_like`) agree; altered data make them differ."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from paper_like import LS, RHOS, paper_like_summary
+
+from rodfall.analysis.claims import Z_AGREE, friction_claims, paper_claims
+from rodfall.analysis.fits import loglog_fit, power_law_exponents, upturn, usable
+
+EXPECTED = {"speed_dilute": -0.5, "speed_intermediate": 1.0, "speed_dense": -0.5,
+            "tau_rot_dilute": 0.5, "tau_rot_intermediate": 1.0, "trap_distance": -3.0,
+            "trap_length": -2.0}
+
+
+@pytest.mark.parametrize("slope", [-3.0, -0.5, 0.5, 1.0])
+def test_weighted_fit_recovers_a_known_slope_within_its_se(slope):
+    x = np.geomspace(0.05, 500, 25)
+    hits1 = hits2 = 0
+    for seed in range(200):
+        rng = np.random.default_rng(seed)
+        rel = rng.uniform(0.02, 0.1, x.size)  # per-condition SEs, as in a summary
+        y = 2.0 * x**slope * (1 + rel * rng.standard_normal(x.size))
+        fit = loglog_fit(x, y, rel * 2.0 * x**slope)
+        hits1 += abs(fit.slope - slope) <= fit.se
+        hits2 += abs(fit.slope - slope) <= 2 * fit.se
+    assert 0.58 <= hits1 / 200 <= 0.85  # ~68% within 1 SE
+    assert hits2 / 200 >= 0.9  # ~95% within 2 SE
+
+
+def test_one_amplitude_per_group_keeps_the_slope_of_an_imperfect_collapse():
+    x = np.tile(np.geomspace(1, 10, 6), 3)
+    groups = np.repeat([10.0, 100.0, 1000.0], 6)
+    y = x**-0.5 * np.repeat([1.0, 1.5, 2.2], 6) * np.exp(0.3 * np.log(groups))
+    se = 0.01 * y
+    assert loglog_fit(x, y, se, groups).slope == pytest.approx(-0.5, abs=1e-10)
+    assert abs(loglog_fit(x, y, se).slope + 0.5) < 1e-10  # same abscissae: still -0.5
+    shifted = x * np.repeat([1.0, 3.0, 9.0], 6)  # groups at different x: pooling tilts
+    assert abs(loglog_fit(shifted, y, se).slope + 0.5) > 0.1
+    assert loglog_fit(shifted, y, se, groups).slope == pytest.approx(-0.5, abs=1e-10)
+
+
+def test_se_grows_with_the_birge_ratio_when_errors_are_too_small():
+    rng = np.random.default_rng(3)
+    x = np.geomspace(1, 100, 40)
+    y = x * (1 + 0.1 * rng.standard_normal(x.size))
+    fit = loglog_fit(x, y, 0.01 * x)  # errors ten times too small
+    assert fit.chi2_dof > 50
+    assert fit.se == pytest.approx(fit.se_stat * math.sqrt(fit.chi2_dof))
+    assert abs(fit.slope - 1) < 3 * fit.se
+
+
+def test_fit_without_enough_points_is_nan():
+    fit = loglog_fit([1.0, 2.0], [1.0, 2.0], [0.1, 0.1], groups=[1, 2])
+    assert math.isnan(fit.slope) and fit.n == 2
+
+
+def test_two_exponents_at_once():
+    rng = np.random.default_rng(0)
+    rho, l = rng.uniform(0.01, 1, 60), rng.choice([30.0, 300.0, 3000.0], 60)
+    y = 0.05 * rho**-3 * l**-2 * (1 + 0.05 * rng.standard_normal(60))
+    exps, errs, _ = power_law_exponents([rho, l], y, 0.05 * 0.05 * rho**-3 * l**-2)
+    assert np.all(np.abs(exps - [-3, -2]) < 3 * errs)
+
+
+def test_usable_skips_nan_missing_se_and_few_runs_and_says_so():
+    table = paper_like_summary(0).head(6).copy()
+    table.loc[0, "plateau_speed"] = np.nan
+    table.loc[1, "plateau_speed_se"] = np.nan
+    table.loc[2, "n_plateau"] = 2
+    ok, notes = usable(table, "plateau_speed", "plateau_speed_se", 3, "n_plateau")
+    assert ok.tolist() == [False, False, False, True, True, True]
+    assert sorted(notes) == ["1 condition(s) fewer than 3 runs",
+                             "1 condition(s) without a standard error",
+                             "1 condition(s) without a value"]
+
+
+def test_upturn_finds_the_dip_and_peak_and_ignores_noise():
+    v = np.array([5.0, 3.0, 2.0, 2.5, 4.0, 6.0, 4.0, 3.0])
+    up = upturn(v, 0.05 * v)
+    assert (up.i_dip, up.i_peak) == (2, 5) and up.significant and up.peak_interior
+    assert up.ratio == pytest.approx(3.0)
+    rng = np.random.default_rng(1)
+    falling = np.geomspace(10, 1, 25) * (1 + 0.02 * rng.standard_normal(25))
+    assert not upturn(falling, 0.02 * falling).significant
+
+
+@pytest.fixture(scope="module")
+def claims():
+    # one draw; seed 1 is one where all seven slopes land within 2 SE (about 70% do)
+    return {c.key: c for c in paper_claims(paper_like_summary(seed=1))}
+
+
+def test_synthetic_grid_has_the_paper_shape():
+    table = paper_like_summary(0)
+    assert sorted(table["l"].unique()) == list(LS) and len(RHOS) == 25
+    assert len(table) == sum(1 for l in LS for r in RHOS if r <= l)
+
+
+@pytest.mark.parametrize("key", sorted(EXPECTED))
+def test_slopes_of_the_synthetic_grid_come_back_within_their_se(claims, key):
+    claim = claims[key]
+    assert claim.expected == EXPECTED[key]
+    assert abs(claim.value - EXPECTED[key]) <= 2 * claim.se, claim.measured
+    assert claim.se < 0.05 and claim.n_points >= 10
+    assert claim.verdict == "agrees"
+
+
+def test_slope_errors_are_calibrated_over_many_synthetic_grids():
+    z = {key: [] for key in EXPECTED}
+    for seed in range(20):
+        for c in paper_claims(paper_like_summary(seed=100 + seed)):
+            if c.key in z:
+                z[c.key].append(c.z)
+    for key, values in z.items():
+        values = np.asarray(values)
+        assert np.mean(np.abs(values) <= 2) >= 0.8, (key, values)
+        assert abs(values.mean()) < 0.8, (key, values)
+
+
+def test_crossovers_and_lengths_with_an_upturn(claims):
+    assert claims["upturn_lengths"].verdict == "agrees"
+    assert "l/d = 30, 100, 300, 1000, 3000, 10000" in claims["upturn_lengths"].measured
+    onset, cross = claims["upturn_onset"], claims["speed_crossover"]
+    assert 0.7 < onset.value < 1.6 and onset.verdict == "agrees"
+    # the model's crossover is at a^(2/3) = 0.45 in rho d^(1/3) l^(5/3)
+    assert 0.3 < cross.value < 0.7 and cross.verdict == "agrees"
+
+
+def test_a_different_dilute_slope_differs_and_skipped_conditions_are_named():
+    table = paper_like_summary(seed=11)
+    dilute = table["rho_l2"] < 1
+    table.loc[dilute, "plateau_speed"] *= table.loc[dilute, "rho_l2"] ** 0.3
+    table.loc[dilute, "plateau_speed_se"] *= table.loc[dilute, "rho_l2"] ** 0.3
+    table.loc[table.index[:3], "n_plateau"] = 1
+    claim = {c.key: c for c in paper_claims(table)}["speed_dilute"]
+    assert claim.verdict == "differs" and claim.value == pytest.approx(-0.2, abs=0.03)
+    assert abs(claim.z) > Z_AGREE
+    assert "left out in range: 3 condition(s) fewer than 3 runs" in claim.notes
+
+
+def test_friction_claims_agree_when_mu_1_weakens_the_upturn():
+    table = paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0), a_by_mu={1.0: 0.1})
+    moderate, strong = friction_claims(table)
+    assert moderate.verdict == "agrees" and strong.verdict == "agrees"
+    assert strong.value < 0
+    same = paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0))
+    assert friction_claims(same)[1].verdict == "differs"
+
+
+def test_claims_are_json_serializable(claims):
+    text = json.dumps([c.to_dict() for c in claims.values()], allow_nan=False)
+    back = json.loads(text)
+    assert {c["key"] for c in back} == set(claims)
+    assert all(c["verdict"] in ("agrees", "differs", "not measured") for c in back)
+
+
+def test_an_empty_or_all_nan_summary_is_not_measured():
+    table = paper_like_summary(seed=1)
+    for col in ("plateau_speed", "tau_rot", "y_trap_mean"):
+        table[col] = np.nan
+    assert {c.verdict for c in paper_claims(table)} == {"not measured"}
+    assert {c.verdict for c in friction_claims(table)} == {"not measured"}
