@@ -6,6 +6,7 @@ module              commands
 :mod:`.run`         ``rodfall run`` (one simulation)
 :mod:`.sweep`       ``rodfall sweep presets|show|run|status|export``, ``rodfall analyze``
 :mod:`.figures`     ``rodfall figure``, ``rodfall demo``, ``rodfall animate``
+:mod:`.reproduce`   ``rodfall reproduce`` (campaigns, Figs. 1-6, claims table)
 ==================  ==========================================================
 
 Entry point ``rodfall = "rodfall.cli:main"``; ``python -m rodfall.cli`` does the same.
@@ -16,6 +17,7 @@ from __future__ import annotations
 import click
 
 from . import figures as _figures
+from . import reproduce as _reproduce
 from . import run as _run
 from . import sweep as _sweep
 
@@ -34,3 +36,4 @@ main.add_command(_sweep.analyze)
 main.add_command(_figures.figure)
 main.add_command(_figures.demo)
 main.add_command(_figures.animate)
+main.add_command(_reproduce.reproduce)
