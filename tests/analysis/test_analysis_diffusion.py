@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+import rodfall.analysis.diffusion as analysis_diffusion
 from rodfall.analysis import (
     diffusion_coefficient,
     frame_square_displacement,
@@ -153,3 +154,26 @@ def test_fit_window_and_errors():
         mean_square_displacement(np.ones((5, 2)), 0.0, 1.0)
     lags, msd = mean_square_displacement(np.ones((1, 2)), 0.1, 1.0)
     assert lags.size == msd.size == 0
+
+
+def test_ensemble_diffusion_removes_the_speed_of_each_realization():
+    """Runs that differ only in speed v (D_cm = D0 l v, D_rot = R0 v / l) give D0, R0."""
+    rng = np.random.default_rng(7)
+    D0, R0, l, dt = 0.2, 0.01, 10.0, 0.1
+    speeds = rng.uniform(0.5, 2.0, 12)
+    xy = [_brownian(rng, 20_000, D0 * l * v, dt) for v in speeds]
+    theta = [np.cumsum(rng.normal(0, math.sqrt(2 * R0 * v / l * dt), 20_000)) for v in speeds]
+    est = analysis_diffusion.ensemble_diffusion(xy, theta, dt, 1.0, 100.0, speeds=speeds,
+                                                length=l)
+    assert est.n == 12
+    assert abs(est.D_cm - D0) < 4 * est.D_cm_se and est.D_cm_se < 0.1 * D0
+    assert abs(est.D_rot - R0) < 4 * est.D_rot_se and est.D_rot_se < 0.1 * R0
+    assert est.D_cm_early == pytest.approx(D0, rel=0.15)
+
+
+def test_thermal_speed_is_equipartition_over_three_degrees_of_freedom():
+    m, inertia = 2.0, 50.0
+    vx, vy = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    omega = np.array([0.2, 0.2])  # E = m/2 + I omega^2/2 = 1 + 1 = 2 at each sample
+    assert analysis_diffusion.thermal_speed(vx, vy, omega, m, inertia) == pytest.approx(
+        math.sqrt(2 * 2.0 / (3 * m)))

@@ -15,11 +15,14 @@ Modules, one per observable of the paper:
 
 from .claims import Claim, friction_claims, paper_claims
 from .diffusion import (
+    EnsembleDiffusion,
     diffusion_coefficient,
+    ensemble_diffusion,
     frame_square_displacement,
     mean_square_displacement,
     non_gaussian_parameter,
     rotational_square_displacement,
+    thermal_speed,
     velocity_autocorrelation,
 )
 from .drift import (
@@ -73,6 +76,7 @@ __all__ = [
     "Claim",
     "EnsembleCorrelation",
     "EnsembleDescentSpeed",
+    "EnsembleDiffusion",
     "LogLogFit",
     "PlateauSpeed",
     "SlopeFit",
@@ -85,6 +89,7 @@ __all__ = [
     "cumulative_descent_speed",
     "diffusion_coefficient",
     "ensemble_descent_speed",
+    "ensemble_diffusion",
     "ensemble_orientation_correlation",
     "frame_square_displacement",
     "friction_claims",
@@ -113,6 +118,7 @@ __all__ = [
     "scaled_trap_distance",
     "summarize_condition",
     "tau_rot",
+    "thermal_speed",
     "trap_survival",
     "upturn",
     "velocity_autocorrelation",

@@ -14,7 +14,9 @@ origin of a uniformly sampled series (exact on the sample grid):
   (:func:`non_gaussian_parameter`), zero for Gaussian displacements;
 - diffusion coefficients from the long-time slope, ``MSD = 2 n D t`` in ``n`` dimensions
   (``4 D_cm t`` for the centre of mass, ``2 D_rot t`` for the angle), with a standard error
-  across realizations (:func:`diffusion_coefficient`).
+  across realizations (:func:`diffusion_coefficient`), and for a whole condition in the
+  needle-gas units ``l v_T`` and ``v_T / l`` (:func:`ensemble_diffusion`,
+  :func:`thermal_speed`).
 
 Lags are the canonical log grid of :func:`~.rotation.lag_indices` (``per_decade = None``
 gives every lag), so runs with one ``sample_dt`` share them and
@@ -26,6 +28,8 @@ samples carry: nothing here depends on gravity).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import scipy.fft
@@ -34,11 +38,14 @@ from numpy.typing import ArrayLike, NDArray
 from .rotation import lag_indices
 
 __all__ = [
+    "EnsembleDiffusion",
     "diffusion_coefficient",
+    "ensemble_diffusion",
     "frame_square_displacement",
     "mean_square_displacement",
     "non_gaussian_parameter",
     "rotational_square_displacement",
+    "thermal_speed",
     "velocity_autocorrelation",
 ]
 
@@ -340,3 +347,92 @@ def _line_slope(t: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[float, 
         return slope, math.nan
     resid = y - y.mean() - slope * tc
     return slope, math.sqrt(float(np.sum(resid * resid)) / (t.size - 2) / sxx)
+
+
+class EnsembleDiffusion(NamedTuple):
+    """Diffusion coefficients of one condition, in reduced units, across realizations.
+
+    ``D_cm`` in units of ``length * speed``, ``D_rot`` of ``speed / length`` (see
+    :func:`ensemble_diffusion`); ``*_se`` are standard errors across the ``n``
+    realizations (NaN for one). ``D_cm_early`` is ``D_cm`` fitted over the first half of
+    the window only: far from ``D_cm``, the MSD is not yet linear there."""
+
+    D_cm: float
+    D_cm_se: float
+    D_rot: float
+    D_rot_se: float
+    D_cm_early: float
+    n: int
+
+
+def thermal_speed(vx: ArrayLike, vy: ArrayLike, omega: ArrayLike, m: float,
+                  inertia: float) -> float:
+    """Equipartition speed ``v_T = sqrt(2 <E> / (3 m))`` of one run, ``kT = 2 <E> / 3``.
+
+    ``E = m (vx^2 + vy^2) / 2 + I omega^2 / 2`` averaged over the samples (an elastic
+    run conserves it up to the integration error); three degrees of freedom share it.
+    Hard elastic collisions make the path independent of the energy (only its speed
+    scales), so ``D_cm / (l v_T)`` and ``D_rot l / v_T`` compare runs of any energy.
+    """
+    e = 0.5 * m * (np.asarray(vx, float) ** 2 + np.asarray(vy, float) ** 2) \
+        + 0.5 * inertia * np.asarray(omega, float) ** 2
+    return math.sqrt(2.0 * float(np.mean(e)) / (3.0 * m))
+
+
+def ensemble_diffusion(
+    positions: Sequence[ArrayLike], angles: Sequence[ArrayLike], sample_dt: float,
+    fit_from: float, fit_to: float, *, speeds: Sequence[float] | None = None,
+    length: float = 1.0, per_decade: int = 10,
+) -> EnsembleDiffusion:
+    """``D_cm`` and ``D_rot`` of one condition from its realizations.
+
+    Per realization ``i``: the MSD and the rotational MSD up to ``fit_to``
+    (:func:`mean_square_displacement`, :func:`rotational_square_displacement`), their
+    slopes over ``[fit_from, fit_to]`` (:func:`diffusion_coefficient`, ``MSD = 4 D_cm t``,
+    ``MSD_theta = 2 D_rot t``), scaled to ``D_cm,i / (length v_i)`` and
+    ``D_rot,i length / v_i`` with ``v_i = speeds[i]`` (1 when not given); then the mean
+    and standard error over the realizations.
+
+    Parameters
+    ----------
+    positions : sequence of array_like, shape (n_i, 2)
+        Unwrapped centre positions of each realization, sampled every ``sample_dt``.
+    angles : sequence of array_like, shape (n_i,)
+        Unwrapped orientations (rad) at the same samples.
+    sample_dt : float
+        Sample interval.
+    fit_from, fit_to : float
+        Fit window (lag times), in the diffusive regime.
+    speeds : sequence of float, optional
+        Speed unit of each realization (e.g. :func:`thermal_speed`).
+    length : float
+        Length unit (the rod length ``l`` in the needle-gas scaling).
+    per_decade : int
+        Lag grid density.
+    """
+    if len(positions) != len(angles) or not positions:
+        raise ValueError("need one angle series per position series, and at least one")
+    v = np.ones(len(positions)) if speeds is None else np.asarray(speeds, dtype=float)
+    if v.shape != (len(positions),) or not np.all(v > 0):
+        raise ValueError("speeds must be one positive value per realization")
+    cm, early, rot = [], [], []
+    mid = math.sqrt(fit_from * fit_to)
+    for xy, theta, speed in zip(positions, angles, v, strict=True):
+        lags, msd = mean_square_displacement(xy, sample_dt, fit_to, per_decade=per_decade)
+        lags_r, msd_r = rotational_square_displacement(theta, sample_dt, fit_to,
+                                                       per_decade=per_decade)
+        cm.append(diffusion_coefficient(lags, msd, fit_from)[0] / (length * speed))
+        early.append(diffusion_coefficient(lags, msd, fit_from, fit_to=mid)[0]
+                     / (length * speed))
+        rot.append(diffusion_coefficient(lags_r, msd_r, fit_from, dim=1)[0] * length / speed)
+
+    def mean_se(values: list[float]) -> tuple[float, float]:
+        a = np.asarray(values)
+        a = a[np.isfinite(a)]
+        if a.size == 0:
+            return math.nan, math.nan
+        se = float(np.std(a, ddof=1) / math.sqrt(a.size)) if a.size > 1 else math.nan
+        return float(a.mean()), se
+
+    (d_cm, se_cm), (d_rot, se_rot) = mean_se(cm), mean_se(rot)
+    return EnsembleDiffusion(d_cm, se_cm, d_rot, se_rot, mean_se(early)[0], len(positions))
