@@ -51,7 +51,7 @@ def draw(summary: pd.DataFrame, ax: Axes | None = None, inset: bool = True,
     lines have ``gid = "tau l=<l>"`` (main) and ``"tau_d l=<l>"`` (inset).
     """
     if ax is None:
-        fig = style.new_figure((3.4, 2.8))
+        fig = style.new_figure((4.2, 2.8))
         ax = fig.subplots()
     tau = summary["tau_rot"].to_numpy(dtype=float)
     table = summary[np.isfinite(tau) & (tau > 0)]
@@ -62,7 +62,9 @@ def draw(summary: pd.DataFrame, ax: Axes | None = None, inset: bool = True,
                              style="dashed", factor=2.0)
     style.guide_through_data(ax, scaling.PAPER_SLOPES["tau_rot_intermediate"], x, y,
                              (1.0, 100.0), style="solid", factor=2.0)
-    style.l_legend(ax, sorted(table["l"].unique()), loc="lower right")
+    # beside the panel: the curves fill the lower right once the short rods bend up
+    style.l_legend(ax, sorted(table["l"].unique()), loc="upper left",
+                   bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if inset:
         sub = ax.inset_axes(INSET_BOUNDS)
         _points(sub, table, scaled_by_l=False, gid="tau_d", label=False)

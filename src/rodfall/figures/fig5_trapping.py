@@ -47,7 +47,9 @@ def draw_survival(ax: Axes, records: Records, min_traps: int = MIN_TRAPS,
     keep = {key: recs for key, recs in records.items()
             if sum(bool(r["trapped"]) for r in recs) >= max(min_traps, 1)}
     rhos = sorted({float(r) for _, r in keep})
-    sub = ax.inset_axes((0.08, 0.09, 0.4, 0.4)) if inset else None
+    # lower left, where the curves are still at P = 1 above it; high enough that its
+    # x label stays inside the panel
+    sub = ax.inset_axes((0.1, 0.2, 0.38, 0.38)) if inset else None
     for (l, rho_l2), recs in sorted(keep.items()):
         curve = _survival_curve(recs)
         rho = float(rho_l2) / float(l) ** 2
@@ -62,20 +64,23 @@ def draw_survival(ax: Axes, records: Records, min_traps: int = MIN_TRAPS,
             (raw,) = sub.plot(xr, yr, ms=1.8, **kw)
             raw.set_gid(f"survival_raw l={float(l):g} rho_l2={float(rho_l2):g}")
     ax.set_xscale("log")
-    ax.set_ylim(0.0, 1.05)
+    ax.set_ylim(-0.04, 1.05)  # lifts the "0.0" label clear of the first x tick label
     ax.set_xlabel(style.LABELS["fall_scaled"])
     ax.set_ylabel(style.LABELS["survival"])
     if sub is not None:
         sub.set_xscale("log")
-        sub.set_ylim(0.0, 1.05)
+        sub.set_ylim(-0.04, 1.05)
         sub.set_xlabel(style.LABELS["fall"])
         style.inset_style(sub)
     ls = sorted({float(l) for l, _ in keep})
-    colours = style.l_legend(ax, ls, loc="upper right")
+    # beside the panel (the curves cover it from side to side): symbols above, colours below
+    colours = style.l_legend(ax, ls, loc="lower left", bbox_to_anchor=(1.01, 0.0),
+                             borderaxespad=0.0, handlelength=1.6)
     if colours is not None:
         ax.add_artist(colours)  # kept when the symbol legend below becomes ax's legend
-    style.rho_marker_legend(ax, rhos, loc="upper left", bbox_to_anchor=(1.0, 1.02),
-                            handletextpad=0.2, borderaxespad=0.2, labelspacing=0.25)
+    style.rho_marker_legend(ax, rhos, loc="upper left", bbox_to_anchor=(1.01, 1.0), ncol=2,
+                            handletextpad=0.2, borderaxespad=0.0, labelspacing=0.25,
+                            columnspacing=0.6)
     return ax
 
 
@@ -110,7 +115,8 @@ def draw_mean_distance(ax: Axes, summary: pd.DataFrame, inset: bool = True) -> A
                                  style="solid", factor=0.4)
     style.l_legend(ax, sorted(table["l"].unique()), loc="lower left")
     if inset:
-        sub = ax.inset_axes((0.6, 0.6, 0.37, 0.37))
+        # the upper right stays empty; its tick labels kept inside the frame
+        sub = ax.inset_axes((0.62, 0.64, 0.32, 0.32))
         _mean_points(sub, table, scaled=False, gid="trap_raw", label=False)
         sub.set_xlabel(style.LABELS["rho_d2"])
         sub.set_ylabel(style.LABELS["trap"])

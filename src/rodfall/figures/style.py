@@ -261,8 +261,8 @@ def inset_style(ax: Axes) -> None:
     for axis in (ax.xaxis, ax.yaxis):
         axis.set_minor_formatter(NullFormatter())
         axis.label.set_fontsize(7)
-    ax.xaxis.labelpad = 1.0
-    ax.yaxis.labelpad = 1.0
+    ax.xaxis.labelpad = 2.0  # 1.0 let the label touch mathtext tick labels
+    ax.yaxis.labelpad = 1.5
 
 
 def line_slope(line: Line2D) -> float:

@@ -1,0 +1,62 @@
+"""Every figure legible at full data: no legend over data or insets, no inset over data or
+across its panel's frame, no two texts overlapping (:mod:`legibility`). Figs. 3-6 are
+drawn from a synthetic summary on the paper's grid (7 lengths x 25 densities, obeying
+the paper's scaling laws, :mod:`paper_like`), Fig. 5(a) with 32 runs per condition;
+Figs. 1 and 2 from the synthetic campaign of Fig. 2's conditions."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+from legibility import problems
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
+from paper_like import paper_like_records, paper_like_summary
+
+from rodfall.figures import (
+    fig1_model,
+    fig2_dynamics,
+    fig3_speed,
+    fig4_rotation,
+    fig5_trapping,
+    fig6_friction,
+)
+
+
+@pytest.fixture(scope="module")
+def full_summary():
+    return paper_like_summary(seed=0)
+
+
+def _draw(number, full_summary, campaign):
+    if number == 1:
+        return fig1_model.from_campaign(campaign)[0]
+    if number == 2:
+        return fig2_dynamics.from_campaign(campaign)[0]
+    if number == 3:
+        return fig3_speed.draw(full_summary)[0]
+    if number == 4:
+        return fig4_rotation.draw(full_summary)[0]
+    if number == 5:
+        return fig5_trapping.draw(paper_like_records(full_summary), full_summary)[0]
+    friction = paper_like_summary(seed=1, mus=(0.1, 0.3, 1.0), a_by_mu={1.0: 0.1})
+    return fig6_friction.draw(friction)[0]
+
+
+@pytest.mark.parametrize("number", [1, 2, 3, 4, 5, 6])
+def test_figure_is_legible_at_full_data(number, full_summary, campaign):
+    fig = _draw(number, full_summary, campaign)
+    assert problems(fig) == []
+
+
+def test_the_checker_sees_a_legend_over_data_and_colliding_labels(full_summary):
+    fig, ax = fig4_rotation.draw(full_summary)
+    ax.legend(loc="center")  # over the collapse
+    ax.text(0.1, -0.02, "a note on the tick labels", transform=ax.transAxes, va="top")
+    ax.child_axes[0].yaxis.labelpad = 40  # the Fig. 4 problem: into the main axis label
+    found = problems(fig)
+    assert any("legend covers" in p for p in found)
+    assert any("inset's labels reach the panel's frame" in p for p in found)
+    assert any(p.startswith("text overlap") for p in found)
