@@ -99,10 +99,11 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         seed = int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
     counts = {"field_redraws": 0, "theta_redraws": 0}
     if obstacles is None and state is None:
-        obstacles, state, counts = draw_start(params, seed, vx_std, omega_std)
-    elif obstacles is None:
-        obstacles = random_obstacles(params, np.random.default_rng(seed_sequences(seed)[0]))
-    field = ObstacleField(obstacles, params.box)
+        field, state, counts = draw_start(params, seed, vx_std, omega_std)
+    else:
+        if obstacles is None:
+            obstacles = random_obstacles(params, np.random.default_rng(seed_sequences(seed)[0]))
+        field = ObstacleField(obstacles, params.box)
     if state is None:
         state, counts["theta_redraws"] = initial_state(
             params, field, np.random.default_rng(seed_sequences(seed)[1]), vx_std, omega_std)

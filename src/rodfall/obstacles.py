@@ -40,15 +40,19 @@ def closest_points(x: float, y: float, theta: float, half_length: float,
 def validate_obstacles(xy: np.ndarray, box: float) -> np.ndarray:
     """Check a user-supplied obstacle array; return it as a C-contiguous float64 (N, 2).
 
-    Positions outside ``[0, L)`` are wrapped into the box (the field is periodic).
+    Positions outside ``[0, L)`` are wrapped into the box (the field is periodic); an
+    array already inside it is returned as it is (no copy when it is C-contiguous).
     """
     arr = np.asarray(xy, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise ParameterError(f"obstacles must have shape (N, 2), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError("obstacles must be finite (found NaN or inf)")
-    arr = np.mod(arr, box)
-    np.copyto(arr, 0.0, where=arr >= box)
+    if arr.size:
+        lo, hi = arr.min(), arr.max()
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ParameterError("obstacles must be finite (found NaN or inf)")
+        if lo < 0.0 or hi >= box:  # wrapping leaves positions inside the box unchanged
+            arr = np.mod(arr, box)
+            np.copyto(arr, 0.0, where=arr >= box)
     return np.ascontiguousarray(arr)
 
 
@@ -72,8 +76,8 @@ class ObstacleField:
         self.xy = validate_obstacles(self.xy, self.box)
         n = self.xy.shape[0]
         self.n_cells = max(4, min(int(math.sqrt(max(n, 1))), 1 << 15))
-        self.cell_start, self.sorted_ids = build_cell_grid(self.xy, self.box, self.n_cells)
-        self.sorted_xy = np.ascontiguousarray(self.xy[self.sorted_ids])
+        self.cell_start, self.sorted_ids, self.sorted_xy = build_cell_grid(
+            self.xy, self.box, self.n_cells)
 
     def __len__(self) -> int:
         return self.xy.shape[0]

@@ -80,8 +80,8 @@ def initial_state(params: Params, field: ObstacleField, rng: np.random.Generator
         f"no overlap-free orientation at the box center after {MAX_THETA_REDRAWS} draws")
 
 
-def draw_start(params: Params, seed: int, vx_std: float = 1.0,
-                 omega_std: float | None = None) -> tuple[np.ndarray, State, dict[str, int]]:
+def draw_start(params: Params, seed: int, vx_std: float = 1.0, omega_std: float | None = None,
+               ) -> tuple[ObstacleField, State, dict[str, int]]:
     """Obstacle field and initial state of run ``seed``, as :func:`simulate` draws them.
 
     When the field leaves no free orientation at the box center (an obstacle within
@@ -89,7 +89,8 @@ def draw_start(params: Params, seed: int, vx_std: float = 1.0,
     ``l = 30``), the field is redrawn from the next child seed: runs are conditioned
     on a free start, as the paper's "no rod-obstacle overlap" requires.
 
-    Returns ``(obstacles, state, counts)`` with ``counts = {"field_redraws": ...,
+    Returns ``(field, state, counts)``: the :class:`~rodfall.ObstacleField` (its cell grid
+    built once, for the run too), the state, and ``counts = {"field_redraws": ...,
     "theta_redraws": ...}``.
     """
     obstacle_seq, state_seq = seed_sequences(seed)
@@ -101,10 +102,10 @@ def draw_start(params: Params, seed: int, vx_std: float = 1.0,
             state, redraws = initial_state(params, field, rng, vx_std, omega_std)
         except SimulationError:
             continue
-        return field.xy, state, {"field_redraws": attempt, "theta_redraws": redraws}
+        return field, state, {"field_redraws": attempt, "theta_redraws": redraws}
     raise SimulationError(f"no field with a free start in {MAX_FIELD_REDRAWS} draws")
 
 
 def run_obstacles(params: Params, seed: int) -> np.ndarray:
     """The obstacle positions (N, 2) that run ``seed`` of ``params`` used."""
-    return draw_start(params, seed)[0]
+    return draw_start(params, seed)[0].xy

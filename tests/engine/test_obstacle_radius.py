@@ -97,7 +97,8 @@ def test_free_flight_bound_is_safe_with_the_contact_distance_d_half_plus_a(a):
 
 def test_random_start_keeps_every_disk_off_the_rod():
     p = rodfall.Params(l=30.0, rho_l2=10.0, obstacle_radius=0.4)
-    xy, state, _ = draw_start(p, seed=3)
+    field, state, _ = draw_start(p, seed=3)
+    xy = field.xy
     s_q = rodfall.obstacles.closest_points(state.x, state.y, state.theta, 0.5 * p.l,
                                            xy - np.floor((xy - state.x + 0.5 * p.box) / p.box)
                                            * p.box)

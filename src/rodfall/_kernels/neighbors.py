@@ -24,7 +24,8 @@ from .geometry import segment_distance_sq
 def build_cell_grid(xy, box, n_cells):
     """Sort obstacles ``xy`` (N, 2) in ``[0, box)^2`` into ``n_cells x n_cells`` cells.
 
-    Returns ``(cell_start, order)``: ``order`` lists obstacle indices cell by cell.
+    Returns ``(cell_start, order, sorted_xy)``: ``order`` lists obstacle indices cell by
+    cell, ``sorted_xy`` their positions in that order.
     """
     n = xy.shape[0]
     cell = box / n_cells
@@ -39,11 +40,14 @@ def build_cell_grid(xy, box, n_cells):
     cell_start = np.cumsum(counts)
     fill = cell_start[:-1].copy()
     order = np.empty(n, dtype=np.int64)
+    sorted_xy = np.empty((n, 2))
     for i in range(n):
         c = cell_of[i]
         order[fill[c]] = i
+        sorted_xy[fill[c], 0] = xy[i, 0]
+        sorted_xy[fill[c], 1] = xy[i, 1]
         fill[c] += 1
-    return cell_start, order
+    return cell_start, order, sorted_xy
 
 
 @jit
