@@ -49,17 +49,36 @@ def _echo_notes(notes: list[str]) -> None:
         click.echo(f"note: {note}", err=True)
 
 
-@click.command("figure", short_help="Draw paper figure N (1-6) from a campaign.")
-@click.argument("number", type=click.IntRange(1, 6), metavar="N")
+class _FigureName(click.ParamType):
+    """A paper figure number 1-6, or the name of a figure beyond the paper."""
+
+    name = "figure"
+    names = ("needle-gas",)
+
+    def convert(self, value, param, ctx):  # type: ignore[no-untyped-def]
+        if isinstance(value, int) or str(value) in self.names:
+            return value
+        try:
+            number = int(value)
+        except ValueError:
+            number = 0
+        if 1 <= number <= 6:
+            return number
+        self.fail(f"{value!r} is not a figure: 1-6 or {', '.join(self.names)}", param, ctx)
+
+
+@click.command("figure", short_help="Draw paper figure N (1-6, needle-gas) from a campaign.")
+@click.argument("number", type=_FigureName(), metavar="N")
 @click.argument("directory", type=click.Path(exists=True), metavar="DIR|EXPORT.h5")
 @click.option("--out", "-o", type=click.Path(dir_okay=False), default=None,
               help="Output file, .pdf, .png or .svg [default: DIR/figures/figN.pdf, or "
                    "EXPORT-figures/figN.pdf beside an export].")
-def figure(number: int, directory: str, out: str | None) -> None:
+def figure(number: int | str, directory: str, out: str | None) -> None:
     """Draw paper figure N (1-6) from the campaign in DIR (or an export of it).
 
     Fig. 1 needs any stored run; Fig. 2 the 'fig2' preset (or the demo); Figs. 3-5 the
-    'paper' preset; Fig. 6 the 'friction' preset. With part of the data the figure is
+    'paper' preset; Fig. 6 the 'friction' preset. N = needle-gas draws D_cm and D_rot
+    without gravity from the 'needle-gas' preset. With part of the data the figure is
     drawn from what exists and a note names what is missing; with none the command
     fails and says which conditions and preset it needs.
     """
@@ -68,7 +87,8 @@ def figure(number: int, directory: str, out: str | None) -> None:
 
     src = Path(directory)
     folder = src / "figures" if src.is_dir() else src.with_name(f"{src.stem}-figures")
-    path = Path(out) if out else folder / f"fig{number}.pdf"
+    stem = f"fig{number}" if isinstance(number, int) else str(number)
+    path = Path(out) if out else folder / f"{stem}.pdf"
     if path.suffix.lower().lstrip(".") not in figures.FORMATS:
         raise click.BadParameter(f"{path.name}: use a .pdf, .png or .svg file",
                                  param_hint="--out")

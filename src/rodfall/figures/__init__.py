@@ -9,6 +9,8 @@ fig   module                     draws                                          
 4     :mod:`.fig4_rotation`      rotational relaxation time                      paper
 5     :mod:`.fig5_trapping`      survival against trapping, mean trap distance   paper
 6     :mod:`.fig6_friction`      plateau speed with friction                     friction
+-     :mod:`.needle_gas`         ``D_cm``, ``D_rot`` without gravity (beyond     needle-gas
+                                 the paper: the needle-gas limit)
 ====  =========================  ==============================================  ========
 
 Each module has ``draw(...)`` on plain data (summary ``DataFrame``, run records,
@@ -33,6 +35,7 @@ from . import (
     fig4_rotation,
     fig5_trapping,
     fig6_friction,
+    needle_gas,
     style,
 )
 from .data import MissingDataError
@@ -41,6 +44,7 @@ from .style import FORMATS, save_figure
 __all__ = [
     "FIGURES",
     "FORMATS",
+    "NAMED_FIGURES",
     "MissingDataError",
     "data",
     "export_needs",
@@ -50,6 +54,7 @@ __all__ = [
     "fig4_rotation",
     "fig5_trapping",
     "fig6_friction",
+    "needle_gas",
     "render",
     "save_figure",
     "style",
@@ -63,6 +68,10 @@ FIGURES: dict[int, Callable[[Any], tuple[Figure, list[str]]]] = {
     4: fig4_rotation.from_campaign,
     5: fig5_trapping.from_campaign,
     6: fig6_friction.from_campaign,
+}
+#: Figures beyond the paper, by name (``rodfall figure needle-gas DIR``).
+NAMED_FIGURES: dict[str, Callable[[Any], tuple[Figure, list[str]]]] = {
+    "needle-gas": needle_gas.from_campaign,
 }
 
 
@@ -86,13 +95,19 @@ def export_needs(available: Sequence[data.Condition]) -> tuple[list[Any], list[A
     return trajs, fig2
 
 
-def render(number: int, campaign: Any) -> tuple[Figure, list[str]]:
-    """Draw paper figure ``number`` (1-6) from a campaign; returns ``(figure, notes)``.
+def render(number: int | str, campaign: Any) -> tuple[Figure, list[str]]:
+    """Draw paper figure ``number`` (1-6), or one of :data:`NAMED_FIGURES` by name, from a
+    campaign; returns ``(figure, notes)``.
 
     Raises :class:`MissingDataError` when the campaign has none of the figure's data.
     """
-    if number not in FIGURES:
-        raise ValueError(f"no figure {number}; the paper has figures 1-6")
-    fig, notes = FIGURES[number](campaign)
+    if isinstance(number, str) and number in NAMED_FIGURES:
+        draw = NAMED_FIGURES[number]
+    elif number in FIGURES:
+        draw = FIGURES[number]  # type: ignore[index]
+    else:
+        raise ValueError(f"no figure {number}; the paper has figures 1-6 (also: "
+                         f"{', '.join(NAMED_FIGURES)})")
+    fig, notes = draw(campaign)
     stale = getattr(campaign, "stale_note", None)
     return fig, notes + data.unfinished_note(campaign) + (stale() if callable(stale) else [])

@@ -6,7 +6,8 @@ parameters and seed: :func:`rodfall.start.run_obstacles`,
 selected with :meth:`rodfall.ObstacleField.near_segment`), and, for the obstacle
 closest to the rod, the contact coordinate ``s`` along the axis and the contact normal
 ``u_n`` (from the rod toward the obstacle); an arrow shows gravity ``g``. The sample is
-the first one in contact with an obstacle, else the first one.
+the first one in contact with an obstacle, else the first one. Obstacles of radius
+``a > 0`` (``Params.obstacle_radius``) are drawn as disks of that radius, to scale.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.collections import PatchCollection
 from matplotlib.figure import Figure
-from matplotlib.patches import FancyArrowPatch, Polygon
+from matplotlib.patches import Circle, FancyArrowPatch, Polygon
 
 from ..obstacles import ObstacleField, closest_points
 from ..start import run_obstacles
@@ -42,6 +44,7 @@ class Configuration:
     obstacles: np.ndarray  #: (k, 2) positions, nearest periodic images
     t: float = math.nan
     rho_l2: float = math.nan
+    obstacle_radius: float = 0.0  #: disks of this radius (0: points)
 
 
 def obstacles_of(trajectory: Any) -> np.ndarray:
@@ -64,11 +67,12 @@ def configuration(trajectory: Any, index: int | None = None, window: float | Non
         index = int(touching[0]) if touching.size else 0
     if field is None:
         field = ObstacleField(obstacles_of(trajectory), p.box)
-    window = 0.85 * p.l + 2.0 * p.d if window is None else window
+    a = p.obstacle_radius
+    window = 0.85 * p.l + 2.0 * p.d + a if window is None else window
     x, y, theta = (float(np.asarray(a)[index]) for a in (trajectory.x, trajectory.y,
                                                           trajectory.theta))
     pos, _ = field.near_segment(x, y, theta, 0.5 * p.l, window)
-    return Configuration(p.l, p.d, x, y, theta, pos, float(trajectory.t[index]), p.rho_l2)
+    return Configuration(p.l, p.d, x, y, theta, pos, float(trajectory.t[index]), p.rho_l2, a)
 
 
 def capsule(x: float, y: float, theta: float, l: float, d: float, n: int = 24) -> np.ndarray:
@@ -107,7 +111,12 @@ def draw(config: Configuration, ax: Axes | None = None) -> tuple[Figure, Axes]:
     ax.plot([c.x - 0.5 * c.l * u[0], c.x + 0.5 * c.l * u[0]],
             [c.y - 0.5 * c.l * u[1], c.y + 0.5 * c.l * u[1]], color="0.4", lw=0.5, ls=":")
     obs = np.asarray(c.obstacles, dtype=float).reshape(-1, 2)
-    pts = ax.scatter(obs[:, 0], obs[:, 1], s=6, color="k", zorder=3)
+    if c.obstacle_radius > 0:
+        pts = PatchCollection([Circle(tuple(o), c.obstacle_radius) for o in obs], fc="k",
+                              ec="none", zorder=3)
+        ax.add_collection(pts)
+    else:
+        pts = ax.scatter(obs[:, 0], obs[:, 1], s=6, color="k", zorder=3)
     ax.plot([c.x], [c.y], "+", color="k", ms=5, mew=0.8)
     pts.set_gid("obstacles")
     scale = 0.5 * c.l + c.d
@@ -146,6 +155,8 @@ def draw(config: Configuration, ax: Axes | None = None) -> tuple[Figure, Axes]:
     ax.set_xlabel(style.LABELS["x"])
     ax.set_ylabel(style.LABELS["y"])
     title = rf"$l/d={c.l:g}$, $\rho l^2={c.rho_l2:g}$, $t\sqrt{{g/d}}={c.t:.4g}$"
+    if c.obstacle_radius > 0:
+        title += rf", $a/d={c.obstacle_radius:g}$"
     ax.set_title(title, fontsize=7)
     return ax.figure, ax
 
