@@ -74,7 +74,10 @@ class Claim:
 
     @property
     def z(self) -> float:
-        if not (math.isfinite(self.expected) and math.isfinite(self.value) and self.se > 0):
+        """``(value - expected) / se`` for the claims judged in standard errors (NaN for
+        those judged by a factor or qualitatively)."""
+        if not (self.criterion.startswith("|measured") and math.isfinite(self.expected)
+                and math.isfinite(self.value) and self.se > 0):
             return math.nan
         return (self.value - self.expected) / self.se
 
