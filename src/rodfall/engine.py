@@ -116,25 +116,25 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
                 bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]")
            if progress else None)  # tqdm costs ~0.1 ms even disabled: more than a run
     start = time.perf_counter()
-    while ws.value("step") < n_end and ws.value("status") == _records.STATUS_RUNNING:
-        before = ws.value("step")
+    while ws.count("step") < n_end and ws.count("status") == _records.STATUS_RUNNING:
+        before = ws.count("step")
         run_chunk(ws.state, ws.counters, p, min(n_end, before + CHUNK_STEPS),
                   field.sorted_xy, field.sorted_ids, field.cell_start, field.n_cells,
                   ws.hist_id, ws.hist_xi, ws.hist_seen, ws.contacts, ws.contact_ids,
                   ws.out, ws.out_nc)
         if bar is not None:
-            bar.update((ws.value("step") - before) * params.dt)
+            bar.update((ws.count("step") - before) * params.dt)
     wall = time.perf_counter() - start
     if bar is not None:
         bar.close()
 
-    status = ws.value("status")
-    t_end = float(ws.value("step") * params.dt)
+    status = ws.count("status")
+    t_end = float(ws.count("step") * params.dt)
     if status not in (_records.STATUS_RUNNING, _records.STATUS_TRAPPED):
         reason = _FAILURES.get(status, f"status {status}")
         raise SimulationError(f"run stopped at t = {t_end:.6g}: {reason}")
 
-    count = ws.value("next_sample")
+    count = ws.count("next_sample")
     final = np.array([ws.value(name) for name in ("x", "y", "theta", "vx", "vy", "omega")])
     final[0] += ws.value("shift_x")
     final[1] += ws.value("shift_y")

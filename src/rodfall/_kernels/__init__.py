@@ -50,7 +50,7 @@ def _kernel_digest() -> str:
 _base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
     os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
     "rodfall", "numba")
-numba.config.CACHE_DIR = os.path.join(_base, _kernel_digest())
+numba.config.CACHE_DIR = os.path.join(_base, _kernel_digest())  # type: ignore[attr-defined]
 
 JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
 

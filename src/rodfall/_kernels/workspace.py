@@ -80,10 +80,14 @@ class Workspace:
         self.out = np.empty((self.n_samples, 6))
         self.out_nc = np.zeros(self.n_samples, dtype=np.int32)
 
-    def value(self, name: str) -> float | int:
-        """One field of the rod's state record."""
-        return self.state[0][name].item()
+    def value(self, name: str) -> float:
+        """One float field of the rod's state record."""
+        return float(self.state[0][name])
+
+    def count(self, name: str) -> int:
+        """One integer field of the rod's state record (step, status, ...)."""
+        return int(self.state[0][name])
 
     def stats(self) -> dict[str, int]:
         """The counters as ``{name: count}``."""
-        return {name: int(self.counters[0][name]) for name in COUNTERS.names}
+        return {name: int(self.counters[0][name]) for name in COUNTERS.names or ()}
