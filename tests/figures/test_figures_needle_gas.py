@@ -64,16 +64,16 @@ def test_table_is_the_analysis_of_the_stored_trajectories():
 
 
 def test_draw_has_both_panels_with_data_and_the_published_guides():
-    _, (ax_cm, ax_rot) = needle_gas.draw(needle_gas.diffusion_table(GasCampaign()))
+    camp = GasCampaign(rhos=(1.0, 10.0, 100.0, 300.0, 1000.0))
+    _, (ax_cm, ax_rot) = needle_gas.draw(needle_gas.diffusion_table(camp))
     for ax, key in ((ax_cm, "D_cm"), (ax_rot, "D_rot")):
         assert ax.get_xscale() == ax.get_yscale() == "log"
         gids = [a.get_gid() for a in ax.get_children()]
         assert any(g == f"{key} l=1000" for g in gids), gids
         guides = [line for line in ax.get_lines() if line.get_gid() == "guide"]
-        assert len(guides) == 1
-        x, y = guides[0].get_data()
-        slope = math.log(y[-1] / y[0]) / math.log(x[-1] / x[0])
-        assert slope == pytest.approx(needle_gas.GUIDES[key][0])
+        slopes = sorted(math.log(y[-1] / y[0]) / math.log(x[-1] / x[0])
+                        for x, y in (g.get_data() for g in guides))
+        assert slopes == pytest.approx(sorted(s for s, _, _ in needle_gas.GUIDES[key]))
 
 
 def test_render_by_name_and_a_campaign_without_trajectories():

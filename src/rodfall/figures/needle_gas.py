@@ -7,7 +7,9 @@ centre-of-mass diffusion coefficient ``D_cm / (l v_T)`` and the rotational one
 (:func:`rodfall.analysis.thermal_speed`), so runs of different energies compare. Guides:
 the published high-density exponents of an infinitely thin needle among point obstacles
 (Höfling, Frey & Franosch, PRL 101, 120605 (2008)), ``D_cm ~ n*^0.8`` after its minimum
-and ``D_rot ~ n*^-2`` (Doi-Edwards). The coefficients are fitted by
+and ``D_rot ~ n*^-2`` (Doi-Edwards), and a dashed ``D_cm ~ n*^-1`` where ``rho d l`` nears
+1: sliding along the tube ends on an obstacle in front of the rod's end after a free
+path ``1 / (rho d)``, so a rod of finite ``d`` is no needle there. The coefficients are fitted by
 :func:`rodfall.analysis.ensemble_diffusion` over a window of lags given as fractions of
 the run length (:data:`FIT_WINDOW`); nothing is computed in :func:`draw`.
 """
@@ -28,8 +30,10 @@ __all__ = ["COLUMNS", "FIT_WINDOW", "GUIDES", "REQUIREMENT", "diffusion_table", 
 REQUIREMENT = data.Requirement("needle-gas figure", "needle-gas")
 #: Fit window of the MSD slopes, as fractions of each condition's run length.
 FIT_WINDOW = (0.05, 0.25)
-#: Published exponents drawn as guides: (slope, rho l^2 range) per panel.
-GUIDES = {"D_cm": (0.8, (100.0, 1000.0)), "D_rot": (-2.0, (10.0, 1000.0))}
+#: Guides per panel: (slope, rho l^2 range, line style); the solid ones are the published
+#: needle exponents, the dashed one the finite-thickness free path ``1 / (rho d)``.
+GUIDES = {"D_cm": ((0.8, (5.0, 100.0), "solid"), (-1.0, (200.0, 1000.0), "dashed")),
+          "D_rot": ((-2.0, (10.0, 1000.0), "solid"),)}
 #: Columns of :func:`diffusion_table`.
 COLUMNS = ("l", "rho_l2", "D_cm", "D_cm_se", "D_rot", "D_rot_se", "D_cm_early", "n")
 
@@ -81,11 +85,12 @@ def draw(table: pd.DataFrame, axes: tuple[Axes, Axes] | None = None,
             series.append((float(l), rows["rho_l2"].to_numpy(dtype=float)[ok], y[ok],
                            rows[f"{key}_se"].to_numpy(dtype=float)[ok]))
         x, y = style.loglog_series(ax, series, key, label=True)
-        slope, x_range = GUIDES[key]
-        line = style.guide_through_data(ax, slope, x, y, x_range, factor=2.0 if slope > 0
-                                        else 0.5, label=rf"$\propto (\rho l^2)^{{{slope:g}}}$")
-        if line is not None:
-            line.set_gid("guide")
+        for slope, x_range, line_style in GUIDES[key]:
+            line = style.guide_through_data(
+                ax, slope, x, y, x_range, style=line_style, factor=2.0 if slope > 0 else 0.5,
+                label=rf"$\propto (\rho l^2)^{{{slope:g}}}$")
+            if line is not None:
+                line.set_gid("guide")
         ax.set_xlabel(style.LABELS["rho_l2"])
         ax.set_ylabel(labels[key])
         ax.legend(loc="best", fontsize=6)
