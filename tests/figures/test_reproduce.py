@@ -12,6 +12,7 @@ from click.testing import CliRunner
 
 from rodfall import reproduce as rep
 from rodfall.cli.reproduce import reproduce
+from rodfall.sweep import presets
 from rodfall.sweep.export import export_campaign
 
 TINY = {
@@ -48,13 +49,18 @@ def reproduced(tmp_path_factory, tiny_specs):
     return out, first, second
 
 
-def test_plan_takes_each_figures_campaign_and_says_friction_has_no_fast_path(tmp_path):
+def test_plan_takes_each_figures_campaign_fast_only_where_validated(tmp_path):
     steps = rep.plan(tmp_path, fast=True)
+    validated = "friction-fast" in presets.NAMES  # the preset of the fast friction grid
     assert [(s.role, s.name, s.figures) for s in steps] == [
         ("fig2", "fig2", (1, 2)), ("paper", "paper-fast", (3, 4, 5)),
-        ("friction", "friction", (6,))]
-    assert "no validated fast method with friction" in steps[2].note
-    assert steps[1].spec.method == "fast" and steps[2].spec.method == "exact"
+        ("friction", "friction-fast" if validated else "friction", (6,))]
+    assert steps[0].spec.method == "exact" and steps[1].spec.method == "fast"
+    if validated:
+        assert steps[2].spec.method == "fast" and "validated" in steps[2].note
+    else:
+        assert steps[2].spec.method == "exact"
+        assert "no validated fast method with friction" in steps[2].note
     assert [s.spec.name for s in rep.plan(tmp_path)] == ["fig2", "paper", "friction"]
     only = rep.plan(tmp_path, only=[3, 6])
     assert [s.role for s in only] == ["paper", "friction"]

@@ -47,8 +47,8 @@ def _terminate(signum: int, frame: Any) -> None:
 @click.option("--only", default=None, metavar="N,N,...",
               help="Only these figures (e.g. 2,3) and the campaigns they need.")
 @click.option("--fast/--exact", default=False, show_default=True,
-              help="The fast method wherever it is validated (paper-fast for Figs. 3-5); "
-                   "Fig. 2 and friction stay exact.")
+              help="The fast method wherever it is validated: paper-fast for Figs. 3-5, "
+                   "friction-fast for Fig. 6 where that preset exists; Fig. 2 stays exact.")
 @click.option("--dry-run", is_flag=True, help="Print the plan and the cost estimate only.")
 @click.option("--from", "sources", multiple=True, metavar="ROLE=PATH",
               help="Use an existing campaign directory or export (.h5) for a role "
@@ -72,9 +72,9 @@ def reproduce(out: Path, only: str | None, fast: bool, dry_run: bool, sources: t
     claim of the paper against the value measured, with its standard error).
 
     Campaigns: 'fig2' (Figs. 1, 2), 'paper' (Figs. 3-5; exact method, the paper's model;
-    --fast: 'paper-fast') and 'friction' (Fig. 6). The cost estimate is printed first;
-    --dry-run stops there. Exits 1 when runs failed, 2 over stale runs (see
-    `rodfall sweep status`).
+    --fast: 'paper-fast') and 'friction' (Fig. 6; --fast: 'friction-fast'). The cost
+    estimate is printed first; --dry-run stops there. Exits 1 when runs failed, 2 over
+    stale runs (see `rodfall sweep status`).
     """
     import matplotlib
 
