@@ -28,7 +28,7 @@ def test_presets_are_listed():
     result = _invoke(sweep, "presets")
     assert result.exit_code == 0
     assert [line.split()[0] for line in result.output.splitlines()] == [
-        "paper", "paper-fast", "fig2", "friction", "demo"]
+        "paper", "paper-fast", "fig2", "friction", "friction-fast", "demo", "convergence"]
 
 
 @pytest.mark.parametrize(("text", "message"), [

@@ -24,7 +24,7 @@ def _spec(**changes):
 
 
 def test_presets_load_and_match_the_paper_grid():
-    assert PRESETS == ("paper", "paper-fast", "fig2", "friction", "demo")
+    assert PRESETS == ("paper", "paper-fast", "fig2", "friction", "demo", "convergence")
     paper = load_spec("paper")
     assert paper.l == (10, 30, 100, 300, 1000, 3000, 10000)
     assert len(paper.rho_l2) == 25 and paper.rho_l2[0] == 0.05 and paper.rho_l2[-1] == 500
@@ -68,7 +68,10 @@ def test_dense_conditions_are_listed_not_dropped():
     ({"sample_dt": 1.5e-6}, "sweep.sample_dt: must be a positive multiple of dt"),
     ({"method": "leapfrog"}, "sweep.method: must be one of"),
     ({"eps": 1.5}, "sweep.eps: eps must be in (0, 1]"),
-    ({"rho_l2": {"linspace": [1, 2, 3]}}, "sweep.rho_l2: a table must be"),
+    ({"rho_l2": {"range": [1, 2, 3]}}, "sweep.rho_l2: a table must be"),
+    ({"eps": [0.5, 1.5]}, "sweep.eps: eps must be in (0, 1]"),
+    ({"method": ["exact", "leapfrog"]}, "sweep.method[1]: must be one of"),
+    ({"dt": {"linspace": [1e-6, 0, 2]}}, "sweep.dt: dt must be > 0"),
     ({"rho_l2": [40]}, "every condition is cut"),
     ({"l": [10, 10]}, "sweep.l: duplicate"),
 ])

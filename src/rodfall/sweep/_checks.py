@@ -34,22 +34,26 @@ def positive(value: Any, key: str) -> float:
     return x
 
 
-def axis(value: Any, key: str, check: Any) -> tuple[float, ...]:
-    """A number, a non-empty list, or ``{logspace = [start, stop, n]}``."""
+def axis(value: Any, key: str, check: Any) -> tuple[Any, ...]:
+    """A number, a non-empty list, ``{logspace = [start, stop, n]}`` or
+    ``{linspace = [start, stop, n]}`` (values kept to :data:`LOGSPACE_DIGITS` digits)."""
     if isinstance(value, dict):
-        if set(value) != {"logspace"}:
-            raise SpecError(f"{key}: a table must be {{logspace = [start, stop, n]}}, "
-                            f"got keys {sorted(value)}")
-        spec = value["logspace"]
+        if len(value) != 1 or set(value) - {"logspace", "linspace"}:
+            raise SpecError(f"{key}: a table must be {{logspace = [start, stop, n]}} or "
+                            f"{{linspace = [start, stop, n]}}, got keys {sorted(value)}")
+        (rule, spec), = value.items()
         if not isinstance(spec, list) or len(spec) != 3:
-            raise SpecError(f"{key}.logspace: must be [start, stop, n], got {spec!r}")
-        start = positive(spec[0], f"{key}.logspace[0]")
-        stop = positive(spec[1], f"{key}.logspace[1]")
+            raise SpecError(f"{key}.{rule}: must be [start, stop, n], got {spec!r}")
+        bound = positive if rule == "logspace" else number
+        start = bound(spec[0], f"{key}.{rule}[0]")
+        stop = bound(spec[1], f"{key}.{rule}[1]")
         n = spec[2]
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise SpecError(f"{key}.logspace[2]: must be an integer >= 1, got {n!r}")
-        grid = np.logspace(math.log10(start), math.log10(stop), n)
-        values = [float(f"{v:.{LOGSPACE_DIGITS}g}") for v in grid]
+            raise SpecError(f"{key}.{rule}[2]: must be an integer >= 1, got {n!r}")
+        grid = (np.logspace(math.log10(start), math.log10(stop), n) if rule == "logspace"
+                else np.linspace(start, stop, n))
+        values = [check(float(f"{v:.{LOGSPACE_DIGITS}g}"), f"{key}.{rule}[{i}]")
+                  for i, v in enumerate(grid)]
     elif isinstance(value, list):
         if not value:
             raise SpecError(f"{key}: must not be empty")

@@ -6,14 +6,13 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from .._version import __version__
 from ..analysis import SUMMARY_KEYS, summarize_condition
 from ..methods import ALGORITHM_VERSIONS
 from ..trajectory import Trajectory
+from .condition import CORE_AXES, Condition, as_condition, same_value
 from .plan import spec_hash
-from .spec import CampaignSpec, Condition
+from .spec import CampaignSpec
 from .storage import (
     SUMMARY_CSV,
     SUMMARY_PARQUET,
@@ -29,15 +28,59 @@ from .storage import (
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SUMMARY_COLUMNS", "Campaign", "load_campaign", "write_summary"]
+__all__ = ["SUMMARY_COLUMNS", "Campaign", "load_campaign", "select_runs", "summary_columns",
+           "write_summary"]
 
-#: Columns of ``summary.csv``: the condition, then :data:`rodfall.analysis.SUMMARY_KEYS`.
+#: Columns of ``summary.csv`` of a campaign over ``l, rho_l2, mu``: the condition, then
+#: :data:`rodfall.analysis.SUMMARY_KEYS`; other axes come after ``mu``
+#: (:func:`summary_columns`).
 SUMMARY_COLUMNS = ("l", "rho_l2", "mu", *(k for k in SUMMARY_KEYS if k not in ("l", "rho_l2")),
                    "n_planned")
 
 
-def _same(a: float, b: float) -> bool:
-    return bool(np.isclose(a, b, rtol=1e-9, atol=1e-12))
+def summary_columns(axes: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
+    """:data:`SUMMARY_COLUMNS` with a column per other axis after ``mu``."""
+    return (*SUMMARY_COLUMNS[:3], *axes, *SUMMARY_COLUMNS[3:])
+
+
+def run_condition(run: dict[str, Any], axes: tuple[str, ...] | list[str]) -> Condition:
+    """The condition of a planned-run dict (``l, rho_l2, mu`` and the ``axes`` keys)."""
+    return Condition(run["l"], run["rho_l2"], run["mu"], tuple((k, run.get(k)) for k in axes))
+
+
+def pattern(l: Any = None, rho_l2: float | None = None, mu: float | None = None,
+            axes: Any = (), **named: Any) -> dict[str, Any]:
+    """Axis values to select by: a :class:`Condition` (or tuple) as ``l``, or values."""
+    if isinstance(l, tuple):
+        return as_condition(l).values()
+    values = {"l": l, "rho_l2": rho_l2, "mu": mu, **dict(axes), **named}
+    return {k: v for k, v in values.items() if v is not None}
+
+
+def select_runs(runs: list[dict[str, Any]], axes: tuple[str, ...], where: dict[str, Any]
+                ) -> list[dict[str, Any]]:
+    """The runs whose axis values agree with ``where`` (unknown axis names refused)."""
+    unknown = set(where) - {*CORE_AXES, *axes}
+    if unknown:
+        raise KeyError(f"no axis {sorted(unknown)[0]!r} in this campaign "
+                       f"(axes: {', '.join((*CORE_AXES, *axes))})")
+    return [r for r in runs if all(same_value(r.get(k), v) for k, v in where.items())]
+
+
+def condition_runs(runs: list[dict[str, Any]], axes: tuple[str, ...], where: dict[str, Any],
+                   source: str) -> list[dict[str, Any]]:
+    """The runs of exactly one condition, or a KeyError saying why not."""
+    sel = select_runs(runs, axes, where)
+    conds = list(dict.fromkeys(run_condition(r, axes) for r in sel))
+    text = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                    for k, v in where.items())
+    if not conds:
+        raise KeyError(f"no condition {text} in {source}")
+    if len(conds) > 1:
+        raise KeyError(f"{len(conds)} conditions match {text} in {source} (its axes: "
+                       f"{', '.join((*CORE_AXES, *axes))}): pass a Condition from "
+                       f"conditions() or the other axes' values by name")
+    return sel
 
 
 class Campaign:
@@ -57,7 +100,17 @@ class Campaign:
         self.out = Path(out)
         self.manifest = read_manifest(self.out)
         self.spec = CampaignSpec.from_dict(self.manifest["spec"])
-        self._runs: list[dict[str, Any]] = self.manifest["runs"]
+        self._runs: list[dict[str, Any]] = [dict(r) for r in self.manifest["runs"]]
+        self.axes = tuple(self.spec.axes)
+        if self.axes and not all(k in r for r in self._runs for k in self.axes):
+            from .plan import plan_tasks
+
+            by_id = {t.run_id: dict(t.point.axes) for t in plan_tasks(self.spec, self.out)}
+            for r in self._runs:
+                r.update(by_id.get(r["run_id"], dict.fromkeys(self.axes)))
+        order = {c: i for i, c in enumerate(self.spec.all_conditions())}
+        self._order = {r["run_id"]: (order.get(run_condition(r, self.axes), len(order)),
+                                     r["realization"]) for r in self._runs}
         self.refresh()
 
     def refresh(self) -> None:
@@ -74,21 +127,20 @@ class Campaign:
     def path(self, run_id: str) -> Path:
         return run_path(self.out, run_id)
 
-    def runs(self, l: float | None = None, rho_l2: float | None = None,
-             mu: float | None = None) -> list[dict[str, Any]]:
-        """Planned runs (dicts with ``run_id, l, rho_l2, mu, realization, seed, done``),
-        optionally of one condition, ordered by condition then realization."""
-        sel = [dict(r, done=r["run_id"] in self._finished) for r in self._runs
-               if (l is None or _same(r["l"], l)) and (rho_l2 is None or _same(r["rho_l2"], rho_l2))
-               and (mu is None or _same(r["mu"], mu))]
-        return sorted(sel, key=lambda r: (r["mu"], r["l"], r["rho_l2"], r["realization"]))
+    def runs(self, l: Any = None, rho_l2: float | None = None, mu: float | None = None,
+             axes: Any = (), **where: Any) -> list[dict[str, Any]]:
+        """Planned runs (dicts with ``run_id, l, rho_l2, mu``, the other axes' values,
+        ``realization, seed, done``), optionally those with the given axis values (a
+        :class:`~rodfall.sweep.Condition` as ``l``, or values by name), ordered by
+        condition (the spec's order) then realization."""
+        sel = select_runs(self._runs, self.axes, pattern(l, rho_l2, mu, axes, **where))
+        return [dict(r, done=r["run_id"] in self._finished)
+                for r in sorted(sel, key=lambda r: self._order[r["run_id"]])]
 
-    def _condition_runs(self, l: float, rho_l2: float, mu: float) -> list[dict[str, Any]]:
-        runs = self.runs(l, rho_l2, mu)
-        if not runs:
-            raise KeyError(f"no condition l={l:g}, rho_l2={rho_l2:g}, mu={mu:g} in {self.out}; "
-                           f"planned: {self.planned_conditions()}")
-        return runs
+    def _condition_runs(self, where: dict[str, Any]) -> list[dict[str, Any]]:
+        sel = condition_runs(self._runs, self.axes, where, str(self.out))
+        return [dict(r, done=r["run_id"] in self._finished)
+                for r in sorted(sel, key=lambda r: self._order[r["run_id"]])]
 
     def planned_conditions(self) -> list[Condition]:
         """Conditions of the spec (cut ones excluded), finished or not."""
@@ -96,28 +148,33 @@ class Campaign:
 
     def conditions(self) -> list[Condition]:
         """Conditions with at least one finished run, in the spec's order."""
-        done = {(r["l"], r["rho_l2"], r["mu"]) for r in self._runs
+        done = {run_condition(r, self.axes) for r in self._runs
                 if r["run_id"] in self._finished}
-        return [c for c in self.spec.conditions() if (c.l, c.rho_l2, c.mu) in done]
+        return [c for c in self.spec.conditions() if c in done]
 
-    def records(self, l: float, rho_l2: float, mu: float = 0.0) -> list[dict[str, Any]]:
+    def records(self, l: Any, rho_l2: float | None = None, mu: float = 0.0, axes: Any = (),
+                **where: Any) -> list[dict[str, Any]]:
         """Run records of the finished runs of a condition, ordered by realization.
 
-        Keys of :func:`rodfall.analysis.run_record` plus ``seed, run_id, realization, mu``.
+        The condition: a :class:`~rodfall.sweep.Condition` (from :meth:`conditions`), or
+        ``l, rho_l2, mu`` and the other axes' values by name (``eps=0.9``); a KeyError
+        when no condition or several match. Keys of :func:`rodfall.analysis.run_record`
+        plus ``seed, run_id, realization, mu``.
         """
         out = []
-        for r in self._condition_runs(l, rho_l2, mu):
+        for r in self._condition_runs(pattern(l, rho_l2, mu, axes, **where)):
             if r["done"]:
                 rec = read_record(self.path(r["run_id"]))
                 rec.update(realization=r["realization"], mu=r["mu"])
                 out.append(rec)
         return out
 
-    def trajectories(self, l: float, rho_l2: float, mu: float = 0.0,
-                     n: int | None = None) -> list[Trajectory]:
-        """Stored (``store_dt``-decimated) trajectories of a condition by realization;
-        the first ``n`` finished ones if ``n`` is given."""
-        done = [r for r in self._condition_runs(l, rho_l2, mu) if r["done"]]
+    def trajectories(self, l: Any, rho_l2: float | None = None, mu: float = 0.0,
+                     axes: Any = (), n: int | None = None, **where: Any) -> list[Trajectory]:
+        """Stored (``store_dt``-decimated) trajectories of a condition (as in
+        :meth:`records`) by realization; the first ``n`` finished ones if ``n`` is given."""
+        done = [r for r in self._condition_runs(pattern(l, rho_l2, mu, axes, **where))
+                if r["done"]]
         return [Trajectory.load(self.path(r["run_id"])) for r in done[:n]]
 
     # -- provenance ------------------------------------------------------------------------
@@ -211,26 +268,27 @@ class Campaign:
 
     # -- summary ---------------------------------------------------------------------------
     def summary(self, **options: Any) -> pd.DataFrame:
-        """One row per condition with finished runs: ``mu`` and the columns of
-        :func:`rodfall.analysis.summarize_condition` (``options`` go to it), plus
-        ``n_planned``."""
+        """One row per condition with finished runs: ``mu``, a column per other axis, the
+        columns of :func:`rodfall.analysis.summarize_condition` (``options`` go to it),
+        and ``n_planned``."""
 
-        rows = [summary_row(c, self.records(*c), self.spec.realizations, **options)
+        rows = [summary_row(c, self.records(c), self.spec.realizations, **options)
                 for c in self.conditions()]
-        return summary_table(rows)
+        return summary_table(rows, self.axes)
 
 
 def summary_row(c: Condition, records: list[dict[str, Any]], n_planned: int,
                 **options: Any) -> dict[str, Any]:
     """One row of the summary table from a condition's records."""
     row = summarize_condition(records, **options)
-    return {**row, "l": c.l, "rho_l2": c.rho_l2, "mu": c.mu, "n_planned": n_planned}
+    return {**row, **as_condition(c).values(), "n_planned": n_planned}
 
 
-def summary_table(rows: list[dict[str, Any]]) -> pd.DataFrame:
+def summary_table(rows: list[dict[str, Any]], axes: tuple[str, ...] | list[str] = ()
+                  ) -> pd.DataFrame:
     import pandas as pd
 
-    return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    return pd.DataFrame(rows, columns=list(summary_columns(axes)))
 
 
 def provenance(name: str, hash_: str, runs: int, conditions: int, run_versions: list[str],

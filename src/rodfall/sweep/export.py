@@ -25,7 +25,8 @@ Layout::
                            parts [{name, spec, spec_hash, rodfall_version, counts, cut,
                            failures, kept_stale, source}], trajectories, records)
     /runs/<column>         every planned run: run_id, part, l, rho_l2, mu, realization,
-                           seed, done, method, algorithm_version, rodfall_version
+                           seed, done, method, algorithm_version, rodfall_version, axes
+                           (JSON of the other axes' values, ``{}`` without other axes)
     /records/run           row in /runs of each record (finished runs)
     /records/<key>         scalar record fields, one value per record
     /records/<key>/values, /offsets   array fields, concatenated (offsets: n + 1)
@@ -49,9 +50,20 @@ import numpy as np
 from .._version import __version__
 from ..methods import ALGORITHM_VERSIONS
 from ..trajectory import Trajectory
-from .campaign import Campaign, provenance, summary_row, summary_table
+from .campaign import (
+    SUMMARY_COLUMNS,
+    Campaign,
+    condition_runs,
+    pattern,
+    provenance,
+    run_condition,
+    select_runs,
+    summary_row,
+    summary_table,
+)
+from .condition import Condition, same_value
 from .plan import canonical_json
-from .spec import CampaignSpec, Condition
+from .spec import CampaignSpec
 from .storage import _plain
 
 if TYPE_CHECKING:
@@ -66,10 +78,6 @@ EXPORT_VERSION = 1
 THIN_POINTS = 48
 _ARRAYS = ("t_coarse", "vbar_y", "lags", "C")
 _GZIP = {"compression": "gzip", "compression_opts": 9, "shuffle": True}
-
-
-def _close(a: float, b: float) -> bool:
-    return bool(np.isclose(a, b, rtol=1e-9, atol=1e-12))
 
 
 def thin_indices(n: int, points: int = THIN_POINTS) -> np.ndarray:
@@ -111,6 +119,10 @@ class ExportedCampaign:
         self.parts = self.manifest["parts"]
         self.specs = [CampaignSpec.from_dict(p["spec"]) for p in self.parts]
         self.spec = _merged_spec(self.specs, self.manifest["name"])
+        self.axes = tuple(dict.fromkeys(k for spec in self.specs for k in spec.axes))
+        order = {c: i for i, c in enumerate(self.planned_conditions())}
+        self._order = {r["run_id"]: (order.get(run_condition(r, self.axes), len(order)),
+                                     r["realization"]) for r in self._runs}
 
     def __repr__(self) -> str:
         s = self.status()
@@ -129,33 +141,40 @@ class ExportedCampaign:
         return str(self.manifest["spec_hash"])
 
     # -- runs --------------------------------------------------------------------------
-    def runs(self, l: float | None = None, rho_l2: float | None = None,
-             mu: float | None = None) -> list[dict[str, Any]]:
-        sel = [dict(r) for r in self._runs
-               if (l is None or _close(r["l"], l))
-               and (rho_l2 is None or _close(r["rho_l2"], rho_l2))
-               and (mu is None or _close(r["mu"], mu))]
-        for r in sel:
+    def runs(self, l: Any = None, rho_l2: float | None = None, mu: float | None = None,
+             axes: Any = (), **where: Any) -> list[dict[str, Any]]:
+        sel = select_runs(self._runs, self.axes, pattern(l, rho_l2, mu, axes, **where))
+        return self._public(sel)
+
+    def _public(self, sel: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        out = []
+        for r in sorted(sel, key=lambda r: self._order[r["run_id"]]):
+            r = dict(r)
             for key in ("part", "method", "algorithm_version", "rodfall_version"):
                 r.pop(key)
-        return sorted(sel, key=lambda r: (r["mu"], r["l"], r["rho_l2"], r["realization"]))
+            out.append(r)
+        return out
 
-    def _condition_runs(self, l: float, rho_l2: float, mu: float) -> list[dict[str, Any]]:
-        runs = self.runs(l, rho_l2, mu)
-        if not runs:
-            raise KeyError(f"no condition l={l:g}, rho_l2={rho_l2:g}, mu={mu:g} in {self.out}")
-        return runs
+    def _condition_runs(self, where: dict[str, Any]) -> list[dict[str, Any]]:
+        return self._public(condition_runs(self._runs, self.axes, where, str(self.out)))
 
     def planned_conditions(self) -> list[Condition]:
-        return _unique([c for spec in self.specs for c in spec.conditions()])
+        if len({tuple(spec.axes) for spec in self.specs}) == 1:
+            return _unique([c for spec in self.specs for c in spec.conditions()])
+        names = tuple(dict.fromkeys(k for spec in self.specs for k in spec.axes))
+        return _unique([Condition(c.l, c.rho_l2, c.mu,
+                                  tuple((k, dict(c.axes).get(k, spec.setting(c, k)))
+                                        for k in names))
+                        for spec in self.specs for c in spec.conditions()])
 
     def conditions(self) -> list[Condition]:
-        done = {(r["l"], r["rho_l2"], r["mu"]) for r in self._runs if r["done"]}
-        return [c for c in self.planned_conditions() if (c.l, c.rho_l2, c.mu) in done]
+        done = {run_condition(r, self.axes) for r in self._runs if r["done"]}
+        return [c for c in self.planned_conditions() if c in done]
 
-    def records(self, l: float, rho_l2: float, mu: float = 0.0) -> list[dict[str, Any]]:
+    def records(self, l: Any, rho_l2: float | None = None, mu: float = 0.0, axes: Any = (),
+                **where: Any) -> list[dict[str, Any]]:
         out = []
-        for r in self._condition_runs(l, rho_l2, mu):
+        for r in self._condition_runs(pattern(l, rho_l2, mu, axes, **where)):
             if r["done"]:
                 rec = {k: (v.copy() if isinstance(v, np.ndarray) else v)
                        for k, v in self._records[r["run_id"]].items()}
@@ -163,9 +182,9 @@ class ExportedCampaign:
                 out.append(rec)
         return out
 
-    def trajectories(self, l: float, rho_l2: float, mu: float = 0.0,
-                     n: int | None = None) -> list[Trajectory]:
-        ids = [r["run_id"] for r in self._condition_runs(l, rho_l2, mu)
+    def trajectories(self, l: Any, rho_l2: float | None = None, mu: float = 0.0,
+                     axes: Any = (), n: int | None = None, **where: Any) -> list[Trajectory]:
+        ids = [r["run_id"] for r in self._condition_runs(pattern(l, rho_l2, mu, axes, **where))
                if r["done"] and r["run_id"] in self._stored]
         with h5py.File(self.out, "r") as f:
             return [Trajectory.from_group(f["trajectories"][rid], f"{self.out}:{rid}")
@@ -193,12 +212,12 @@ class ExportedCampaign:
         """The stored summary table (computed from the full records at export time);
         ``options`` recompute it from the records instead."""
         if options:
-            return summary_table([summary_row(c, self.records(*c), self._realizations(c),
-                                              **options) for c in self.conditions()])
+            return summary_table([summary_row(c, self.records(c), self._realizations(c),
+                                              **options) for c in self.conditions()], self.axes)
         return self._summary.copy()
 
     def _realizations(self, c: Condition) -> int:
-        return sum(1 for r in self._runs if (r["l"], r["rho_l2"], r["mu"]) == tuple(c))
+        return sum(1 for r in self._runs if run_condition(r, self.axes) == c)
 
     # -- provenance --------------------------------------------------------------------
     @property
@@ -212,8 +231,9 @@ class ExportedCampaign:
             method = self.specs[r["part"]].method
             if r["done"] and (r["method"], r["algorithm_version"]) != (
                     method, ALGORITHM_VERSIONS.get(method, 0)):
-                out.append({**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", "realization",
-                                                 "seed", "method", "algorithm_version")},
+                out.append({**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", *self.axes,
+                                                 "realization", "seed", "method",
+                                                 "algorithm_version")},
                             "done": True, "kept": r["run_id"] in kept})
         return out
 
@@ -238,12 +258,7 @@ def _versions(pairs: Any) -> dict[str, Any]:
 
 
 def _unique(conditions: list[Condition]) -> list[Condition]:
-    seen, out = set(), []
-    for c in conditions:
-        if tuple(c) not in seen:
-            seen.add(tuple(c))
-            out.append(c)
-    return out
+    return list(dict.fromkeys(conditions))
 
 
 def _merged_spec(specs: list[CampaignSpec], name: str) -> CampaignSpec:
@@ -266,8 +281,9 @@ def _read_runs(g: h5py.Group) -> list[dict[str, Any]]:
     cols = {k: ([v.decode("ascii") for v in g[k][()]] if g[k].dtype.kind == "S" else g[k][()])
             for k in g}
     n = len(cols["run_id"])
+    axes = [json.loads(a) for a in cols["axes"]] if "axes" in cols else [{}] * n
     return [{"run_id": str(cols["run_id"][i]), "l": float(cols["l"][i]),
-             "rho_l2": float(cols["rho_l2"][i]), "mu": float(cols["mu"][i]),
+             "rho_l2": float(cols["rho_l2"][i]), "mu": float(cols["mu"][i]), **axes[i],
              "realization": int(cols["realization"][i]), "seed": int(cols["seed"][i]),
              "done": bool(cols["done"][i]), "part": int(cols["part"][i]),
              "method": str(cols["method"][i]),
@@ -301,7 +317,8 @@ def _read_summary(g: h5py.Group) -> pd.DataFrame:
         cols[key] = ([_plain(v) for v in g[key][()]] if key in g
                      else json.loads(g.attrs[f"json:{key}"]))
     n = len(next(iter(cols.values()))) if cols else 0
-    return summary_table([{k: v[i] for k, v in cols.items()} for i in range(n)])
+    axes = [k for k in cols if k not in SUMMARY_COLUMNS]
+    return summary_table([{k: v[i] for k, v in cols.items()} for i in range(n)], axes)
 
 
 # -- writing ----------------------------------------------------------------------------
@@ -355,7 +372,8 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     campaigns = [_source(s) for s in sources]
     parts: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
-    by_condition: dict[tuple[float, float, float], tuple[int, set[str]]] = {}
+    by_condition: dict[Condition, tuple[int, set[str]]] = {}
+    all_axes = tuple(dict.fromkeys(k for src in campaigns for k in src.axes))
     run_index: dict[str, int] = {}
     for src in campaigns:
         src_parts = src.parts if isinstance(src, ExportedCampaign) else [None]
@@ -364,14 +382,13 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
             parts.append(info if info is not None else _part_info(src))
         infos = src.run_infos() if isinstance(src, Campaign) else None
         for r in (src._runs if isinstance(src, ExportedCampaign) else src.runs()):
-            key = (r["l"], r["rho_l2"], r["mu"])
+            key = run_condition(r, src.axes)
             part = base + (r["part"] if isinstance(src, ExportedCampaign) else 0)
             prev = by_condition.setdefault(key, (part, set()))
             if prev[0] != part and r["run_id"] not in by_condition[key][1] \
                     and r["run_id"] not in run_index:
                 raise ValueError(
-                    f"two parts plan the condition l={key[0]:g}, rho_l2={key[1]:g}, "
-                    f"mu={key[2]:g} with different runs "
+                    f"two parts plan the condition {key.label(sep=', ')} with different runs "
                     f"(parts {parts[prev[0]]['name']!r} and {parts[part]['name']!r}); "
                     f"export them separately")
             if r["run_id"] in run_index:
@@ -379,8 +396,8 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
             by_condition[key][1].add(r["run_id"])
             if infos is not None:
                 info = infos.get(r["run_id"], {})
-                row = {**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", "realization",
-                                            "seed", "done")},
+                row = {**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", *src.axes,
+                                            "realization", "seed", "done")},
                        "part": part, "method": info.get("method", ""),
                        "algorithm_version": info.get("algorithm_version", 0),
                        "rodfall_version": info.get("rodfall_version", "")}
@@ -402,17 +419,17 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     try:
         with h5py.File(tmp, "w") as f:
             tg = f.create_group("trajectories")
-            seen: set[tuple[float, float, float]] = set()
+            seen: set[Condition] = set()
             for src in campaigns:
                 src_summary = src.summary() if isinstance(src, ExportedCampaign) else None
                 for c in src.conditions():
-                    if tuple(c) in seen:
+                    if c in seen:
                         continue
-                    seen.add(tuple(c))
-                    recs = src.records(*c)
+                    seen.add(c)
+                    recs = src.records(c)
                     if src_summary is None:
                         summary_rows.append(summary_table(
-                            [summary_row(c, recs, src.spec.realizations)]))
+                            [summary_row(c, recs, src.spec.realizations)], all_axes))
                     else:
                         summary_rows.append(_rows_of(src_summary, c))
                     full = full_records or any(_same_cond(c, x) for x in full_conds)
@@ -421,13 +438,13 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                         record_rows.append(run_index[rec["run_id"]])
                     n = trajectories + (1 if any(_same_cond(c, x) for x in traj_conds) else 0)
                     if n:
-                        for tr, rid in zip(src.trajectories(*c, n=n),
+                        for tr, rid in zip(src.trajectories(c, n=n),
                                            _done_ids(src, c), strict=False):
                             tr.to_group(tg.create_group(rid))
                             n_traj += 1
-            _write_runs(f.create_group("runs"), runs)
+            _write_runs(f.create_group("runs"), runs, all_axes)
             _write_records(f.create_group("records"), record_rows, scalars, arrays)
-            _write_summary(f.create_group("summary"), _concat(summary_rows))
+            _write_summary(f.create_group("summary"), _concat(summary_rows, all_axes))
             counts = {"planned": len(runs), "done": sum(r["done"] for r in runs),
                       "records": len(record_rows), "conditions": len(conditions),
                       "trajectories": n_traj, "thinned_records": n_thin}
@@ -443,9 +460,10 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                 "counts": counts,
                 "parts": parts,
                 "trajectories": {"per_condition": trajectories,
-                                 "figure_conditions": [list(c) for c in traj_conds]},
+                                 "figure_conditions": [_plain_condition(c)
+                                                       for c in traj_conds]},
                 "records": {"thin_points": THIN_POINTS, "full_records": full_records,
-                            "full_conditions": [list(c) for c in full_conds]},
+                            "full_conditions": [_plain_condition(c) for c in full_conds]},
             }
             f.attrs["format"] = EXPORT_FORMAT
             f.attrs["format_version"] = EXPORT_VERSION
@@ -465,28 +483,36 @@ def _hash(items: list[str]) -> str:
     return hashlib.sha256(canonical_json({"parts": items}).encode()).hexdigest()[:16]
 
 
+def _plain_condition(c: Any) -> list[Any]:
+    """A condition as JSON: ``[l, rho_l2, mu]``, then ``{axis: value}`` if it has others."""
+    c = Condition(*c) if not isinstance(c, Condition) else c
+    return [c.l, c.rho_l2, c.mu, *([dict(c.axes)] if c.axes else [])]
+
+
 def _same_cond(a: Any, b: Any) -> bool:
-    return all(_close(x, y) for x, y in zip(a, b, strict=True))
+    a = a if isinstance(a, Condition) else Condition(*a)
+    return a.matches(b)
 
 
 def _done_ids(src: Any, c: Condition) -> list[str]:
-    ids = [r["run_id"] for r in src.runs(*c) if r["done"]]
+    ids = [r["run_id"] for r in src.runs(c) if r["done"]]
     if isinstance(src, ExportedCampaign):
         ids = [i for i in ids if i in src._stored]
     return ids
 
 
 def _rows_of(table: pd.DataFrame, c: Condition) -> pd.DataFrame:
-    keep = [_same_cond(key, c) for key in zip(table["l"], table["rho_l2"], table["mu"],
-                                              strict=True)]
+    values = c.values()
+    keep = [all(same_value(row[k], v) for k, v in values.items())
+            for row in table.to_dict("records")]
     return table[keep]
 
 
-def _concat(frames: list[pd.DataFrame]) -> pd.DataFrame:
+def _concat(frames: list[pd.DataFrame], axes: tuple[str, ...] = ()) -> pd.DataFrame:
     import pandas as pd
 
-    frames = [f for f in frames if len(f)]
-    return pd.concat(frames, ignore_index=True) if frames else summary_table([])
+    frames = [summary_table(f.to_dict("records"), axes) for f in frames if len(f)]
+    return pd.concat(frames, ignore_index=True) if frames else summary_table([], axes)
 
 
 def _part_info(c: Campaign) -> dict[str, Any]:
@@ -527,10 +553,12 @@ def _add_record(rec: dict[str, Any], full: bool, scalars: dict[str, list[Any]],
     return int(thinned)
 
 
-def _write_runs(g: h5py.Group, runs: list[dict[str, Any]]) -> None:
-    str_cols = ("run_id", "method", "rodfall_version")
+def _write_runs(g: h5py.Group, runs: list[dict[str, Any]], axes: tuple[str, ...] = ()) -> None:
+    runs = [dict(r, axes=json.dumps({k: r.get(k) for k in axes}, sort_keys=True))
+            for r in runs]
+    str_cols = ("run_id", "method", "rodfall_version", "axes")
     for key in ("run_id", "part", "l", "rho_l2", "mu", "realization", "seed", "done",
-                "method", "algorithm_version", "rodfall_version"):
+                "method", "algorithm_version", "rodfall_version", "axes"):
         values = [r[key] for r in runs]
         if key in str_cols:  # fixed-length ASCII: compressed, unlike variable-length strings
             data = np.array([str(v).encode("ascii", "replace") for v in values] or [b""])

@@ -17,7 +17,7 @@ from typing import Any
 
 from ..analysis import lag_window
 from .seeding import run_seed
-from .spec import CampaignSpec, Condition, RunPoint
+from .spec import CampaignSpec, RunPoint
 
 __all__ = ["STATE_POINT_VERSION", "RunTask", "plan_tasks", "run_id", "spec_hash",
            "state_point"]
@@ -48,19 +48,21 @@ class RunTask:
 
 def state_point(spec: CampaignSpec, point: RunPoint) -> dict[str, Any]:
     """The canonical state point of one run of ``spec``."""
-    p = spec.params(Condition(point.l, point.rho_l2, point.mu))
+    c = point.condition
+    p = spec.params(c)
     return {
         "version": STATE_POINT_VERSION,
         "campaign_seed": spec.seed,
         "realization": point.realization,
-        "seed": run_seed(spec.seed, point.l, point.rho_l2, point.mu, point.realization),
+        "seed": run_seed(spec.seed, point.l, point.rho_l2, point.mu, point.realization,
+                         spec.seed_axes(c)),
         "params": p.to_dict(),
         "T": p.run_time,
         "sample_dt": spec.sample_dt,
         "store_dt": spec.store_dt,
-        "method": spec.method,
-        "vx_std": spec.vx_std,
-        "omega_std": spec.omega_std,
+        "method": spec.setting(c, "method"),
+        "vx_std": spec.setting(c, "vx_std"),
+        "omega_std": spec.setting(c, "omega_std"),
         "coarse_dt": spec.coarse_dt,
         "max_lag": spec.max_lag if spec.max_lag is not None else lag_window(p.l, p.run_time),
     }
@@ -96,7 +98,7 @@ def plan_tasks(spec: CampaignSpec, out: str | Path) -> list[RunTask]:
         tasks.append(RunTask(
             run_id=rid, path=str(run_path(out, rid)), point=point, seed=sp["seed"],
             params=sp["params"], T=sp["T"], sample_dt=spec.sample_dt, store_dt=spec.store_dt,
-            method=spec.method, vx_std=spec.vx_std, omega_std=spec.omega_std,
+            method=sp["method"], vx_std=sp["vx_std"], omega_std=sp["omega_std"],
             coarse_dt=spec.coarse_dt, max_lag=sp["max_lag"], state_point=canonical_json(sp),
         ))
     return tasks

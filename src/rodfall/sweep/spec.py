@@ -12,16 +12,24 @@ A campaign file has one table, ``[sweep]`` (plus optional top-level ``name`` and
     sample_dt = 0.01
     store_dt = 0.1                       # decimation of the stored trajectory
     seed = 2026
+    eps = [0.5, 0.7, 0.9]               # any other axis: Params fields, method, vx_std,
+                                         # omega_std, T as a list, logspace or linspace
 
-Every key is checked before any run starts; an error names the key. Conditions with
-``rho d l > 1`` are cut (the paper's rule) and listed by :meth:`CampaignSpec.cut`,
-unless ``allow_dense = true``.
+A key given as a number is a setting of every run; given as a list or a
+``{ logspace = [...] }`` / ``{ linspace = [...] }`` table it is an axis of the grid
+(``l``, ``rho_l2`` and ``mu`` are always axes). Instead of the product of ``l`` and
+``rho_l2`` (and of other axes), ``points = [{ l = 30, rho_l2 = 5, dt = 2e-6 }, ...]``
+lists the conditions one by one; keys a point leaves out take the ``[sweep]`` value (or
+the default), and list axes given besides multiply the points. Every key is checked
+before any run starts; an error names the key. Conditions with ``rho d l > 1`` are cut
+(the paper's rule) and listed by :meth:`CampaignSpec.cut`, unless ``allow_dense = true``.
 """
 
 from __future__ import annotations
 
+import itertools
 import tomllib
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -36,18 +44,27 @@ from ._checks import (
     number,
     positive,
 )
+from .condition import Condition
 
-__all__ = ["PHYSICS_KEYS", "CampaignSpec", "Condition", "RunPoint", "SpecError", "load_spec",
-           "parse_spec"]
+__all__ = ["AXIS_DEFAULTS", "AXIS_KEYS", "PHYSICS_KEYS", "CampaignSpec", "Condition",
+           "RunPoint", "SpecError", "load_spec", "parse_spec"]
 
-#: Params fields a campaign may override (everything else keeps the paper's default).
-PHYSICS_KEYS = ("d", "m", "g", "k", "eps", "dt", "box_factor")
-class Condition(NamedTuple):
-    """One point of the grid."""
-
-    l: float
-    rho_l2: float
-    mu: float
+#: Params fields a campaign may set or take as an axis (numbers with a default; ``l``,
+#: ``rho_l2``, ``mu`` are the core axes, ``T`` a run setting).
+PHYSICS_KEYS = tuple(f.name for f in fields(Params)
+                     if f.name not in ("l", "rho_l2", "mu", "T")
+                     and isinstance(f.default, float))
+#: Run settings that may also be axes.
+RUN_KEYS = ("method", "vx_std", "omega_std", "T")
+#: Keys that may be an axis besides ``l``, ``rho_l2``, ``mu``.
+AXIS_KEYS = (*PHYSICS_KEYS, *RUN_KEYS)
+#: The value each of :data:`AXIS_KEYS` takes when a campaign does not set it. An axis
+#: value equal to it does not enter the run seed (see :mod:`.seeding`), so adding an axis
+#: that includes the default keeps the runs already done at the default.
+AXIS_DEFAULTS: dict[str, Any] = {
+    **{f.name: f.default for f in fields(Params) if f.name in PHYSICS_KEYS},
+    "method": "exact", "vx_std": 1.0, "omega_std": None, "T": None,
+}
 
 
 class RunPoint(NamedTuple):
@@ -57,6 +74,11 @@ class RunPoint(NamedTuple):
     rho_l2: float
     mu: float
     realization: int
+    axes: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def condition(self) -> Condition:
+        return Condition(self.l, self.rho_l2, self.mu, self.axes)
 
 
 @dataclass(frozen=True)
@@ -67,6 +89,9 @@ class CampaignSpec:
     ----------
     l, rho_l2, mu : tuple of float
         Grid axes (rod length in ``d``, ``rho l^2``, friction coefficient).
+    axes : dict
+        The other axes, name -> tuple of values, by name (keys of :data:`AXIS_KEYS`); a
+        key that is an axis keeps its setting below at the default.
     realizations : int
         Runs per condition.
     seed : int
@@ -106,18 +131,58 @@ class CampaignSpec:
     allow_dense: bool = False
     name: str = ""
     description: str = ""
+    axes: dict[str, tuple[Any, ...]] = field(default_factory=dict)
+    points: tuple[dict[str, Any], ...] = ()
 
     # -- the grid -----------------------------------------------------------------------
+    @property
+    def axis_names(self) -> tuple[str, ...]:
+        """Every axis: ``l, rho_l2, mu`` and the others by name."""
+        return ("l", "rho_l2", "mu", *self.axes)
+
+    def axis_values(self, name: str) -> tuple[Any, ...]:
+        """The values of one axis."""
+        if name in ("l", "rho_l2", "mu"):
+            return tuple(getattr(self, name))
+        return self.axes[name]
+
     def all_conditions(self) -> list[Condition]:
-        """Every grid point, cut or not, in the order ``mu, l, rho_l2``."""
-        return [Condition(l, r, mu) for mu in self.mu for l in self.l for r in self.rho_l2]
+        """Every grid point, cut or not: the other axes outermost (by name), then
+        ``mu, l, rho_l2`` (or the points in the file's order)."""
+        names = list(self.axes)
+        if not self.points:
+            return [Condition(l, r, mu, tuple(zip(names, extra, strict=True)))
+                    for extra in itertools.product(*self.axes.values())
+                    for mu in self.mu for l in self.l for r in self.rho_l2]
+        listed = [k for k in names if k not in self.points[0]]
+        out = []
+        for extra in itertools.product(*(self.axes[k] for k in listed)):
+            values = dict(zip(listed, extra, strict=True))
+            for point in self.points:
+                both = {**point, **values}
+                out.append(Condition(point["l"], point["rho_l2"], point["mu"],
+                                     tuple((k, both[k]) for k in names)))
+        return out
+
+    def setting(self, c: Condition, key: str) -> Any:
+        """The value of ``key`` (a key of :data:`AXIS_KEYS`) at condition ``c``."""
+        if key in self.axes:
+            return c.get(key)
+        if key in PHYSICS_KEYS:
+            return self.physics.get(key, AXIS_DEFAULTS[key])
+        return getattr(self, key)
+
+    def seed_axes(self, c: Condition) -> tuple[tuple[str, Any], ...]:
+        """The other axes that enter the run seeds of ``c``: those not at their default."""
+        return tuple((k, v) for k, v in c.axes if v != AXIS_DEFAULTS[k])
 
     def is_cut(self, c: Condition) -> bool:
-        """The paper's cut ``rho d l > 1`` (same arithmetic as :class:`~rodfall.Params`)."""
-        d = self.physics.get("d", 1.0)
+        """The paper's cut ``rho d l > 1``, ``rho (d + 2a) l > 1`` for obstacles of radius
+        ``a`` (same arithmetic as :class:`~rodfall.Params`)."""
+        width = self.setting(c, "d") + 2.0 * self.setting(c, "obstacle_radius")
         if c.l > MAX_BOX:  # l**2 would overflow; Params refuses such an l, naming it
             return False
-        return not self.allow_dense and (c.rho_l2 / c.l**2) * d * c.l > 1.0
+        return not self.allow_dense and (c.rho_l2 / c.l**2) * width * c.l > 1.0
 
     def conditions(self) -> list[Condition]:
         """Grid points that are run."""
@@ -129,7 +194,8 @@ class CampaignSpec:
 
     def runs(self) -> list[RunPoint]:
         """All runs, condition by condition, realizations in order."""
-        return [RunPoint(*c, r) for c in self.conditions() for r in range(self.realizations)]
+        return [RunPoint(c.l, c.rho_l2, c.mu, r, c.axes) for c in self.conditions()
+                for r in range(self.realizations)]
 
     @property
     def n_runs(self) -> int:
@@ -137,14 +203,27 @@ class CampaignSpec:
 
     def params(self, c: Condition) -> Params:
         """The :class:`~rodfall.Params` of one condition."""
-        return Params(l=c.l, rho_l2=c.rho_l2, mu=c.mu, T=self.T, allow_dense=self.allow_dense,
-                      **self.physics)
+        physics = {**self.physics, **{k: v for k, v in c.axes if k in PHYSICS_KEYS}}
+        return Params(l=c.l, rho_l2=c.rho_l2, mu=c.mu, T=self.setting(c, "T"),
+                      allow_dense=self.allow_dense, **physics)
 
     def to_dict(self) -> dict[str, Any]:
-        """Resolved, JSON-able form (``rho_l2`` as its list of values)."""
+        """Resolved, JSON-able form (``rho_l2`` as its list of values; ``axes`` only when
+        there are other axes, so a three-axis spec keeps its form and hash)."""
         out = asdict(self)
         for key in ("l", "rho_l2", "mu"):
             out[key] = list(out[key])
+        if self.axes:
+            out["axes"] = {k: list(v) for k, v in self.axes.items()}
+        else:
+            del out["axes"]
+        if self.points:
+            out["points"] = [dict(p) for p in self.points]
+            for key in ("l", "rho_l2", "mu"):
+                del out[key]
+            out["axes"] = {k: v for k, v in out["axes"].items() if k not in self.points[0]}
+        else:
+            del out["points"]
         return out
 
     @classmethod
@@ -153,14 +232,33 @@ class CampaignSpec:
         data = dict(data)
         top = {k: data.pop(k) for k in ("name", "description") if k in data}
         physics = data.pop("physics", {}) or {}
+        axes = data.pop("axes", {}) or {}
+        for key in data.get("points", [{}])[0] if data.get("points") else ():
+            physics.pop(key, None)
+            if key in ("method", "vx_std", "omega_std", "T"):
+                data.pop(key, None)
         sweep = {k: v for k, v in {**data, **physics}.items() if v is not None}
+        sweep.update({k: list(v) for k, v in axes.items()})
         return parse_spec({**top, "sweep": sweep})
 
 
 # -- parsing ------------------------------------------------------------------------------
 _SWEEP_KEYS = {
     "l", "rho_l2", "mu", "realizations", "seed", "T", "sample_dt", "store_dt", "method",
-    "vx_std", "omega_std", "coarse_dt", "max_lag", "allow_dense", *PHYSICS_KEYS,
+    "vx_std", "omega_std", "coarse_dt", "max_lag", "allow_dense", "points", *PHYSICS_KEYS,
+}
+
+
+def _method(value: Any, key: str) -> str:
+    if value not in METHODS:
+        raise SpecError(f"{key}: must be one of {METHODS}, got {value!r}")
+    return str(value)
+
+
+#: Check of each key that may be an axis.
+_AXIS_CHECKS: dict[str, Any] = {
+    **dict.fromkeys(PHYSICS_KEYS, number), "method": _method, "vx_std": non_negative,
+    "omega_std": non_negative, "T": positive,
 }
 
 
@@ -187,36 +285,89 @@ def _parse(data: dict[str, Any]) -> CampaignSpec:
     if unknown:
         raise SpecError(f"sweep.{sorted(unknown)[0]}: unknown key "
                         f"(known: {', '.join(sorted(_SWEEP_KEYS))})")
-    for key in ("l", "rho_l2", "realizations", "seed"):
+    points = _points(sweep)
+    for key in ("l", "rho_l2", "realizations", "seed") if not points else (
+            "realizations", "seed"):
         if key not in sweep:
             raise SpecError(f"sweep.{key}: required")
+    core = {key: tuple(dict.fromkeys(p[key] for p in points)) for key in ("l", "rho_l2", "mu")}
     kw: dict[str, Any] = {
-        "l": axis(sweep["l"], "sweep.l", positive),
-        "rho_l2": axis(sweep["rho_l2"], "sweep.rho_l2", positive),
-        "mu": axis(sweep.get("mu", 0.0), "sweep.mu", non_negative),
+        "l": core["l"] if points else axis(sweep["l"], "sweep.l", positive),
+        "rho_l2": core["rho_l2"] if points else axis(sweep["rho_l2"], "sweep.rho_l2", positive),
+        "mu": core["mu"] if points else axis(sweep.get("mu", 0.0), "sweep.mu", non_negative),
+        "points": points,
         "realizations": integer(sweep["realizations"], "sweep.realizations", 1),
         "seed": integer(sweep["seed"], "sweep.seed", 0),
         "name": data.get("name", ""),
         "description": data.get("description", ""),
     }
+    axes: dict[str, Any] = {key: sweep[key] for key in AXIS_KEYS
+                            if isinstance(sweep.get(key), list | dict)}
+    kw["axes"] = {key: axis(value, f"sweep.{key}", _AXIS_CHECKS[key])
+                  for key, value in axes.items()}
+    point_axes = [k for k in points[0] if k not in ("l", "rho_l2", "mu")] if points else []
+    for key in point_axes:
+        if key in axes:
+            raise SpecError(f"sweep.{key}: an axis of the points; give it in the points only")
+        kw["axes"][key] = tuple(dict.fromkeys(p[key] for p in points))
+        axes[key] = None
+    kw["axes"] = dict(sorted(kw["axes"].items()))  # one order, however the file lists them
     checks = {"sample_dt": positive, "store_dt": positive, "coarse_dt": positive,
               "T": positive, "max_lag": positive, "vx_std": non_negative,
-              "omega_std": non_negative}
+              "omega_std": non_negative, "method": _method}
     kw.update({key: check(sweep[key], f"sweep.{key}") for key, check in checks.items()
-               if key in sweep})
-    if "method" in sweep:
-        if sweep["method"] not in METHODS:
-            raise SpecError(f"sweep.method: must be one of {METHODS}, got {sweep['method']!r}")
-        kw["method"] = sweep["method"]
+               if key in sweep and key not in axes})
     if "allow_dense" in sweep:
         if not isinstance(sweep["allow_dense"], bool):
             raise SpecError(f"sweep.allow_dense: must be true or false, "
                             f"got {sweep['allow_dense']!r}")
         kw["allow_dense"] = sweep["allow_dense"]
-    kw["physics"] = {k: number(sweep[k], f"sweep.{k}") for k in PHYSICS_KEYS if k in sweep}
+    kw["physics"] = {k: number(sweep[k], f"sweep.{k}") for k in PHYSICS_KEYS
+                     if k in sweep and k not in axes}
     spec = CampaignSpec(**kw)
     _check_runs(spec)
     return spec
+
+
+def _points(sweep: dict[str, Any]) -> tuple[dict[str, Any], ...]:
+    """The ``points`` list, each point with every key any point has (missing ones from
+    the ``[sweep]`` value or the default), in a common key order."""
+    raw = sweep.get("points")
+    if raw is None:
+        return ()
+    if not isinstance(raw, list) or not raw or not all(isinstance(p, dict) for p in raw):
+        raise SpecError("sweep.points: must be a non-empty list of tables "
+                        "({ l = ..., rho_l2 = ..., ... })")
+    for key in ("l", "rho_l2", "mu"):
+        if key in sweep:
+            raise SpecError(f"sweep.{key}: give it in the points, not besides them")
+    names = ["l", "rho_l2", "mu", *sorted({k for p in raw for k in p} - {"l", "rho_l2", "mu"})]
+    checks = {"l": positive, "rho_l2": positive, "mu": non_negative, **_AXIS_CHECKS}
+    points = []
+    for i, p in enumerate(raw):
+        key = f"sweep.points[{i}]"
+        for name in names:
+            if name not in checks:
+                raise SpecError(f"{key}.{name}: unknown key (known: l, rho_l2, mu, "
+                                f"{', '.join(AXIS_KEYS)})")
+        for name in ("l", "rho_l2"):
+            if name not in p:
+                raise SpecError(f"{key}.{name}: required")
+        point = {"l": positive(p["l"], f"{key}.l"),
+                 "rho_l2": positive(p["rho_l2"], f"{key}.rho_l2"),
+                 "mu": non_negative(p.get("mu", sweep.get("mu", 0.0)), f"{key}.mu")}
+        for name in names:
+            if name in point:
+                continue
+            value = p.get(name, sweep.get(name, AXIS_DEFAULTS[name]))
+            if isinstance(value, list | dict):
+                raise SpecError(f"sweep.{name}: an axis of the points; give it in the "
+                                f"points only")
+            point[name] = None if value is None else checks[name](value, f"{key}.{name}")
+        points.append(point)
+    if len({tuple(p.items()) for p in points}) != len(points):
+        raise SpecError("sweep.points: duplicate points")
+    return tuple(points)
 
 
 def _check_runs(spec: CampaignSpec) -> None:
@@ -233,8 +384,7 @@ def _check_runs(spec: CampaignSpec) -> None:
         except ParameterError as exc:
             field_name = str(exc).split(" ", 1)[0]
             key = field_name if field_name in _SWEEP_KEYS else "parameters"
-            raise SpecError(f"sweep.{key}: {exc} (condition l={c.l:g}, rho_l2={c.rho_l2:g}, "
-                            f"mu={c.mu:g})") from None
+            raise SpecError(f"sweep.{key}: {exc} (condition {c.label()})") from None
         multiple(spec.sample_dt, p.dt, "sweep.sample_dt", "dt")
         multiple(p.run_time, p.dt, "sweep.T", "dt")
         if p.run_time < 2 * spec.sample_dt:

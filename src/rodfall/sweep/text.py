@@ -6,7 +6,7 @@ from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .campaign import Campaign
+from .campaign import Campaign, run_condition
 from .estimate import estimate
 from .spec import CampaignSpec
 
@@ -28,12 +28,14 @@ def human_bytes(b: float) -> str:
     return f"{b:.0f} B"
 
 
-def describe_runs(runs: Sequence[Mapping[str, Any]], max_conditions: int = 6) -> str:
-    """The conditions of ``runs`` (dicts with ``l, rho_l2, mu``) with their run counts,
-    e.g. ``2 conditions: l=30 rho_l2=5 mu=0 (3 runs), l=300 rho_l2=5 mu=0 (1 run)``."""
-    counts = Counter((float(r["l"]), float(r["rho_l2"]), float(r["mu"])) for r in runs)
-    parts = [f"l={l:g} rho_l2={rho:.4g} mu={mu:g} ({n} run{'s' if n > 1 else ''})"
-             for (l, rho, mu), n in sorted(counts.items())[:max_conditions]]
+def describe_runs(runs: Sequence[Mapping[str, Any]], max_conditions: int = 6,
+                  axes: Sequence[str] = ()) -> str:
+    """The conditions of ``runs`` (dicts with ``l, rho_l2, mu`` and the ``axes``) with
+    their run counts, e.g. ``2 conditions: l=30 rho_l2=5 mu=0 (3 runs), l=300 rho_l2=5
+    mu=0 (1 run)``."""
+    counts = Counter(run_condition(dict(r), tuple(axes)) for r in runs)
+    parts = [f"{c.label()} ({n} run{'s' if n > 1 else ''})"
+             for c, n in list(counts.items())[:max_conditions]]
     more = len(counts) - max_conditions
     return (f"{len(counts)} condition{'s' if len(counts) > 1 else ''}: " + ", ".join(parts)
             + (f", and {more} more" if more > 0 else ""))
@@ -50,11 +52,11 @@ def describe_stale(campaign: Campaign) -> str:
     return (f"{len(runs)} stale run(s) (made with {', '.join(found)}; installed {method} "
             f"v{campaign.current_version}"
             + (f"; {kept} kept with --keep-stale" if kept else "")
-            + f") in {describe_runs(runs)}")
+            + f") in {describe_runs(runs, axes=campaign.axes)}")
 
 
-def _values(xs: tuple[float, ...]) -> str:
-    return ", ".join(f"{x:g}" for x in xs)
+def _values(xs: tuple[Any, ...]) -> str:
+    return ", ".join(f"{x:g}" if isinstance(x, float) else str(x) for x in xs)
 
 
 def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
@@ -64,8 +66,12 @@ def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
     lines = [
         f"campaign {spec.name or '(unnamed)'}" + (f": {spec.description}" if spec.description
                                                   else ""),
-        f"grid: l = {_values(spec.l)}  x  rho_l2 = {_values(spec.rho_l2)}  x  "
-        f"mu = {_values(spec.mu)}",
+        (f"grid: l = {_values(spec.l)}  x  rho_l2 = {_values(spec.rho_l2)}  x  "
+         f"mu = {_values(spec.mu)}" if not spec.points else
+         f"grid: {len(spec.points)} points (l, rho_l2, mu"
+         + "".join(f", {k}" for k in spec.points[0] if k not in ("l", "rho_l2", "mu"))
+         + ") listed one by one"),
+        *[f"axis {k} = {_values(v)}" for k, v in spec.axes.items()],
         f"conditions: {len(spec.conditions())} to run, {len(spec.cut())} cut by rho d l <= 1",
         f"runs: {est.n_runs} ({spec.realizations} realizations per condition)",
         f"T = {T}; sample_dt = {spec.sample_dt:g}; store_dt = {spec.store_dt:g}; "
@@ -104,24 +110,30 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
     if s["temporary"] or s["unplanned"]:
         lines.append(f"  ({s['temporary']} temporary files, not counted; {s['unplanned']} "
                      f"finished files not in the current spec, ignored)")
-    done: Counter[tuple[float, float, float]] = Counter()
+    done: Counter[Any] = Counter()
     failed = campaign.failed()
-    n_failed: Counter[tuple[float, float, float]] = Counter()
+    n_failed: Counter[Any] = Counter()
+    axes = tuple(campaign.axes)
     for r in campaign.runs():
-        key = (r["l"], r["rho_l2"], r["mu"])
+        key = run_condition(r, axes)
         done[key] += r["done"]
         n_failed[key] += r["run_id"] in failed
-    lines.append(f"{'l':>8} {'rho_l2':>10} {'mu':>5} {'done':>6} {'failed':>6} {'missing':>7}")
+    lines.append(f"{'l':>8} {'rho_l2':>10} {'mu':>5} "
+                 + "".join(f"{k:>10} " for k in axes)
+                 + f"{'done':>6} {'failed':>6} {'missing':>7}")
     n = campaign.spec.realizations
     for c in campaign.planned_conditions():
-        key = (c.l, c.rho_l2, c.mu)
-        lines.append(f"{c.l:8g} {c.rho_l2:10.4g} {c.mu:5g} {done[key]:6d} {n_failed[key]:6d} "
-                     f"{n - done[key] - n_failed[key]:7d}")
+        extra = "".join(f"{v:10g} " if isinstance(v, float) else f"{v!s:>10} "
+                        for _, v in c.axes)
+        lines.append(f"{c.l:8g} {c.rho_l2:10.4g} {c.mu:5g} {extra}{done[c]:6d} "
+                     f"{n_failed[c]:6d} {n - done[c] - n_failed[c]:7d}")
     if failed:
         lines.append("failed runs:")
         for rid, info in failed.items():
             lines.append(f"  {rid}  l={info.get('l'):g} rho_l2={info.get('rho_l2'):g} "
-                         f"mu={info.get('mu'):g} realization={info.get('realization')}: "
+                         f"mu={info.get('mu'):g}"
+                         + "".join(f" {k}={info.get(k)}" for k in axes if k in info)
+                         + f" realization={info.get('realization')}: "
                          f"{info.get('error', '')}")
             if verbose and info.get("traceback"):
                 lines += ["    " + t for t in info["traceback"].rstrip().splitlines()]
@@ -129,6 +141,6 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
         missing = [r for r in campaign.missing() if not r["failed"]]
         if missing:
             lines.append("missing runs:")
-            lines += [f"  {r['run_id']}  l={r['l']:g} rho_l2={r['rho_l2']:g} mu={r['mu']:g} "
+            lines += [f"  {r['run_id']}  {run_condition(r, axes).label()} "
                       f"realization={r['realization']}" for r in missing]
     return "\n".join(lines)

@@ -1,12 +1,12 @@
 """Built-in campaigns (TOML files here): ``paper``, ``paper-fast``, ``fig2``, ``friction``,
-``demo``."""
+``demo``, ``convergence`` (dt and box size at three conditions)."""
 
 from __future__ import annotations
 
 from importlib.resources import files
 from pathlib import Path
 
-NAMES = ("paper", "paper-fast", "fig2", "friction", "demo")
+NAMES = ("paper", "paper-fast", "fig2", "friction", "demo", "convergence")
 
 
 def path(name: str) -> Path:
