@@ -122,3 +122,23 @@ def test_campaign_with_an_axis_reads_back_by_condition_and_figures_refuse_to_mix
             data.select(source, {"dt": 1e-6})
         with pytest.raises(data.AxisMixError, match=r"no condition of the campaign has eps=0\.7"):
             data.select(source, {"eps": 0.7})
+
+
+def test_figure_cli_selects_with_where_and_refuses_to_mix(tmp_path):
+    from click.testing import CliRunner
+
+    from rodfall.cli.figures import figure
+
+    spec = _spec(l=[30], rho_l2=[2.0, 8.0], box_factor=[50.0, 100.0], realizations=2)
+    out = tmp_path / "box"
+    run_campaign(spec, out, workers=1)
+    runner = CliRunner()
+    mixed = runner.invoke(figure, ["3", str(out), "--out", str(tmp_path / "a.png")])
+    assert mixed.exit_code == 1 and "differ in box_factor = 50, 100" in mixed.output
+    assert "--where box_factor=50" in mixed.output
+    ok = runner.invoke(figure, ["3", str(out), "--where", "box_factor=100",
+                                "--out", str(tmp_path / "b.png")])
+    assert ok.exit_code == 0, ok.output
+    assert (tmp_path / "b.png").is_file()
+    bad = runner.invoke(figure, ["3", str(out), "--where", "eps"])
+    assert bad.exit_code == 2 and "use AXIS=VALUE" in bad.output

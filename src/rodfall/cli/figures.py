@@ -73,7 +73,11 @@ class _FigureName(click.ParamType):
 @click.option("--out", "-o", type=click.Path(dir_okay=False), default=None,
               help="Output file, .pdf, .png or .svg [default: DIR/figures/figN.pdf, or "
                    "EXPORT-figures/figN.pdf beside an export].")
-def figure(number: int | str, directory: str, out: str | None) -> None:
+@click.option("--where", "where", multiple=True, metavar="AXIS=VALUE",
+              help="Draw the conditions with this value of a campaign axis (repeatable), "
+                   "e.g. --where eps=0.9: needed when the campaign varies an axis the "
+                   "figure does not plot.")
+def figure(number: int | str, directory: str, out: str | None, where: tuple[str, ...]) -> None:
     """Draw paper figure N (1-6) from the campaign in DIR (or an export of it).
 
     Fig. 1 needs any stored run; Fig. 2 the 'fig2' preset (or the demo); Figs. 3-5 the
@@ -94,14 +98,29 @@ def figure(number: int | str, directory: str, out: str | None) -> None:
                                  param_hint="--out")
     campaign = _open_campaign(directory)
     try:
-        fig, notes = figures.render(number, campaign)
-    except figures.MissingDataError as exc:
+        fig, notes = figures.render(number, campaign, where=_where(where))
+    except (figures.MissingDataError, figures.data.AxisMixError) as exc:
         raise click.ClickException(str(exc)) from None
     _echo_notes(notes)
     prov = campaign.provenance()
     figures.save_figure(fig, path, provenance=prov)
     click.echo(f"wrote {path}")
     click.echo(f"provenance: {_provenance_line(prov)}")
+
+
+def _where(options: tuple[str, ...]) -> dict[str, float | str]:
+    """``("eps=0.9", "method=fast")`` -> ``{"eps": 0.9, "method": "fast"}``."""
+    out: dict[str, float | str] = {}
+    for option in options:
+        key, sep, value = option.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise click.BadParameter(f"{option!r}: use AXIS=VALUE, e.g. eps=0.9",
+                                     param_hint="--where")
+        try:
+            out[key.strip()] = float(value)
+        except ValueError:
+            out[key.strip()] = value.strip()
+    return out
 
 
 def _demo_spec(realizations: int | None, T: float | None):  # type: ignore[no-untyped-def]

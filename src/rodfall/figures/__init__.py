@@ -95,11 +95,15 @@ def export_needs(available: Sequence[data.Condition]) -> tuple[list[Any], list[A
     return trajs, fig2
 
 
-def render(number: int | str, campaign: Any) -> tuple[Figure, list[str]]:
+def render(number: int | str, campaign: Any, where: dict[str, Any] | None = None,
+           ) -> tuple[Figure, list[str]]:
     """Draw paper figure ``number`` (1-6), or one of :data:`NAMED_FIGURES` by name, from a
     campaign; returns ``(figure, notes)``.
 
-    Raises :class:`MissingDataError` when the campaign has none of the figure's data.
+    ``where`` fixes values of the campaign's axes (``{"eps": 0.9}``, see
+    :func:`.data.select`). Raises :class:`MissingDataError` when the campaign has none of
+    the figure's data, :class:`.data.AxisMixError` when the conditions it would draw
+    differ in an axis it does not plot (or ``where`` names no axis or value there).
     """
     if isinstance(number, str) and number in NAMED_FIGURES:
         draw = NAMED_FIGURES[number]
@@ -108,6 +112,7 @@ def render(number: int | str, campaign: Any) -> tuple[Figure, list[str]]:
     else:
         raise ValueError(f"no figure {number}; the paper has figures 1-6 (also: "
                          f"{', '.join(NAMED_FIGURES)})")
+    campaign = data.select(campaign, where)
     fig, notes = draw(campaign)
     stale = getattr(campaign, "stale_note", None)
     return fig, notes + data.unfinished_note(campaign) + (stale() if callable(stale) else [])
