@@ -28,7 +28,8 @@ def test_presets_are_listed():
     result = _invoke(sweep, "presets")
     assert result.exit_code == 0
     assert [line.split()[0] for line in result.output.splitlines()] == [
-        "paper", "paper-fast", "fig2", "friction", "friction-fast", "demo", "convergence"]
+        "paper", "paper-fast", "fig2", "friction", "friction-fast", "demo", "convergence",
+        "needle-gas"]
 
 
 @pytest.mark.parametrize(("text", "message"), [

@@ -9,7 +9,7 @@ origin of a uniformly sampled series (exact on the sample grid):
   the time origin (:func:`frame_square_displacement`);
 - rotational mean-square displacement ``<[theta(t0 + t) - theta(t0)]^2>`` of the unwrapped
   angle (:func:`rotational_square_displacement`);
-- velocity autocorrelation ``Z(t) = <v(t0) . v(t0 + t)>`` (:func:`velocity_autocorrelation`);
+- velocity autocorrelation ``Z(t) = <v(t0) v(t0 + t)>`` (:func:`velocity_autocorrelation`);
 - non-Gaussian parameter ``alpha_2(t) = <dr^4> / (2 <dr^2>^2) - 1`` in 2D
   (:func:`non_gaussian_parameter`), zero for Gaussian displacements;
 - diffusion coefficients from the long-time slope, ``MSD = 2 n D t`` in ``n`` dimensions
@@ -214,7 +214,7 @@ def velocity_autocorrelation(
     v: ArrayLike, sample_dt: float, max_lag: float | None = None, *,
     per_decade: int | None = 10,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Velocity autocorrelation ``Z(t) = <v(t0) . v(t0 + t)>_{t0}``, lag 0 included.
+    """Velocity autocorrelation ``Z(t) = <v(t0) v(t0 + t)>_{t0}`` (dot product), lag 0 included.
 
     Parameters
     ----------

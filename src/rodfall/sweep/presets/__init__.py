@@ -1,12 +1,15 @@
 """Built-in campaigns (TOML files here): ``paper``, ``paper-fast``, ``fig2``, ``friction``,
-``demo``, ``convergence`` (dt and box size at three conditions)."""
+``friction-fast``,
+``demo``, ``convergence`` (dt and box size at three conditions), ``needle-gas`` (rod
+diffusion without gravity, beyond the paper)."""
 
 from __future__ import annotations
 
 from importlib.resources import files
 from pathlib import Path
 
-NAMES = ("paper", "paper-fast", "fig2", "friction", "demo", "convergence")
+NAMES = ("paper", "paper-fast", "fig2", "friction", "friction-fast", "demo", "convergence",
+         "needle-gas")
 
 
 def path(name: str) -> Path:
