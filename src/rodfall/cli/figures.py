@@ -219,8 +219,8 @@ def animate(run: str, out: str, fps: int, max_frames: int, t_max: float | None) 
         raise click.BadParameter(str(exc), param_hint="--out") from None
     try:
         trajectory = Trajectory.load(run)
-    except (OSError, ValueError, KeyError) as exc:
-        raise click.ClickException(f"cannot read {run} as a run file: {exc}") from None
+    except (OSError, ValueError, KeyError) as exc:  # the message names the file
+        raise click.ClickException(f"cannot animate: {exc}") from None
     if trajectory.seed is None:
         raise click.ClickException(f"{run} has no seed (its obstacles were supplied), so "
                                    f"they cannot be regenerated for the animation")

@@ -62,8 +62,12 @@ def show(spec: str, workers: int | None) -> None:
     click.echo(describe_spec(_spec(spec), workers or default_workers()))
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C (the campaign stops cleanly and says where it is)."""
+
+
 def _terminate(signum: int, frame: Any) -> None:
-    raise SystemExit(128 + signum)
+    raise _Terminated
 
 
 @sweep.command("run")
@@ -94,6 +98,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     one) and neither --rerun-stale nor --keep-stale is given (nothing is run then).
     """
     from ..sweep import CampaignBusyError, StaleRunsError, run_campaign
+    from ..sweep.execute import CampaignInterrupted
 
     if rerun_stale and keep_stale:
         raise click.UsageError("give --rerun-stale or --keep-stale, not both")
@@ -108,6 +113,15 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
         sys.exit(2)
     except (CampaignBusyError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
+    except CampaignInterrupted as exc:
+        r = exc.report
+        name = "terminated" if isinstance(exc.__cause__, _Terminated) else "interrupted"
+        click.echo(f"\n{r.out}: {name}: {r.progress_line()}; every finished run is kept: "
+                   f"rerun the same command to resume", err=True)
+        sys.exit(128 + (signal.SIGTERM if name == "terminated" else signal.SIGINT))
+    except OSError as exc:  # the directory cannot be created, locked or written
+        raise click.ClickException(f"cannot use {out} as a campaign directory: "
+                                   f"{exc}") from None
     finally:
         signal.signal(signal.SIGTERM, previous)
     if report.n_stale_rerun or report.n_stale_kept:
@@ -116,6 +130,12 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     if report.spec_changed:
         click.echo(f"note: {report.out} held another campaign spec; its finished runs that "
                    f"this spec shares were reused, the others are kept and ignored", err=True)
+    if report.manifest_error:
+        click.echo(f"manifest not updated ({report.manifest_error})", err=True)
+    if report.stopped:
+        click.echo(f"Error: {report.stopped}: {report.progress_line()}; free space or "
+                   f"make the directory writable, then rerun to resume", err=True)
+        sys.exit(1)
     if report.summary_error:
         click.echo(f"summary not rebuilt ({report.summary_error}); "
                    f"see `rodfall analyze {report.out}`", err=True)

@@ -13,7 +13,13 @@
 from . import presets
 from .campaign import SUMMARY_COLUMNS, Campaign, load_campaign, write_summary
 from .estimate import CampaignEstimate, estimate
-from .execute import CampaignReport, StaleRunsError, default_workers, run_campaign
+from .execute import (
+    CampaignInterrupted,
+    CampaignReport,
+    StaleRunsError,
+    default_workers,
+    run_campaign,
+)
 from .plan import RunTask, plan_tasks, run_id, state_point
 from .seeding import run_seed
 from .spec import CampaignSpec, Condition, RunPoint, SpecError, load_spec, parse_spec
@@ -28,6 +34,7 @@ __all__ = [
     "Campaign",
     "CampaignBusyError",
     "CampaignEstimate",
+    "CampaignInterrupted",
     "CampaignReport",
     "CampaignSpec",
     "Condition",

@@ -12,7 +12,9 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import signal
 import socket
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterable, Sequence
@@ -33,6 +35,7 @@ from .storage import (
     FORMAT_VERSION,
     campaign_lock,
     clear_failure,
+    is_finished,
     read_failures,
     read_manifest,
     remove_stale_temp,
@@ -40,10 +43,10 @@ from .storage import (
     write_failure,
     write_manifest,
 )
-from .worker import RunOutcome, execute_task, watch_parent
+from .worker import RunOutcome, execute_task, init_pool_worker
 
-__all__ = ["STALE_CHOICES", "CampaignReport", "StaleRunsError", "default_workers",
-           "run_campaign"]
+__all__ = ["STALE_CHOICES", "CampaignInterrupted", "CampaignReport", "StaleRunsError",
+           "default_workers", "run_campaign"]
 
 #: What :func:`run_campaign` does with stale runs (made with another algorithm version).
 STALE_CHOICES = ("refuse", "rerun", "keep")
@@ -83,9 +86,49 @@ class CampaignReport:
     n_stale_rerun: int = 0
     n_stale_kept: int = 0
 
+    #: Why the campaign stopped before its end (a run file could not be written: disk
+    #: full, read-only; see :data:`~.storage.STORAGE_ERRNOS`); empty otherwise.
+    stopped: str = ""
+    #: Runs that were executing when the campaign stopped or was interrupted (discarded;
+    #: the next call redoes them).
+    n_in_flight: int = 0
+    #: Why the manifest could not be updated at the end (empty when it was).
+    manifest_error: str = ""
+
     @property
     def complete(self) -> bool:
         return self.n_skipped + self.n_done == self.n_planned
+
+    @property
+    def n_left(self) -> int:
+        """Runs neither finished nor failed, the ones in flight included."""
+        return self.n_planned - self.n_skipped - self.n_done - self.n_failed
+
+    def progress_line(self) -> str:
+        """Done, failed, in flight and left, in one line."""
+        return (f"{self.n_skipped + self.n_done} of {self.n_planned} runs done "
+                f"({self.n_done} in this session), {self.n_failed} failed, "
+                f"{self.n_in_flight} in flight (discarded), "
+                f"{self.n_left - self.n_in_flight} not started")
+
+
+class CampaignInterrupted(KeyboardInterrupt):
+    """:func:`run_campaign` was interrupted (Ctrl-C); ``report`` says what is done, in
+    flight and left. Every finished run is kept; the next call resumes."""
+
+    def __init__(self, report: CampaignReport) -> None:
+        super().__init__(f"{report.out}: interrupted: {report.progress_line()}")
+        self.report = report
+
+
+class _StopCampaign(Exception):
+    """Raised by the outcome handler to stop every backend (storage failure)."""
+
+
+class _Flight:
+    """How many runs were executing when a backend was stopped (set by the backend)."""
+
+    n = 0
 
 
 def default_workers() -> int:
@@ -156,6 +199,14 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         :class:`StaleRunsError` before anything runs, unless each of them was kept
         before; ``"rerun"`` redoes them; ``"keep"`` keeps them and records them in the
         manifest (``kept_stale``).
+
+    Returns a :class:`CampaignReport`. A run that raises is recorded as failed and the
+    others go on; a run file that cannot be written because the disk (or quota) is full
+    or the directory is read-only (:data:`~.storage.STORAGE_ERRNOS`) is recorded as
+    failed and *stops* the campaign (every further run would fail too): the report's
+    ``stopped`` says why. Ctrl-C (:class:`KeyboardInterrupt`) stops it too: the runs in
+    flight are discarded, the manifest records the session as interrupted, and
+    :class:`CampaignInterrupted` (a :class:`KeyboardInterrupt`) carries the report.
     """
     if stale not in STALE_CHOICES:
         raise ValueError(f"stale must be one of {STALE_CHOICES}, got {stale!r}")
@@ -209,44 +260,65 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
 
         def handle(outcome: RunOutcome) -> None:
             nonlocal last_write
+            handled.add(outcome.run_id)
             if outcome.ok:
                 clear_failure(out, outcome.run_id)
                 report.n_done += 1
             else:
-                task = by_id[outcome.run_id]
-                write_failure(out, outcome.run_id, {
-                    "run_id": outcome.run_id, **task.point._asdict(), "seed": task.seed,
-                    "error": outcome.error, "traceback": outcome.traceback,
-                    "host": outcome.host, "pid": outcome.pid, "time": _now()})
-                report.n_failed += 1
-                report.failed.append(outcome.run_id)
+                _record_failure(out, by_id[outcome.run_id], outcome, report)
             bar.update(1)
             bar.set_postfix(done=report.n_done, failed=report.n_failed, refresh=False)
             if on_outcome is not None:
                 on_outcome(outcome)
+            if outcome.storage_errno:
+                report.stopped = (
+                    f"cannot write run files in {out / 'runs'} ({outcome.error}); every "
+                    f"further run would fail too, so the campaign stopped")
+                raise _StopCampaign
             if time.monotonic() - last_write > MANIFEST_INTERVAL:
                 report.wall_seconds = time.perf_counter() - start
                 _refresh(out, manifest, session, report, "running")
                 last_write = time.monotonic()
 
         by_id = {t.run_id: t for t in todo}
+        handled: set[str] = set()
         status = "interrupted"
+        flight = _Flight()
+        interrupted: KeyboardInterrupt | None = None
         try:
             if backend == "dask":
-                _run_dask(todo, scheduler, handle)
+                _run_dask(todo, scheduler, handle, flight)
             elif backend == "serial":
                 for task in todo:
-                    handle(execute_task(task))
+                    flight.n = 1
+                    outcome = execute_task(task)
+                    flight.n = 0
+                    handle(outcome)
             else:
-                _run_pool(todo, n_workers, handle)
+                _run_pool(todo, n_workers, handle, flight)
             status = "complete" if report.complete else "incomplete"
+        except _StopCampaign:
+            status = "stopped"
+        except KeyboardInterrupt as exc:
+            interrupted = exc
         finally:
-            bar.close()
-            # a worker killed mid-write leaves its temporary file (its pid is dead by now)
-            remove_stale_temp(out)
-            report.wall_seconds = time.perf_counter() - start
-            _refresh(out, manifest, session, report, status)
-        if summarize:
+            with _no_sigint():  # a second Ctrl-C does not cut the clean-up short
+                bar.close()
+                # runs whose file was renamed into place before their outcome arrived
+                late = [t for t in todo if t.run_id not in handled
+                        and status != "complete" and is_finished(t.path, t.run_id)]
+                report.n_done += len(late)
+                report.n_in_flight = max(0, flight.n - len(late))
+                # a worker killed mid-write leaves its temporary file (its pid is dead)
+                remove_stale_temp(out)
+                report.wall_seconds = time.perf_counter() - start
+                try:
+                    _refresh(out, manifest, session, report, status)
+                except OSError as exc:  # the runs are safe; the next call rewrites it
+                    report.manifest_error = f"{type(exc).__name__}: {exc}"
+        if interrupted is not None:
+            raise CampaignInterrupted(report) from interrupted
+        if summarize and not report.stopped:
             from .campaign import write_summary
 
             try:
@@ -284,6 +356,37 @@ def stale_message(out: str | Path, runs: Sequence[dict[str, Any]],
             f"redo them, or --keep-stale to keep them (recorded in the manifest)")
 
 
+def _record_failure(out: Path, task: RunTask, outcome: RunOutcome,
+                    report: CampaignReport) -> None:
+    """Count a failed run and write its failure file (kept in the report alone when the
+    directory cannot be written)."""
+    report.n_failed += 1
+    report.failed.append(outcome.run_id)
+    try:
+        write_failure(out, outcome.run_id, {
+            "run_id": outcome.run_id, **task.point._asdict(), "seed": task.seed,
+            "error": outcome.error, "traceback": outcome.traceback, "host": outcome.host,
+            "pid": outcome.pid, "time": _now()})
+    except OSError:
+        if not outcome.storage_errno:
+            raise
+
+
+class _no_sigint:
+    """Ignore SIGINT inside the block (main thread only; elsewhere a no-op). Processes
+    started inside it inherit the ignored SIGINT, so that Ctrl-C reaches the driver
+    alone, which stops its workers itself."""
+
+    def __enter__(self) -> None:
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def __exit__(self, *exc: object) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+
+
 def _refresh(out: Path, manifest: dict[str, Any], session: dict[str, Any],
              report: CampaignReport, status: str) -> None:
     planned = {r["run_id"] for r in manifest["runs"]}
@@ -295,16 +398,18 @@ def _refresh(out: Path, manifest: dict[str, Any], session: dict[str, Any],
 
 
 def _run_pool(todo: Iterable[RunTask], workers: int,
-              handle: Callable[[RunOutcome], None]) -> None:
+              handle: Callable[[RunOutcome], None], flight: _Flight) -> None:
     """Local process pool (spawn); a pool broken by a dying worker is rebuilt."""
     pending = {t.run_id: t for t in todo}
     context = multiprocessing.get_context("spawn")
     for _attempt in range(MAX_POOL_RESTARTS + 1):
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                                   initializer=watch_parent, initargs=(os.getpid(),))
+                                   initializer=init_pool_worker, initargs=(os.getpid(),))
         clean = False
+        futures: dict[Any, RunTask] = {}
         try:
-            futures = {pool.submit(execute_task, t): t for t in pending.values()}
+            with _no_sigint():  # the workers start during the submissions
+                futures = {pool.submit(execute_task, t): t for t in pending.values()}
             broken = False
             for fut in as_completed(futures):
                 exc = fut.exception()
@@ -317,8 +422,12 @@ def _run_pool(todo: Iterable[RunTask], workers: int,
             clean = True
         finally:
             if not clean:  # interrupted: do not wait for the runs in flight
-                for process in list(getattr(pool, "_processes", {}).values()):
+                flight.n = min(workers, sum(f.running() for f in futures))
+                processes = list(getattr(pool, "_processes", {}).values())
+                for process in processes:
                     process.terminate()
+                for process in processes:  # dead before their temporary files go
+                    process.join(timeout=5)
             pool.shutdown(wait=clean, cancel_futures=True)
         if not broken:
             return
@@ -329,7 +438,7 @@ def _run_pool(todo: Iterable[RunTask], workers: int,
 
 
 def _run_dask(todo: Sequence[RunTask], scheduler: Any,
-              handle: Callable[[RunOutcome], None]) -> None:
+              handle: Callable[[RunOutcome], None], flight: _Flight) -> None:
     """Dask distributed: tasks keyed by run id; a task whose worker died is rescheduled
     by the scheduler (up to ``distributed.scheduler.allowed-failures`` times)."""
     from distributed import Client
@@ -357,6 +466,11 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any,
         futures = []
     finally:
         if futures:
+            try:
+                threads = sum(client.nthreads().values())
+                flight.n = min(threads, sum(not f.done() for f in futures))
+            except Exception:  # the scheduler is gone: nothing to count
+                pass
             client.cancel(futures)
         if own:
             client.close()

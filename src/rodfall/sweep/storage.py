@@ -17,6 +17,7 @@ only a complete file ever carries the name ``<run_id>.h5``; readers look at noth
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -32,10 +33,10 @@ import numpy as np
 from ..trajectory import Trajectory
 
 __all__ = [
-    "FORMAT_VERSION", "CampaignBusyError", "atomic_write_text", "campaign_lock",
-    "finished_ids", "is_finished", "read_failures", "read_manifest", "read_record",
-    "remove_stale_temp", "run_info", "run_path", "temp_files", "write_failure",
-    "write_manifest", "write_run",
+    "FORMAT_VERSION", "STORAGE_ERRNOS", "CampaignBusyError", "atomic_write_text",
+    "campaign_lock", "finished_ids", "is_finished", "read_failures", "read_manifest",
+    "read_record", "remove_stale_temp", "run_info", "run_path", "storage_errno",
+    "temp_files", "write_failure", "write_manifest", "write_run",
 ]
 
 MANIFEST = "manifest.json"
@@ -50,6 +51,25 @@ FORMAT_VERSION = 1
 RUN_FILE = re.compile(r"^(?P<id>[0-9a-f]{32})\.h5$")
 #: Temporary names: ours, and Trajectory.save's own ``.<name>.tmp<pid>`` around it.
 TEMP_FILE = re.compile(r"^\.+(?P<id>[0-9a-f]{32})\.(?P<host>[A-Za-z0-9-]*)\.(?P<pid>\d+)\.")
+
+
+#: Errors of writing a run file after which every further run would fail too: the disk
+#: (or quota) is full, the file system is read-only, the directory may not be written.
+#: A campaign stops at the first of them (:func:`~.execute.run_campaign`).
+STORAGE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES,
+                            errno.EPERM})
+_ERRNO_IN_MESSAGE = re.compile(r"errno = (\d+)")
+
+
+def storage_errno(exc: BaseException) -> int:
+    """The errno of an :class:`OSError` (0 if none): its ``errno``, else the
+    ``errno = N`` that h5py puts in the messages of HDF5's failed writes."""
+    if not isinstance(exc, OSError):
+        return 0
+    if exc.errno:
+        return int(exc.errno)
+    m = _ERRNO_IN_MESSAGE.search(str(exc))
+    return int(m[1]) if m else 0
 
 
 class CampaignBusyError(RuntimeError):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import socket
 import threading
 import time
@@ -20,9 +21,9 @@ from ..engine import simulate
 from ..params import Params
 from ..trajectory import Trajectory
 from .plan import RunTask
-from .storage import write_run
+from .storage import STORAGE_ERRNOS, storage_errno, write_run
 
-__all__ = ["RunOutcome", "decimate", "execute_task", "watch_parent"]
+__all__ = ["RunOutcome", "decimate", "execute_task", "init_pool_worker", "watch_parent"]
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,9 @@ class RunOutcome:
     traceback: str = ""
     host: str = ""
     pid: int = 0
+    #: The errno of writing the run file when it is one of
+    #: :data:`~.storage.STORAGE_ERRNOS` (disk full, read-only): the campaign stops.
+    storage_errno: int = 0
 
 
 def decimate(trajectory: Trajectory, store_dt: float) -> Trajectory:
@@ -60,14 +64,34 @@ def execute_task(task: RunTask) -> RunOutcome:
                         method=task.method,  # type: ignore[arg-type]
                         vx_std=task.vx_std, omega_std=task.omega_std, progress=False)
         record = run_record(traj, max_lag=task.max_lag, coarse_dt=task.coarse_dt)
+    except Exception as exc:
+        return _failed(task, start, exc)
+    try:
         write_run(task.path, decimate(traj, task.store_dt), record, task.run_id,
                   task.state_point)
     except Exception as exc:
-        return RunOutcome(task.run_id, False, time.perf_counter() - start,
-                          error=f"{type(exc).__name__}: {exc}",
-                          traceback=traceback.format_exc(), host=host, pid=pid)
+        code = storage_errno(exc)
+        return _failed(task, start, exc, code if code in STORAGE_ERRNOS else 0)
     return RunOutcome(task.run_id, True, time.perf_counter() - start, trapped=traj.trapped,
                       t_end=traj.t_end, host=host, pid=pid)
+
+
+def _failed(task: RunTask, start: float, exc: Exception, code: int = 0) -> RunOutcome:
+    seen: BaseException | None = exc
+    while seen is not None:  # numba reports a Ctrl-C inside a kernel as a SystemError
+        if isinstance(seen, KeyboardInterrupt):
+            raise KeyboardInterrupt from exc
+        seen = seen.__cause__ or seen.__context__
+    return RunOutcome(task.run_id, False, time.perf_counter() - start,
+                      error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(),
+                      host=socket.gethostname(), pid=os.getpid(), storage_errno=code)
+
+
+def init_pool_worker(parent_pid: int) -> None:
+    """Pool initializer: leave Ctrl-C (SIGINT) to the driver, which stops the workers
+    itself, and exit when the driver dies (:func:`watch_parent`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    watch_parent(parent_pid)
 
 
 def watch_parent(parent_pid: int, interval: float = 0.5) -> None:

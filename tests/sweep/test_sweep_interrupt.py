@@ -1,0 +1,72 @@
+"""Ctrl-C (SIGINT to the process group, as a terminal sends it) on `rodfall sweep run`."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from sweep_helpers import assert_same_runs, toml_text
+from test_sweep_faults import SLOW, _group_alive
+
+from rodfall.sweep import load_campaign, parse_spec, run_campaign
+
+pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="POSIX signals")
+
+
+@pytest.fixture(scope="module")
+def slow_reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref")
+    assert run_campaign(parse_spec({"sweep": dict(SLOW)}), out, workers=1).complete
+    return out
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_ctrl_c_stops_cleanly_says_what_is_done_and_the_rerun_completes(
+        tmp_path, slow_reference, workers):
+    spec_file = tmp_path / "campaign.toml"
+    spec_file.write_text(toml_text(SLOW))
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
+               str(out), "--workers", str(workers), "--no-progress"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while len([p for p in (out / "runs").glob("[0-9a-f]*.h5")]) < 3:
+            assert proc.poll() is None, proc.communicate()[0]
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+        os.killpg(proc.pid, signal.SIGINT)
+        output, _ = proc.communicate(timeout=60)
+    finally:
+        if _group_alive(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, output
+    assert "Traceback" not in output and "KeyboardInterrupt" not in output, output
+    (line,) = [x for x in output.splitlines() if "interrupted" in x]
+    m = re.search(r"(\d+) of 12 runs done \((\d+) in this session\), (\d+) failed, (\d+) in "
+                  r"flight \(discarded\), (\d+) not started", line)
+    assert m, line
+    done, _session, failed, in_flight, left = map(int, m.groups())
+    assert failed == 0 and 3 <= done < 12 and done + in_flight + left == 12, line
+    assert in_flight <= workers and "rerun the same command" in line
+    deadline = time.monotonic() + 15
+    while _group_alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _group_alive(proc.pid), "worker processes outlived the interrupted driver"
+    campaign = load_campaign(out)
+    assert campaign.status()["done"] == done and campaign.status()["temporary"] == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["sessions"][-1]["status"] == "interrupted"
+    assert manifest["sessions"][-1]["n_done"] == _session
+
+    rerun = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stdout + rerun.stderr
+    assert f"{12 - done} run, {done} already done, 0 failed, of 12" in rerun.stdout
+    assert assert_same_runs(slow_reference, out) == 12
