@@ -25,13 +25,12 @@ from typing import Any, Protocol
 import numpy as np
 import pandas as pd
 
+# the sweep's condition type and tolerance (``data.Condition``, ``data.REL_TOL``)
 from ..sweep.condition import ABS_TOL, REL_TOL, Condition, as_condition, same_value
 
 __all__ = [
-    "REL_TOL",
     "AxisMixError",
     "CampaignLike",
-    "Condition",
     "MissingDataError",
     "Requirement",
     "check_single_values",
