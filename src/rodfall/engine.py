@@ -28,7 +28,8 @@ __all__ = ["SimulationError", "simulate"]
 CHUNK_STEPS = 1 << 27
 _FAILURES = {
     _records.STATUS_NONFINITE: "the state became non-finite",
-    _records.STATUS_PENETRATED: "an overlap exceeded d/4: the contact is not resolved "
+    _records.STATUS_PENETRATED: "an overlap exceeded half the contact distance (d/4 for "
+                                "point obstacles): the contact is not resolved "
                                 "(dt too large or an impact too fast)",
     _records.STATUS_HISTORY_FULL: f"more than {HISTORY_CAPACITY} simultaneous contacts",
 }

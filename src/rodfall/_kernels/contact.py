@@ -10,8 +10,9 @@ import math
 
 from . import jit
 
-#: An overlap beyond d/4 (q < d/4) means the contact is not resolved (dt too large or
-#: an impact too fast); physical overlaps stay below ~v sqrt(m/k), about 1e-4 d.
+#: An overlap beyond half the contact distance (q < (d/2 + a)/2, d/4 for points) means the
+#: contact is not resolved (dt too large or an impact too fast); physical overlaps stay
+#: below ~v sqrt(m/k), about 1e-4 d.
 PENETRATION_Q2 = 0.25
 
 

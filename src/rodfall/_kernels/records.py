@@ -18,7 +18,7 @@ class KernelParams(NamedTuple):
     """Constants of one run, in the units of :class:`rodfall.Params`."""
 
     half_length: float   #: l / 2
-    radius: float        #: d / 2
+    radius: float        #: the contact distance d/2 + a (a: the obstacles' radius)
     m: float
     inertia: float
     g: float

@@ -19,14 +19,15 @@ HISTORY_CAPACITY = 64
 def list_margins(params: Params, n_obstacles: int) -> tuple[float, float]:
     """Margins ``(far, near)`` of the two neighbour lists, in ``d``.
 
-    The far margin ``~ 1 / (2 rho (l + d))`` is about half a free path, so the far list
+    The far margin ``~ 1 / (2 rho (l + d + 2a))`` is about half a free path, so the far list
     holds a few obstacles and a free flight needs few list rebuilds; it is capped so
     that the query capsule spans less than half the box. The near margin keeps the
     per-step list short.
     """
     rho = n_obstacles / params.box**2
-    cap = 0.25 * params.box - 0.5 * params.l - params.d
-    margin_far = 0.5 / (rho * (params.l + params.d)) if rho > 0 else cap
+    width = params.excluded_width  # d + 2a: the contact distance is half of it
+    cap = 0.25 * params.box - 0.5 * params.l - width
+    margin_far = 0.5 / (rho * (params.l + width)) if rho > 0 else cap
     margin_far = min(max(margin_far, 2.0 * params.d), cap)
     return margin_far, min(0.25 * params.d, 0.25 * margin_far)
 
