@@ -142,3 +142,13 @@ def test_figure_cli_selects_with_where_and_refuses_to_mix(tmp_path):
     assert (tmp_path / "b.png").is_file()
     bad = runner.invoke(figure, ["3", str(out), "--where", "eps"])
     assert bad.exit_code == 2 and "use AXIS=VALUE" in bad.output
+
+
+def test_a_method_axis_is_not_reported_stale(tmp_path):
+    spec = _spec(l=[30], rho_l2=[2.0], method=["exact", "fast"], realizations=1)
+    out = tmp_path / "methods"
+    run_campaign(spec, out, workers=1)
+    camp = load_campaign(out)
+    assert camp.stale() == [] and camp.algorithm_versions().keys() == {"exact", "fast"}
+    report = run_campaign(spec, out, workers=1)  # refuses stale runs: none here
+    assert report.n_stale_rerun == 0

@@ -196,13 +196,14 @@ class Campaign:
         """Finished runs made with another method or algorithm version than the installed
         one: planned-run dicts plus ``method``, ``algorithm_version`` and ``kept`` (kept
         with ``--keep-stale``)."""
-        current = (self.spec.method, self.current_version)
         kept = self.manifest.get("kept_stale", {})
         infos = self.run_infos()
         out = []
         for r in self.runs():
             info = infos.get(r["run_id"])
-            if info and (info["method"], info["algorithm_version"]) != current:
+            method = r.get("method", self.spec.method)  # ``method`` may be an axis
+            if info and (info["method"], info["algorithm_version"]) != (
+                    method, ALGORITHM_VERSIONS.get(method, 0)):
                 out.append(dict(r, method=info["method"],
                                 algorithm_version=info["algorithm_version"],
                                 kept=r["run_id"] in kept))

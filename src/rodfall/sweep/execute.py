@@ -330,12 +330,14 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
 
 def _stale_runs(tasks: Sequence[RunTask], infos: dict[str, dict[str, Any] | None],
                 current: tuple[str, int]) -> dict[str, dict[str, Any]]:
-    """Finished tasks whose file records another ``(method, algorithm_version)``."""
+    """Finished tasks whose file records another ``(method, algorithm_version)`` than the
+    task's (``current`` when the campaign has one method; ``method`` may be an axis)."""
     out = {}
     for t in tasks:
         info = infos.get(t.run_id)
+        want = current if t.method == current[0] else (t.method, algorithm_version(t.method))
         if info and info["run_id"] == t.run_id and (
-                (info["method"], info["algorithm_version"]) != current):
+                (info["method"], info["algorithm_version"]) != want):
             out[t.run_id] = {**t.point._asdict(), "run_id": t.run_id, "method": info["method"],
                              "algorithm_version": info["algorithm_version"]}
     return out
