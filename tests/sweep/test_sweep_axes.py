@@ -142,6 +142,13 @@ def test_figure_cli_selects_with_where_and_refuses_to_mix(tmp_path):
     assert (tmp_path / "b.png").is_file()
     bad = runner.invoke(figure, ["3", str(out), "--where", "eps"])
     assert bad.exit_code == 2 and "use AXIS=VALUE" in bad.output
+    from rodfall.cli.sweep import analyze, sweep
+
+    summary = runner.invoke(analyze, [str(out)])
+    assert summary.exit_code == 0 and summary.output.splitlines()[1].split()[:4] == [
+        "l", "rho_l2", "mu", "box_factor"]
+    status = runner.invoke(sweep, ["status", str(out)])
+    assert "box_factor" in status.output.splitlines()[1]
 
 
 def test_a_method_axis_is_not_reported_stale(tmp_path):

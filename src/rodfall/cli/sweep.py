@@ -215,6 +215,9 @@ def analyze(directory: str) -> None:
     click.echo(f"{directory}: summary of {len(table)} conditions -> summary.csv, "
                f"summary.parquet")
     if len(table):
-        cols = ["l", "rho_l2", "mu", "n_runs", "n_trapped", "plateau_speed", "tau_rot",
-                "y_trap_mean"]
+        from ..sweep import SUMMARY_COLUMNS
+
+        axes = [k for k in table.columns if k not in SUMMARY_COLUMNS]  # the other axes
+        cols = ["l", "rho_l2", "mu", *axes, "n_runs", "n_trapped", "plateau_speed",
+                "tau_rot", "y_trap_mean"]
         click.echo(table[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
