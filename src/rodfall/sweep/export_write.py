@@ -1,0 +1,314 @@
+"""Writing a campaign export: :func:`export_campaign` (``rodfall sweep export``).
+
+The layout and what is kept are described in :mod:`rodfall.sweep.export`; the reader is
+:mod:`.export_read`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import h5py
+import numpy as np
+
+from .._version import __version__
+from ..methods import ALGORITHM_VERSIONS
+from .campaign import Campaign, run_condition, summary_row, summary_table
+from .condition import Condition, same_value
+from .export_read import (
+    EXPORT_FORMAT,
+    EXPORT_VERSION,
+    RECORD_ARRAYS,
+    THIN_POINTS,
+    ExportedCampaign,
+    _unique,
+    _versions,
+    thin_indices,
+)
+from .plan import canonical_json
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["ExportReport", "export_campaign"]
+
+_GZIP = {"compression": "gzip", "compression_opts": 9, "shuffle": True}
+
+
+@dataclass
+class ExportReport:
+    """What :func:`export_campaign` wrote."""
+
+    path: Path
+    bytes: int
+    parts: int
+    runs: int
+    records: int
+    conditions: int
+    trajectories: int
+    thinned: int
+
+
+def _source(path: str | Path) -> Any:
+    from .campaign import load_campaign
+
+    return load_campaign(path)
+
+
+def _figure_conditions(available: Sequence[Condition]) -> tuple[list[Condition],
+                                                                list[Condition]]:
+    """``(trajectory conditions, full-record conditions)`` the figures draw."""
+    from ..figures import export_needs
+
+    return export_needs(available)
+
+
+def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path, *,
+                    trajectories: int = 0, full_records: bool = False,
+                    name: str | None = None) -> ExportReport:
+    """Write the campaigns ``sources`` (directories or exports) into one export ``out``.
+
+    Parameters
+    ----------
+    trajectories : int
+        Store the first ``trajectories`` stored trajectories of every condition, besides
+        those the figures draw.
+    full_records : bool
+        Keep every record's ``vbar_y`` exactly (else thinned outside Fig. 2's conditions).
+    name : str, optional
+        The export's campaign name (default: the parts' names joined by ``+``).
+    """
+    if isinstance(sources, (str, Path)):
+        sources = [sources]
+    if not sources:
+        raise ValueError("nothing to export: give at least one campaign directory or export")
+    campaigns = [_source(s) for s in sources]
+    parts: list[dict[str, Any]] = []
+    runs: list[dict[str, Any]] = []
+    by_condition: dict[Condition, tuple[int, set[str]]] = {}
+    all_axes = tuple(dict.fromkeys(k for src in campaigns for k in src.axes))
+    run_index: dict[str, int] = {}
+    for src in campaigns:
+        src_parts = src.parts if isinstance(src, ExportedCampaign) else [None]
+        base = len(parts)
+        for info in src_parts:
+            parts.append(info if info is not None else _part_info(src))
+        infos = src.run_infos() if isinstance(src, Campaign) else None
+        for r in (src._runs if isinstance(src, ExportedCampaign) else src.runs()):
+            key = run_condition(r, src.axes)
+            part = base + (r["part"] if isinstance(src, ExportedCampaign) else 0)
+            prev = by_condition.setdefault(key, (part, set()))
+            if prev[0] != part and r["run_id"] not in by_condition[key][1] \
+                    and r["run_id"] not in run_index:
+                raise ValueError(
+                    f"two parts plan the condition {key.label(sep=', ')} with different runs "
+                    f"(parts {parts[prev[0]]['name']!r} and {parts[part]['name']!r}); "
+                    f"export them separately")
+            if r["run_id"] in run_index:
+                continue
+            by_condition[key][1].add(r["run_id"])
+            if infos is not None:
+                info = infos.get(r["run_id"], {})
+                row = {**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", *src.axes,
+                                            "realization", "seed", "done")},
+                       "part": part, "method": info.get("method", ""),
+                       "algorithm_version": info.get("algorithm_version", 0),
+                       "rodfall_version": info.get("rodfall_version", "")}
+            else:
+                row = {**r, "part": part}
+            run_index[r["run_id"]] = len(runs)
+            runs.append(row)
+
+    conditions = _unique([c for src in campaigns for c in src.conditions()])
+    traj_conds, full_conds = _figure_conditions(conditions)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    n_traj = n_thin = 0
+    summary_rows: list[pd.DataFrame] = []
+    scalars: dict[str, list[Any]] = {}
+    arrays: dict[str, list[np.ndarray]] = {k: [] for k in RECORD_ARRAYS}
+    record_rows: list[int] = []
+    try:
+        with h5py.File(tmp, "w") as f:
+            tg = f.create_group("trajectories")
+            seen: set[Condition] = set()
+            for src in campaigns:
+                src_summary = src.summary() if isinstance(src, ExportedCampaign) else None
+                for c in src.conditions():
+                    if c in seen:
+                        continue
+                    seen.add(c)
+                    recs = src.records(c)
+                    if src_summary is None:
+                        summary_rows.append(summary_table(
+                            [summary_row(c, recs, src.spec.realizations)], all_axes))
+                    else:
+                        summary_rows.append(_rows_of(src_summary, c))
+                    full = full_records or any(_same_cond(c, x) for x in full_conds)
+                    for rec in recs:
+                        n_thin += _add_record(rec, full, scalars, arrays)
+                        record_rows.append(run_index[rec["run_id"]])
+                    n = trajectories + (1 if any(_same_cond(c, x) for x in traj_conds) else 0)
+                    if n:
+                        for tr, rid in zip(src.trajectories(c, n=n),
+                                           _done_ids(src, c), strict=False):
+                            tr.to_group(tg.create_group(rid))
+                            n_traj += 1
+            _write_runs(f.create_group("runs"), runs, all_axes)
+            _write_records(f.create_group("records"), record_rows, scalars, arrays)
+            _write_summary(f.create_group("summary"), _concat(summary_rows, all_axes))
+            counts = {"planned": len(runs), "done": sum(r["done"] for r in runs),
+                      "records": len(record_rows), "conditions": len(conditions),
+                      "trajectories": n_traj, "thinned_records": n_thin}
+            export_name = name or "+".join(str(p["name"]) for p in parts)
+            manifest = {
+                "name": export_name,
+                "spec_hash": parts[0]["spec_hash"] if len(parts) == 1 else
+                _hash([p["spec_hash"] for p in parts]),
+                "rodfall_version": __version__,
+                "installed_algorithm_versions": dict(ALGORITHM_VERSIONS),
+                "algorithm_versions": _versions((r["method"], r["algorithm_version"])
+                                                for r in runs if r["done"]),
+                "counts": counts,
+                "parts": parts,
+                "trajectories": {"per_condition": trajectories,
+                                 "figure_conditions": [_plain_condition(c)
+                                                       for c in traj_conds]},
+                "records": {"thin_points": THIN_POINTS, "full_records": full_records,
+                            "full_conditions": [_plain_condition(c) for c in full_conds]},
+            }
+            f.attrs["format"] = EXPORT_FORMAT
+            f.attrs["format_version"] = EXPORT_VERSION
+            f.attrs["rodfall_version"] = __version__
+            f.attrs["created"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+            f.attrs["manifest"] = json.dumps(manifest, sort_keys=True)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return ExportReport(out, out.stat().st_size, len(parts), len(runs), len(record_rows),
+                        len(conditions), n_traj, n_thin)
+
+
+def _hash(items: list[str]) -> str:
+    import hashlib
+
+    return hashlib.sha256(canonical_json({"parts": items}).encode()).hexdigest()[:16]
+
+
+def _plain_condition(c: Any) -> list[Any]:
+    """A condition as JSON: ``[l, rho_l2, mu]``, then ``{axis: value}`` if it has others."""
+    c = Condition(*c) if not isinstance(c, Condition) else c
+    return [c.l, c.rho_l2, c.mu, *([dict(c.axes)] if c.axes else [])]
+
+
+def _same_cond(a: Any, b: Any) -> bool:
+    a = a if isinstance(a, Condition) else Condition(*a)
+    return a.matches(b)
+
+
+def _done_ids(src: Any, c: Condition) -> list[str]:
+    ids = [r["run_id"] for r in src.runs(c) if r["done"]]
+    if isinstance(src, ExportedCampaign):
+        ids = [i for i in ids if i in src._stored]
+    return ids
+
+
+def _rows_of(table: pd.DataFrame, c: Condition) -> pd.DataFrame:
+    values = c.values()
+    keep = [all(same_value(row[k], v) for k, v in values.items())
+            for row in table.to_dict("records")]
+    return table[keep]
+
+
+def _concat(frames: list[pd.DataFrame], axes: tuple[str, ...] = ()) -> pd.DataFrame:
+    import pandas as pd
+
+    frames = [summary_table(f.to_dict("records"), axes) for f in frames if len(f)]
+    return pd.concat(frames, ignore_index=True) if frames else summary_table([], axes)
+
+
+def _part_info(c: Campaign) -> dict[str, Any]:
+    s = c.status()
+    m = c.manifest
+    return {"name": c.name, "spec": c.spec.to_dict(), "spec_hash": c.spec_hash,
+            "source": str(c.out.resolve()), "rodfall_version": m.get("rodfall_version", ""),
+            "created": m.get("created", ""), "updated": m.get("updated", ""),
+            "algorithm_versions": c.algorithm_versions(),
+            "counts": {k: s[k] for k in ("planned", "done", "failed", "missing")}
+            | {"stale": len(c.stale())},
+            "cut": m.get("cut", []),
+            "failures": {k: {"error": v.get("error", ""), "host": v.get("host", ""),
+                             "time": v.get("time", "")} for k, v in c.failed().items()},
+            "kept_stale": m.get("kept_stale", {})}
+
+
+def _add_record(rec: dict[str, Any], full: bool, scalars: dict[str, list[Any]],
+                arrays: dict[str, list[np.ndarray]]) -> int:
+    """Append one record; returns 1 if its ``vbar_y`` was thinned."""
+    thinned = bool(rec.get("vbar_y_thinned", False))
+    values = {k: np.asarray(rec[k], dtype=float) for k in RECORD_ARRAYS}
+    if not full and not thinned and values["vbar_y"].size > THIN_POINTS:
+        keep = thin_indices(values["vbar_y"].size)
+        values["vbar_y"], values["t_coarse"] = values["vbar_y"][keep], values["t_coarse"][keep]
+        thinned = True
+    for k in RECORD_ARRAYS:
+        arrays[k].append(values[k])
+    n = len(arrays["C"]) - 1  # records before this one
+    skip = {*RECORD_ARRAYS, "seed", "run_id", "realization", "mu"}
+    fields = {k: v for k, v in rec.items() if k not in skip}
+    fields["vbar_y_thinned"] = thinned
+    for k, v in fields.items():
+        scalars.setdefault(k, [None] * n).append(v)
+    for col in scalars.values():  # a key this record lacks
+        if len(col) < n + 1:
+            col.append(None)
+    return int(thinned)
+
+
+def _write_runs(g: h5py.Group, runs: list[dict[str, Any]], axes: tuple[str, ...] = ()) -> None:
+    runs = [dict(r, axes=json.dumps({k: r.get(k) for k in axes}, sort_keys=True))
+            for r in runs]
+    str_cols = ("run_id", "method", "rodfall_version", "axes")
+    for key in ("run_id", "part", "l", "rho_l2", "mu", "realization", "seed", "done",
+                "method", "algorithm_version", "rodfall_version", "axes"):
+        values = [r[key] for r in runs]
+        if key in str_cols:  # fixed-length ASCII: compressed, unlike variable-length strings
+            data = np.array([str(v).encode("ascii", "replace") for v in values] or [b""])
+            g.create_dataset(key, data=data[:len(values)], **_GZIP)
+        elif key == "seed":
+            g.create_dataset(key, data=np.array(values, dtype=np.uint64), **_GZIP)
+        else:
+            g.create_dataset(key, data=np.array(values), **_GZIP)
+
+
+def _write_records(g: h5py.Group, rows: list[int], scalars: dict[str, list[Any]],
+                   arrays: dict[str, list[np.ndarray]]) -> None:
+    g.create_dataset("run", data=np.array(rows, dtype=np.int64), **_GZIP)
+    for key, col in scalars.items():
+        if any(v is None for v in col):
+            raise ValueError(f"records differ in their keys ({key!r} is missing in some)")
+        g.create_dataset(key, data=np.array(col), **_GZIP)
+    for key, parts in arrays.items():
+        a = g.create_group(key)
+        offsets = np.concatenate([[0], np.cumsum([p.size for p in parts])]).astype(np.int64)
+        a.create_dataset("values", data=np.concatenate(parts) if parts else np.zeros(0),
+                         **_GZIP)
+        a.create_dataset("offsets", data=offsets, **_GZIP)
+
+
+def _write_summary(g: h5py.Group, table: pd.DataFrame) -> None:
+    g.attrs["columns"] = json.dumps(list(table.columns))
+    for key in table.columns:
+        col = table[key]
+        if col.dtype.kind in "fiub":
+            g.create_dataset(key, data=col.to_numpy(), **_GZIP)
+        else:
+            g.attrs[f"json:{key}"] = json.dumps([None if v is None or v != v else v
+                                                 for v in col.tolist()])
