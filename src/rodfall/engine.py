@@ -24,7 +24,8 @@ from .trajectory import Trajectory
 
 __all__ = ["SimulationError", "simulate"]
 
-#: Steps per kernel call; fixed so that showing progress never changes a trajectory.
+#: Steps per kernel call: fixed, so that showing progress never changes a trajectory; a
+#: chunk boundary moves it at rounding level, so this is part of the pinned algorithm.
 CHUNK_STEPS = 1 << 27
 _FAILURES = {
     _records.STATUS_NONFINITE: "the state became non-finite",

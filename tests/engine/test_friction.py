@@ -56,7 +56,7 @@ def test_rod_on_a_slope_switches_at_mu_equal_tan_alpha(method, factor, slides):
 @pytest.mark.parametrize("method", ["exact", "fast"])
 @pytest.mark.parametrize("mu", [0.0, 0.1, 0.3])
 def test_rod_on_a_slope_slides_at_g_sin_minus_mu_cos(mu, method):
-    """Fast: backward-Euler steps at mu = 0, velocity-Verlet coarse steps with friction."""
+    """Fast: backward-Euler sustained steps, with friction the Cundall-Strack ones."""
     alpha = math.radians(30)  # tan = 0.577
     p, traj, along = _on_slope(alpha, mu=mu, T=1.0, method=method)
     assert not traj.trapped

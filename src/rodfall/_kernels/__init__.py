@@ -8,13 +8,14 @@ records             ``records.py``: parameters (NamedTuple), the rod's state,
 geometry            ``geometry.py``: closest center-line point to an obstacle
 contact law         ``contact.py``: the normal spring-dashpot force (paper Eq. 3)
 friction            ``friction.py``: Cundall-Strack spring, Coulomb cap, history
-contact sum         ``contact_sum.py``: force and torque of all near obstacles
 free flight         ``flight.py``: the exact jump and the bounds that allow it
 velocity Verlet     ``verlet.py``: half kick, drift, axis update (Kahan sums)
 trapping rule       ``trapping.py``: the paper's rule, counted in time
 sustained contacts  ``sustained.py``: the fast method's step choice and bookkeeping
 implicit step       ``implicit.py``: backward Euler of sustained contacts
-stepping            ``stepping.py``: the loop of steps near obstacles
+implicit friction   ``implicit_friction.py``: the same with Cundall-Strack friction
+stepping            ``stepping.py``: the loop of steps near obstacles, with the
+                    contact force sum over the near obstacles
 neighbour lists     ``neighbors.py``: cell grid, capsule query, near list
 samples             ``sampling.py``: samples, also inside a jump
 run driver          ``driver.py``: jumps, stepping and lists for one chunk of a run

@@ -2,9 +2,12 @@
 
 It alternates exact free-flight jumps (:mod:`.flight`) with stepping near obstacles
 (:mod:`.stepping`), keeps the neighbour lists exact (:mod:`.neighbors`), and writes the
-samples (:mod:`.sampling`). The Python layer calls it in chunks so it can show
-progress; everything a chunk needs to continue is carried in the state record, the
-counters and the friction history, so the chunking never changes the trajectory.
+samples (:mod:`.sampling`). The Python layer calls it in chunks of a fixed number of
+steps (``engine.CHUNK_STEPS``) so it can show progress; everything a chunk needs to
+continue is carried in the state record, the counters and the friction history. A chunk
+boundary recentres the frame and rebuilds the lists, which changes the trajectory at
+rounding level (and contacts amplify it), so ``CHUNK_STEPS`` is part of the algorithm
+that the pinned checksums fix; the progress bar never changes it.
 """
 
 import math
@@ -122,7 +125,7 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
             ctr.n_jumps += 1
             continue
 
-        # -- contact or near contact: step every dt ----------------------------------------
+        # -- near obstacles: steps of dt, exact free multi-steps, sustained steps ----------
         n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
         reason = integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id,
                                  n_near, hist_id, hist_xi, hist_seen, con, con_id)

@@ -18,13 +18,16 @@ as in the frictionless step) the momentum balance ``M dv = h (F_g + sum_i (-f_n,
 solved, every contact's state checked (stick -> slip when ``|f_t'| > mu f_n'``,
 slip -> stick when the slip velocity ``v_t'`` reverses within the step, i.e. points
 along the friction force; any -> released when ``f_n' < 0``), and solved again until no
-state changes (at most ``2 n + 2`` solves). The spring history is not
+state changes. When that does not happen within ``2 n + 2`` solves, or a slip makes the
+system singular (``mu`` above about 4/3 at an end cap: the Painlevé case), the step is
+taken at ``dt`` with velocity Verlet instead. The spring history is not
 written here: the contact sum after the step advances ``xi`` by ``h v_t'`` with the
 new velocity and resets it to the cap on slip (:func:`.friction.pair_friction_force`),
 which is the same backward-Euler update, so a contact handed between steps at ``dt``
 and sustained steps keeps one Cundall-Strack history. The position moves as in the
 frictionless step, with the tangential directions of sticking contacts also counted
-as constrained (moved by ``h v'``) and sliding ones free (velocity Verlet).
+as constrained (moved by ``h v'``; after all the normals, whose path curvature keeps a
+sliding contact closed) and sliding ones free (velocity Verlet).
 """
 
 import numpy as np
@@ -36,7 +39,7 @@ RELEASED, STICK, SLIP_POS, SLIP_NEG = 0, 1, 2, 3
 
 @jit
 def _solve3(a, b1, b2, b3):
-    """Solve the general 3x3 system ``a x = b`` by Cramer's rule."""
+    """Solve the general 3x3 system ``a x = b`` by Cramer's rule; also returns ``det a``."""
     c11 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
     c12 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
     c13 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
@@ -49,7 +52,7 @@ def _solve3(a, b1, b2, b3):
     c33 = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
     return ((c11 * b1 + c21 * b2 + c31 * b3) / det,
             (c12 * b1 + c22 * b2 + c32 * b3) / det,
-            (c13 * b1 + c23 * b2 + c33 * b3) / det)
+            (c13 * b1 + c23 * b2 + c33 * b3) / det, det)
 
 
 @jit
@@ -62,7 +65,9 @@ def _normal_force0(row, vx, vy, om, k, eta, step):
 @jit
 def _solve_states(con, n_con, states, vx, vy, om, m, inertia, g, k, eta, k_t, eta_t, mu,
                   step, a):
-    """``dv`` of the step for the contact ``states`` (``a``: a 3x3 scratch matrix)."""
+    """``dv`` of the step for the contact ``states`` (``a``: a 3x3 scratch matrix), and
+    ``det a / det M`` (not positive: a slipping contact makes the step unsolvable, the
+    Painlevé case of ``mu`` above about 4/3)."""
     a[:, :] = 0.0
     a[0, 0] = m
     a[1, 1] = m
@@ -97,7 +102,8 @@ def _solve_states(con, n_con, states, vx, vy, om, m, inertia, g, k, eta, k_t, et
         b1 += step * ft0 * tv[0]
         b2 += step * ft0 * tv[1]
         b3 += step * ft0 * tv[2]
-    return _solve3(a, b1, b2, b3)
+    dvx, dvy, dom, det = _solve3(a, b1, b2, b3)
+    return dvx, dvy, dom, det / (m * m * inertia)
 
 
 @jit
@@ -173,8 +179,11 @@ def implicit_friction_kick(con, n_con, vx, vy, om, m, inertia, g, k, eta, k_t, e
 
     ``con`` holds the :data:`~.records.CONTACT` rows of the ``n_con`` pushing contacts,
     with their tangential rows ``T``, springs ``xi`` and current ``f_t``. Returns
-    ``(dvx, dvy, dom, lag_x, lag_y, lag_theta)`` as
-    :func:`.implicit.implicit_contact_kick` does.
+    ``(ok, dvx, dvy, dom, lag_x, lag_y, lag_theta)``, the last six as
+    :func:`.implicit.implicit_contact_kick` does; ``ok`` is False when the active set did
+    not settle within ``2 n + 2`` solves (about 1% of random multi-contact steps) or the
+    system is singular: no state set then gives forces inside the Coulomb cone, and the
+    caller takes the step at ``dt`` with velocity Verlet instead.
     """
     states = np.empty(n_con, dtype=np.int64)
     for i in range(n_con):
@@ -184,25 +193,36 @@ def implicit_friction_kick(con, n_con, vx, vy, om, m, inertia, g, k, eta, k_t, e
         else:
             states[i] = SLIP_POS if row.f_t > 0.0 else SLIP_NEG
     a = np.empty((3, 3))
+    used = states.copy()
     dvx = dvy = dom = 0.0
+    converged = False
     for _ in range(2 * n_con + 2):
-        dvx, dvy, dom = _solve_states(con, n_con, states, vx, vy, om, m, inertia, g, k, eta,
-                                      k_t, eta_t, mu, step, a)
+        used[:] = states
+        dvx, dvy, dom, det_ratio = _solve_states(con, n_con, used, vx, vy, om, m, inertia, g,
+                                                 k, eta, k_t, eta_t, mu, step, a)
+        if not det_ratio > 1e-12:
+            break  # unsolvable (a slip with mu above ~4/3): the caller steps at dt
         if not _update_states(con, n_con, states, vx, vy, om, dvx, dvy, dom, k, eta, k_t,
                               eta_t, mu, step):
+            converged = True
             break
+    if not converged:  # the caller steps at dt: the forces of no state set are consistent
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    # constrained directions: every pushing normal first (their path curvature keeps a
+    # sliding contact closed), then the tangents of sticking contacts
     dirs = np.empty((2 * n_con, 3))
     targets = np.zeros(2 * n_con)
     n_dirs = 0
     for i in range(n_con):
-        if states[i] == RELEASED:
-            continue
-        row = con[i]
-        dirs[n_dirs, 0], dirs[n_dirs, 1], dirs[n_dirs, 2] = row.gx, row.gy, row.gtheta
-        targets[n_dirs] = 0.5 * step * row.kappa
-        n_dirs += 1
-        if states[i] == STICK:
+        if used[i] != RELEASED:
+            row = con[i]
+            dirs[n_dirs, 0], dirs[n_dirs, 1], dirs[n_dirs, 2] = row.gx, row.gy, row.gtheta
+            targets[n_dirs] = 0.5 * step * row.kappa
+            n_dirs += 1
+    for i in range(n_con):
+        if used[i] == STICK:
+            row = con[i]
             dirs[n_dirs, 0], dirs[n_dirs, 1], dirs[n_dirs, 2] = row.tx, row.ty, row.ttheta
             n_dirs += 1
     lag_x, lag_y, lag_t = _lag(dirs, targets, n_dirs, dvx, dvy, dom, 1.0 / m, 1.0 / inertia)
-    return dvx, dvy, dom, lag_x, lag_y, lag_t
+    return True, dvx, dvy, dom, lag_x, lag_y, lag_t

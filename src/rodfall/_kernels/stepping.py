@@ -43,8 +43,8 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
 
     Each step is chosen first: a force-free step near obstacles may span many dt (exact
     and fast methods: the free-flight bound proves it contact-free); in the fast method
-    a sustained contact takes a backward-Euler step (frictionless) or a velocity-Verlet
-    step (with friction) of many dt (:mod:`.sustained`); everything else is one
+    a sustained contact takes a backward-Euler step of many dt (:mod:`.sustained`; a
+    velocity-Verlet one when more than ``MAX_CONTACTS`` touch); everything else is one
     velocity-Verlet step at dt. Then: first half kick (or the implicit kick), drift,
     forces at the new positions, second half kick, contact and trapping bookkeeping.
     ``con`` and ``con_id`` carry the pushing contacts and the touching obstacles' ids
@@ -65,7 +65,6 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     arm2 = p.speed_arm ** 2
     r2 = r * r
     gentle2 = (GENTLE_SPEED * math.sqrt(g * 2.0 * r) if g > 0.0 else GENTLE_SPEED) ** 2
-    implicit_ok = fast
 
     x, y, th, cx, cy, cth = rod.x, rod.y, rod.theta, rod.comp_x, rod.comp_y, rod.comp_theta
     vx, vy, om, cvy, ux, uy = rod.vx, rod.vy, rod.omega, rod.comp_vy, rod.ux, rod.uy
@@ -101,7 +100,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                     free_jumped += n_sub
         elif fast and gentle >= GENTLE_STEPS:
             n_sub, implicit, (dvx, dvy, dom, lag_x, lag_y, lag_th) = sustained_step(
-                p, implicit_ok and n_con <= MAX_CONTACTS, con, n_con, fx, fy, tau, vx, vy, om,
+                p, n_con <= MAX_CONTACTS, con, n_con, fx, fy, tau, vx, vy, om,
                 stiffness, n_limit - n, min_q2, margin_near - disp_near)
             if n_sub > 1:
                 coarse_steps += 1
@@ -188,7 +187,8 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                 fy += dfy
                 tau += dtau
                 if fast and f_n > 0.0 and n_con <= MAX_CONTACTS:
-                    row = con[n_con - 1]  # this contact's row, for the implicit step
+                    # the row written above for this contact (n_con counted it already)
+                    row = con[n_con - 1]
                     row.tx, row.ty, row.ttheta = -uny, unx, s * (ux * unx + uy * uny) + q
                     row.xi, row.f_t = xi, f_t
         if mu > 0.0 and n_hist > 0:
@@ -197,7 +197,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
             vx, vy, cvy, om = half_kick(vx, vy, cvy, om, fx, fy, tau, hstep, inv_m, inv_i, g)
         # omega_max^2 <= trace(M^-1 K) = sum_i k (1/m + s_i^2/I) (+ the tangential springs)
         if fast:
-            stiffness *= k + p.k_t if mu > 0.0 else k
+            stiffness *= (k + p.k_t) if mu > 0.0 else k
         if status != STATUS_RUNNING:
             reason = R_STOP
             break

@@ -4,12 +4,12 @@ A contact counts as *sustained* once every overlapping obstacle's normal velocit
 stayed below ``GENTLE_SPEED`` (in ``sqrt(g d)``) for ``GENTLE_STEPS`` consecutive steps:
 an impact's compression passes through ``v_n = 0`` far quicker than that, so impacts,
 and any contact that starts faster, stay at ``dt``. It stays sustained until an
-obstacle not touched before is hit faster than that. Sustained frictionless contacts
-take backward-Euler steps (:mod:`.implicit`) of up to ``IMPLICIT_MAX_STEPS`` dt; with
-friction, velocity-Verlet steps of up to ``FAST_MAX_STEPS`` dt with
-``omega_max * step <= FAST_OMEGA_STEP``. Either moves no rod point farther than
-``FAST_MOVE * d`` and cannot reach an obstacle not yet touched, so a new contact is met
-within a single dt.
+obstacle not touched before is hit faster than that. Sustained contacts take
+backward-Euler steps (:mod:`.implicit`, with friction :mod:`.implicit_friction`) of up
+to ``IMPLICIT_MAX_STEPS`` dt; when more than ``MAX_CONTACTS`` touch, velocity-Verlet
+steps of up to ``FAST_MAX_STEPS`` dt with ``omega_max * step <= FAST_OMEGA_STEP``.
+Either moves no rod point farther than ``FAST_MOVE * d`` and cannot reach an obstacle
+not yet touched, so a new contact is met within a single dt.
 """
 
 import math
@@ -72,8 +72,9 @@ def nearest_untouched_q2(x, y, ux, uy, half_length, r2, near_x, near_y, n_near):
 @jit(inline="always")
 def sustained_step(p, implicit, con, n_con, fx, fy, tau, vx, vy, om, stiffness, n_left,
                    min_q2, near_left):
-    """Length (in dt) of the next sustained step and, when ``implicit``, its
-    backward-Euler kick ``(dv_x, dv_y, dv_theta, lag_x, lag_y, lag_theta)``."""
+    """Length (in dt) of the next sustained step, whether it is implicit, and then its
+    backward-Euler kick ``(dv_x, dv_y, dv_theta, lag_x, lag_y, lag_theta)``; a frictional
+    step whose stick/slip states do not settle falls back to one step at dt."""
     n_sub = sustained_step_length(implicit, stiffness, p.dt, n_left, vx, vy, om,
                                   p.half_length, p.g, p.radius, min_q2, near_left)
     kick = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -81,6 +82,12 @@ def sustained_step(p, implicit, con, n_con, fx, fy, tau, vx, vy, om, stiffness, 
         kick = implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, p.m, p.inertia,
                                      p.g, p.k, p.eta, n_sub * p.dt)
     elif implicit:
-        kick = implicit_friction_kick(con, n_con, vx, vy, om, p.m, p.inertia, p.g, p.k,
-                                      p.eta, p.k_t, p.eta_t, p.mu, n_sub * p.dt)
+        ok, dvx, dvy, dom, lag_x, lag_y, lag_t = implicit_friction_kick(
+            con, n_con, vx, vy, om, p.m, p.inertia, p.g, p.k, p.eta, p.k_t, p.eta_t, p.mu,
+            n_sub * p.dt)
+        if ok:
+            kick = (dvx, dvy, dom, lag_x, lag_y, lag_t)
+        else:  # no consistent stick/slip state: one velocity-Verlet step at dt
+            n_sub = 1
+            implicit = False
     return n_sub, implicit, kick
