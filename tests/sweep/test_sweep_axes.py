@@ -159,3 +159,17 @@ def test_a_method_axis_is_not_reported_stale(tmp_path):
     assert camp.stale() == [] and camp.algorithm_versions().keys() == {"exact", "fast"}
     report = run_campaign(spec, out, workers=1)  # refuses stale runs: none here
     assert report.n_stale_rerun == 0
+
+
+def test_a_campaign_of_points_exports_and_reads_back(tmp_path):
+    spec = parse_spec({"sweep": {**{k: v for k, v in TINY.items() if k not in ("l", "rho_l2")},
+                                 "realizations": 1,
+                                 "points": [{"l": 10, "rho_l2": 2.0},
+                                            {"l": 30, "rho_l2": 8.0, "box_factor": 50}]}})
+    out = tmp_path / "points"
+    run_campaign(spec, out, workers=1)
+    camp = load_campaign(out)
+    again = load_campaign(export_campaign(out, tmp_path / "points.h5").path)
+    assert again.conditions() == camp.conditions() == spec.conditions()
+    assert [c.get("box_factor") for c in again.conditions()] == [100.0, 50.0]
+    assert list(again.summary()["box_factor"]) == [100.0, 50.0]

@@ -228,7 +228,9 @@ def _unique(conditions: list[Condition]) -> list[Condition]:
 
 def _merged_spec(specs: list[CampaignSpec], name: str) -> CampaignSpec:
     """One spec for parts that differ only in their rod lengths (the paper grid split by
-    ``l``); else the first part's spec."""
+    ``l``); else the first part's spec (always for conditions listed as points)."""
+    if any(spec.points for spec in specs):
+        return specs[0]
     first = {k: v for k, v in specs[0].to_dict().items() if k not in ("name", "description")}
     ls: list[float] = []
     for spec in specs:
