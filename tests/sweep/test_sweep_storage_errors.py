@@ -156,3 +156,17 @@ def test_truncated_run_file_is_not_done_and_is_redone(tiny_spec, tmp_path, refer
     report = run_campaign(tiny_spec, out, workers=1)
     assert (report.n_done, report.n_skipped) == (3, 9)
     assert assert_same_runs(reference, out) == 12
+
+
+def test_cli_on_an_unusable_directory_says_so_in_one_line(tmp_path):
+    from rodfall.cli.sweep import sweep
+
+    spec_file = tmp_path / "campaign.toml"
+    spec_file.write_text(toml_text(TINY))
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    result = CliRunner().invoke(sweep, ["run", str(spec_file), "--out", str(blocker / "c"),
+                                        "--no-progress"])
+    assert result.exit_code == 1 and "Traceback" not in result.output, result.output
+    assert result.output.startswith("Error: cannot use ") and result.output.count("\n") == 1
+    assert "Not a directory" in result.output
