@@ -109,6 +109,7 @@ def test_campaign_with_an_axis_reads_back_by_condition_and_figures_refuse_to_mix
     assert list(table.columns[:4]) == ["l", "rho_l2", "mu", "eps"]
     assert list(table["eps"]) == [0.5, 0.5, 0.9, 0.9]
     export = export_campaign(out, tmp_path / "eps.h5").path
+
     again = load_campaign(export)
     assert again.conditions() == conds
     np.testing.assert_array_equal(again.summary()["plateau_speed"], table["plateau_speed"])
@@ -173,3 +174,10 @@ def test_a_campaign_of_points_exports_and_reads_back(tmp_path):
     assert again.conditions() == camp.conditions() == spec.conditions()
     assert [c.get("box_factor") for c in again.conditions()] == [100.0, 50.0]
     assert list(again.summary()["box_factor"]) == [100.0, 50.0]
+
+
+def test_exports_keep_fig2_trajectories_at_every_value_of_another_axis():
+    conds = [Condition(30.0, 5.0, 0.0, (("eps", e),)) for e in (0.5, 0.9)]
+    conds.append(Condition(30.0, 3.0, 0.0, (("eps", 0.5),)))
+    trajectories, full = figures.export_needs(conds)
+    assert full == conds[:2] and trajectories[:2] == conds[:2]

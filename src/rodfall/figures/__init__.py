@@ -86,7 +86,7 @@ def export_needs(available: Sequence[data.Condition]) -> tuple[list[Any], list[A
     available = list(available)
     fig2 = [m for c in fig2_dynamics.REQUIREMENT.conditions
             if (m := data.match_condition(c, available)) is not None]
-    fig2 = [c for c in available if any(tuple(map(float, c)) == m for m in fig2)]
+    fig2 = [c for c in available if any(data.Condition(*m).matches(c) for m in fig2)]
     trajs = list(fig2)
     if available:
         pick = sorted(available, key=fig1_model._preference)[0]
