@@ -49,8 +49,9 @@ class CampaignEstimate:
 def run_seconds(spec: CampaignSpec, c: Condition) -> float:
     """Estimated CPU seconds of one untrapped run of condition ``c``."""
     p = spec.params(c)
-    fraction = 1.0 if spec.method == "verlet" else min(F_MAX, F_SCALE * c.rho_l2**F_POWER)
-    if spec.method == "fast":
+    method = spec.setting(c, "method")  # a campaign may have the method as an axis
+    fraction = 1.0 if method == "verlet" else min(F_MAX, F_SCALE * c.rho_l2**F_POWER)
+    if method == "fast":
         fraction /= FAST_STEP_GAIN
     steps = p.run_time / p.dt
     return (SETUP_SECONDS + p.n_obstacles * PER_OBSTACLE_SECONDS

@@ -30,7 +30,7 @@ from .._version import __version__
 from ..methods import ALGORITHM_VERSIONS, algorithm_version
 from .estimate import run_seconds
 from .plan import RunTask, plan_tasks
-from .spec import CampaignSpec, Condition
+from .spec import CampaignSpec
 from .storage import (
     FORMAT_VERSION,
     campaign_lock,
@@ -241,7 +241,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         todo = [t for t in todo_all if t.run_id not in done
                 and (redo_failed or t.run_id not in failed_before)]
         cost = {c: run_seconds(spec, c) for c in spec.conditions()}
-        todo.sort(key=lambda t: -cost.get(Condition(*t.point[:3]), 0.0))
+        todo.sort(key=lambda t: -cost.get(t.point.condition, 0.0))
         report = CampaignReport(out, len(todo_all), len(todo_all) - len(todo))
         report.n_stale_rerun = len(stale_runs) if stale == "rerun" else 0
         report.n_stale_kept = len(unresolved) if stale == "keep" else 0
