@@ -1,5 +1,7 @@
 """rodfall: a dissipative spherocylinder falling through random fixed point obstacles."""
 
+from types import ModuleType as _ModuleType  # private: dir(rodfall) lists globals
+
 from ._version import __version__
 from .engine import SimulationError, simulate
 from .methods import ALGORITHM_VERSIONS, METHODS
@@ -26,7 +28,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):  # type: ignore[no-untyped-def]
+def __getattr__(name: str) -> _ModuleType:
     if name in _LAZY:
         import importlib
 

@@ -280,7 +280,7 @@ def measure_claims(steps: Sequence[Step], compare: Mapping[str, Any] | None = No
                 claims += own
             elif fric_claims is not None:
                 claims += fric_claims
-        elif fric_claims is not None:
+        elif fric_claims is not None and friction is not None:  # fric_claims needs friction
             claims, prov = fric_claims, friction.campaign.provenance()
         columns.append({"label": label, "provenance": prov, "claims": claims,
                         "friction_source": friction.name if friction else None})

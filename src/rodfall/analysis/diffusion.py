@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 import scipy.fft
@@ -60,6 +60,12 @@ def _series(a: ArrayLike, name: str, columns: int | None) -> NDArray[np.float64]
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite (found NaN or inf)")
     return arr
+
+
+def _lag_times(idx: NDArray[np.int64], sample_dt: float) -> NDArray[np.float64]:
+    """Lag times ``j * sample_dt`` of lag indices ``j`` (float64; numpy's stubs type the
+    product as ``floating[Any]``)."""
+    return cast("NDArray[np.float64]", idx * float(sample_dt))
 
 
 def _lags(n: int, sample_dt: float, max_lag: float | None,
@@ -139,7 +145,7 @@ def mean_square_displacement(
     idx = _lags(r.shape[0], sample_dt, max_lag, per_decade)
     if idx.size == 0:
         return np.zeros(0), np.zeros(0)
-    return idx * float(sample_dt), _msd_columns(r, idx)
+    return _lag_times(idx, sample_dt), _msd_columns(r, idx)
 
 
 def rotational_square_displacement(
@@ -156,7 +162,7 @@ def rotational_square_displacement(
     idx = _lags(th.size, sample_dt, max_lag, per_decade)
     if idx.size == 0:
         return np.zeros(0), np.zeros(0)
-    return idx * float(sample_dt), _msd_columns(th[:, None], idx)
+    return _lag_times(idx, sample_dt), _msd_columns(th[:, None], idx)
 
 
 def frame_square_displacement(
@@ -207,7 +213,7 @@ def frame_square_displacement(
     total = _msd_columns(r, idx) * (r.shape[0] - idx)
     par = np.clip(par, 0.0, total)
     n_origins = r.shape[0] - idx
-    return idx * float(sample_dt), par / n_origins, (total - par) / n_origins
+    return _lag_times(idx, sample_dt), par / n_origins, (total - par) / n_origins
 
 
 def velocity_autocorrelation(
@@ -238,7 +244,7 @@ def velocity_autocorrelation(
     idx = np.concatenate([[0], _lags(arr.shape[0], sample_dt, max_lag, per_decade)])
     idx = idx.astype(np.int64)
     z = sum(_correlate(arr[:, c], arr[:, c], idx) for c in range(arr.shape[1]))
-    return idx * float(sample_dt), z / (arr.shape[0] - idx)
+    return _lag_times(idx, sample_dt), z / (arr.shape[0] - idx)
 
 
 def non_gaussian_parameter(
@@ -271,7 +277,7 @@ def non_gaussian_parameter(
         m2 = d2.mean()
         if m2 > 0:
             alpha[k] = np.mean(d2 * d2) / (2.0 * m2 * m2) - 1.0
-    return idx * float(sample_dt), alpha
+    return _lag_times(idx, sample_dt), alpha
 
 
 def diffusion_coefficient(

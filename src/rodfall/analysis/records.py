@@ -34,7 +34,7 @@ one grid; a trapped run's are just shorter.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -171,7 +171,7 @@ def run_record(
     }
 
 
-def _common_grid(records: Sequence[dict[str, Any]]) -> tuple[NDArray, NDArray]:
+def _common_grid(records: Sequence[Mapping[str, Any]]) -> tuple[NDArray, NDArray]:
     """Coarse times of the longest record and ``vbar_y`` of all, NaN-padded."""
     longest = max(records, key=lambda r: len(r["t_coarse"]))
     grid = np.asarray(longest["t_coarse"], dtype=float)
@@ -193,7 +193,7 @@ def _label(records: Sequence[dict[str, Any]], key: str) -> float:
     return float(values[0])
 
 
-def condition_descent_speed(records: Sequence[dict[str, Any]]) -> EnsembleDescentSpeed:
+def condition_descent_speed(records: Sequence[Mapping[str, Any]]) -> EnsembleDescentSpeed:
     """``<vbar_y>_untrap`` and ``<vbar_y>_all`` of a condition from its records.
 
     On ``t = 0`` followed by the records' coarse grid (see

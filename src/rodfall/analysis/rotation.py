@@ -211,8 +211,8 @@ def tau_rot(
     keep = np.isfinite(c) & np.isfinite(lags)
     if max_lag is not None:
         keep &= lags <= max_lag * (1 + LAG_RTOL)
-    lags, c, se = lags[keep], c[keep], se[keep]
-    if lags.size == 0:
+    lag_arr, c, se = lags[keep], c[keep], se[keep]
+    if lag_arr.size == 0:
         return TauRot(math.nan, math.nan, "no lags with data within the lag window")
     below = np.flatnonzero(c <= THRESHOLD)
     if below.size == 0:
@@ -220,15 +220,15 @@ def tau_rot(
         return TauRot(
             math.nan,
             math.nan,
-            f"C stays above 1/e up to the last lag t = {lags[-1]:g}{window} "
+            f"C stays above 1/e up to the last lag t = {lag_arr[-1]:g}{window} "
             f"(C = {c[-1]:.3g} there)",
         )
     i = int(below[0])
     if i == 0:
         t1, c1, s1 = 0.0, 1.0, 0.0
     else:
-        t1, c1, s1 = lags[i - 1], c[i - 1], se[i - 1]
-    t2, c2, s2 = lags[i], c[i], se[i]
+        t1, c1, s1 = lag_arr[i - 1], c[i - 1], se[i - 1]
+    t2, c2, s2 = lag_arr[i], c[i], se[i]
     if c2 > 0:
         frac = math.log(c1 / THRESHOLD) / math.log(c1 / c2)
     else:

@@ -98,15 +98,15 @@ def power_law_slope(
     keep = np.isfinite(x) & np.isfinite(y) & np.isfinite(se)
     if x_range is not None:
         keep &= (x >= x_range[0]) & (x <= x_range[1])
-    x, y, se = x[keep], y[keep], se[keep]
-    if x.size < 2:
-        raise ValueError(f"need at least two finite points in range, got {x.size}")
-    if np.any(x <= 0) or np.any(y <= 0):
+    x_fit, y_fit, se_fit = x[keep], y[keep], se[keep]
+    if x_fit.size < 2:
+        raise ValueError(f"need at least two finite points in range, got {x_fit.size}")
+    if np.any(x_fit <= 0) or np.any(y_fit <= 0):
         raise ValueError("power-law fits need x > 0 and y > 0 (pass -y for negative data)")
-    if y_se is not None and np.any(se <= 0):
+    if y_se is not None and np.any(se_fit <= 0):
         raise ValueError("y_se must be > 0")
-    lx, ly = np.log(x), np.log(y)
-    w = np.ones_like(lx) if y_se is None else (y / se) ** 2
+    lx, ly = np.log(x_fit), np.log(y_fit)
+    w = np.ones_like(lx) if y_se is None else (y_fit / se_fit) ** 2
     sw, swx, swy = w.sum(), (w * lx).sum(), (w * ly).sum()
     det = sw * (w * lx * lx).sum() - swx**2
     if not det > 0:
@@ -114,11 +114,11 @@ def power_law_slope(
     slope = (sw * (w * lx * ly).sum() - swx * swy) / det
     if y_se is not None:
         return SlopeFit(float(slope), math.sqrt(sw / det))
-    if x.size < 3:
+    if x_fit.size < 3:
         return SlopeFit(float(slope), math.nan)
     intercept = (swy - slope * swx) / sw
     rss = float(np.sum((ly - intercept - slope * lx) ** 2))
-    return SlopeFit(float(slope), math.sqrt(rss / (x.size - 2) * sw / det))
+    return SlopeFit(float(slope), math.sqrt(rss / (x_fit.size - 2) * sw / det))
 
 
 def rho_l2(rho: ArrayLike, l: ArrayLike) -> Array:

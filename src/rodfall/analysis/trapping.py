@@ -147,15 +147,16 @@ def mean_trap_distance(
     k = int(trapped.sum())
     if k < max(min_traps, 1):
         return TrapMean(math.nan, math.nan)
-    fall = np.maximum(fall, 0.0)
+    fall_clipped = np.maximum(fall, 0.0)
     if method == "mle":
-        mle = float(fall.sum() / k)
+        mle = float(fall_clipped.sum() / k)
         return TrapMean(mle, mle / math.sqrt(k))
-    mean, se = _lsq_fit(fall, trapped)
+    mean, se = _lsq_fit(fall_clipped, trapped)
     if lsq_se == "jackknife":
-        n = fall.size
+        n = fall_clipped.size
         keep = ~np.eye(n, dtype=bool)
-        loo = np.array([_lsq_fit(fall[m], trapped[m])[0] for m in keep if trapped[m].any()])
+        loo = np.array([_lsq_fit(fall_clipped[m], trapped[m])[0] for m in keep
+                        if trapped[m].any()])
         se = math.sqrt((n - 1) / n * np.sum((loo - loo.mean()) ** 2)) if loo.size == n else math.nan
     return TrapMean(mean, se)
 

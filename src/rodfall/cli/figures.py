@@ -8,8 +8,12 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import click
+
+if TYPE_CHECKING:  # the commands import the sweep when they run
+    from ..sweep import CampaignSpec
 
 __all__ = ["animate", "demo", "figure"]
 
@@ -23,7 +27,7 @@ def _agg() -> None:
     matplotlib.use("Agg")
 
 
-def _open_campaign(directory: str):  # type: ignore[no-untyped-def]
+def _open_campaign(directory: str) -> Any:  # what load_campaign returns
     from ..sweep import load_campaign
 
     try:
@@ -36,7 +40,7 @@ def _open_campaign(directory: str):  # type: ignore[no-untyped-def]
         raise click.ClickException(str(exc)) from None
 
 
-def _provenance_line(prov: dict) -> str:  # type: ignore[type-arg]
+def _provenance_line(prov: dict[str, Any]) -> str:
     """The figure's provenance (what its metadata holds) in one line."""
     versions = ", ".join(f"{m} v{v}" for m, v in prov["algorithm_versions"].items())
     return (f"{prov['source']}: {prov['runs']} runs, {prov['conditions']} conditions, "
@@ -55,7 +59,8 @@ class _FigureName(click.ParamType):
     name = "figure"
     names = ("needle-gas",)
 
-    def convert(self, value, param, ctx):  # type: ignore[no-untyped-def]
+    def convert(self, value: Any, param: click.Parameter | None,
+                ctx: click.Context | None) -> int | str:
         if isinstance(value, int) or str(value) in self.names:
             return value
         try:
@@ -123,7 +128,7 @@ def _where(options: tuple[str, ...]) -> dict[str, float | str]:
     return out
 
 
-def _demo_spec(realizations: int | None, T: float | None):  # type: ignore[no-untyped-def]
+def _demo_spec(realizations: int | None, T: float | None) -> CampaignSpec:
     from ..sweep import CampaignSpec, load_spec
 
     spec = load_spec("demo")

@@ -13,19 +13,19 @@ from typing import Any
 
 import click
 
-from ..sweep import SpecError, load_spec, presets
+from ..sweep import CampaignSpec, SpecError, load_spec, presets
 
 __all__ = ["analyze", "sweep"]
 
 
-def _spec(source: str):  # type: ignore[no-untyped-def]
+def _spec(source: str) -> CampaignSpec:
     try:
         return load_spec(source)
     except SpecError as exc:
         raise click.ClickException(str(exc)) from None
 
 
-def _campaign(directory: str):  # type: ignore[no-untyped-def]
+def _campaign(directory: str) -> Any:  # what load_campaign returns
     from ..sweep import load_campaign
 
     try:

@@ -90,7 +90,8 @@ class Requirement:
     def split(self, available: Iterable[Condition]) -> tuple[list[Condition], list[Condition]]:
         """``(present, missing)``: the required conditions found in ``available`` or not."""
         available = list(available)
-        present, missing = [], []
+        present: list[Condition] = []
+        missing: list[Condition] = []
         for cond in self.conditions:
             found = match_condition(cond, available)
             (present if found is not None else missing).append(cond)
@@ -124,8 +125,8 @@ def match_condition(cond: Any, available: Iterable[Any]) -> Condition | None:
     return None
 
 
-def describe_conditions(conditions: Sequence[Condition], max_values: int = 6,
-                        max_groups: int = 4) -> str:
+def describe_conditions(conditions: Sequence[Condition | tuple[float, float, float]],
+                        max_values: int = 6, max_groups: int = 4) -> str:
     """Short text for a set of conditions, grouped by ``mu`` and ``l/d``.
 
     Up to ``max_groups`` groups are listed one by one (values of ``rho l^2`` listed up to
@@ -265,11 +266,10 @@ class Selection:
         return mine[0]
 
     def records(self, *args: Any, **kwargs: Any) -> list[dict[str, Any]]:
-        return self.campaign.records(self._one(args, kwargs))  # type: ignore[no-any-return]
+        return self.campaign.records(self._one(args, kwargs))
 
     def trajectories(self, *args: Any, n: int | None = None, **kwargs: Any) -> list[Any]:
-        return self.campaign.trajectories(  # type: ignore[no-any-return]
-            self._one(args, kwargs), n=n)
+        return self.campaign.trajectories(self._one(args, kwargs), n=n)
 
     def summary(self, **options: Any) -> pd.DataFrame:
         table = self.campaign.summary(**options)

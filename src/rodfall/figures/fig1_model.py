@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.collections import PatchCollection
-from matplotlib.figure import Figure
+from matplotlib.collections import Collection, PatchCollection
+from matplotlib.figure import Figure, SubFigure
 from matplotlib.patches import Circle, FancyArrowPatch, Polygon
 
 from ..obstacles import ObstacleField, closest_points
@@ -93,7 +93,7 @@ def _arrow(ax: Axes, start: np.ndarray, end: np.ndarray, color: str, style_: str
 
 
 @style.styled
-def draw(config: Configuration, ax: Axes | None = None) -> tuple[Figure, Axes]:
+def draw(config: Configuration, ax: Axes | None = None) -> tuple[Figure | SubFigure, Axes]:
     """Draw the model from ``config``; returns ``(figure, axes)``.
 
     The rod outline has ``gid = "rod"``, the obstacles ``"obstacles"``, the contact point
@@ -111,6 +111,7 @@ def draw(config: Configuration, ax: Axes | None = None) -> tuple[Figure, Axes]:
     ax.plot([c.x - 0.5 * c.l * u[0], c.x + 0.5 * c.l * u[0]],
             [c.y - 0.5 * c.l * u[1], c.y + 0.5 * c.l * u[1]], color="0.4", lw=0.5, ls=":")
     obs = np.asarray(c.obstacles, dtype=float).reshape(-1, 2)
+    pts: Collection  # disks (PatchCollection) or points (PathCollection)
     if c.obstacle_radius > 0:
         pts = PatchCollection([Circle(tuple(o), c.obstacle_radius) for o in obs], fc="k",
                               ec="none", zorder=3)
@@ -175,7 +176,7 @@ def from_campaign(campaign: data.CampaignLike) -> tuple[Figure, list[str]]:
         trajs = campaign.trajectories(*cond, n=1)
         if trajs:
             fig, _ = draw(configuration(trajs[0]))
-            return fig, []
+            return cast(Figure, fig), []  # no axes given: draw made a Figure
     raise data.MissingDataError(
         "Fig. 1 needs one stored trajectory (any condition) in the campaign; "
         "the 'demo' campaign preset provides them.")

@@ -12,11 +12,11 @@ positions (when trapping happens within the window). (c), (d) Cumulative descent
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
 from ..analysis import condition_descent_speed
 from . import data, style
@@ -29,7 +29,8 @@ LS = (30.0, 300.0)
 RHOS = (0.1, 0.7, 5.0, 30.0)
 T_MAX = 600.0
 N_SINGLE = 5
-REQUIREMENT = data.Requirement("Fig. 2", "fig2", tuple((l, r, 0.0) for l in LS for r in RHOS))
+REQUIREMENT = data.Requirement("Fig. 2", "fig2",
+                               tuple(data.Condition(l, r, 0.0) for l in LS for r in RHOS))
 
 Key = tuple[float, float]
 
@@ -114,7 +115,8 @@ def draw_speeds(ax: Axes, records: Mapping[float, Sequence[Mapping[str, Any]]],
 @style.styled
 def draw(trajectories: Mapping[Key, Any], records: Mapping[Key, Sequence[Mapping[str, Any]]],
          ls: Sequence[float] = LS, axes: Sequence[Axes] | None = None,
-         t_max: float = T_MAX, rhos: Sequence[float] = RHOS) -> tuple[Figure, Sequence[Axes]]:
+         t_max: float = T_MAX, rhos: Sequence[float] = RHOS,
+         ) -> tuple[Figure | SubFigure, Sequence[Axes]]:
     """Fig. 2 from one trajectory and the records of each ``(l, rho_l2)``.
 
     ``axes`` (four, default a 2x2 grid): trajectories of ``ls[0]``, ``ls[1]``, then the
@@ -144,12 +146,15 @@ def from_campaign(campaign: data.CampaignLike, ls: Sequence[float] = LS,
     when none of the conditions is there.
     """
     req = data.Requirement("Fig. 2", REQUIREMENT.preset,
-                           tuple((float(l), float(r), 0.0) for l in ls for r in rhos))
+                           tuple(data.Condition(float(l), float(r), 0.0)
+                                 for l in ls for r in rhos))
     available = campaign.conditions()
     present, notes = data.check(req, available)
     trajectories, records = {}, {}
     for cond in present:
-        l, rho_l2, mu = data.match_condition(cond, available)  # type: ignore[misc]
+        found = data.match_condition(cond, available)
+        assert found is not None  # data.check found it there
+        l, rho_l2, mu = found
         recs = campaign.records(l, rho_l2, mu)
         trajs = campaign.trajectories(l, rho_l2, mu, n=1)
         if recs:
@@ -159,4 +164,4 @@ def from_campaign(campaign: data.CampaignLike, ls: Sequence[float] = LS,
         else:
             notes.append(f"Fig. 2: no stored trajectory for l/d={l:g}, rho l^2={rho_l2:g}")
     fig, _ = draw(trajectories, records, ls=ls, rhos=rhos)
-    return fig, notes
+    return cast(Figure, fig), notes  # no axes given: draw made a Figure

@@ -12,12 +12,12 @@ Units ``d = g = 1``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
 from ..analysis import scaling
 from . import data, style
@@ -106,11 +106,12 @@ def draw(
     summary: pd.DataFrame,
     axes: Sequence[Axes] | None = None,
     panels: Sequence[str] = ("d", "l", "dense"),
-) -> tuple[Figure, Sequence[Axes]]:
+) -> tuple[Figure | SubFigure, Sequence[Axes]]:
     """Fig. 3: one panel per scaling in ``panels`` (default (a), (b), (c)).
 
     Returns ``(figure, axes)``.
     """
+    fig: Figure | SubFigure
     if axes is None:
         fig = style.new_figure((3.4, 2.5 * len(panels)))
         axes = list(np.atleast_1d(fig.subplots(len(panels), 1)))
@@ -131,4 +132,4 @@ def from_campaign(campaign: data.CampaignLike, mu: float = 0.0,
     if not np.isfinite(table["plateau_speed"].to_numpy(dtype=float)).any():
         notes.append("Fig. 3: no condition has a plateau speed (all trap too early?)")
     fig, _ = draw(table, panels=panels)
-    return fig, notes
+    return cast(Figure, fig), notes  # no axes given: draw made a Figure

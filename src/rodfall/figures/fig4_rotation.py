@@ -10,10 +10,12 @@ Units ``d = g = 1``.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
 from ..analysis import scaling
 from . import data, style
@@ -44,7 +46,7 @@ def _points(ax: Axes, table: pd.DataFrame, scaled_by_l: bool, gid: str,
 
 @style.styled
 def draw(summary: pd.DataFrame, ax: Axes | None = None, inset: bool = True,
-         ) -> tuple[Figure, Axes]:
+         ) -> tuple[Figure | SubFigure, Axes]:
     """Fig. 4 from summary rows (``l, rho_l2, tau_rot, tau_rot_err``).
 
     Returns ``(figure, main axes)``; the inset, if drawn, is ``main.child_axes[0]``. Data
@@ -84,4 +86,4 @@ def from_campaign(campaign: data.CampaignLike, mu: float = 0.0) -> tuple[Figure,
         notes.append(f"Fig. 4: {omitted} condition(s) omitted: C(t) does not reach 1/e "
                      f"within the lag window (as in the paper)")
     fig, _ = draw(table)
-    return fig, notes
+    return cast(Figure, fig), notes  # no axes given: draw made a Figure

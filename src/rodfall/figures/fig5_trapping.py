@@ -13,12 +13,12 @@ columns of a campaign summary (exponential fit of
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
 from ..analysis import MIN_TRAPS, scaling, trap_survival
 from . import data, style
@@ -126,7 +126,7 @@ def draw_mean_distance(ax: Axes, summary: pd.DataFrame, inset: bool = True) -> A
 
 @style.styled
 def draw(records: Records, summary: pd.DataFrame, axes: Sequence[Axes] | None = None,
-         ) -> tuple[Figure, Sequence[Axes]]:
+         ) -> tuple[Figure | SubFigure, Sequence[Axes]]:
     """Fig. 5: (a) survival curves from ``records``, (b) mean distance from ``summary``."""
     if axes is None:
         fig = style.new_figure((7.0, 2.9))
@@ -148,4 +148,4 @@ def from_campaign(campaign: data.CampaignLike, mu: float = 0.0) -> tuple[Figure,
         notes.append(f"Fig. 5: no condition has at least {MIN_TRAPS} trapped runs; "
                      f"the panels are empty")
     fig, _ = draw(records, table)
-    return fig, notes
+    return cast(Figure, fig), notes  # no axes given: draw made a Figure

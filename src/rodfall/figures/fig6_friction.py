@@ -10,11 +10,12 @@ symbols identify ``l/d``.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
 from . import data, fig3_speed, style
 
@@ -28,7 +29,7 @@ REQUIREMENT = data.Requirement("Fig. 6", "friction")
 @style.styled
 def draw(summary: pd.DataFrame, axes: Sequence[Axes] | None = None,
          mus: Sequence[float] = MUS, scaling_name: str = "d",
-         ) -> tuple[Figure, Sequence[Axes]]:
+         ) -> tuple[Figure | SubFigure, Sequence[Axes]]:
     """Fig. 6 from summary rows with a ``mu`` column; returns ``(figure, axes)``.
 
     A panel whose ``mu`` has no rows says so on the axes.
@@ -54,4 +55,4 @@ def from_campaign(campaign: data.CampaignLike, mus: Sequence[float] = MUS,
     table = data.summary_rows(campaign, mus)
     _, notes = data.check_any(REQUIREMENT, data.conditions_of(table))
     fig, _ = draw(table, mus=mus)
-    return fig, notes
+    return cast(Figure, fig), notes  # no axes given: draw made a Figure

@@ -16,10 +16,12 @@ the run length (:data:`FIT_WINDOW`); nothing is computed in :func:`draw`.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
 from ..analysis import ensemble_diffusion, thermal_speed
 from . import data, style
@@ -67,14 +69,14 @@ def diffusion_table(campaign: data.CampaignLike, mu: float = 0.0,
 
 @style.styled
 def draw(table: pd.DataFrame, axes: tuple[Axes, Axes] | None = None,
-         ) -> tuple[Figure, tuple[Axes, Axes]]:
+         ) -> tuple[Figure | SubFigure, tuple[Axes, Axes]]:
     """Both panels from :func:`diffusion_table` rows; returns ``(figure, (ax_cm, ax_rot))``.
 
     Data lines have ``gid = "D_cm l=<l>"`` and ``"D_rot l=<l>"``; guides ``"guide"``.
     """
     if axes is None:
         fig = style.new_figure((6.4, 2.7))
-        axes = tuple(fig.subplots(1, 2))  # type: ignore[assignment]
+        axes = tuple(fig.subplots(1, 2))
     labels = {"D_cm": r"$D_\mathrm{cm}/(l v_T)$", "D_rot": r"$D_\mathrm{rot}\, l / v_T$"}
     for ax, key, tag in zip(axes, ("D_cm", "D_rot"), ("(a)", "(b)"), strict=True):
         series = []
@@ -95,7 +97,7 @@ def draw(table: pd.DataFrame, axes: tuple[Axes, Axes] | None = None,
         ax.set_ylabel(labels[key])
         ax.legend(loc="best", fontsize=6)
         ax.set_title(tag, loc="left", fontsize=8)
-    return axes[0].figure, axes  # type: ignore[return-value]
+    return axes[0].figure, axes
 
 
 def from_campaign(campaign: data.CampaignLike, mu: float = 0.0) -> tuple[Figure, list[str]]:
@@ -111,4 +113,4 @@ def from_campaign(campaign: data.CampaignLike, mu: float = 0.0) -> tuple[Figure,
     if len(lone):
         notes.append(f"needle-gas: {len(lone)} condition(s) with one realization: no error bar")
     fig, _ = draw(table)
-    return fig, notes
+    return cast(Figure, fig), notes  # no axes given: draw made a Figure

@@ -19,9 +19,9 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
 
 import matplotlib as mpl
 import numpy as np
@@ -30,6 +30,12 @@ from matplotlib.figure import Figure
 from matplotlib.legend import Legend
 from matplotlib.lines import Line2D
 from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:  # annotations only: older matplotlib may lack these aliases
+    from matplotlib.typing import LegendLocType, RcKeyType
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
 
 __all__ = [
     "FORMATS",
@@ -94,7 +100,7 @@ LABELS = {
 }
 
 #: rcParams of the figures (a compact, print-like look).
-RC = {
+RC: dict[RcKeyType, Any] = {
     "font.size": 8,
     "axes.labelsize": 9,
     "axes.titlesize": 9,
@@ -271,7 +277,7 @@ def line_slope(line: Line2D) -> float:
     return float(np.log(y[-1] / y[0]) / np.log(x[-1] / x[0]))
 
 
-def l_legend(ax: Axes, ls: Sequence[float], loc: str = "best", **kwargs: object,
+def l_legend(ax: Axes, ls: Sequence[float], loc: LegendLocType = "best", **kwargs: Any,
              ) -> Legend | None:
     """Legend of rod lengths: one (open) marker and colour per ``l/d``; returns it."""
     handles = [
@@ -282,8 +288,8 @@ def l_legend(ax: Axes, ls: Sequence[float], loc: str = "best", **kwargs: object,
     return ax.legend(handles=handles, loc=loc, **kwargs) if handles else None
 
 
-def rho_marker_legend(ax: Axes, rhos: Sequence[float], loc: str = "best",
-                      **kwargs: object) -> None:
+def rho_marker_legend(ax: Axes, rhos: Sequence[float], loc: LegendLocType = "best",
+                      **kwargs: Any) -> None:
     """Legend of densities by symbol (Fig. 5(a)): black open markers per ``rho l^2``."""
     handles = [Line2D([], [], marker=marker_for_rho(r, rhos), color="k", ls="none",
                       mfc="none", label=f"{r:.3g}") for r in sorted(rhos)]
@@ -293,8 +299,8 @@ def rho_marker_legend(ax: Axes, rhos: Sequence[float], loc: str = "best",
         ax.legend(handles=handles, loc=loc, **kwargs)
 
 
-def rho_legend(ax: Axes, rhos: Sequence[float], loc: str = "best",
-               palette: Sequence[float] | None = None, **kwargs: object) -> None:
+def rho_legend(ax: Axes, rhos: Sequence[float], loc: LegendLocType = "best",
+               palette: Sequence[float] | None = None, **kwargs: Any) -> None:
     """Legend of densities: one colour per ``rho l^2``, ranked among ``palette``
     (default ``rhos``) as in :func:`color_for_rho`."""
     palette = rhos if palette is None else palette
@@ -304,12 +310,12 @@ def rho_legend(ax: Axes, rhos: Sequence[float], loc: str = "best",
         ax.legend(handles=handles, loc=loc, **kwargs)
 
 
-def styled(fn):  # type: ignore[no-untyped-def]
+def styled(fn: Callable[_P, _R]) -> Callable[_P, _R]:
     """Run a drawing function under :data:`RC` (fonts, ticks) without touching global state."""
     import functools
 
     @functools.wraps(fn)
-    def wrapper(*args, **kwargs):  # type: ignore[no-untyped-def]
+    def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> _R:
         with mpl.rc_context(RC):
             return fn(*args, **kwargs)
 

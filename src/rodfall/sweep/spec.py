@@ -203,7 +203,8 @@ class CampaignSpec:
 
     def params(self, c: Condition) -> Params:
         """The :class:`~rodfall.Params` of one condition."""
-        physics = {**self.physics, **{k: v for k, v in c.axes if k in PHYSICS_KEYS}}
+        physics: dict[str, Any] = {**self.physics,
+                                   **{k: v for k, v in c.axes if k in PHYSICS_KEYS}}
         return Params(l=c.l, rho_l2=c.rho_l2, mu=c.mu, T=self.setting(c, "T"),
                       allow_dense=self.allow_dense, **physics)
 
@@ -353,9 +354,10 @@ def _points(sweep: dict[str, Any]) -> tuple[dict[str, Any], ...]:
         for name in ("l", "rho_l2"):
             if name not in p:
                 raise SpecError(f"{key}.{name}: required")
-        point = {"l": positive(p["l"], f"{key}.l"),
-                 "rho_l2": positive(p["rho_l2"], f"{key}.rho_l2"),
-                 "mu": non_negative(p.get("mu", sweep.get("mu", 0.0)), f"{key}.mu")}
+        point: dict[str, Any] = {
+            "l": positive(p["l"], f"{key}.l"),
+            "rho_l2": positive(p["rho_l2"], f"{key}.rho_l2"),
+            "mu": non_negative(p.get("mu", sweep.get("mu", 0.0)), f"{key}.mu")}
         for name in names:
             if name in point:
                 continue

@@ -23,6 +23,7 @@ import os
 import re
 import socket
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -265,7 +266,7 @@ def read_manifest(out: str | Path) -> dict[str, Any]:
 
 
 @contextmanager
-def campaign_lock(out: str | Path):  # type: ignore[no-untyped-def]
+def campaign_lock(out: str | Path) -> Iterator[None]:
     """Exclusive lock on a campaign directory (released when the process dies)."""
     try:
         import fcntl
