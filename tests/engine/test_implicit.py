@@ -18,8 +18,9 @@ M, INERTIA, G, K, ETA = P.m, P.inertia, P.g, P.k, P.eta
 
 def _rows(*contacts):
     con = np.zeros(MAX_CONTACTS, dtype=CONTACT)
-    for i, row in enumerate(contacts):
-        con[i] = tuple(row)
+    for i, row in enumerate(contacts):  # the frictionless columns; the rest stay zero
+        for name, value in zip(("gx", "gy", "gtheta", "f_n", "kappa"), row, strict=True):
+            con[i][name] = value
     return con, len(contacts)
 
 
