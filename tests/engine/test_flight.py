@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from rodfall._kernels.flight import free_flight_steps, safe_free_steps
 
@@ -21,9 +22,11 @@ def _min_distance_along_flight(state, xy, K, dt, h, g, n_checks=3000):
     return best
 
 
-def test_no_obstacle_is_reached_within_the_allowed_steps():
+@pytest.mark.parametrize("r", [0.5, 0.75, 2.5])  # the contact distance d/2 + a
+def test_no_obstacle_is_reached_within_the_allowed_steps(r):
+    """Point obstacles (r = d/2) and disks of radius a = 0.25, 2 (r = d/2 + a)."""
     rng = np.random.default_rng(0)
-    dt, g, r = 1e-6, 1.0, 0.5
+    dt, g = 1e-6, 1.0
     allowed = []
     for _ in range(300):
         h = rng.choice([5.0, 15.0, 150.0])

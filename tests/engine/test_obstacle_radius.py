@@ -7,13 +7,11 @@ import numpy as np
 import pytest
 
 import rodfall
-from rodfall._kernels.flight import free_flight_steps
 from rodfall._kernels.workspace import kernel_params
 from rodfall.params import ParameterError, clamped_restitution
 from rodfall.start import draw_start
 
 from .scenes import center, obstacles
-from .test_flight import _min_distance_along_flight
 
 
 def test_default_is_point_obstacles_and_the_dict_form_is_unchanged():
@@ -73,26 +71,8 @@ def test_restitution_is_the_same_against_a_disk(a):
                                     abs=0.5 * p.eta * p.dt / p.m)
 
 
-@pytest.mark.parametrize("a", [0.25, 2.0])
-def test_free_flight_bound_is_safe_with_the_contact_distance_d_half_plus_a(a):
-    rng = np.random.default_rng(1)
-    dt, g, r = 1e-6, 1.0, 0.5 + a
-    allowed = []
-    for _ in range(200):
-        h = rng.choice([5.0, 150.0])
-        state = (0.0, 0.0, rng.uniform(0, 2 * math.pi), *rng.normal(0, 3, 2),
-                 rng.normal(0, 3 / h))
-        s = rng.uniform(-1.3 * h, 1.3 * h, 6)
-        off = np.sign(rng.normal(size=6)) * (r + rng.exponential(0.05, 6))
-        ux, uy = math.cos(state[2]), math.sin(state[2])
-        xy = np.c_[s * ux - off * uy, s * uy + off * ux]
-        xy = xy[[_min_distance_along_flight(state, [q], 0, dt, h, g) > r for q in xy]]
-        K = free_flight_steps(*state[:2], ux, uy, *state[3:], xy[:, 0].copy(),
-                              xy[:, 1].copy(), len(xy), h, r, g, dt, 5.0)
-        if K > 0:
-            assert _min_distance_along_flight(state, xy, K, dt, h, g) > r
-        allowed.append(K)
-    assert np.mean(np.array(allowed) > 0) > 0.8
+# The free-flight bound with the contact distance d/2 + a: tests/engine/test_flight.py
+# (test_no_obstacle_is_reached_within_the_allowed_steps, r = 0.75 and 2.5).
 
 
 def test_random_start_keeps_every_disk_off_the_rod():
