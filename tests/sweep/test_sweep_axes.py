@@ -94,6 +94,20 @@ def test_points_list_conditions_one_by_one():
         parse_spec({"sweep": {"points": [{"l": 10}], "realizations": 1, "seed": 1}})
 
 
+def test_points_without_other_axes_round_trip_and_keep_the_grid_campaigns_runs():
+    """A list of (l, rho_l2) points, e.g. the conditions of a part still to run, plans the
+    same runs (ids and seeds) as the grid campaign it is cut from."""
+    grid = parse_spec({"sweep": {"l": [30, 100], "rho_l2": [1, 2], "realizations": 2,
+                                 "seed": 2026}})
+    points = parse_spec({"sweep": {"points": [{"l": 100, "rho_l2": 2}, {"l": 30, "rho_l2": 1}],
+                                   "realizations": 2, "seed": 2026}})
+    assert CampaignSpec.from_dict(points.to_dict()) == points
+    ids = {(t.point.l, t.point.rho_l2, t.point.realization): (t.run_id, t.seed)
+           for t in plan_tasks(grid, "/x")}
+    for t in plan_tasks(points, "/y"):
+        assert ids[(t.point.l, t.point.rho_l2, t.point.realization)] == (t.run_id, t.seed)
+
+
 def test_campaign_with_an_axis_reads_back_by_condition_and_figures_refuse_to_mix(tmp_path):
     spec = _spec(l=[30], rho_l2=[2.0, 8.0], eps=[0.5, 0.9], realizations=2)
     out = tmp_path / "eps"

@@ -222,7 +222,8 @@ class CampaignSpec:
             out["points"] = [dict(p) for p in self.points]
             for key in ("l", "rho_l2", "mu"):
                 del out[key]
-            out["axes"] = {k: v for k, v in out["axes"].items() if k not in self.points[0]}
+            if "axes" in out:  # points without other axes have none
+                out["axes"] = {k: v for k, v in out["axes"].items() if k not in self.points[0]}
         else:
             del out["points"]
         return out
