@@ -161,7 +161,7 @@ def estimate_lines(steps: Sequence[Step], workers: int) -> list[str]:
             + (f" [{step.note}]" if step.note else ""))
     lines.append(f"total still to run: {human_seconds(cpu_total)} CPU (about "
                  f"{human_seconds(cpu_total / max(workers, 1))} on {workers} worker(s); "
-                 f"upper side, runs that trap stop early), {human_bytes(disk_total)} disk")
+                 f"calibrated on measured runs), {human_bytes(disk_total)} disk")
     return lines
 
 

@@ -129,13 +129,13 @@ def test_estimate_scales_with_runs_and_length():
     assert small.n_runs == 12 and big.n_runs == 24
     assert big.cpu_seconds > 2 * small.cpu_seconds and big.disk_bytes > 2 * small.disk_bytes
     paper = estimate(load_spec("paper"))
-    assert 1e5 < paper.cpu_seconds < 1e7 and 1e8 < paper.disk_bytes < 1e10
+    assert 1e4 < paper.cpu_seconds < 1e6 and 1e8 < paper.disk_bytes < 1e10
 
 
-def test_estimate_of_the_fast_method_is_the_measured_order():
-    """The paper grid with method = "fast" measured 464 CPU-s for 2 realizations (the
-    README's Cost section); exact is estimated ~50x dearer."""
-    exact = load_spec("paper")
+def test_estimates_are_within_1_5x_of_the_measured_samples_of_the_paper_grid():
+    """Measured on this 2-core machine: one realization of every paper condition took
+    1004 CPU-s with the exact method (issue 13), two took 464 CPU-s with the fast one."""
+    exact = dataclasses.replace(load_spec("paper"), realizations=1)
     fast = dataclasses.replace(load_spec("paper-fast"), realizations=2)
-    assert 400 < estimate(fast).cpu_seconds < 1200
-    assert estimate(exact).cpu_seconds > 30 * 16 * estimate(fast).cpu_seconds
+    assert 1004 / 1.5 < estimate(exact).cpu_seconds < 1004 * 1.5
+    assert 464 / 1.5 < estimate(fast).cpu_seconds < 464 * 1.5

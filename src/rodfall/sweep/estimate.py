@@ -1,15 +1,19 @@
-"""Rough CPU-time and disk estimates of a campaign (for ``rodfall sweep show``).
+"""CPU-time and disk estimates of a campaign (for ``rodfall sweep show``).
 
 CPU: the exact method costs little in free flight; the steps it integrates one by one
 (contacts) dominate. Per run, ``seconds ~ SETUP + N_obstacles * PER_OBSTACLE +
-(T / sample_dt) * PER_SAMPLE + (T / dt) * f(rho l^2) * STEP_SECONDS`` with the
-integrated fraction ``f = min(F_MAX, F_SCALE * (rho l^2)^F_POWER)``, calibrated on the
-``demo`` preset (2-core x86 machine, l = 30 and 300; measured f = 0.05 at rho l^2 = 5 and
-0.05-0.16 at 30, about 110-145 ns per integrated step). Runs that trap stop early, so
-this is an upper-side estimate; real campaigns at high density finish sooner.
-``method = "verlet"`` integrates every step (``f = 1``); ``method = "fast"`` integrates
-the contact steps about ``FAST_STEP_GAIN`` times more cheaply (calibrated on the paper
-grid with 2 realizations: 464 CPU-s measured, 600 s estimated).
+(T / sample_dt) * PER_SAMPLE + (T / dt) * f(rho l^2) * STEP_SECONDS``, where ``f`` is the
+number of integrated steps per step of ``T`` (so trapping, which ends runs early, is in
+it): ``f = min(F_SCALE (rho l^2)^F_POWER, F_DENSE_SCALE (rho l^2)^F_DENSE_POWER)``. The
+dilute branch is the demo's (l = 30, 300; f = 0.05 at rho l^2 = 5); the dense branch is
+fitted to 47 measured conditions of the exact paper grid at ``rho l^2 >= 7`` (all 32
+realizations at l <= 300, one at l >= 1000; scatter 0.23 in log10 about the fit). With
+``STEP_SECONDS = 60 ns`` it gives 1250 CPU-s for one realization of the whole paper grid,
+against 1004 CPU-s measured for such a sample (issue 13; 1.25x), and ~11 CPU-hours for the
+grid. ``method = "verlet"`` integrates every step (``f = 1``); ``method = "fast"``
+integrates the dilute branch's steps ``FAST_STEP_GAIN`` times more cheaply (calibrated on
+the paper grid: 464 CPU-s measured for 2 realizations, 600 s estimated; 427 s measured
+for one realization at one worker on a loaded machine, 298 s estimated).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
 compressed, plus a fixed HDF5 overhead per file.
@@ -23,13 +27,18 @@ from .spec import CampaignSpec, Condition
 
 __all__ = ["CampaignEstimate", "estimate", "run_seconds"]
 
-STEP_SECONDS = 120e-9
+STEP_SECONDS = 60e-9
 SETUP_SECONDS = 0.05
 PER_OBSTACLE_SECONDS = 3.5e-7
 PER_SAMPLE_SECONDS = 1.5e-6
 F_SCALE = 0.012
 F_POWER = 0.75
 F_MAX = 0.9
+F_DENSE_SCALE = 0.0151
+F_DENSE_POWER = 0.228
+#: The fast method's estimate keeps its own calibration (of the dilute branch and the
+#: former 120 ns per step).
+FAST_STEP_SECONDS = 120e-9
 FAST_STEP_GAIN = 100.0
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
@@ -50,12 +59,16 @@ def run_seconds(spec: CampaignSpec, c: Condition) -> float:
     """Estimated CPU seconds of one untrapped run of condition ``c``."""
     p = spec.params(c)
     method = spec.setting(c, "method")  # a campaign may have the method as an axis
-    fraction = 1.0 if method == "verlet" else min(F_MAX, F_SCALE * c.rho_l2**F_POWER)
-    if method == "fast":
-        fraction /= FAST_STEP_GAIN
+    dilute = min(F_MAX, F_SCALE * c.rho_l2**F_POWER)
+    if method == "verlet":
+        step_cost = 1.0 * STEP_SECONDS
+    elif method == "fast":
+        step_cost = dilute / FAST_STEP_GAIN * FAST_STEP_SECONDS
+    else:
+        step_cost = min(dilute, F_DENSE_SCALE * c.rho_l2**F_DENSE_POWER) * STEP_SECONDS
     steps = p.run_time / p.dt
     return (SETUP_SECONDS + p.n_obstacles * PER_OBSTACLE_SECONDS
-            + p.run_time / spec.sample_dt * PER_SAMPLE_SECONDS + steps * fraction * STEP_SECONDS)
+            + p.run_time / spec.sample_dt * PER_SAMPLE_SECONDS + steps * step_cost)
 
 
 def run_bytes(spec: CampaignSpec, c: Condition) -> float:
