@@ -83,6 +83,14 @@ def condition_runs(runs: list[dict[str, Any]], axes: tuple[str, ...], where: dic
     return sel
 
 
+def missing_runs(runs: list[dict[str, Any]], failed: dict[str, dict[str, Any]],
+                 ) -> list[dict[str, Any]]:
+    """The runs not done, each flagged ``failed`` with its ``error`` (from ``failed``)."""
+    return [dict(r, failed=r["run_id"] in failed,
+                 error=failed.get(r["run_id"], {}).get("error", ""))
+            for r in runs if not r["done"]]
+
+
 class Campaign:
     """A campaign directory as written by :func:`~rodfall.sweep.run_campaign`.
 
@@ -252,10 +260,7 @@ class Campaign:
 
     def missing(self) -> list[dict[str, Any]]:
         """Planned runs without a finished file (failed ones flagged with their error)."""
-        failed = self.failed()
-        return [dict(r, failed=r["run_id"] in failed,
-                     error=failed.get(r["run_id"], {}).get("error", ""))
-                for r in self.runs() if not r["done"]]
+        return missing_runs(self.runs(), self.failed())
 
     def status(self) -> dict[str, int]:
         """Counts: planned, done, failed, missing (neither), temp files, unplanned files."""

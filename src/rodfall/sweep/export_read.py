@@ -20,6 +20,7 @@ from .campaign import (
     SUMMARY_COLUMNS,
     Campaign,
     condition_runs,
+    missing_runs,
     pattern,
     provenance,
     run_condition,
@@ -161,10 +162,7 @@ class ExportedCampaign:
                 if k not in done}
 
     def missing(self) -> list[dict[str, Any]]:
-        failed = self.failed()
-        return [dict(r, failed=r["run_id"] in failed,
-                     error=failed.get(r["run_id"], {}).get("error", ""))
-                for r in self.runs() if not r["done"]]
+        return missing_runs(self.runs(), self.failed())
 
     def status(self) -> dict[str, int]:
         n_done = sum(r["done"] for r in self._runs)
