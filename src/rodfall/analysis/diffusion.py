@@ -35,6 +35,7 @@ import numpy as np
 import scipy.fft
 from numpy.typing import ArrayLike, NDArray
 
+from ._stats import mean_se
 from .rotation import lag_indices
 
 __all__ = [
@@ -332,12 +333,7 @@ def diffusion_coefficient(
         errors.append(err / (2 * dim))
     if m.ndim == 1:
         return float(slopes[0]), float(errors[0])
-    d = np.asarray(slopes)
-    d = d[np.isfinite(d)]
-    if d.size == 0:
-        return math.nan, math.nan
-    se = float(np.std(d, ddof=1) / math.sqrt(d.size)) if d.size > 1 else math.nan
-    return float(d.mean()), se
+    return _finite_mean_se(slopes)
 
 
 def _line_slope(t: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[float, float]:
@@ -432,13 +428,11 @@ def ensemble_diffusion(
                      / (length * speed))
         rot.append(diffusion_coefficient(lags_r, msd_r, fit_from, dim=1)[0] * length / speed)
 
-    def mean_se(values: list[float]) -> tuple[float, float]:
-        a = np.asarray(values)
-        a = a[np.isfinite(a)]
-        if a.size == 0:
-            return math.nan, math.nan
-        se = float(np.std(a, ddof=1) / math.sqrt(a.size)) if a.size > 1 else math.nan
-        return float(a.mean()), se
+    (d_cm, se_cm), (d_rot, se_rot) = _finite_mean_se(cm), _finite_mean_se(rot)
+    return EnsembleDiffusion(d_cm, se_cm, d_rot, se_rot, _finite_mean_se(early)[0], len(positions))
 
-    (d_cm, se_cm), (d_rot, se_rot) = mean_se(cm), mean_se(rot)
-    return EnsembleDiffusion(d_cm, se_cm, d_rot, se_rot, mean_se(early)[0], len(positions))
+
+def _finite_mean_se(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and standard error of the finite ``values`` (NaN when none, SE NaN for one)."""
+    mean, se, _ = mean_se(np.asarray(values, dtype=float))
+    return float(mean), float(se)
