@@ -12,11 +12,15 @@ import time
 
 import pytest
 from sweep_helpers import assert_same_runs, toml_text
-from test_sweep_faults import SLOW, _group_alive
+from test_sweep_faults import SLOW as FAULTS_SLOW
+from test_sweep_faults import _group_alive
 
 from rodfall.sweep import load_campaign, parse_spec, run_campaign
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="POSIX signals")
+#: Runs long enough (~0.5 s each on an idle 2-core machine) that the interrupt lands
+#: mid-campaign: with T = 20 the 12 runs took 1.1 s and could finish before it.
+SLOW = {**FAULTS_SLOW, "T": 100.0}
 
 
 @pytest.fixture(scope="module")
