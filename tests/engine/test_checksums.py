@@ -32,6 +32,7 @@ PINNED = {
     ("verlet", 1): ["6528e48a44234c1f"],
     ("fast", 3): ["d3dc42fecd06f2b7", "7eaa1f78927c2930", "0cf976ef007d8888"],
     ("fast", 4): ["d3dc42fecd06f2b7", "7eaa1f78927c2930", "cea3cf400ef2ae8b"],  # mu = 0 same
+    ("fast", 5): ["d634fe85ab00adf0", "61d10d1b064e989c", "bafb1d1e42a2f6e2"],
 }
 
 

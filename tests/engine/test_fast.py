@@ -105,3 +105,30 @@ def test_fast_keeps_a_spinning_rod_on_the_obstacle_it_slides_over():
     for name in ("x", "y", "theta"):
         np.testing.assert_allclose(getattr(fast, name), getattr(exact, name), rtol=0,
                                    atol=2e-4, err_msg=name)
+
+
+def test_fast_steps_a_long_rod_sliding_over_an_obstacle_in_long_steps():
+    """A 1000 d rod slides along its axis at 500 over one obstacle for 500 d while it
+    tips: the side contact's geometry is linear in the slide, so its steps are bounded
+    by rotation and the end of the side, not by a fixed move (0.005 d: 20 dt here)."""
+    alpha = math.radians(30)
+    p = rodfall.Params(l=1000.0, rho_l2=0.01)
+    x, y = center(p)
+    xy = obstacles(rod_point(x, y, alpha, -450.0, -(0.5 * p.d + 1e-6)))
+    speed = 500.0
+    state = rodfall.State(x, y, alpha, -speed * math.cos(alpha), -speed * math.sin(alpha), 0)
+    runs = {m: rodfall.simulate(p, obstacles=xy, state=state, T=1.0, sample_dt=1e-3, method=m)
+            for m in ("exact", "fast")}
+    exact, fast = runs["exact"], runs["fast"]
+    assert np.all(exact.n_contacts[10:] == 1)  # in contact from t = 0.01 to the end
+    np.testing.assert_array_equal(fast.n_contacts[10:], exact.n_contacts[10:])
+    covered = fast.stats["steps_coarse_covered"] / fast.stats["coarse_steps"]
+    assert covered > 200
+    assert fast.stats["steps_integrated"] < 0.01 * exact.stats["steps_integrated"]
+    for name in ("x", "y"):  # moved 433 and 250
+        np.testing.assert_allclose(getattr(fast, name), getattr(exact, name), rtol=0,
+                                   atol=1e-7, err_msg=name)
+    # the velocity changes by up to 0.77 over the run (gravity, tipping)
+    for name, atol in (("vx", 5e-5), ("vy", 5e-5), ("omega", 5e-7), ("theta", 5e-9)):
+        np.testing.assert_allclose(getattr(fast, name), getattr(exact, name), rtol=0,
+                                   atol=atol, err_msg=name)

@@ -23,6 +23,7 @@ HALF = 0.5 * P.l
 
 
 def _row(rng, mu, end_cap=False):
+    """One random contact row (a dict of the CONTACT fields the kick reads)."""
     theta = rng.uniform(0, 2 * math.pi)
     ux, uy = math.cos(theta), math.sin(theta)
     s = HALF if end_cap else rng.uniform(-HALF, HALF)
@@ -36,8 +37,14 @@ def _row(rng, mu, end_cap=False):
     f_n = M * G * rng.uniform(0.05, 2.0)
     xi = rng.normal() * 1e-9
     f_t = float(np.clip(-KT * xi, -mu * f_n, mu * f_n))
-    return (unx, uny, s * side, f_n, rng.normal() * 1e-3, -uny, unx,
-            s * (ux * unx + uy * uny) + q, xi, f_t)
+    return {"gx": unx, "gy": uny, "gtheta": s * side, "f_n": f_n,
+            "kappa": rng.normal() * 1e-3, "tx": -uny, "ty": unx,
+            "ttheta": s * (ux * unx + uy * uny) + q, "xi": xi, "f_t": f_t}
+
+
+def _set(con, i, row):
+    for name, value in row.items():
+        con[i][name] = value
 
 
 def _applied_tangential(con, n, v, dv, h):
@@ -68,7 +75,7 @@ def test_accepted_steps_push_and_stay_inside_the_coulomb_cone(mu):
         n = int(rng.integers(1, 3))
         con = np.zeros(MAX_CONTACTS, dtype=CONTACT)
         for i in range(n):
-            con[i] = _row(rng, mu, end_cap=bool(rng.random() < 0.3))
+            _set(con, i, _row(rng, mu, end_cap=bool(rng.random() < 0.3)))
         v = rng.normal(size=3) * 10 ** rng.uniform(-6, -2)
         h = int(rng.integers(1, 1025)) * P.dt
         ok, *kick = implicit_friction_kick(con, n, *v, M, INERTIA, G, K, ETA, KT, ETAT, mu, h)
@@ -94,9 +101,9 @@ def test_a_slip_that_makes_the_step_singular_is_refused():
     for mu in refused:
         for _ in range(300):
             con = np.zeros(MAX_CONTACTS, dtype=CONTACT)
-            row = list(_row(rng, mu, end_cap=True))
-            row[9] = mu * row[3] * (1 if rng.random() < 0.5 else -1)  # start slipping
-            con[0] = tuple(row)
+            row = _row(rng, mu, end_cap=True)
+            row["f_t"] = mu * row["f_n"] * (1 if rng.random() < 0.5 else -1)  # start slipping
+            _set(con, 0, row)
             v = rng.normal(size=3) * 1e-3
             ok, *_ = implicit_friction_kick(con, 1, *v, M, INERTIA, G, K, ETA, KT, ETAT, mu,
                                             1024 * P.dt)

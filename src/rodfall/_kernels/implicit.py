@@ -45,12 +45,38 @@ def overlap_curvature(s, unx, uny, q, side, ux, uy, vx, vy, om, half_length):
 
 
 @jit
-def contact_row(s, unx, uny, q, f_n, ux, uy, vx, vy, om, half_length):
-    """The :data:`~.records.CONTACT` row ``(G_x, G_y, G_theta, f_n, kappa)`` of a pushing
-    contact at axial coordinate ``s`` with normal ``u_n`` and distance ``q``."""
-    side = ux * uny - uy * unx
-    return (unx, uny, s * side, f_n,
-            overlap_curvature(s, unx, uny, q, side, ux, uy, vx, vy, om, half_length))
+def step_rows(con, n_con, vx, vy, om, ux, uy, half_length, r, k, step):
+    """Write the step's ``G``, ``f_n`` and ``kappa`` of the ``n_con`` contacts from what
+    the contact sum measured (``s, q, nx, ny, f0``), for a step of length ``step`` along
+    a path at velocity ``(vx, vy, om)``; returns their total force ``(fx, fy, tau)``.
+
+    A side contact's ``G`` turns with the rod and its arm ``s`` slides at
+    ``ds/dt = -v . u + omega q (u x u_n)``, so keeping ``G`` of the step's start would
+    make the torque, and the force that balances it, wrong to first order in the slide
+    (a long rod slides a quarter of ``d`` in a long step). With ``G`` of the middle of
+    the step the overlap's path is ``delta' - delta = G . dq`` to second order, so the
+    same backward-Euler equations hold with ``f_n = f0 - (h^2 k / 2) kappa`` (``h``: the
+    step; the dashpot term is unchanged). End caps keep ``G`` of the start.
+    """
+    fx = fy = tau = 0.0
+    half = 0.5 * step
+    for i in range(n_con):
+        row = con[i]
+        s, nx, ny = row.s, row.nx, row.ny
+        side = ux * ny - uy * nx
+        row.kappa = overlap_curvature(s, nx, ny, row.q, side, ux, uy, vx, vy, om, half_length)
+        if abs(s) < half_length:
+            slide = -(vx * ux + vy * uy) + om * r * side
+            row.gx = nx - half * om * ny
+            row.gy = ny + half * om * nx
+            row.gtheta = (s + half * slide) * side
+            row.f_n = row.f0 - half * step * k * row.kappa
+        else:
+            row.gx, row.gy, row.gtheta, row.f_n = nx, ny, s * side, row.f0
+        fx -= row.f_n * row.gx
+        fy -= row.f_n * row.gy
+        tau -= row.f_n * row.gtheta
+    return fx, fy, tau
 
 
 @jit

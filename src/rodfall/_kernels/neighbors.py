@@ -19,34 +19,73 @@ import numpy as np
 from . import jit
 from .geometry import segment_distance_sq
 
+#: Cells per band of the grid's two-pass sort (a band's counts and obstacles fit in cache).
+BAND_CELLS = 1 << 14
+
 
 @jit
 def build_cell_grid(xy, box, n_cells):
     """Sort obstacles ``xy`` (N, 2) in ``[0, box)^2`` into ``n_cells x n_cells`` cells.
 
     Returns ``(cell_start, order, sorted_xy)``: ``order`` lists obstacle indices cell by
-    cell, ``sorted_xy`` their positions in that order.
+    cell (by index within a cell), ``sorted_xy`` their positions in that order.
+
+    A stable counting sort in two passes: into bands of rows (a few dozen sequential
+    streams), then by cell within each band (a band's cells and obstacles fit in cache).
+    One pass straight into the ``n_cells^2`` cells of a five-million-obstacle field
+    misses the cache at every write: 1.4 s instead of 0.5 s for five million (measured
+    side by side on the loaded 2-core machine; identical output).
     """
     n = xy.shape[0]
     cell = box / n_cells
-    counts = np.zeros(n_cells * n_cells + 1, dtype=np.int64)
-    cell_of = np.empty(n, dtype=np.int64)
+    rows_per_band = max(1, BAND_CELLS // n_cells)
+    n_bands = (n_cells + rows_per_band - 1) // rows_per_band
+    band_start = np.zeros(n_bands + 1, dtype=np.int64)
     for i in range(n):
-        ix = min(int(xy[i, 0] / cell), n_cells - 1)
-        iy = min(int(xy[i, 1] / cell), n_cells - 1)
-        c = iy * n_cells + ix
-        cell_of[i] = c
-        counts[c + 1] += 1
-    cell_start = np.cumsum(counts)
-    fill = cell_start[:-1].copy()
+        band_start[min(int(xy[i, 1] / cell), n_cells - 1) // rows_per_band + 1] += 1
+    band_start = np.cumsum(band_start)
+    # pass 1: index and position, band by band (by index within a band)
+    fill = band_start[:-1].copy()
+    b_id = np.empty(n, dtype=np.int64)
+    b_xy = np.empty((n, 2))
+    for i in range(n):
+        band = min(int(xy[i, 1] / cell), n_cells - 1) // rows_per_band
+        slot = fill[band]
+        fill[band] = slot + 1
+        b_id[slot] = i
+        b_xy[slot, 0] = xy[i, 0]
+        b_xy[slot, 1] = xy[i, 1]
+    # pass 2: by cell within each band
+    cell_start = np.empty(n_cells * n_cells + 1, dtype=np.int64)
     order = np.empty(n, dtype=np.int64)
     sorted_xy = np.empty((n, 2))
-    for i in range(n):
-        c = cell_of[i]
-        order[fill[c]] = i
-        sorted_xy[fill[c], 0] = xy[i, 0]
-        sorted_xy[fill[c], 1] = xy[i, 1]
-        fill[c] += 1
+    band_cells = rows_per_band * n_cells
+    next_slot = np.empty(band_cells, dtype=np.int64)
+    local = np.empty(n, dtype=np.int64)
+    for band in range(n_bands):
+        lo, hi = band_start[band], band_start[band + 1]
+        first = band * band_cells
+        n_here = min(band_cells, n_cells * n_cells - first)
+        next_slot[:n_here] = 0
+        for j in range(lo, hi):
+            ix = min(int(b_xy[j, 0] / cell), n_cells - 1)
+            iy = min(int(b_xy[j, 1] / cell), n_cells - 1)
+            c = iy * n_cells + ix - first
+            local[j] = c
+            next_slot[c] += 1
+        offset = lo
+        for c in range(n_here):
+            count = next_slot[c]
+            cell_start[first + c] = offset
+            next_slot[c] = offset
+            offset += count
+        for j in range(lo, hi):
+            slot = next_slot[local[j]]
+            next_slot[local[j]] = slot + 1
+            order[slot] = b_id[j]
+            sorted_xy[slot, 0] = b_xy[j, 0]
+            sorted_xy[slot, 1] = b_xy[j, 1]
+    cell_start[n_cells * n_cells] = n
     return cell_start, order, sorted_xy
 
 

@@ -73,12 +73,16 @@ COUNTERS = np.dtype([(name, _I8) for name in (
     "sustained_steps_at_dt",  # sustained steps no longer than dt
 )])
 
-#: One pushing contact of the implicit step: ``G = (u_n, s (u x u_n)_z)``, the normal
-#: force ``f_n`` and the overlap's path curvature ``kappa`` (see ``implicit``); with
-#: friction also ``T = (u_t, ((s u + q u_n) x u_t)_z)``, the spring ``xi`` and the
-#: tangential force ``f_t`` (see ``implicit_friction``).
-CONTACT = np.dtype([("gx", _F8), ("gy", _F8), ("gtheta", _F8), ("f_n", _F8), ("kappa", _F8),
-                    ("tx", _F8), ("ty", _F8), ("ttheta", _F8), ("xi", _F8), ("f_t", _F8)])
+#: One pushing contact of the fast method's implicit step. What the contact sum measured:
+#: the axial coordinate ``s`` (``|s| < l/2``: beside the rod, else at an end cap), the
+#: distance ``q``, the normal ``(nx, ny)`` toward the obstacle and the normal force ``f0``;
+#: with friction also ``T = (u_t, ((s u + q u_n) x u_t)_z)``, the spring ``xi`` and the
+#: tangential force ``f_t`` (see ``implicit_friction``). What one step uses, from those
+#: (``implicit.step_rows``): ``G`` (``gx, gy, gtheta``), the force ``f_n`` and the
+#: overlap's path curvature ``kappa`` (see ``implicit``).
+CONTACT = np.dtype([(name, _F8) for name in (
+    "gx", "gy", "gtheta", "f_n", "kappa", "s", "q", "nx", "ny", "f0",
+    "tx", "ty", "ttheta", "xi", "f_t")])
 
 #: Status codes of a run.
 STATUS_RUNNING = 0

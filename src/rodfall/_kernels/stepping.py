@@ -12,7 +12,6 @@ from .contact import PENETRATION_Q2, pair_normal_force
 from .flight import flight_is_safe, free_flight_steps
 from .friction import drop_separated, pair_friction_force
 from .geometry import closest_point
-from .implicit import contact_row
 from .records import (
     MODE_FAST,
     MODE_VERLET,
@@ -99,9 +98,15 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                     free_jumps += 1
                     free_jumped += n_sub
         elif fast and gentle >= GENTLE_STEPS:
-            n_sub, implicit, (dvx, dvy, dom, lag_x, lag_y, lag_th) = sustained_step(
-                p, n_con <= MAX_CONTACTS, con, n_con, fx, fy, tau, vx, vy, om,
-                stiffness, n_limit - n, min_q2, margin_near - disp_near)
+            n_sub, implicit, list_short, (dvx, dvy, dom, lag_x, lag_y, lag_th) = \
+                sustained_step(p, n_con <= MAX_CONTACTS, con, n_con, n_touch, vx, vy, om,
+                               ux, uy, stiffness, n_limit - n, min_q2, margin_near - disp_near)
+            if list_short and disp_near > 0.25 * margin_near:
+                # a new near list allows a longer step: end here and let the driver
+                # build it (a conservative displacement marks the list as used up)
+                disp_near = margin_near
+                reason = R_NEAR_LIST
+                break
             if n_sub > 1:
                 coarse_steps += 1
                 coarse_covered += n_sub
@@ -118,12 +123,13 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
             om += dom
             x, cx, y, cy, th, cth, dth = drift(x, cx, y, cy, th, cth, vx - lag_x, vy - lag_y,
                                                om - lag_th, step)
+            moved = step * (abs(vx - lag_x) + abs(vy - lag_y) + h * abs(om - lag_th))
         else:
             vx, vy, cvy, om = half_kick(vx, vy, cvy, om, fx, fy, tau, hstep, inv_m, inv_i, g)
             x, cx, y, cy, th, cth, dth = drift(x, cx, y, cy, th, cth, vx, vy, om, step)
+            moved = step * (abs(vx) + abs(vy) + h * abs(om))
         n += n_sub
         ux, uy = advance_axis(ux, uy, th, dth, n, n_sub)
-        moved = step * (abs(vx) + abs(vy) + h * abs(om))
         disp_far += moved
         disp_near += moved
         was_overlapping = n_overlap > 0
@@ -132,8 +138,10 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
         n_overlap = 0
         min_q2 = math.inf
         n_before = 0
+        overflowed = False
         if fast:
             n_before = min(n_touch, MAX_CONTACTS)
+            overflowed = n_touch > MAX_CONTACTS  # the ids of some touching are unknown
             for i in range(n_before):
                 before[i] = con_id[i]
             n_con = n_touch = 0
@@ -159,7 +167,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                 stiffness += inv_m + s * s * inv_i
                 # after a sustained step only an obstacle not touched before can bring an
                 # impact: the others' v_n reflects the step's first-order geometry
-                new = not implicit or n_before == MAX_CONTACTS
+                new = not implicit or overflowed
                 if not new:
                     new = True
                     for i in range(n_before):
@@ -174,8 +182,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                 if f_n > 0.0:
                     if n_con < MAX_CONTACTS:
                         row = con[n_con]
-                        row.gx, row.gy, row.gtheta, row.f_n, row.kappa = contact_row(
-                            s, unx, uny, q, f_n, ux, uy, vx, vy, om, h)
+                        row.s, row.q, row.nx, row.ny, row.f0 = s, q, unx, uny, f_n
                     n_con += 1
             if mu > 0.0:
                 dfx, dfy, dtau, n_hist, ok, f_t, xi = pair_friction_force(

@@ -8,8 +8,21 @@ obstacle not touched before is hit faster than that. Sustained contacts take
 backward-Euler steps (:mod:`.implicit`, with friction :mod:`.implicit_friction`) of up
 to ``IMPLICIT_MAX_STEPS`` dt; when more than ``MAX_CONTACTS`` touch, velocity-Verlet
 steps of up to ``FAST_MAX_STEPS`` dt with ``omega_max * step <= FAST_OMEGA_STEP``.
-Either moves no rod point farther than ``FAST_MOVE * d`` and cannot reach an obstacle
-not yet touched, so a new contact is met within a single dt.
+
+No step may reach an obstacle not yet touched, so a new contact always starts within a
+step at ``dt``. Beyond that, a backward-Euler step is as long as each contact's geometry
+stays what the step assumes (its overlap to second order along the path,
+:func:`.implicit.overlap_curvature`):
+
+- beside the rod the overlap is exactly linear in a slide along the axis, so the
+  contact point may slide up to the end of the straight side (and ``FAST_MOVE * d``
+  onto the cap);
+- at an end cap the contact point may cross the cap by ``FAST_MOVE * d`` (the circle's
+  next term is ``(FAST_MOVE d)^4 / (8 q^3) < 1e-9 d``);
+- rotation turns the normals by at most ``ANGLE_STEP`` per step, and the overlaps' third
+  order term, ``(|omega|^3 l/2 + 3 omega^2 |v|) h^3 / 6``, stays below ``OVERLAP_TOL``.
+
+Velocity-Verlet steps keep moving no rod point farther than ``FAST_MOVE * d``.
 """
 
 import math
@@ -17,13 +30,17 @@ import math
 from . import jit
 from .flight import safe_free_steps
 from .geometry import closest_point
-from .implicit import implicit_contact_kick
+from .implicit import implicit_contact_kick, step_rows
 from .implicit_friction import implicit_friction_kick
 
 GENTLE_SPEED = 1e-3
 GENTLE_STEPS = 300
 IMPLICIT_MAX_STEPS = 1024
 FAST_MOVE = 0.005
+#: Largest rotation (rad) of one backward-Euler step, and its largest third-order
+#: overlap error (in d; the overlaps themselves are ``m g / k ~ 2e-9`` d).
+ANGLE_STEP = 5e-4
+OVERLAP_TOL = 1e-10
 FAST_MAX_STEPS = 64
 #: velocity Verlet is stable below 2
 FAST_OMEGA_STEP = 1.0
@@ -32,30 +49,68 @@ MAX_CONTACTS = 8
 
 
 @jit
-def sustained_step_length(implicit, stiffness, dt, n_left, vx, vy, om, half_length, g, r,
-                          min_q2, near_left):
-    """Number of dt in the next step of a sustained contact (1 when none is safe).
+def sustained_step_length(implicit, con, n_con, n_touch, stiffness, dt, n_left, vx, vy, om,
+                          ux, uy, half_length, g, r, min_q2, near_left):
+    """Number of dt in the next step of a sustained contact (at least 1), and whether the
+    near list's remaining margin cut it short (a new list would allow a longer one).
 
-    A backward-Euler step (``implicit``) is stable at any length; a velocity-Verlet
-    one needs ``omega_max * step <= FAST_OMEGA_STEP``, with ``stiffness`` bounding
-    ``omega_max^2``. Either moves no point of the rod farther than ``FAST_MOVE * d``
-    and must stay clear of every obstacle not yet touched (``min_q2``: the nearest one's
-    squared distance; ``near_left``: the near list's remaining margin).
+    A backward-Euler step (``implicit``) is stable at any length and limited by the
+    contacts' geometry (module docstring; ``con``: the ``n_con`` pushing contacts of the
+    ``n_touch`` touching). A velocity-Verlet one needs ``omega_max * step <=
+    FAST_OMEGA_STEP`` (``stiffness`` bounds ``omega_max^2``) and moves no rod point
+    farther than ``FAST_MOVE * d``. Either stays clear of every obstacle not yet touched
+    (``min_q2``: the nearest one's squared distance; ``near_left``: the near list's
+    remaining margin).
     """
-    if implicit:
-        n_sub = IMPLICIT_MAX_STEPS
+    move = FAST_MOVE * 2.0 * r
+    speed = abs(vx) + abs(vy) + half_length * abs(om)
+    if implicit and n_touch == n_con:
+        span = geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r,
+                                   IMPLICIT_MAX_STEPS * dt)
+        n_sub = max(int(span / dt), 1)
     else:
         n_sub = FAST_MAX_STEPS
-        if stiffness > 0.0:
+        if implicit:  # touching without pushing: no rows to bound, so the move cap
+            n_sub = IMPLICIT_MAX_STEPS
+        elif stiffness > 0.0:
             n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
-    speed = abs(vx) + abs(vy) + half_length * abs(om)
-    if speed * n_sub * dt > FAST_MOVE * 2.0 * r:
-        n_sub = int(FAST_MOVE * 2.0 * r / (speed * dt))
-    gap = min(math.sqrt(min_q2) - r, near_left)
+        if speed * n_sub * dt > move:
+            n_sub = int(move / (speed * dt))
+    gap = math.sqrt(min_q2) - r
     # half the free-flight bound: contact forces act during the step too
-    n_free = safe_free_steps(0.5 * gap, abs(vx) + abs(vy), abs(om), half_length, g, dt)
+    n_free = safe_free_steps(0.5 * min(gap, near_left), abs(vx) + abs(vy), abs(om),
+                             half_length, g, dt)
+    list_short = near_left < gap and 2 * n_free < min(n_sub, n_left)
     n_sub = min(n_sub, n_left, n_free)
-    return max(n_sub, 1)
+    return max(n_sub, 1), list_short
+
+
+@jit
+def geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r, longest):
+    """Longest backward-Euler step (time, at most ``longest``) over which the pushing
+    contacts ``con[:n_con]`` keep the geometry the step assumes (module docstring)."""
+    span = longest
+    move = FAST_MOVE * 2.0 * r
+    om_abs = abs(om)
+    if om_abs > 0.0:
+        span = min(span, ANGLE_STEP / om_abs)
+        third = om_abs * om_abs * (om_abs * half_length + 3.0 * (abs(vx) + abs(vy)))
+        span = min(span, (6.0 * OVERLAP_TOL * 2.0 * r / third) ** (1.0 / 3.0))
+    v_axial = abs(vx * ux + vy * uy)
+    for i in range(n_con):
+        s = con[i].s
+        if abs(s) < half_length:  # beside the rod: slides along the axis
+            rate = v_axial + om_abs * r
+            room = half_length - abs(s) + move
+        else:  # across the end cap: the end point's velocity along the cap
+            px = vx - om * s * uy
+            py = vy + om * s * ux
+            p_n = px * con[i].gx + py * con[i].gy
+            rate = math.sqrt(max(px * px + py * py - p_n * p_n, 0.0))
+            room = move
+        if rate * span > room:
+            span = room / rate
+    return span
 
 
 @jit
@@ -70,24 +125,40 @@ def nearest_untouched_q2(x, y, ux, uy, half_length, r2, near_x, near_y, n_near):
 
 
 @jit(inline="always")
-def sustained_step(p, implicit, con, n_con, fx, fy, tau, vx, vy, om, stiffness, n_left,
-                   min_q2, near_left):
-    """Length (in dt) of the next sustained step, whether it is implicit, and then its
-    backward-Euler kick ``(dv_x, dv_y, dv_theta, lag_x, lag_y, lag_theta)``; a frictional
-    step whose stick/slip states do not settle falls back to one step at dt."""
-    n_sub = sustained_step_length(implicit, stiffness, p.dt, n_left, vx, vy, om,
-                                  p.half_length, p.g, p.radius, min_q2, near_left)
-    kick = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if implicit and p.mu == 0.0:
-        kick = implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, p.m, p.inertia,
-                                     p.g, p.k, p.eta, n_sub * p.dt)
-    elif implicit:
-        ok, dvx, dvy, dom, lag_x, lag_y, lag_t = implicit_friction_kick(
-            con, n_con, vx, vy, om, p.m, p.inertia, p.g, p.k, p.eta, p.k_t, p.eta_t, p.mu,
-            n_sub * p.dt)
-        if ok:
-            kick = (dvx, dvy, dom, lag_x, lag_y, lag_t)
-        else:  # no consistent stick/slip state: one velocity-Verlet step at dt
+def sustained_step(p, implicit, con, n_con, n_touch, vx, vy, om, ux, uy, stiffness,
+                   n_left, min_q2, near_left):
+    """Length (in dt) of the next sustained step, whether it is implicit, whether the near
+    list cut it short, and then its backward-Euler kick ``(dv_x, dv_y, dv_theta, lag_x,
+    lag_y, lag_theta)``; a frictional step whose stick/slip states do not settle falls
+    back to one step at dt."""
+    n_sub, list_short = sustained_step_length(
+        implicit, con, n_con, n_touch, stiffness, p.dt, n_left, vx, vy, om, ux, uy,
+        p.half_length, p.g, p.radius, min_q2, near_left)
+    kick = (True, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if implicit:
+        # predictor-corrector: the rows' curvature and mid-step G at the step's mean
+        # velocity (an error dkappa moves the overlap by h^2 dkappa / 2, in a long step
+        # more than the overlap itself)
+        kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, vx, vy, om, n_sub)
+        if kick[0]:
+            kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, vx + 0.5 * kick[1],
+                                   vy + 0.5 * kick[2], om + 0.5 * kick[3], n_sub)
+        if not kick[0]:  # no consistent stick/slip state: one velocity-Verlet step at dt
             n_sub = 1
             implicit = False
-    return n_sub, implicit, kick
+    return n_sub, implicit, list_short, (kick[1], kick[2], kick[3], kick[4], kick[5], kick[6])
+
+
+@jit(inline="always")
+def _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, vx_path, vy_path, om_path, n_sub):
+    """``(ok, dv_x, dv_y, dv_theta, lag_x, lag_y, lag_theta)`` of one backward-Euler step
+    from velocity ``v``, the rows' geometry taken along a path at ``v_path``."""
+    step = n_sub * p.dt
+    fx, fy, tau = step_rows(con, n_con, vx_path, vy_path, om_path, ux, uy, p.half_length,
+                            p.radius, p.k, step)
+    if p.mu == 0.0:
+        dvx, dvy, dom, lag_x, lag_y, lag_t = implicit_contact_kick(
+            con, n_con, fx, fy, tau, vx, vy, om, p.m, p.inertia, p.g, p.k, p.eta, step)
+        return True, dvx, dvy, dom, lag_x, lag_y, lag_t
+    return implicit_friction_kick(con, n_con, vx, vy, om, p.m, p.inertia, p.g, p.k, p.eta,
+                                  p.k_t, p.eta_t, p.mu, step)

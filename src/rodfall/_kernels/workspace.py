@@ -16,26 +16,32 @@ MODES = {"verlet": MODE_VERLET, "exact": MODE_EXACT, "fast": MODE_FAST}
 HISTORY_CAPACITY = 64
 
 
-def list_margins(params: Params, n_obstacles: int) -> tuple[float, float]:
+def list_margins(params: Params, n_obstacles: int, method: str = "exact") -> tuple[float, float]:
     """Margins ``(far, near)`` of the two neighbour lists, in ``d``.
 
     The far margin ``~ 1 / (2 rho (l + d + 2a))`` is about half a free path, so the far list
     holds a few obstacles and a free flight needs few list rebuilds; it is capped so
     that the query capsule spans less than half the box. The near margin keeps the
-    per-step list short.
+    per-step list short: ``d/4``. The fast method's sustained steps may not move the rod
+    farther than the near list allows, so where the near strip holds few obstacles
+    (``rho (l + d) margin <~ 1/8``) it widens, up to ``d``: a long rod sliding at speed
+    then needs a new list every few steps, not every step.
     """
     rho = n_obstacles / params.box**2
     width = params.excluded_width  # d + 2a: the contact distance is half of it
     cap = 0.25 * params.box - 0.5 * params.l - width
-    margin_far = 0.5 / (rho * (params.l + width)) if rho > 0 else cap
-    margin_far = min(max(margin_far, 2.0 * params.d), cap)
-    return margin_far, min(0.25 * params.d, 0.25 * margin_far)
+    half_path = 0.5 / (rho * (params.l + width)) if rho > 0 else cap
+    margin_far = min(max(half_path, 2.0 * params.d), cap)
+    margin_near = min(0.25 * params.d, 0.25 * margin_far)
+    if method == "fast":
+        margin_near = min(max(margin_near, 0.25 * half_path), params.d, 0.25 * margin_far)
+    return margin_far, margin_near
 
 
 def kernel_params(params: Params, n_obstacles: int, method: str,
                   sample_every: int) -> KernelParams:
     """The constants of one run as the kernels take them."""
-    margin_far, margin_near = list_margins(params, n_obstacles)
+    margin_far, margin_near = list_margins(params, n_obstacles, method)
     return KernelParams(
         half_length=0.5 * params.l, radius=0.5 * params.d + params.obstacle_radius, m=params.m,
         inertia=params.inertia, g=params.g, k=params.k, eta=params.eta, k_t=params.k_t,
