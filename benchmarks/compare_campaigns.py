@@ -1,0 +1,72 @@
+"""Two campaigns of one grid compared condition by condition (fast vs exact).
+
+Run: ``.venv/bin/python benchmarks/compare_campaigns.py A B [--names exact fast]
+[--json benchmarks/results/fast_vs_exact_paper.json] [--figure docs/images/x.png]``,
+with ``A`` and ``B`` campaign directories or exports (``rodfall sweep export``). Prints
+per observable (plateau speed, ``tau_rot``, trapped fraction, mean trapping distance)
+the distribution of ``z`` (the difference in combined standard errors: mean and spread,
+which are 0 and 1 for two samples of one distribution), the conditions with ``|z| > 3``,
+and the same per ``l``; writes the per-condition table and the distribution as JSON
+and draws :mod:`rodfall.figures.agreement`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from rodfall.analysis.agreement import OBSERVABLES, compare_summaries, z_distribution
+from rodfall.figures import agreement, style
+from rodfall.sweep import load_campaign
+
+
+def _clean(value: object) -> object:
+    if isinstance(value, float | np.floating):
+        return None if not math.isfinite(float(value)) else float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("a", type=Path)
+    ap.add_argument("b", type=Path)
+    ap.add_argument("--names", nargs=2, default=("exact", "fast"))
+    ap.add_argument("--json", type=Path)
+    ap.add_argument("--figure", type=Path)
+    args = ap.parse_args()
+    camps = [load_campaign(p) for p in (args.a, args.b)]
+    table = compare_summaries(*(c.summary() for c in camps))
+    dist = z_distribution(table)
+    print(f"{args.names[1]} vs {args.names[0]}: {len(table)} common conditions")
+    for name, _, _ in OBSERVABLES:
+        d = dist[name]
+        print(f"{name:17s} n = {d['n']:3d}  z = {d['mean']:+.2f} +- {d['std']:.2f}  "
+              f"|z|>2: {d['n_above_2']:2d}  |z|>3: {d['n_above_3']:2d}  worst: "
+              + ", ".join(f"({w['l']:g}, {w['rho_l2']:.3g}) {w['z']:+.1f}" for w in d["worst"][:3]))
+        by_l = (f"{l}: {v['mean']:+.2f}+-{v['std']:.2f} (max {v['max_abs']:.1f})"
+                for l, v in d["by_l"].items())
+        print("    by l: " + "  ".join(by_l))
+    if args.json:
+        provenance = [c.provenance() for c in camps]
+        doc = {"a": str(args.a), "b": str(args.b), "names": list(args.names),
+               "provenance": provenance, "distribution": dist,
+               "conditions": [{k: _clean(v) for k, v in row.items()}
+                              for row in table.to_dict("records")]}
+        args.json.write_text(json.dumps(doc, indent=1, default=_clean) + "\n")
+        print(f"wrote {args.json}")
+    if args.figure:
+        fig, _ = agreement.draw(table, names=tuple(args.names))
+        style.save_figure(fig, args.figure, provenance={
+            "source": f"{args.names[1]} ({args.b.name}) vs {args.names[0]} ({args.a.name})",
+            "campaigns": [c.provenance() for c in camps]})
+        print(f"wrote {args.figure}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""Two campaigns of the same grid compared condition by condition (e.g. fast vs exact).
+
+Each observable of a summary table (:meth:`rodfall.sweep.Campaign.summary`) is compared by
+the difference in combined standard errors, ``z = (b - a) / sqrt(se_a^2 + se_b^2)``:
+the plateau speed, ``tau_rot``, the trapped fraction (two-proportion z with the pooled
+fraction) and the mean trapping distance. Where the two campaigns share seeds (``paper``
+and ``paper-fast``), their start states are the same but their trajectories are not
+beyond the first contacts, so the two ensembles are treated as independent samples.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+#: The compared observables: (name, value column, standard-error column).
+OBSERVABLES = (
+    ("plateau_speed", "plateau_speed", "plateau_speed_se"),
+    ("tau_rot", "tau_rot", "tau_rot_err"),
+    ("trapped_fraction", None, None),
+    ("trap_distance", "y_trap_mean", "y_trap_se"),
+)
+KEYS = ("l", "rho_l2")
+
+
+def _z(a: float, sa: float, b: float, sb: float) -> float:
+    """``(b - a) / sqrt(sa^2 + sb^2)``; NaN where either side is missing."""
+    se = math.hypot(sa, sb)
+    if not all(np.isfinite([a, sa, b, sb])) or se == 0.0:
+        return math.nan
+    return (b - a) / se
+
+
+def _fraction_z(k_a: int, n_a: int, k_b: int, n_b: int) -> tuple[float, float, float]:
+    """Trapped fractions of both sides and their two-proportion z (NaN when both are 0 or 1)."""
+    fa, fb = k_a / n_a, k_b / n_b
+    pooled = (k_a + k_b) / (n_a + n_b)
+    var = pooled * (1.0 - pooled) * (1.0 / n_a + 1.0 / n_b)
+    return fa, fb, (fb - fa) / math.sqrt(var) if var > 0 else math.nan
+
+
+def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
+    """One row per condition present in both summary tables ``a`` and ``b``.
+
+    Columns: ``l, rho_l2``, the runs of each, then per observable ``<name>_a``,
+    ``<name>_a_se``, ``<name>_b``, ``<name>_b_se`` and ``<name>_z`` (``trapped_fraction``:
+    the fractions and the two-proportion z). ``trap_distance`` is the mean trapping
+    distance (positive).
+    """
+    merged = a.merge(b, on=list(KEYS), suffixes=("_a", "_b"))
+    rows = []
+    for _, r in merged.iterrows():
+        row: dict[str, Any] = {"l": r["l"], "rho_l2": r["rho_l2"],
+                               "n_runs_a": int(r["n_runs_a"]), "n_runs_b": int(r["n_runs_b"])}
+        for name, value, se in OBSERVABLES:
+            if value is None:
+                fa, fb, z = _fraction_z(int(r["n_trapped_a"]), int(r["n_runs_a"]),
+                                        int(r["n_trapped_b"]), int(r["n_runs_b"]))
+                row.update({f"{name}_a": fa, f"{name}_b": fb, f"{name}_z": z})
+                continue
+            sign = -1.0 if name == "trap_distance" else 1.0
+            va, vb = sign * float(r[f"{value}_a"]), sign * float(r[f"{value}_b"])
+            sa, sb = float(r[f"{se}_a"]), float(r[f"{se}_b"])
+            row.update({f"{name}_a": va, f"{name}_a_se": sa, f"{name}_b": vb,
+                        f"{name}_b_se": sb, f"{name}_z": _z(va, sa, vb, sb)})
+        rows.append(row)
+    return pd.DataFrame(rows).sort_values(list(KEYS), ignore_index=True)
+
+
+def z_distribution(table: pd.DataFrame, worst: int = 5) -> dict[str, Any]:
+    """Per observable: the number of compared conditions, mean and spread of ``z``
+    (1 and 0 for two samples of one distribution), the count with ``|z| > 2`` and
+    ``> 3``, the ``worst`` conditions by ``|z|``, and the same per ``l``."""
+    out: dict[str, Any] = {}
+    for name, _, _ in OBSERVABLES:
+        col = f"{name}_z"
+        ok = table[np.isfinite(table[col])]
+        z = ok[col].to_numpy(dtype=float)
+        order = np.argsort(-np.abs(z))[:worst]
+        out[name] = {
+            "n": int(z.size),
+            "mean": float(z.mean()) if z.size else math.nan,
+            "std": float(z.std(ddof=1)) if z.size > 1 else math.nan,
+            "n_above_2": int(np.sum(np.abs(z) > 2)),
+            "n_above_3": int(np.sum(np.abs(z) > 3)),
+            "worst": [{"l": float(ok["l"].iloc[i]), "rho_l2": float(ok["rho_l2"].iloc[i]),
+                       "z": float(z[i])} for i in order],
+            "by_l": {
+                f"{l:g}": {"n": int(g[col].size), "mean": float(g[col].mean()),
+                           "std": float(g[col].std(ddof=1)) if g[col].size > 1 else math.nan,
+                           "max_abs": float(g[col].abs().max())}
+                for l, g in ok.groupby("l")},
+        }
+    return out

@@ -1,0 +1,87 @@
+"""Two campaigns of one grid against each other: each observable of B against A per
+condition (log-log, the identity dashed), coloured by ``l/d``, and the distribution of
+the differences in combined standard errors ``z`` beside a unit normal.
+
+Draws :func:`rodfall.analysis.agreement.compare_summaries` rows; nothing is computed here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure, SubFigure
+from matplotlib.ticker import NullFormatter
+
+from ..analysis.agreement import OBSERVABLES
+from . import style
+
+__all__ = ["LABELS", "draw"]
+
+LABELS = {"plateau_speed": r"plateau speed $v_\infty$", "tau_rot": r"$\tau_\mathrm{rot}$",
+          "trapped_fraction": "trapped fraction", "trap_distance": r"mean trap distance"}
+
+
+@style.styled
+def draw(table: pd.DataFrame, names: tuple[str, str] = ("exact", "fast"),
+         ) -> tuple[Figure | SubFigure, np.ndarray]:
+    """Four scatter panels (B against A per observable) and one of the ``z`` histograms;
+    returns ``(figure, axes)``. Points have ``gid = "<observable> l=<l>"``."""
+    fig = style.new_figure((9.6, 5.4))
+    axes = fig.subplots(2, 3)
+    lengths = sorted(table["l"].unique())
+    colors = {l: style.color_for_l(l) for l in lengths}
+    for ax, (name, _, se) in zip(axes.flat, OBSERVABLES, strict=False):
+        _scatter(ax, table, name, se is not None, lengths, colors, names)
+    _z_panel(axes.flat[4], table)
+    axes.flat[5].set_axis_off()
+    handles = [axes.flat[0].plot([], [], "o", color=colors[l], ms=4, label=f"{l:g}")[0]
+               for l in lengths]
+    axes.flat[5].legend(handles=handles, title=r"$l/d$", loc="center", ncols=2, frameon=False)
+    return fig, axes
+
+
+def _scatter(ax: Axes, table: pd.DataFrame, name: str, has_se: bool, lengths: list[float],
+             colors: dict[float, str], names: tuple[str, str]) -> None:
+    a, b = table[f"{name}_a"].to_numpy(float), table[f"{name}_b"].to_numpy(float)
+    log = name != "trapped_fraction"
+    ok = np.isfinite(a) & np.isfinite(b) & ((a > 0) & (b > 0) if log else True)
+    for l in lengths:
+        sel = ok & (table["l"].to_numpy() == l)
+        if not sel.any():
+            continue
+        kw = {}
+        if has_se:
+            kw = {"xerr": table[f"{name}_a_se"].to_numpy(float)[sel],
+                  "yerr": table[f"{name}_b_se"].to_numpy(float)[sel]}
+        ax.errorbar(a[sel], b[sel], fmt="o", ms=3, color=colors[l], elinewidth=0.6,
+                    gid=f"{name} l={l:g}", **kw)
+    if ok.any():
+        lo, hi = min(a[ok].min(), b[ok].min()), max(a[ok].max(), b[ok].max())
+        if log:
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            for axis in (ax.xaxis, ax.yaxis):  # labelled minor ticks collide on a short span
+                axis.set_minor_formatter(NullFormatter())
+        ax.plot([lo, hi], [lo, hi], "--", color="0.5", lw=0.8, gid="identity")
+    ax.set_xlabel(f"{LABELS[name]}, {names[0]}")
+    ax.set_ylabel(names[1])
+    z = table[f"{name}_z"].to_numpy(float)
+    z = z[np.isfinite(z)]
+    if z.size:
+        ax.set_title(f"z: {z.mean():+.2f} ± {z.std(ddof=1) if z.size > 1 else 0:.2f} "
+                     f"(n = {z.size}, |z| > 3: {int(np.sum(np.abs(z) > 3))})", fontsize=8)
+
+
+def _z_panel(ax: Axes, table: pd.DataFrame) -> None:
+    bins = np.linspace(-5, 5, 21)
+    for name, _, _ in OBSERVABLES:
+        z = table[f"{name}_z"].to_numpy(float)
+        z = np.clip(z[np.isfinite(z)], -4.99, 4.99)
+        ax.hist(z, bins=bins, histtype="step", density=True, label=LABELS[name], gid=f"z {name}")
+    grid = np.linspace(-5, 5, 201)
+    ax.plot(grid, np.exp(-0.5 * grid**2) / np.sqrt(2 * np.pi), color="k", lw=0.8,
+            gid="normal")
+    ax.set_xlabel(r"$z$ (clipped at $\pm 5$)")
+    ax.set_ylabel("density")
+    ax.legend(fontsize=6, loc="upper left", frameon=False)

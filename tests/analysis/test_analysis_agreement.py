@@ -1,0 +1,55 @@
+"""Two campaigns compared condition by condition: z of each observable."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rodfall.analysis.agreement import compare_summaries, z_distribution
+
+
+def _table(rows):
+    cols = ["l", "rho_l2", "n_runs", "n_trapped", "plateau_speed", "plateau_speed_se",
+            "tau_rot", "tau_rot_err", "y_trap_mean", "y_trap_se"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def test_z_is_the_difference_in_combined_standard_errors():
+    a = _table([(30.0, 1.0, 32, 8, 10.0, 0.3, 5.0, 0.5, -1e4, 2e3),
+                (30.0, 5.0, 32, 0, 8.0, 0.2, 9.0, 1.0, math.nan, math.nan)])
+    b = _table([(30.0, 1.0, 32, 16, 10.5, 0.4, 4.0, 0.5, -1.3e4, 2e3),
+                (30.0, 5.0, 32, 0, 8.0, 0.2, 9.0, 1.0, math.nan, math.nan),
+                (100.0, 1.0, 32, 0, 3.0, 0.1, 2.0, 0.1, math.nan, math.nan)])  # not in a
+    t = compare_summaries(a, b)
+    assert list(t["rho_l2"]) == [1.0, 5.0]  # only the shared conditions
+    first = t.iloc[0]
+    assert first["plateau_speed_z"] == pytest.approx(0.5 / 0.5)
+    assert first["tau_rot_z"] == pytest.approx(-1.0 / math.hypot(0.5, 0.5))
+    assert first["trap_distance_a"] == 1e4  # a distance, positive
+    assert first["trap_distance_z"] == pytest.approx(3e3 / math.hypot(2e3, 2e3))
+    # 8/32 vs 16/32: pooled 0.375, z = 0.25 / sqrt(0.375 * 0.625 * 2 / 32)
+    assert first["trapped_fraction_z"] == pytest.approx(0.25 / math.sqrt(0.375 * 0.625 / 16))
+    second = t.iloc[1]
+    assert second["plateau_speed_z"] == 0.0
+    assert math.isnan(second["trapped_fraction_z"])  # no traps on either side: no z
+    assert math.isnan(second["trap_distance_z"])
+
+
+def test_the_z_distribution_of_two_samples_of_one_law_is_a_unit_normal():
+    rng = np.random.default_rng(3)
+    rows_a, rows_b = [], []
+    for l in (10.0, 100.0):
+        for rho in np.logspace(-1, 2, 100):
+            truth = 10.0 / math.sqrt(rho)
+            se = 0.05 * truth
+            rows_a.append((l, rho, 32, 4, rng.normal(truth, se), se, 1.0, 0.1, -1e3, 1e2))
+            rows_b.append((l, rho, 32, 4, rng.normal(truth, se), se, 1.0, 0.1, -1e3, 1e2))
+    dist = z_distribution(compare_summaries(_table(rows_a), _table(rows_b)))
+    speed = dist["plateau_speed"]
+    assert speed["n"] == 200
+    assert abs(speed["mean"]) < 0.25
+    assert 0.85 < speed["std"] < 1.15
+    assert speed["n_above_3"] <= 3
+    assert set(speed["by_l"]) == {"10", "100"}
+    assert abs(speed["worst"][0]["z"]) >= abs(speed["worst"][-1]["z"])
