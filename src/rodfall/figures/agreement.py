@@ -7,6 +7,8 @@ Draws :func:`rodfall.analysis.agreement.compare_summaries` rows; nothing is comp
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
@@ -42,7 +44,7 @@ def draw(table: pd.DataFrame, names: tuple[str, str] = ("exact", "fast"),
 
 
 def _scatter(ax: Axes, table: pd.DataFrame, name: str, has_se: bool, lengths: list[float],
-             colors: dict[float, str], names: tuple[str, str]) -> None:
+             colors: dict[float, Any], names: tuple[str, str]) -> None:
     a, b = table[f"{name}_a"].to_numpy(float), table[f"{name}_b"].to_numpy(float)
     log = name != "trapped_fraction"
     ok = np.isfinite(a) & np.isfinite(b) & ((a > 0) & (b > 0) if log else True)
@@ -74,7 +76,7 @@ def _scatter(ax: Axes, table: pd.DataFrame, name: str, has_se: bool, lengths: li
 
 
 def _z_panel(ax: Axes, table: pd.DataFrame) -> None:
-    bins = np.linspace(-5, 5, 21)
+    bins = list(np.linspace(-5, 5, 21))
     for name, _, _ in OBSERVABLES:
         z = table[f"{name}_z"].to_numpy(float)
         z = np.clip(z[np.isfinite(z)], -4.99, 4.99)
