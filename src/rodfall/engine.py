@@ -68,8 +68,8 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         exact under constant gravity), ``"verlet"`` steps every ``dt``; both give the
         same samples to rounding. ``"fast"`` (opt-in) also integrates sustained
         contacts, once their impact has damped out, with backward-Euler steps of up to
-        1024 dt in which the overlaps follow their quasi-static values (with friction:
-        velocity-Verlet steps of up to 64 dt, ``omega_max step <= 1``); impacts stay at
+        1024 dt in which the overlaps follow their quasi-static values (with friction
+        too), bounded by each contact's geometry; impacts stay at
         ``dt``. It is a different discretisation of the same model, validated
         statistically (see the README), not sample by sample; its step boundaries
         include the samples, so its trajectory also depends on ``sample_dt``.

@@ -76,16 +76,17 @@ def test_fast_keeps_impacts_exact():
 
 
 def test_fast_and_exact_give_consistent_descent_speeds():
-    """A small seeded ensemble: mean descent speeds within two combined standard errors."""
+    """A small seeded ensemble: mean descent speeds within three combined standard errors
+    (two would fail one correct method in twenty)."""
     p = rodfall.Params(l=30.0, rho_l2=5.0)
     speeds = {"exact": [], "fast": []}
-    for seed in range(12):
+    for seed in range(24):
         for method in speeds:
             traj = rodfall.simulate(p, seed=seed, T=60.0, sample_dt=0.1, method=method)
             speeds[method].append(traj.fall_distance / traj.t_end)
     a, b = np.array(speeds["exact"]), np.array(speeds["fast"])
     se = math.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
-    assert abs(a.mean() - b.mean()) < 2 * se
+    assert abs(a.mean() - b.mean()) < 3 * se
 
 
 def test_fast_keeps_a_spinning_rod_on_the_obstacle_it_slides_over():

@@ -37,8 +37,10 @@ def safe_free_steps(gap, speed, omega_abs, half_length, g, dt):
 
 @jit
 def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_length,
-                      radius, g, dt, margin_left):
-    """Steps ``K`` of free flight (gravity only) during which no candidate touches the rod.
+                      radius, g, dt, margin_left, skip_touching=False):
+    """Steps ``K`` of free flight (gravity only) during which no candidate touches the rod
+    (with ``skip_touching``: no candidate not touching it now; the fast method's bound on
+    a sustained step's straight path, ``g = 0``).
 
     Two lower bounds on each obstacle's distance are combined, and the larger wins:
 
@@ -70,6 +72,8 @@ def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_len
         dx = cand_x[j] - x
         dy = cand_y[j] - y
         q = math.sqrt(closest_point(dx, dy, ux, uy, half_length)[3])
+        if skip_touching and q < radius:
+            continue
         n_steps = safe_free_steps((q - radius) * (1.0 - 1e-9), speed, om_abs, half_length,
                                   g, dt)
         if n_steps >= best:

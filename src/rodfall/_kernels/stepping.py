@@ -99,8 +99,9 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                     free_jumped += n_sub
         elif fast and gentle >= GENTLE_STEPS:
             n_sub, implicit, list_short, (dvx, dvy, dom, lag_x, lag_y, lag_th) = \
-                sustained_step(p, n_con <= MAX_CONTACTS, con, n_con, n_touch, vx, vy, om,
-                               ux, uy, stiffness, n_limit - n, min_q2, margin_near - disp_near)
+                sustained_step(p, n_con <= MAX_CONTACTS, con, n_con, n_touch, x, y, vx, vy,
+                               om, ux, uy, stiffness, n_limit - n, near_x, near_y, n_near,
+                               min_q2, margin_near - disp_near)
             if list_short and disp_near > 0.25 * margin_near:
                 # a new near list allows a longer step: end here and let the driver
                 # build it (a conservative displacement marks the list as used up)

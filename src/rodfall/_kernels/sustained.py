@@ -10,9 +10,10 @@ to ``IMPLICIT_MAX_STEPS`` dt; when more than ``MAX_CONTACTS`` touch, velocity-Ve
 steps of up to ``FAST_MAX_STEPS`` dt with ``omega_max * step <= FAST_OMEGA_STEP``.
 
 No step may reach an obstacle not yet touched, so a new contact always starts within a
-step at ``dt``. Beyond that, a backward-Euler step is as long as each contact's geometry
-stays what the step assumes (its overlap to second order along the path,
-:func:`.implicit.overlap_curvature`):
+step at ``dt``: a backward-Euler step moves the rod along a straight path, which is
+checked after the kick (the free-flight bounds without gravity). Beyond that, a
+backward-Euler step is as long as each contact's geometry stays what the step assumes
+(its overlap to second order along the path, :func:`.implicit.overlap_curvature`):
 
 - beside the rod the overlap is exactly linear in a slide along the axis, so the
   contact point may slide up to the end of the straight side (and ``FAST_MOVE * d``
@@ -28,14 +29,14 @@ Velocity-Verlet steps keep moving no rod point farther than ``FAST_MOVE * d``.
 import math
 
 from . import jit
-from .flight import safe_free_steps
+from .flight import free_flight_steps, safe_free_steps
 from .geometry import closest_point
 from .implicit import implicit_contact_kick, step_rows
 from .implicit_friction import implicit_friction_kick
 
 GENTLE_SPEED = 1e-3
 GENTLE_STEPS = 300
-IMPLICIT_MAX_STEPS = 1024
+IMPLICIT_MAX_STEPS = 4096
 FAST_MOVE = 0.005
 #: Largest rotation (rad) of one backward-Euler step, and its largest third-order
 #: overlap error (in d; the overlaps themselves are ``m g / k ~ 2e-9`` d).
@@ -51,38 +52,36 @@ MAX_CONTACTS = 8
 @jit
 def sustained_step_length(implicit, con, n_con, n_touch, stiffness, dt, n_left, vx, vy, om,
                           ux, uy, half_length, g, r, min_q2, near_left):
-    """Number of dt in the next step of a sustained contact (at least 1), and whether the
-    near list's remaining margin cut it short (a new list would allow a longer one).
+    """Number of dt in the next step of a sustained contact before its path is checked
+    (at least 1).
 
     A backward-Euler step (``implicit``) is stable at any length and limited by the
     contacts' geometry (module docstring; ``con``: the ``n_con`` pushing contacts of the
-    ``n_touch`` touching). A velocity-Verlet one needs ``omega_max * step <=
-    FAST_OMEGA_STEP`` (``stiffness`` bounds ``omega_max^2``) and moves no rod point
-    farther than ``FAST_MOVE * d``. Either stays clear of every obstacle not yet touched
-    (``min_q2``: the nearest one's squared distance; ``near_left``: the near list's
-    remaining margin).
+    ``n_touch`` touching); the caller then checks its straight path against the obstacles
+    not touched (:func:`sustained_step`). A velocity-Verlet one needs ``omega_max * step
+    <= FAST_OMEGA_STEP`` (``stiffness`` bounds ``omega_max^2``), moves no rod point
+    farther than ``FAST_MOVE * d`` and stays within half the free-flight bound of every
+    obstacle not yet touched (``min_q2``: the nearest one's squared distance;
+    ``near_left``: the near list's remaining margin).
     """
     move = FAST_MOVE * 2.0 * r
     speed = abs(vx) + abs(vy) + half_length * abs(om)
     if implicit and n_touch == n_con:
         span = geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r,
                                    IMPLICIT_MAX_STEPS * dt)
-        n_sub = max(int(span / dt), 1)
-    else:
-        n_sub = FAST_MAX_STEPS
-        if implicit:  # touching without pushing: no rows to bound, so the move cap
-            n_sub = IMPLICIT_MAX_STEPS
-        elif stiffness > 0.0:
-            n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
-        if speed * n_sub * dt > move:
-            n_sub = int(move / (speed * dt))
+        return max(min(int(span / dt), n_left), 1)
+    n_sub = FAST_MAX_STEPS
+    if implicit:  # touching without pushing: no rows to bound, so the move cap
+        n_sub = IMPLICIT_MAX_STEPS
+    elif stiffness > 0.0:
+        n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
+    if speed * n_sub * dt > move:
+        n_sub = int(move / (speed * dt))
     gap = math.sqrt(min_q2) - r
     # half the free-flight bound: contact forces act during the step too
     n_free = safe_free_steps(0.5 * min(gap, near_left), abs(vx) + abs(vy), abs(om),
                              half_length, g, dt)
-    list_short = near_left < gap and 2 * n_free < min(n_sub, n_left)
-    n_sub = min(n_sub, n_left, n_free)
-    return max(n_sub, 1), list_short
+    return max(min(n_sub, n_left, n_free), 1)
 
 
 @jit
@@ -125,24 +124,38 @@ def nearest_untouched_q2(x, y, ux, uy, half_length, r2, near_x, near_y, n_near):
 
 
 @jit(inline="always")
-def sustained_step(p, implicit, con, n_con, n_touch, vx, vy, om, ux, uy, stiffness,
-                   n_left, min_q2, near_left):
+def sustained_step(p, implicit, con, n_con, n_touch, x, y, vx, vy, om, ux, uy, stiffness,
+                   n_left, near_x, near_y, n_near, min_q2, near_left):
     """Length (in dt) of the next sustained step, whether it is implicit, whether the near
-    list cut it short, and then its backward-Euler kick ``(dv_x, dv_y, dv_theta, lag_x,
-    lag_y, lag_theta)``; a frictional step whose stick/slip states do not settle falls
-    back to one step at dt."""
-    n_sub, list_short = sustained_step_length(
-        implicit, con, n_con, n_touch, stiffness, p.dt, n_left, vx, vy, om, ux, uy,
-        p.half_length, p.g, p.radius, min_q2, near_left)
+    list cut it short (a new list would allow a longer step), and its backward-Euler kick
+    ``(dv_x, dv_y, dv_theta, lag_x, lag_y, lag_theta)``.
+
+    A backward-Euler step moves the rod along a straight path, at ``v' - lag``, so after
+    the kick that path is checked against every near obstacle not touched now (the
+    free-flight bounds with ``g = 0``, :func:`.flight.free_flight_steps`) and the near
+    list's margin; a path that would reach one is taken at half the safe length instead.
+    A frictional step whose stick/slip states do not settle falls back to one step at dt.
+    """
+    n_sub = sustained_step_length(implicit, con, n_con, n_touch, stiffness, p.dt, n_left, vx,
+                                  vy, om, ux, uy, p.half_length, p.g, p.radius, min_q2,
+                                  near_left)
+    list_short = False
     kick = (True, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if implicit:
-        # predictor-corrector: the rows' curvature and mid-step G at the step's mean
-        # velocity (an error dkappa moves the overlap by h^2 dkappa / 2, in a long step
-        # more than the overlap itself)
-        kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, vx, vy, om, n_sub)
-        if kick[0]:
-            kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, vx + 0.5 * kick[1],
-                                   vy + 0.5 * kick[2], om + 0.5 * kick[3], n_sub)
+        kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
+        if kick[0] and n_sub > 1:
+            wx, wy, wom = vx + kick[1] - kick[4], vy + kick[2] - kick[5], om + kick[3] - kick[6]
+            reach = min(math.sqrt(min_q2) - p.radius, near_left)
+            w_speed = math.sqrt(wx * wx + wy * wy)
+            if safe_free_steps(reach, w_speed, abs(wom), p.half_length, 0.0, p.dt) < n_sub:
+                n_safe = free_flight_steps(x, y, ux, uy, wx, wy, wom, near_x, near_y, n_near,
+                                           p.half_length, p.radius, 0.0, p.dt, near_left,
+                                           True)
+                if n_safe < n_sub:
+                    list_short = safe_free_steps(near_left, w_speed, abs(wom), p.half_length,
+                                                 0.0, p.dt) <= n_safe
+                    n_sub = max(n_safe // 2, 1)  # the shorter step's path differs a little
+                    kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
         if not kick[0]:  # no consistent stick/slip state: one velocity-Verlet step at dt
             n_sub = 1
             implicit = False
@@ -150,9 +163,22 @@ def sustained_step(p, implicit, con, n_con, n_touch, vx, vy, om, ux, uy, stiffne
 
 
 @jit(inline="always")
-def _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, vx_path, vy_path, om_path, n_sub):
+def _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub):
     """``(ok, dv_x, dv_y, dv_theta, lag_x, lag_y, lag_theta)`` of one backward-Euler step
-    from velocity ``v``, the rows' geometry taken along a path at ``v_path``."""
+    of ``n_sub`` dt from velocity ``v``: a predictor-corrector, the second solve with the
+    rows' curvature and mid-step ``G`` at the step's mean velocity (an error ``dkappa``
+    moves the overlap by ``h^2 dkappa / 2``, in a long step more than the overlap)."""
+    kick = _kick_along(p, con, n_con, vx, vy, om, ux, uy, vx, vy, om, n_sub)
+    if kick[0]:
+        kick = _kick_along(p, con, n_con, vx, vy, om, ux, uy, vx + 0.5 * kick[1],
+                           vy + 0.5 * kick[2], om + 0.5 * kick[3], n_sub)
+    return kick
+
+
+@jit(inline="always")
+def _kick_along(p, con, n_con, vx, vy, om, ux, uy, vx_path, vy_path, om_path, n_sub):
+    """One backward-Euler solve from velocity ``v``, the rows' geometry taken along a path
+    at ``v_path``."""
     step = n_sub * p.dt
     fx, fy, tau = step_rows(con, n_con, vx_path, vy_path, om_path, ux, uy, p.half_length,
                             p.radius, p.k, step)

@@ -14,6 +14,8 @@ from .sustained import MAX_CONTACTS
 MODES = {"verlet": MODE_VERLET, "exact": MODE_EXACT, "fast": MODE_FAST}
 #: Size of the per-contact friction history (simultaneous contacts).
 HISTORY_CAPACITY = 64
+#: The fast method's far margin, in half free paths.
+FAST_FAR_FACTOR = 4.0
 
 
 def list_margins(params: Params, n_obstacles: int, method: str = "exact") -> tuple[float, float]:
@@ -25,16 +27,23 @@ def list_margins(params: Params, n_obstacles: int, method: str = "exact") -> tup
     per-step list short: ``d/4``. The fast method's sustained steps may not move the rod
     farther than the near list allows, so where the near strip holds few obstacles
     (``rho (l + d) margin <~ 1/8``) it widens, up to ``d``: a long rod sliding at speed
-    then needs a new list every few steps, not every step.
+    then needs a new list every few steps, not every step. Its far margin is
+    ``FAST_FAR_FACTOR`` half free paths (the exact method's margins stay as they are:
+    they decide where its jumps round).
     """
     rho = n_obstacles / params.box**2
     width = params.excluded_width  # d + 2a: the contact distance is half of it
     cap = 0.25 * params.box - 0.5 * params.l - width
     half_path = 0.5 / (rho * (params.l + width)) if rho > 0 else cap
+    if method == "fast":
+        # fewer far-list rebuilds (a long rod's capsule query costs ~10 us) for a far
+        # list of a few more obstacles
+        half_path *= FAST_FAR_FACTOR
     margin_far = min(max(half_path, 2.0 * params.d), cap)
     margin_near = min(0.25 * params.d, 0.25 * margin_far)
     if method == "fast":
-        margin_near = min(max(margin_near, 0.25 * half_path), params.d, 0.25 * margin_far)
+        margin_near = min(max(margin_near, 0.25 * half_path / FAST_FAR_FACTOR), params.d,
+                          0.25 * margin_far)
     return margin_far, margin_near
 
 
