@@ -15,12 +15,14 @@ import argparse
 import json
 import math
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 from scipy.stats import ks_2samp
 
 import rodfall
 from rodfall.analysis import run_record, summarize_condition
+from rodfall.methods import ALGORITHM_VERSIONS
 
 LENGTHS = (30.0, 100.0, 300.0)
 DENSITIES = (0.1, 1.0, 5.0, 30.0)  # plus the densest allowed, rho d l = 1
@@ -42,6 +44,25 @@ def _one(job: tuple[float, float, str, int, float, float]) -> tuple[tuple, dict,
     return (l, rho_l2, method), record, traj.stats["wall_seconds"], stats
 
 
+def _earlier_exact(args: argparse.Namespace) -> dict[tuple[float, float], dict]:
+    """The exact summaries of an earlier output, checked to be of the same runs."""
+    doc = json.loads(args.exact_from.read_text())
+    for key in ("T", "mu", "realizations", "first_seed"):
+        if doc.get(key, 0.0) != getattr(args, key):  # outputs before friction lack "mu"
+            raise SystemExit(f"{args.exact_from}: {key} = {doc.get(key, 0.0)}, "
+                             f"not {getattr(args, key)}")
+    nan = float("nan")
+    out = {}
+    for row in doc["rows"]:
+        exact = {k: (nan if v is None else v) for k, v in row["exact"].items()}
+        out[(float(row["l"]), float(row["rho_l2"]))] = {"exact": exact,
+                                                       "wall_ratio": row["wall_ratio"]}
+    missing = [c for c in conditions(args.conditions) if c not in out]
+    if missing:
+        raise SystemExit(f"{args.exact_from} lacks the conditions {missing}")
+    return out
+
+
 def _z(a: float, sa: float, b: float, sb: float) -> float:
     se = math.hypot(sa, sb)
     return abs(a - b) / se if se > 0 else math.nan
@@ -56,11 +77,16 @@ def main() -> None:
     ap.add_argument("--mu", type=float, default=0.0, help="friction coefficient (End Matter)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="validate_fast.json")
+    ap.add_argument("--exact-from", type=Path, default=None,
+                    help="reuse the exact side of an earlier output of this script (same "
+                         "conditions, T, mu and seeds; the exact method's algorithm version "
+                         "must not have changed): only the fast runs are made")
     args = ap.parse_args()
     grid = conditions(args.conditions)
     seeds = range(args.first_seed, args.first_seed + args.realizations)
-    jobs = [(l, r, m, s, args.T, args.mu) for l, r in grid for m in ("exact", "fast")
-            for s in seeds]
+    earlier = _earlier_exact(args) if args.exact_from else None
+    methods = ("fast",) if earlier else ("exact", "fast")
+    jobs = [(l, r, m, s, args.T, args.mu) for l, r in grid for m in methods for s in seeds]
     records: dict[tuple, list] = {}
     wall: dict[tuple, float] = {}
     steps: dict[tuple, int] = {}
@@ -79,7 +105,13 @@ def main() -> None:
           f"{'y_trap exact':>14} {'y_trap fast':>14} {'z':>5} | {'wall e/f':>8} "
           f"{'steps e/f':>9}")
     for l, r in grid:
-        e = summarize_condition(records[(l, r, "exact")], t_max=args.T, max_lag=args.T / 2)
+        if earlier:
+            e = earlier[(l, r)]["exact"]
+            wall[(l, r, "exact")] = earlier[(l, r)]["wall_ratio"] * wall[(l, r, "fast")]
+            steps[(l, r, "exact")] = 0
+        else:
+            e = summarize_condition(records[(l, r, "exact")], t_max=args.T,
+                                    max_lag=args.T / 2)
         f = summarize_condition(records[(l, r, "fast")], t_max=args.T, max_lag=args.T / 2)
         n = args.realizations
         pooled = (e["n_trapped"] + f["n_trapped"]) / (2 * n)
@@ -95,9 +127,11 @@ def main() -> None:
             "wall_ratio": wall[(l, r, "exact")] / max(wall[(l, r, "fast")], 1e-9),
             "steps_ratio": steps[(l, r, "exact")] / max(steps[(l, r, "fast")], 1),
             # two-sample KS on the mean descent speed over each run (heavy-tailed ensembles)
-            "ks_p_final_vbar": float(ks_2samp(final[(l, r, "exact")],
-                                              final[(l, r, "fast")]).pvalue),
+            "ks_p_final_vbar": (math.nan if earlier else float(ks_2samp(
+                final[(l, r, "exact")], final[(l, r, "fast")]).pvalue)),
         }
+        if earlier:  # the exact wall is not measured here: time the earlier ratio says
+            row["wall_ratio"] = math.nan
         rows.append(row)
         print(f"{l:5g} {r:6g} | {e['plateau_speed']:7.3f}±{e['plateau_speed_se']:<6.3f}"
               f"{f['plateau_speed']:7.3f}±{f['plateau_speed_se']:<6.3f} "
@@ -110,8 +144,11 @@ def main() -> None:
               f"KS p {row['ks_p_final_vbar']:.2f}")
     total_e = sum(wall[k] for k in wall if k[2] == "exact")
     total_f = sum(wall[k] for k in wall if k[2] == "fast")
-    print(f"all conditions: exact {total_e:.1f} s, fast {total_f:.1f} s, "
-          f"ratio {total_e / total_f:.1f}")
+    if earlier:
+        print(f"all conditions: fast {total_f:.1f} s (exact side from {args.exact_from})")
+    else:
+        print(f"all conditions: exact {total_e:.1f} s, fast {total_f:.1f} s, "
+              f"ratio {total_e / total_f:.1f}")
 
     def clean(value):
         if isinstance(value, dict):
@@ -124,7 +161,8 @@ def main() -> None:
 
     with open(args.out, "w") as fh:
         json.dump({"T": args.T, "mu": args.mu, "realizations": args.realizations,
-                   "first_seed": args.first_seed,
+                   "first_seed": args.first_seed, "fast_version": ALGORITHM_VERSIONS["fast"],
+                   "exact_from": str(args.exact_from) if earlier else None,
                    "rows": [clean(r) for r in rows]}, fh, indent=1)
 
 

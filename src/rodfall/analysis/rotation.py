@@ -105,7 +105,7 @@ def orientation_correlation(
 
     Every origin ``t0`` of the series with ``t0 + t`` still in it enters (``n - j`` origins
     at lag ``j`` samples): ``C_j = Re sum_i z_{i+j} conj(z_i) / (n - j)`` with
-    ``z = exp(2i theta)``, computed for all lags at once by a zero-padded FFT.
+    ``z = exp(2i theta)``, computed for all lags at once by zero-padded real FFTs.
 
     Parameters
     ----------
@@ -135,10 +135,14 @@ def orientation_correlation(
     idx = lag_indices(n, max_index, per_decade)
     if idx.size == 0:
         return np.zeros(0), np.zeros(0)
-    z = np.exp(2j * theta)
-    size = scipy.fft.next_fast_len(n + int(idx[-1]))
-    spec = scipy.fft.fft(z, size)
-    acf = scipy.fft.ifft(spec.conj() * spec)[idx].real  # sum_i conj(z_i) z_{i+j}
+    # Re sum_i conj(z_i) z_{i+j} = acf(cos 2 theta) + acf(sin 2 theta): two real FFTs and
+    # one inverse, ~40% of the complex pair's time (a run record's main cost)
+    size = scipy.fft.next_fast_len(n + int(idx[-1]), real=True)
+    power = np.zeros(size // 2 + 1)
+    for part in (np.cos(2.0 * theta), np.sin(2.0 * theta)):
+        spec = scipy.fft.rfft(part, size)
+        power += spec.real**2 + spec.imag**2
+    acf = scipy.fft.irfft(power, size)[idx]
     return idx * sample_dt, acf / (n - idx)
 
 
