@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import importlib
 import json
 import math
 from pathlib import Path
@@ -20,9 +21,10 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from rodfall.sweep import estimate as est
 from rodfall.sweep import load_campaign
 from rodfall.sweep.spec import load_spec
+
+est = importlib.import_module("rodfall.sweep.estimate")  # the package exports a function
 
 
 def read_runs(folder: Path) -> dict[tuple[float, float], list[dict]]:
@@ -64,13 +66,15 @@ def main() -> None:
     for r in rows:
         by_l[r["l"]].append(r)
     total_m = total_e = 0.0
-    print(f"{'l':>6s} {'conds':>5s} {'measured s/run':>14s} {'estimated':>10s} {'ratio':>6s}")
+    print("per realization: measured kernel + estimated field set-up (the records and files")
+    print("are not measured per run: compare the campaign's wall time for those)")
+    print(f"{'l':>6s} {'conds':>5s} {'measured s':>10s} {'estimated':>10s} {'ratio':>6s}")
     for l, rs in sorted(by_l.items()):
         m = sum(r["kernel_seconds"] + r["setup_seconds"] for r in rs)
         e = sum(r["estimated_seconds"] for r in rs)
         total_m += m
         total_e += e
-        print(f"{l:6g} {len(rs):5d} {m:14.1f} {e:10.1f} {e / m:6.2f}")
+        print(f"{l:6g} {len(rs):5d} {m:10.1f} {e:10.1f} {e / m:6.2f}")
     ratios = [math.log10(r["estimated_seconds"] / (r["kernel_seconds"] + r["setup_seconds"]))
               for r in rows]
     print(f"all: measured {total_m:.1f} s per realization, estimated {total_e:.1f} s "

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +19,9 @@ from rodfall.sweep import (
     plan_tasks,
     run_seed,
 )
+from rodfall.sweep.estimate import fast_kernel_rate
+
+RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
 
 
 def _spec(**changes):
@@ -134,8 +139,16 @@ def test_estimate_scales_with_runs_and_length():
 
 def test_estimates_are_within_1_5x_of_the_measured_samples_of_the_paper_grid():
     """Measured on this 2-core machine: one realization of every paper condition took
-    1004 CPU-s with the exact method (issue 13), two took 464 CPU-s with the fast one."""
+    1004 CPU-s with the exact method (issue 13); the whole paper-fast campaign (fast 6)
+    took 953 s wall on 2 workers, its per-condition costs committed in
+    benchmarks/results/paper_fast_costs.json."""
     exact = dataclasses.replace(load_spec("paper"), realizations=1)
-    fast = dataclasses.replace(load_spec("paper-fast"), realizations=2)
     assert 1004 / 1.5 < estimate(exact).cpu_seconds < 1004 * 1.5
-    assert 464 / 1.5 < estimate(fast).cpu_seconds < 464 * 1.5
+    fast = load_spec("paper-fast")
+    assert 2 * 953 / 1.5 < estimate(fast).cpu_seconds < 2 * 953 * 1.5
+    measured = json.loads((RESULTS / "paper_fast_costs.json").read_text())["conditions"]
+    ratios = [row["t_end"] * fast_kernel_rate(row["rho_l2"], row["l"]) / row["kernel_seconds"]
+              for row in measured]  # t_end: the mean run length (trapped runs end early)
+    assert len(ratios) == 149
+    assert 1 / 3 < min(ratios) and max(ratios) < 3  # every condition's kernel within 3x
+    assert abs(np.mean(np.log10(ratios))) < 0.05  # and no bias over the grid

@@ -1,19 +1,27 @@
 """CPU-time and disk estimates of a campaign (for ``rodfall sweep show``).
 
-CPU: the exact method costs little in free flight; the steps it integrates one by one
-(contacts) dominate. Per run, ``seconds ~ SETUP + N_obstacles * PER_OBSTACLE +
-(T / sample_dt) * PER_SAMPLE + (T / dt) * f(rho l^2) * STEP_SECONDS``, where ``f`` is the
-number of integrated steps per step of ``T`` (so trapping, which ends runs early, is in
-it): ``f = min(F_SCALE (rho l^2)^F_POWER, F_DENSE_SCALE (rho l^2)^F_DENSE_POWER)``. The
-dilute branch is the demo's (l = 30, 300; f = 0.05 at rho l^2 = 5); the dense branch is
-fitted to 47 measured conditions of the exact paper grid at ``rho l^2 >= 7`` (all 32
-realizations at l <= 300, one at l >= 1000; scatter 0.23 in log10 about the fit). With
-``STEP_SECONDS = 60 ns`` it gives 1250 CPU-s for one realization of the whole paper grid,
-against 1004 CPU-s measured for such a sample (issue 13; 1.25x), and ~11 CPU-hours for the
-grid. ``method = "verlet"`` integrates every step (``f = 1``); ``method = "fast"``
-integrates the dilute branch's steps ``FAST_STEP_GAIN`` times more cheaply (calibrated on
-the paper grid: 464 CPU-s measured for 2 realizations, 600 s estimated; 427 s measured
-for one realization at one worker on a loaded machine, 298 s estimated).
+CPU per run: ``seconds ~ SETUP + N_obstacles * PER_OBSTACLE + (T / sample_dt) *
+PER_SAMPLE + kernel``. The fixed costs (the field and its grid; the run record, whose
+orientation correlation is an FFT of every sample, and the file) were measured on the
+paper grid with fast 6: 28 s of the 60 CPU-s one realization of ``paper-fast`` costs.
+
+Kernel, exact method: free flight costs little; the steps it integrates one by one
+(contacts) dominate: ``(T / dt) * f(rho l^2) * STEP_SECONDS``, where ``f`` is the number
+of integrated steps per step of ``T`` (so trapping, which ends runs early, is in it):
+``f = min(F_SCALE (rho l^2)^F_POWER, F_DENSE_SCALE (rho l^2)^F_DENSE_POWER)``. The dilute
+branch is the demo's (l = 30, 300; f = 0.05 at rho l^2 = 5); the dense branch is fitted to
+47 measured conditions of the exact paper grid at ``rho l^2 >= 7`` (all 32 realizations at
+l <= 300, one at l >= 1000; scatter 0.23 in log10 about the fit). With ``STEP_SECONDS =
+60 ns`` one realization of the whole paper grid is estimated at ~1120 CPU-s against 1004
+measured for such a sample (issue 13), and the grid at ~10 CPU-hours. ``method =
+"verlet"`` integrates every step (``f = 1``).
+
+Kernel, fast method (version 6): ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``,
+``y = log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted to the
+kernel time of all 149 conditions of ``paper-fast`` (4768 runs; 2-core VM, 2 workers;
+scatter 0.12 in log10 about the fit, factor 1.3): 953 s wall measured for the campaign,
+~950 s estimated. Outside the paper grid (other ``T``, friction, ``eps``) the same
+functions apply; runs much shorter than the paper's ``T`` contact more (up to ~3x).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
 compressed, plus a fixed HDF5 overhead per file.
@@ -21,6 +29,7 @@ compressed, plus a fixed HDF5 overhead per file.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .spec import CampaignSpec, Condition
@@ -29,17 +38,16 @@ __all__ = ["CampaignEstimate", "estimate", "run_seconds"]
 
 STEP_SECONDS = 60e-9
 SETUP_SECONDS = 0.05
-PER_OBSTACLE_SECONDS = 3.5e-7
-PER_SAMPLE_SECONDS = 1.5e-6
+PER_OBSTACLE_SECONDS = 1.2e-7
+PER_SAMPLE_SECONDS = 1.6e-7
 F_SCALE = 0.012
 F_POWER = 0.75
 F_MAX = 0.9
 F_DENSE_SCALE = 0.0151
 F_DENSE_POWER = 0.228
-#: The fast method's estimate keeps its own calibration (of the dilute branch and the
-#: former 120 ns per step).
-FAST_STEP_SECONDS = 120e-9
-FAST_STEP_GAIN = 100.0
+#: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
+#: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
+FAST_KERNEL_COEFFS = (-3.6757, 0.3086, 0.0385, -0.9451, -0.0059, 0.171)
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
 RECORD_POINT_BYTES = 10.0
@@ -59,16 +67,21 @@ def run_seconds(spec: CampaignSpec, c: Condition) -> float:
     """Estimated CPU seconds of one untrapped run of condition ``c``."""
     p = spec.params(c)
     method = spec.setting(c, "method")  # a campaign may have the method as an axis
-    dilute = min(F_MAX, F_SCALE * c.rho_l2**F_POWER)
-    if method == "verlet":
-        step_cost = 1.0 * STEP_SECONDS
-    elif method == "fast":
-        step_cost = dilute / FAST_STEP_GAIN * FAST_STEP_SECONDS
+    if method == "fast":
+        kernel = p.run_time * fast_kernel_rate(c.rho_l2, p.l)
     else:
-        step_cost = min(dilute, F_DENSE_SCALE * c.rho_l2**F_DENSE_POWER) * STEP_SECONDS
-    steps = p.run_time / p.dt
+        dilute = min(F_MAX, F_SCALE * c.rho_l2**F_POWER)
+        f = 1.0 if method == "verlet" else min(dilute, F_DENSE_SCALE * c.rho_l2**F_DENSE_POWER)
+        kernel = p.run_time / p.dt * f * STEP_SECONDS
     return (SETUP_SECONDS + p.n_obstacles * PER_OBSTACLE_SECONDS
-            + p.run_time / spec.sample_dt * PER_SAMPLE_SECONDS + steps * step_cost)
+            + p.run_time / spec.sample_dt * PER_SAMPLE_SECONDS + kernel)
+
+
+def fast_kernel_rate(rho_l2: float, l: float) -> float:
+    """The fast method's kernel seconds per unit of simulated time (module docstring)."""
+    x, y = math.log10(rho_l2), math.log10(l)
+    c0, c1, c2, c3, c4, c5 = FAST_KERNEL_COEFFS
+    return float(10.0 ** (c0 + c1 * x + c2 * x * x + c3 * y + c4 * x * y + c5 * y * y))
 
 
 def run_bytes(spec: CampaignSpec, c: Condition) -> float:
