@@ -60,3 +60,15 @@ def test_the_checker_sees_a_legend_over_data_and_colliding_labels(full_summary):
     assert any("legend covers" in p for p in found)
     assert any("inset's labels reach the panel's frame" in p for p in found)
     assert any(p.startswith("text overlap") for p in found)
+
+
+def test_the_agreement_figure_is_legible_at_full_data(full_summary):
+    """Fast vs exact over the whole grid (two independent synthetic campaigns)."""
+    from rodfall.analysis.agreement import compare_summaries
+    from rodfall.figures import agreement
+
+    other = paper_like_summary(seed=5)
+    fig, axes = agreement.draw(compare_summaries(full_summary, other))
+    assert problems(fig) == []
+    gids = {str(artist.get_gid()) for ax in axes.flat for artist in ax.get_children()}
+    assert len({g for g in gids if g.startswith("plateau_speed l=")}) == 7  # one per length
