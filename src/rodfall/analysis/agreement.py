@@ -47,8 +47,8 @@ def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
 
     Columns: ``l, rho_l2``, the runs of each, then per observable ``<name>_a``,
     ``<name>_a_se``, ``<name>_b``, ``<name>_b_se`` and ``<name>_z`` (``trapped_fraction``:
-    the fractions and the two-proportion z). ``trap_distance`` is the mean trapping
-    distance (positive).
+    the fractions, their binomial standard errors and the two-proportion z with the
+    pooled fraction). ``trap_distance`` is the mean trapping distance (positive).
     """
     merged = a.merge(b, on=list(KEYS), suffixes=("_a", "_b"))
     rows = []
@@ -57,9 +57,11 @@ def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
                                "n_runs_a": int(r["n_runs_a"]), "n_runs_b": int(r["n_runs_b"])}
         for name, value, se in OBSERVABLES:
             if value is None:
-                fa, fb, z = _fraction_z(int(r["n_trapped_a"]), int(r["n_runs_a"]),
-                                        int(r["n_trapped_b"]), int(r["n_runs_b"]))
-                row.update({f"{name}_a": fa, f"{name}_b": fb, f"{name}_z": z})
+                n_a, n_b = int(r["n_runs_a"]), int(r["n_runs_b"])
+                fa, fb, z = _fraction_z(int(r["n_trapped_a"]), n_a, int(r["n_trapped_b"]), n_b)
+                row.update({f"{name}_a": fa, f"{name}_a_se": math.sqrt(fa * (1 - fa) / n_a),
+                            f"{name}_b": fb, f"{name}_b_se": math.sqrt(fb * (1 - fb) / n_b),
+                            f"{name}_z": z})
                 continue
             sign = -1.0 if name == "trap_distance" else 1.0
             va, vb = sign * float(r[f"{value}_a"]), sign * float(r[f"{value}_b"])

@@ -33,8 +33,8 @@ def draw(table: pd.DataFrame, names: tuple[str, str] = ("exact", "fast"),
     axes = fig.subplots(2, 3)
     lengths = sorted(table["l"].unique())
     colors = {l: style.color_for_l(l) for l in lengths}
-    for ax, (name, _, se) in zip(axes.flat, OBSERVABLES, strict=False):
-        _scatter(ax, table, name, se is not None, lengths, colors, names)
+    for ax, (name, _, _) in zip(axes.flat, OBSERVABLES, strict=False):
+        _scatter(ax, table, name, lengths, colors, names)
     _z_panel(axes.flat[4], table)
     axes.flat[5].set_axis_off()
     handles = [axes.flat[0].plot([], [], "o", color=colors[l], ms=4, label=f"{l:g}")[0]
@@ -43,7 +43,7 @@ def draw(table: pd.DataFrame, names: tuple[str, str] = ("exact", "fast"),
     return fig, axes
 
 
-def _scatter(ax: Axes, table: pd.DataFrame, name: str, has_se: bool, lengths: list[float],
+def _scatter(ax: Axes, table: pd.DataFrame, name: str, lengths: list[float],
              colors: dict[float, Any], names: tuple[str, str]) -> None:
     a, b = table[f"{name}_a"].to_numpy(float), table[f"{name}_b"].to_numpy(float)
     log = name != "trapped_fraction"
@@ -52,12 +52,9 @@ def _scatter(ax: Axes, table: pd.DataFrame, name: str, has_se: bool, lengths: li
         sel = ok & (table["l"].to_numpy() == l)
         if not sel.any():
             continue
-        kw = {}
-        if has_se:
-            kw = {"xerr": table[f"{name}_a_se"].to_numpy(float)[sel],
-                  "yerr": table[f"{name}_b_se"].to_numpy(float)[sel]}
-        ax.errorbar(a[sel], b[sel], fmt="o", ms=3, color=colors[l], elinewidth=0.6,
-                    gid=f"{name} l={l:g}", **kw)
+        ax.errorbar(a[sel], b[sel], xerr=table[f"{name}_a_se"].to_numpy(float)[sel],
+                    yerr=table[f"{name}_b_se"].to_numpy(float)[sel], fmt="o", ms=3,
+                    color=colors[l], elinewidth=0.6, gid=f"{name} l={l:g}")
     if ok.any():
         lo, hi = min(a[ok].min(), b[ok].min()), max(a[ok].max(), b[ok].max())
         if log:
