@@ -24,6 +24,8 @@ OBSERVABLES = (
     ("trap_distance", "y_trap_mean", "y_trap_se"),
 )
 KEYS = ("l", "rho_l2")
+#: Axes that also identify a condition when both tables have them.
+OPTIONAL_KEYS = ("mu",)
 
 
 def _z(a: float, sa: float, b: float, sb: float) -> float:
@@ -45,16 +47,18 @@ def _fraction_z(k_a: int, n_a: int, k_b: int, n_b: int) -> tuple[float, float, f
 def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     """One row per condition present in both summary tables ``a`` and ``b``.
 
-    Columns: ``l, rho_l2``, the runs of each, then per observable ``<name>_a``,
-    ``<name>_a_se``, ``<name>_b``, ``<name>_b_se`` and ``<name>_z`` (``trapped_fraction``:
-    the fractions, their binomial standard errors and the two-proportion z with the
-    pooled fraction). ``trap_distance`` is the mean trapping distance (positive).
+    Columns: ``l, rho_l2`` (and ``mu`` when both tables have it), the runs of each, then
+    per observable ``<name>_a``, ``<name>_a_se``, ``<name>_b``, ``<name>_b_se`` and
+    ``<name>_z`` (``trapped_fraction``: the fractions, their binomial standard errors and
+    the two-proportion z with the pooled fraction). ``trap_distance`` is the mean
+    trapping distance (positive).
     """
-    merged = a.merge(b, on=list(KEYS), suffixes=("_a", "_b"))
+    keys = [*KEYS, *(k for k in OPTIONAL_KEYS if k in a.columns and k in b.columns)]
+    merged = a.merge(b, on=keys, suffixes=("_a", "_b"))
     rows = []
     for _, r in merged.iterrows():
-        row: dict[str, Any] = {"l": r["l"], "rho_l2": r["rho_l2"],
-                               "n_runs_a": int(r["n_runs_a"]), "n_runs_b": int(r["n_runs_b"])}
+        row: dict[str, Any] = {k: r[k] for k in keys}
+        row.update({"n_runs_a": int(r["n_runs_a"]), "n_runs_b": int(r["n_runs_b"])})
         for name, value, se in OBSERVABLES:
             if value is None:
                 n_a, n_b = int(r["n_runs_a"]), int(r["n_runs_b"])
@@ -69,7 +73,7 @@ def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
             row.update({f"{name}_a": va, f"{name}_a_se": sa, f"{name}_b": vb,
                         f"{name}_b_se": sb, f"{name}_z": _z(va, sa, vb, sb)})
         rows.append(row)
-    return pd.DataFrame(rows).sort_values(list(KEYS), ignore_index=True)
+    return pd.DataFrame(rows).sort_values([*keys[len(KEYS):], *KEYS], ignore_index=True)
 
 
 def z_distribution(table: pd.DataFrame, worst: int = 5) -> dict[str, Any]:
