@@ -38,6 +38,8 @@ __all__ = ["CROSSOVER_FACTOR", "DENSE_MIN", "DILUTE_MAX", "Z_AGREE", "Claim",
 Z_AGREE = 2.0
 #: A crossover "near 1" agrees when within this factor of 1.
 CROSSOVER_FACTOR = 3.0
+#: Fig. 6's speed-ups use conditions where at least this fraction of runs stays untrapped.
+FRICTION_MIN_UNTRAPPED = 0.5
 #: Dilute fits use ``rho l^2 <= DILUTE_MAX``: half the onset of the upturn at ~1.
 DILUTE_MAX = 0.5
 #: Dense fits use ``rho d^(1/3) l^(5/3) >= DENSE_MIN``: a factor 3 past the crossover.
@@ -147,11 +149,16 @@ def _slope_claim(key: str, figure: str, claim: str, expected: float, table: pd.D
                   "x_range": [fit.x_min, fit.x_max]})
 
 
-def speed_upturns(summary: pd.DataFrame, mu: float = 0.0) -> dict[float, dict[str, Any]]:
+def speed_upturns(summary: pd.DataFrame, mu: float = 0.0, min_untrapped: float = 0.0
+                  ) -> dict[float, dict[str, Any]]:
     """Per ``l/d``: the :class:`~.fits.Upturn` of its plateau speed along ``rho l^2`` and
-    the rows it was read from (usable conditions only, sorted by ``rho l^2``)."""
+    the rows it was read from (usable conditions only, sorted by ``rho l^2``). With
+    ``min_untrapped``, only conditions where at least that fraction of the runs reach the
+    plateau untrapped (``n_plateau / n_runs``) count."""
     table = _rows(summary, mu)
     ok, _ = usable(table, "plateau_speed", "plateau_speed_se", MIN_RUNS, "n_plateau")
+    if min_untrapped > 0:
+        ok &= (table["n_plateau"] >= min_untrapped * table["n_runs"]).to_numpy()
     out = {}
     for l, rows in table[ok].groupby("l"):
         rows = rows.reset_index(drop=True)
@@ -308,9 +315,13 @@ def paper_claims(summary: pd.DataFrame, mu: float = 0.0) -> list[Claim]:
 def friction_claims(summary: pd.DataFrame) -> list[Claim]:
     """Fig. 6's statement: the upturn stays at mu = 0.1, 0.3 and weakens at mu = 1.
 
-    The speed-up of a length is its :class:`~.fits.Upturn` ratio (peak over dip speed).
+    The speed-up of a length is its :class:`~.fits.Upturn` ratio (peak over dip speed),
+    over the conditions where at least half the runs reach the plateau untrapped
+    (:data:`FRICTION_MIN_UNTRAPPED`): where most rods trap, the plateau speed is that of a
+    few survivors, and one such condition made a dip or a peak of its own (x12 +- 4 at
+    mu = 1 with 8 realizations).
     """
-    ups = {mu: speed_upturns(summary, mu) for mu in (0.1, 0.3, 1.0)}
+    ups = {mu: speed_upturns(summary, mu, FRICTION_MIN_UNTRAPPED) for mu in (0.1, 0.3, 1.0)}
     best = {}
     for mu, per_l in ups.items():
         sig = {l: u["upturn"] for l, u in per_l.items() if u["upturn"].significant}
@@ -323,7 +334,8 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
     moderate = Claim(
         "friction_moderate", "6", "the nonmonotonic drift remains pronounced at mu = 0.1, 0.3",
         "upturn at mu = 0.1 and 0.3", "per mu, the largest speed-up (peak over dip speed) "
-        "among the l/d", text or "no data",
+        "among the l/d, over conditions where at least half the runs reach the plateau "
+        "untrapped (else the speed is that of a few survivors)", text or "no data",
         min((b[1].ratio for mu, b in best.items() if mu < 1 and b), default=math.nan),
         math.nan, math.nan, sum(len(ups[mu]) for mu in (0.1, 0.3)),
         "not measured" if not measured_any else
@@ -331,8 +343,8 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
     crit = f"speed-up at mu = 1 below that at mu = 0.3 by more than {Z_AGREE:g} SE, same l/d"
     strong = Claim("friction_strong", "6", "strong friction (mu = 1) weakens the speed-up",
                    "smaller speed-up at mu = 1", "the l/d with the largest speed-up at "
-                   "mu = 0.3, compared with mu = 1", "no data", math.nan, math.nan, math.nan,
-                   0, "not measured", crit)
+                   "mu = 0.3, compared with mu = 1 (same conditions as above)", "no data",
+                   math.nan, math.nan, math.nan, 0, "not measured", crit)
     if best[0.3] and best[0.3][0] in ups[1.0]:
         l, at3 = best[0.3]
         at1 = ups[1.0][l]["upturn"]
