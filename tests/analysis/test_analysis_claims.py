@@ -168,8 +168,8 @@ def test_an_empty_or_all_nan_summary_is_not_measured():
 
 
 def test_friction_speed_ups_ignore_conditions_where_most_rods_trap():
-    """A condition with 3 of 8 runs untrapped is no ensemble speed: it must not make the
-    peak of an upturn (it made x12 +- 4 at mu = 1 with 8 realizations)."""
+    """A condition where 5 of 8 runs trap is read early by the 70% rule: it must not make
+    the peak of an upturn (it made x12 +- 4 at mu = 1 with 8 realizations)."""
     import pandas as pd
 
     from rodfall.analysis.claims import FRICTION_MIN_UNTRAPPED, speed_upturns
@@ -179,7 +179,7 @@ def test_friction_speed_ups_ignore_conditions_where_most_rods_trap():
     table = pd.DataFrame({
         "l": 1000.0, "rho_l2": [1.0, 2.0, 4.0, 8.0, 16.0], "mu": 1.0, "n_runs": 8,
         "n_trapped": [8 - n for n in untrapped], "plateau_speed": speeds,
-        "plateau_speed_se": 1.0, "n_plateau": untrapped})
+        "plateau_speed_se": 1.0, "n_plateau": 8})
     every = speed_upturns(table, 1.0)[1000.0]["upturn"]
     assert every.ratio == pytest.approx(4.0)  # 20 -> 80: the survivors' peak
     robust = speed_upturns(table, 1.0, FRICTION_MIN_UNTRAPPED)[1000.0]["upturn"]

@@ -153,12 +153,13 @@ def speed_upturns(summary: pd.DataFrame, mu: float = 0.0, min_untrapped: float =
                   ) -> dict[float, dict[str, Any]]:
     """Per ``l/d``: the :class:`~.fits.Upturn` of its plateau speed along ``rho l^2`` and
     the rows it was read from (usable conditions only, sorted by ``rho l^2``). With
-    ``min_untrapped``, only conditions where at least that fraction of the runs reach the
-    plateau untrapped (``n_plateau / n_runs``) count."""
+    ``min_untrapped``, only conditions where at least that fraction of the runs never trap
+    (``1 - n_trapped / n_runs``) count: the 70% rule takes the plateau of a mostly trapping
+    condition early, before the survivors' speed has settled."""
     table = _rows(summary, mu)
     ok, _ = usable(table, "plateau_speed", "plateau_speed_se", MIN_RUNS, "n_plateau")
     if min_untrapped > 0:
-        ok &= (table["n_plateau"] >= min_untrapped * table["n_runs"]).to_numpy()
+        ok &= (table["n_runs"] - table["n_trapped"] >= min_untrapped * table["n_runs"]).to_numpy()
     out = {}
     for l, rows in table[ok].groupby("l"):
         rows = rows.reset_index(drop=True)
@@ -316,10 +317,10 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
     """Fig. 6's statement: the upturn stays at mu = 0.1, 0.3 and weakens at mu = 1.
 
     The speed-up of a length is its :class:`~.fits.Upturn` ratio (peak over dip speed),
-    over the conditions where at least half the runs reach the plateau untrapped
-    (:data:`FRICTION_MIN_UNTRAPPED`): where most rods trap, the plateau speed is that of a
-    few survivors, and one such condition made a dip or a peak of its own (x12 +- 4 at
-    mu = 1 with 8 realizations).
+    over the conditions where at least half the runs never trap
+    (:data:`FRICTION_MIN_UNTRAPPED`): where most rods trap, the 70% rule reads the speed
+    early, before it settles, and one such condition made a dip or a peak of its own
+    (x12 +- 4 at mu = 1 with 8 realizations).
     """
     ups = {mu: speed_upturns(summary, mu, FRICTION_MIN_UNTRAPPED) for mu in (0.1, 0.3, 1.0)}
     best = {}
@@ -334,8 +335,8 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
     moderate = Claim(
         "friction_moderate", "6", "the nonmonotonic drift remains pronounced at mu = 0.1, 0.3",
         "upturn at mu = 0.1 and 0.3", "per mu, the largest speed-up (peak over dip speed) "
-        "among the l/d, over conditions where at least half the runs reach the plateau "
-        "untrapped (else the speed is that of a few survivors)", text or "no data",
+        "among the l/d, over conditions where at least half the runs never trap (else the "
+        "70% rule reads the speed before it settles)", text or "no data",
         min((b[1].ratio for mu, b in best.items() if mu < 1 and b), default=math.nan),
         math.nan, math.nan, sum(len(ups[mu]) for mu in (0.1, 0.3)),
         "not measured" if not measured_any else
