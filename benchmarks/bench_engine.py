@@ -29,6 +29,11 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+def _ratio(a: float, b: float) -> float:
+    """a / b, or nan where b is 0 (a short dilute run in which exact never integrates)."""
+    return a / b if b else float("nan")
+
+
 def bench_condition(l: float, rho_l2: float, T: float, seeds: list[int],
                     costs: tuple[float, float]) -> dict[str, float]:
     p = rodfall.Params(l=l, rho_l2=rho_l2)
@@ -54,10 +59,11 @@ def bench_condition(l: float, rho_l2: float, T: float, seeds: list[int],
         "contact_exact": contact["exact"] / total,
         "ns_verlet": ns_verlet,
         "ns_exact": ns_exact,
-        "overhead": wall["exact"] / (integrated["exact"] * ns_verlet * 1e-9),
+        "overhead": _ratio(wall["exact"], integrated["exact"] * ns_verlet * 1e-9),
         # the limit: each integrated step at the cost of a free or a contact step at dt
-        "limit": wall["exact"] / (1e-9 * (contact["exact"] * costs[1]
-                                          + (integrated["exact"] - contact["exact"]) * costs[0])),
+        "limit": _ratio(wall["exact"],
+                        1e-9 * (contact["exact"] * costs[1]
+                                + (integrated["exact"] - contact["exact"]) * costs[0])),
         "jumps_per_integrated": n_jumps / max(integrated["exact"], 1),
         "exact_fast": wall["exact"] / wall["fast"],
         "verlet_fast": wall["verlet"] / wall["fast"],
