@@ -86,7 +86,9 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         done analytically), ``contact_steps`` and ``contact_episodes``, the list
         rebuilds, ``coarse_steps`` / ``steps_coarse_covered`` (fast method: sustained
         steps longer than dt and the dt they cover), ``contact_steps_at_dt`` (contact
-        steps by velocity Verlet at dt), ``sustained_steps_at_dt``, ``wall_seconds``.
+        steps by velocity Verlet at dt), ``sustained_steps_at_dt``, ``wall_seconds`` and
+        ``cpu_seconds`` of the integration (the process's CPU time: a paused or
+        oversubscribed worker inflates the wall time only).
     """
     if method not in METHODS:
         raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
@@ -117,7 +119,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     bar = (tqdm(total=duration, unit="t", leave=False,
                 bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]")
            if progress else None)  # tqdm costs ~0.1 ms even disabled: more than a run
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     while ws.count("step") < n_end and ws.count("status") == _records.STATUS_RUNNING:
         before = ws.count("step")
         run_chunk(ws.state, ws.counters, p, min(n_end, before + CHUNK_STEPS),
@@ -126,7 +128,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
                   ws.out, ws.out_nc)
         if bar is not None:
             bar.update((ws.count("step") - before) * params.dt)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
     if bar is not None:
         bar.close()
 
@@ -156,6 +158,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             "method": method,
             **ws.stats(),
             "wall_seconds": wall,
+            "cpu_seconds": cpu,
             **counts,
             "n_obstacles": len(field),
             "vx_std": vx_std,

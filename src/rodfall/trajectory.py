@@ -47,7 +47,8 @@ class Trajectory:
         ``method``, the engine counters (every field of
         :data:`rodfall._kernels.records.COUNTERS`: ``steps_integrated``,
         ``steps_jumped``, ``n_jumps``, ``contact_episodes``, ``contact_steps``, the list
-        builds, the fast method's ``coarse_steps`` ...), ``wall_seconds``, the start's
+        builds, the fast method's ``coarse_steps`` ...), ``wall_seconds`` and
+        ``cpu_seconds`` of the integration, the start's
         ``field_redraws`` and ``theta_redraws``, ``n_obstacles``, ``vx_std``,
         ``omega_std``.
     final_state : ndarray, shape (6,)

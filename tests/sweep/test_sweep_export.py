@@ -167,3 +167,32 @@ def test_export_cli_refuses_bad_arguments(tmp_path):
     (tmp_path / "x.h5").write_bytes(b"not hdf5")
     r = runner.invoke(main, ["figure", "3", str(tmp_path / "x.h5")])
     assert r.exit_code == 1 and "not a readable HDF5" in r.output
+
+
+def test_export_keeps_each_runs_cost_and_reads_older_exports_without_it(campaigns, tmp_path):
+    _, whole, out, _ = campaigns
+    d = load_campaign(whole)
+    with h5py.File(out) as f:
+        runs = f["runs"]
+        ids = [v.decode() for v in runs["run_id"][()]]
+        cost = {k: dict(zip(ids, runs[k][()], strict=True))
+                for k in ("wall_seconds", "cpu_seconds", "steps_integrated")}
+    for r in d.runs():
+        with h5py.File(d.path(r["run_id"])) as h:
+            stats = json.loads(h.attrs["stats"])
+        for key, values in cost.items():
+            assert values[r["run_id"]] == stats[key], key
+        # the integration's CPU time: positive, and not above its wall time
+        assert 0 < stats["cpu_seconds"] <= stats["wall_seconds"] + 1e-3
+    # an export from before the cost columns: NaN / -1 when read and re-exported
+    old = tmp_path / "old.h5"
+    old.write_bytes(out.read_bytes())
+    with h5py.File(old, "a") as f:
+        for key in cost:
+            del f["runs"][key]
+    again = tmp_path / "again.h5"
+    export_campaign([old], again)
+    with h5py.File(again) as f:
+        assert np.isnan(f["runs/wall_seconds"][()]).all()
+        assert (f["runs/steps_integrated"][()] == -1).all()
+    assert load_campaign(again).runs() == load_campaign(out).runs()

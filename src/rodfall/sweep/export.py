@@ -26,7 +26,9 @@ Layout::
                            failures, kept_stale, source}], trajectories, records)
     /runs/<column>         every planned run: run_id, part, l, rho_l2, mu, realization,
                            seed, done, method, algorithm_version, rodfall_version, axes
-                           (JSON of the other axes' values, ``{}`` without other axes)
+                           (JSON of the other axes' values, ``{}`` without other axes),
+                           and each finished run's cost: wall_seconds, cpu_seconds,
+                           steps_integrated (NaN / -1 where unknown)
     /records/run           row in /runs of each record (finished runs)
     /records/<key>         scalar record fields, one value per record
     /records/<key>/values, /offsets   array fields, concatenated (offsets: n + 1)

@@ -30,7 +30,7 @@ from .campaign import (
 )
 from .condition import Condition
 from .spec import CampaignSpec
-from .storage import _plain
+from .storage import COST_FIELDS, _plain
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -116,7 +116,8 @@ class ExportedCampaign:
         out = []
         for r in sorted(sel, key=lambda r: self._order[r["run_id"]]):
             r = dict(r)
-            for key in ("part", "method", "algorithm_version", "rodfall_version"):
+            for key in ("part", "method", "algorithm_version", "rodfall_version",
+                        *COST_FIELDS):
                 r.pop(key)
             out.append(r)
         return out
@@ -252,7 +253,9 @@ def _read_runs(g: h5py.Group) -> list[dict[str, Any]]:
              "done": bool(cols["done"][i]), "part": int(cols["part"][i]),
              "method": str(cols["method"][i]),
              "algorithm_version": int(cols["algorithm_version"][i]),
-             "rodfall_version": str(cols["rodfall_version"][i])} for i in range(n)]
+             "rodfall_version": str(cols["rodfall_version"][i]),
+             **{k: type(v)(cols[k][i]) if k in cols else v for k, v in COST_FIELDS.items()}}
+            for i in range(n)]
 
 
 def _read_records(g: h5py.Group, runs: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:

@@ -32,6 +32,7 @@ from .export_read import (
     thin_indices,
 )
 from .plan import canonical_json
+from .storage import COST_FIELDS
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -119,7 +120,8 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                                             "realization", "seed", "done")},
                        "part": part, "method": info.get("method", ""),
                        "algorithm_version": info.get("algorithm_version", 0),
-                       "rodfall_version": info.get("rodfall_version", "")}
+                       "rodfall_version": info.get("rodfall_version", ""),
+                       **{k: info.get(k, v) for k, v in COST_FIELDS.items()}}
             else:
                 row = {**r, "part": part}
             run_index[r["run_id"]] = len(runs)
@@ -277,8 +279,8 @@ def _write_runs(g: h5py.Group, runs: list[dict[str, Any]], axes: tuple[str, ...]
             for r in runs]
     str_cols = ("run_id", "method", "rodfall_version", "axes")
     for key in ("run_id", "part", "l", "rho_l2", "mu", "realization", "seed", "done",
-                "method", "algorithm_version", "rodfall_version", "axes"):
-        values = [r[key] for r in runs]
+                "method", "algorithm_version", "rodfall_version", "axes", *COST_FIELDS):
+        values = [r.get(key, COST_FIELDS.get(key)) for r in runs]
         if key in str_cols:  # fixed-length ASCII: compressed, unlike variable-length strings
             data = np.array([str(v).encode("ascii", "replace") for v in values] or [b""])
             g.create_dataset(key, data=data[:len(values)], **_GZIP)

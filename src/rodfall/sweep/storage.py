@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import errno
 import json
+import math
 import os
 import re
 import socket
@@ -153,11 +154,20 @@ def read_record(path: str | Path) -> dict[str, Any]:
     return record
 
 
+#: A run's cost as a run file's ``stats`` give it, and the value where they do not:
+#: the integration's wall and CPU seconds and its integrated steps (``cpu_seconds`` is
+#: recorded since rodfall 0.9; a paused or oversubscribed worker inflates the wall only).
+COST_FIELDS: dict[str, Any] = {"wall_seconds": math.nan, "cpu_seconds": math.nan,
+                               "steps_integrated": -1}
+
+
 def run_info(path: str | Path) -> dict[str, Any] | None:
     """What a run file says of itself, from its HDF5 attributes only (cheap: no dataset
     is read): ``run_id``, ``method``, ``algorithm_version`` (0 for files from before
-    versions were recorded), ``rodfall_version``. None when ``path`` is no complete run
-    file (missing, not the final name, unreadable, truncated, or without its record)."""
+    versions were recorded), ``rodfall_version``, and its cost (:data:`COST_FIELDS`:
+    NaN, or -1 for the step count, where the file does not say). None when ``path`` is
+    no complete run file (missing, not the final name, unreadable, truncated, or without
+    its record)."""
     path = Path(path)
     if not (path.is_file() and RUN_FILE.match(path.name)):
         return None
@@ -166,9 +176,11 @@ def run_info(path: str | Path) -> dict[str, Any] | None:
             if "record" not in f or "samples" not in f:
                 return None
             a = f.attrs
+            stats = json.loads(a.get("stats", "{}"))
             return {"run_id": str(a.get("run_id", "")), "method": str(a.get("method", "")),
                     "algorithm_version": int(a.get("algorithm_version", 0)),
-                    "rodfall_version": str(a.get("rodfall_version", ""))}
+                    "rodfall_version": str(a.get("rodfall_version", "")),
+                    **{k: type(v)(stats.get(k, v)) for k, v in COST_FIELDS.items()}}
     except (OSError, KeyError, ValueError, TypeError):
         return None
 
