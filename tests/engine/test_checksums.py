@@ -34,6 +34,7 @@ PINNED = {
     ("fast", 4): ["d3dc42fecd06f2b7", "7eaa1f78927c2930", "cea3cf400ef2ae8b"],  # mu = 0 same
     ("fast", 5): ["d634fe85ab00adf0", "61d10d1b064e989c", "bafb1d1e42a2f6e2"],
     ("fast", 6): ["6099ccab1965004f", "2e702fd222d4b366", "e7a3ada0d94942b9"],
+    ("fast", 7): ["1a39125c7626594b", "e99b240cc4698712", "05a10da56c2d80b5"],
 }
 
 

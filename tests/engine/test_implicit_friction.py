@@ -37,7 +37,7 @@ def _row(rng, mu, end_cap=False):
     f_n = M * G * rng.uniform(0.05, 2.0)
     xi = rng.normal() * 1e-9
     f_t = float(np.clip(-KT * xi, -mu * f_n, mu * f_n))
-    return {"gx": unx, "gy": uny, "gtheta": s * side, "f_n": f_n,
+    return {"gx": unx, "gy": uny, "gtheta": s * side, "f_n": f_n, "f0": f_n,
             "kappa": rng.normal() * 1e-3, "tx": -uny, "ty": unx,
             "ttheta": s * (ux * unx + uy * uny) + q, "xi": xi, "f_t": f_t}
 

@@ -188,7 +188,7 @@ def implicit_friction_kick(con, n_con, vx, vy, om, m, inertia, g, k, eta, k_t, e
     states = np.empty(n_con, dtype=np.int64)
     for i in range(n_con):
         row = con[i]
-        if abs(row.f_t) < mu * row.f_n:
+        if abs(row.f_t) < mu * row.f0:  # the measured force: f_n has the curvature term
             states[i] = STICK
         else:
             states[i] = SLIP_POS if row.f_t > 0.0 else SLIP_NEG

@@ -16,14 +16,17 @@ backward-Euler step is as long as each contact's geometry stays what the step as
 (its overlap to second order along the path, :func:`.implicit.overlap_curvature`):
 
 - beside the rod the overlap is exactly linear in a slide along the axis, so the
-  contact point may slide up to the end of the straight side (and ``FAST_MOVE * d``
-  onto the cap);
+  contact point may slide up to the end of the straight side (and onto the cap by
+  ``sqrt(2 q OVERLAP_TOL)``, where the cap's curvature, which the step does not see,
+  costs ``OVERLAP_TOL``);
 - at an end cap the contact point may cross the cap by ``FAST_MOVE * d`` (the circle's
   next term is ``(FAST_MOVE d)^4 / (8 q^3) < 1e-9 d``);
 - rotation turns the normals by at most ``ANGLE_STEP`` per step, and the overlaps' third
   order term, ``(|omega|^3 l/2 + 3 omega^2 |v|) h^3 / 6``, stays below ``OVERLAP_TOL``.
 
-Velocity-Verlet steps keep moving no rod point farther than ``FAST_MOVE * d``.
+Velocity-Verlet steps keep moving no rod point farther than ``FAST_MOVE * d``, and so do
+backward-Euler steps while an obstacle touches without pushing (it has no row, so the
+step cannot see it come back), in at most ``FAST_MAX_STEPS`` dt.
 """
 
 import math
@@ -47,6 +50,9 @@ FAST_MAX_STEPS = 64
 FAST_OMEGA_STEP = 1.0
 #: Most contacts one implicit step handles (more: the caller steps at dt).
 MAX_CONTACTS = 8
+#: Path checks of one backward-Euler step, each shorter step's path checked anew; a
+#: path that still reaches an obstacle after them is stepped at dt.
+PATH_TRIES = 4
 
 
 @jit
@@ -70,10 +76,8 @@ def sustained_step_length(implicit, con, n_con, n_touch, stiffness, dt, n_left, 
         span = geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r,
                                    IMPLICIT_MAX_STEPS * dt)
         return max(min(int(span / dt), n_left), 1)
-    n_sub = FAST_MAX_STEPS
-    if implicit:  # touching without pushing: no rows to bound, so the move cap
-        n_sub = IMPLICIT_MAX_STEPS
-    elif stiffness > 0.0:
+    n_sub = FAST_MAX_STEPS  # implicit too: an obstacle touching without pushing has no row
+    if not implicit and stiffness > 0.0:
         n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
     if speed * n_sub * dt > move:
         n_sub = int(move / (speed * dt))
@@ -100,11 +104,11 @@ def geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r, longest)
         s = con[i].s
         if abs(s) < half_length:  # beside the rod: slides along the axis
             rate = v_axial + om_abs * r
-            room = half_length - abs(s) + move
+            room = half_length - abs(s) + math.sqrt(2.0 * con[i].q * OVERLAP_TOL * 2.0 * r)
         else:  # across the end cap: the end point's velocity along the cap
             px = vx - om * s * uy
             py = vy + om * s * ux
-            p_n = px * con[i].gx + py * con[i].gy
+            p_n = px * con[i].nx + py * con[i].ny  # the step's rows (G) are not written yet
             rate = math.sqrt(max(px * px + py * py - p_n * p_n, 0.0))
             room = move
         if rate * span > room:
@@ -143,19 +147,24 @@ def sustained_step(p, implicit, con, n_con, n_touch, x, y, vx, vy, om, ux, uy, s
     kick = (True, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if implicit:
         kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
-        if kick[0] and n_sub > 1:
+        reach = min(math.sqrt(min_q2) - p.radius, near_left)
+        for _ in range(PATH_TRIES):  # each shorter step's kick, so its path, differs
+            if not kick[0] or n_sub == 1:
+                break
             wx, wy, wom = vx + kick[1] - kick[4], vy + kick[2] - kick[5], om + kick[3] - kick[6]
-            reach = min(math.sqrt(min_q2) - p.radius, near_left)
             w_speed = math.sqrt(wx * wx + wy * wy)
-            if safe_free_steps(reach, w_speed, abs(wom), p.half_length, 0.0, p.dt) < n_sub:
-                n_safe = free_flight_steps(x, y, ux, uy, wx, wy, wom, near_x, near_y, n_near,
-                                           p.half_length, p.radius, 0.0, p.dt, near_left,
-                                           True)
-                if n_safe < n_sub:
-                    list_short = safe_free_steps(near_left, w_speed, abs(wom), p.half_length,
-                                                 0.0, p.dt) <= n_safe
-                    n_sub = max(n_safe // 2, 1)  # the shorter step's path differs a little
-                    kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
+            if safe_free_steps(reach, w_speed, abs(wom), p.half_length, 0.0, p.dt) >= n_sub:
+                break
+            n_safe = free_flight_steps(x, y, ux, uy, wx, wy, wom, near_x, near_y, n_near,
+                                       p.half_length, p.radius, 0.0, p.dt, near_left, True)
+            if n_safe >= n_sub:
+                break
+            list_short = safe_free_steps(near_left, w_speed, abs(wom), p.half_length, 0.0,
+                                         p.dt) <= n_safe
+            n_sub = max(n_safe // 2, 1)
+            kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
+        else:  # still reaching an obstacle after PATH_TRIES shorter steps
+            kick = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         if not kick[0]:  # no consistent stick/slip state: one velocity-Verlet step at dt
             n_sub = 1
             implicit = False
