@@ -1,8 +1,9 @@
 """Measured run costs of a campaign against ``rodfall sweep show``'s estimate, per condition.
 
-Run: ``.venv/bin/python benchmarks/calibrate_estimate.py CAMPAIGN_DIR [--spec SPEC]
-[--json OUT.json]``. Reads every finished run file's kernel seconds (``stats
-["wall_seconds"]``), integrated steps and obstacle count, and prints per length the
+Run: ``.venv/bin/python benchmarks/calibrate_estimate.py CAMPAIGN [--spec SPEC]
+[--json OUT.json]`` (a campaign directory or an export). Reads every finished run's kernel
+seconds (its CPU time where recorded, else its wall time), integrated steps and end
+time (per ``l, rho_l2, mu``), and prints per length the
 measured and estimated CPU seconds (the estimate adds the per-run set-up the kernel time
 does not include: field, grid, file), the ratio, and the log10 scatter of the per-condition
 ratios; with ``--json`` also the per-condition table (the calibration data of
@@ -27,18 +28,51 @@ from rodfall.sweep.spec import load_spec
 est = importlib.import_module("rodfall.sweep.estimate")  # the package exports a function
 
 
-def read_runs(folder: Path) -> dict[tuple[float, float], list[dict]]:
-    """``{(l, rho_l2): [stats, ...]}`` of the finished run files under ``folder/runs``."""
-    out: dict[tuple[float, float], list[dict]] = collections.defaultdict(list)
-    for path in sorted((folder / "runs").glob("*.h5")):
+def _cost(stats: dict) -> float:
+    """A run's kernel seconds: its CPU time where recorded (a paused or oversubscribed
+    worker inflates the wall time only), else its wall time."""
+    cpu = float(stats.get("cpu_seconds", math.nan))
+    return cpu if math.isfinite(cpu) else float(stats["wall_seconds"])
+
+
+def _has_cpu(stats: dict) -> bool:
+    return math.isfinite(float(stats.get("cpu_seconds", math.nan)))
+
+
+def read_runs(source: Path) -> dict[tuple[float, float, float], list[dict]]:
+    """``{(l, rho_l2, mu): [stats, ...]}`` of the finished runs of a campaign directory
+    (its run files) or of an export (its ``/runs`` cost columns and records); each stats
+    dict has ``kernel_seconds``, ``steps_integrated``, ``t_end`` and ``cpu`` (whether the
+    kernel seconds are CPU seconds)."""
+    out: dict[tuple[float, float, float], list[dict]] = collections.defaultdict(list)
+    if source.is_file():
+        with h5py.File(source, "r") as h:
+            runs, rec = h["runs"], h["records"]
+            if "cpu_seconds" not in runs:
+                raise SystemExit(f"{source}: an export from before runs' costs were kept")
+            cols = {k: runs[k][()] for k in ("l", "rho_l2", "mu", "cpu_seconds",
+                                             "wall_seconds", "steps_integrated")}
+            for row, t_end in zip(rec["run"][()], rec["t_end"][()], strict=True):
+                stats = {k: float(v[row]) for k, v in cols.items()}
+                if stats["steps_integrated"] < 0:
+                    continue  # a run whose file did not say
+                key = (stats["l"], round(stats["rho_l2"], 6), stats["mu"])
+                out[key].append({"kernel_seconds": _cost(stats), "t_end": float(t_end),
+                                 "steps_integrated": stats["steps_integrated"],
+                                 "cpu": _has_cpu(stats)})
+        return out
+    for path in sorted((source / "runs").glob("*.h5")):
         try:
             with h5py.File(path, "r") as h:
                 params = json.loads(h.attrs["params"])
                 stats = json.loads(h.attrs["stats"])
-                stats["t_end"] = float(h.attrs["t_end"])
+                t_end = float(h.attrs["t_end"])
         except (OSError, KeyError):
             continue
-        out[(float(params["l"]), round(float(params["rho_l2"]), 6))].append(stats)
+        key = (float(params["l"]), round(float(params["rho_l2"]), 6), float(params["mu"]))
+        out[key].append({"kernel_seconds": _cost(stats), "t_end": t_end,
+                         "steps_integrated": float(stats["steps_integrated"]),
+                         "cpu": _has_cpu(stats)})
     return out
 
 
@@ -52,16 +86,19 @@ def main() -> None:
     runs = read_runs(args.campaign)
     rows = []
     for c in spec.conditions():
-        key = (float(c.l), round(float(c.rho_l2), 6))
+        key = (float(c.l), round(float(c.rho_l2), 6), float(c.mu))
         if key not in runs:
             continue
         st = runs[key]
-        kernel = float(np.mean([s["wall_seconds"] for s in st]))
+        kernel = float(np.mean([s["kernel_seconds"] for s in st]))
         setup = est.SETUP_SECONDS + spec.params(c).n_obstacles * est.PER_OBSTACLE_SECONDS
-        rows.append({"l": key[0], "rho_l2": key[1], "n": len(st), "kernel_seconds": kernel,
+        rows.append({"l": key[0], "rho_l2": key[1], "mu": key[2], "n": len(st),
+                     "kernel_seconds": kernel,
                      "setup_seconds": setup, "estimated_seconds": est.run_seconds(spec, c),
                      "steps_integrated": float(np.mean([s["steps_integrated"] for s in st])),
-                     "t_end": float(np.mean([s["t_end"] for s in st]))})
+                     "t_end": float(np.mean([s["t_end"] for s in st])),
+                     "T": spec.params(c).run_time, "dt": spec.params(c).dt,
+                     "cpu": all(s["cpu"] for s in st)})
     by_l = collections.defaultdict(list)
     for r in rows:
         by_l[r["l"]].append(r)

@@ -32,6 +32,11 @@ def _clean(value: object) -> object:
     return value
 
 
+def _where(worst: dict, with_mu: bool) -> str:
+    """``l, rho_l2`` of a condition (and ``mu`` where the comparison has several)."""
+    return f"{worst['l']:g}, {worst['rho_l2']:.3g}" + (f", mu {worst['mu']:g}" if with_mu else "")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("a", type=Path)
@@ -48,10 +53,12 @@ def main() -> None:
         d = dist[name]
         print(f"{name:17s} n = {d['n']:3d}  z = {d['mean']:+.2f} +- {d['std']:.2f}  "
               f"|z|>2: {d['n_above_2']:2d}  |z|>3: {d['n_above_3']:2d}  worst: "
-              + ", ".join(f"({w['l']:g}, {w['rho_l2']:.3g}) {w['z']:+.1f}" for w in d["worst"][:3]))
-        by_l = (f"{l}: {v['mean']:+.2f}+-{v['std']:.2f} (max {v['max_abs']:.1f})"
-                for l, v in d["by_l"].items())
-        print("    by l: " + "  ".join(by_l))
+              + ", ".join(f"({_where(w, 'by_mu' in d)}) {w['z']:+.1f}" for w in d["worst"][:3]))
+        for key in ("l", "mu"):
+            if f"by_{key}" in d:
+                groups = (f"{v}: {g['mean']:+.2f}+-{g['std']:.2f} (max {g['max_abs']:.1f})"
+                          for v, g in d[f"by_{key}"].items())
+                print(f"    by {key}: " + "  ".join(groups))
     if args.json:
         provenance = [c.provenance() for c in camps]
         doc = {"a": str(args.a), "b": str(args.b), "names": list(args.names),

@@ -53,3 +53,20 @@ def test_the_z_distribution_of_two_samples_of_one_law_is_a_unit_normal():
     assert speed["n_above_3"] <= 3
     assert set(speed["by_l"]) == {"10", "100"}
     assert abs(speed["worst"][0]["z"]) >= abs(speed["worst"][-1]["z"])
+
+
+def test_conditions_keep_their_friction_coefficient_and_empty_comparisons_are_empty():
+    rows = [(30.0, 1.0, 32, 4, 10.0, 0.3, 5.0, 0.5, -1e4, 2e3)]
+    a = pd.concat([_table(rows).assign(mu=mu) for mu in (0.1, 1.0)], ignore_index=True)
+    b = a.copy()
+    b.loc[b["mu"] == 1.0, "plateau_speed"] = 13.0  # z = 3 / hypot(0.3, 0.3) at mu = 1 only
+    dist = z_distribution(compare_summaries(a, b))["plateau_speed"]
+    assert dist["worst"][0] == {"l": 30.0, "rho_l2": 1.0, "mu": 1.0,
+                                "z": pytest.approx(3 / math.hypot(0.3, 0.3))}
+    assert dist["by_mu"]["0.1"]["mean"] == 0.0 and dist["by_mu"]["1"]["n"] == 1
+    other = _table([(100.0, 5.0, 0, 0, 1.0, 0.1, 1.0, 0.1, math.nan, math.nan)])
+    empty = compare_summaries(_table(rows), other)
+    assert len(empty) == 0
+    assert z_distribution(empty)["plateau_speed"]["n"] == 0
+    none_run = compare_summaries(other, other)  # a condition without runs: no trapped z
+    assert math.isnan(none_run["trapped_fraction_z"].iloc[0])

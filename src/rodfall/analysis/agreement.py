@@ -37,7 +37,10 @@ def _z(a: float, sa: float, b: float, sb: float) -> float:
 
 
 def _fraction_z(k_a: int, n_a: int, k_b: int, n_b: int) -> tuple[float, float, float]:
-    """Trapped fractions of both sides and their two-proportion z (NaN when both are 0 or 1)."""
+    """Trapped fractions of both sides and their two-proportion z (NaN when both are 0 or 1,
+    or a side has no runs)."""
+    if n_a == 0 or n_b == 0:
+        return math.nan, math.nan, math.nan
     fa, fb = k_a / n_a, k_b / n_b
     pooled = (k_a + k_b) / (n_a + n_b)
     var = pooled * (1.0 - pooled) * (1.0 / n_a + 1.0 / n_b)
@@ -63,8 +66,8 @@ def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
             if value is None:
                 n_a, n_b = int(r["n_runs_a"]), int(r["n_runs_b"])
                 fa, fb, z = _fraction_z(int(r["n_trapped_a"]), n_a, int(r["n_trapped_b"]), n_b)
-                row.update({f"{name}_a": fa, f"{name}_a_se": math.sqrt(fa * (1 - fa) / n_a),
-                            f"{name}_b": fb, f"{name}_b_se": math.sqrt(fb * (1 - fb) / n_b),
+                row.update({f"{name}_a": fa, f"{name}_a_se": _binomial_se(fa, n_a),
+                            f"{name}_b": fb, f"{name}_b_se": _binomial_se(fb, n_b),
                             f"{name}_z": z})
                 continue
             sign = -1.0 if name == "trap_distance" else 1.0
@@ -73,17 +76,29 @@ def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
             row.update({f"{name}_a": va, f"{name}_a_se": sa, f"{name}_b": vb,
                         f"{name}_b_se": sb, f"{name}_z": _z(va, sa, vb, sb)})
         rows.append(row)
+    if not rows:  # no condition in common
+        return pd.DataFrame(columns=[*keys, "n_runs_a", "n_runs_b"])
     return pd.DataFrame(rows).sort_values([*keys[len(KEYS):], *KEYS], ignore_index=True)
+
+
+def _binomial_se(f: float, n: int) -> float:
+    return math.sqrt(f * (1 - f) / n) if n > 0 else math.nan
 
 
 def z_distribution(table: pd.DataFrame, worst: int = 5) -> dict[str, Any]:
     """Per observable: the number of compared conditions, mean and spread of ``z``
-    (1 and 0 for two samples of one distribution), the count with ``|z| > 2`` and
-    ``> 3``, the ``worst`` conditions by ``|z|``, and the same per ``l``."""
+    (0 and 1 for two samples of one distribution), the count with ``|z| > 2`` and
+    ``> 3``, the ``worst`` conditions by ``|z|`` (with ``mu`` where the table has it),
+    and the same per ``l`` (over all ``mu``) and, with several ``mu``, per ``mu``."""
     out: dict[str, Any] = {}
+    extra = [k for k in OPTIONAL_KEYS if k in table.columns]
     for name, _, _ in OBSERVABLES:
         col = f"{name}_z"
-        ok = table[np.isfinite(table[col])]
+        if col not in table.columns:  # an empty comparison
+            out[name] = {"n": 0, "mean": math.nan, "std": math.nan, "n_above_2": 0,
+                         "n_above_3": 0, "worst": [], "by_l": {}}
+            continue
+        ok = table[np.isfinite(table[col].to_numpy(dtype=float))]
         z = ok[col].to_numpy(dtype=float)
         order = np.argsort(-np.abs(z))[:worst]
         out[name] = {
@@ -92,12 +107,17 @@ def z_distribution(table: pd.DataFrame, worst: int = 5) -> dict[str, Any]:
             "std": float(z.std(ddof=1)) if z.size > 1 else math.nan,
             "n_above_2": int(np.sum(np.abs(z) > 2)),
             "n_above_3": int(np.sum(np.abs(z) > 3)),
-            "worst": [{"l": float(ok["l"].iloc[i]), "rho_l2": float(ok["rho_l2"].iloc[i]),
+            "worst": [{**{k: float(ok[k].iloc[i]) for k in (*KEYS, *extra)},
                        "z": float(z[i])} for i in order],
-            "by_l": {
-                f"{l:g}": {"n": int(g[col].size), "mean": float(g[col].mean()),
-                           "std": float(g[col].std(ddof=1)) if g[col].size > 1 else math.nan,
-                           "max_abs": float(g[col].abs().max())}
-                for l, g in ok.groupby("l")},
+            "by_l": _groups(ok, "l", col),
         }
+        if "mu" in extra and ok["mu"].nunique() > 1:
+            out[name]["by_mu"] = _groups(ok, "mu", col)
     return out
+
+
+def _groups(ok: pd.DataFrame, key: str, col: str) -> dict[str, dict[str, float]]:
+    return {f"{v:g}": {"n": int(g[col].size), "mean": float(g[col].mean()),
+                       "std": float(g[col].std(ddof=1)) if g[col].size > 1 else math.nan,
+                       "max_abs": float(g[col].abs().max())}
+            for v, g in ok.groupby(key)}
