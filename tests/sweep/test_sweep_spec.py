@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
@@ -19,9 +18,10 @@ from rodfall.sweep import (
     plan_tasks,
     run_seed,
 )
-from rodfall.sweep.estimate import fast_kernel_rate
+from rodfall.sweep.estimate import STEP_SECONDS, exact_fraction, fast_kernel_rate
 
-RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / "benchmarks" / "results"
 
 
 def _spec(**changes):
@@ -137,13 +137,30 @@ def test_estimate_scales_with_runs_and_length():
     assert 1e4 < paper.cpu_seconds < 1e6 and 1e8 < paper.disk_bytes < 1e10
 
 
-def test_estimates_are_within_1_5x_of_the_measured_samples_of_the_paper_grid():
-    """Measured on this 2-core machine: one realization of every paper condition took
-    1004 CPU-s with the exact method (issue 13); the whole paper-fast campaign (fast 6)
-    took 953 s wall on 2 workers, its per-condition costs committed in
-    benchmarks/results/paper_fast_costs.json."""
-    exact = dataclasses.replace(load_spec("paper"), realizations=1)
-    assert 1004 / 1.5 < estimate(exact).cpu_seconds < 1004 * 1.5
+def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_length():
+    """Measured on this 2-core machine (benchmarks/results/paper_exact_costs.json): every
+    condition of the paper grid, 2 to 32 realizations each; and the l/d = 3000 part of
+    the exact campaign, 789 runs in 5430 s wall on 2 workers."""
+    spec = load_spec("paper")
+    measured = json.loads((RESULTS / "paper_exact_costs.json").read_text())["conditions"]
+    assert len(measured) == 149
+    by_l: dict[float, list[float]] = {}
+    for row in measured:
+        c = next(c for c in spec.conditions()
+                 if c.l == row["l"] and abs(c.rho_l2 / row["rho_l2"] - 1) < 1e-5)
+        kernel = row["T"] / row["dt"] * exact_fraction(c.rho_l2, c.l) * STEP_SECONDS
+        by_l.setdefault(c.l, [0.0, 0.0])
+        by_l[c.l][0] += kernel
+        by_l[c.l][1] += row["kernel_seconds"]
+    for l, (est, got) in by_l.items():
+        assert 1 / 1.5 < est / got < 1.5, (l, est / got)
+    part = estimate(load_spec(str(ROOT / "campaigns" / "paper-exact-l3000.toml")))
+    assert 1 / 1.25 < part.cpu_seconds / (2 * 5430 * 800 / 789) < 1.25
+
+
+def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
+    """The whole paper-fast campaign (fast 6) took 953 s wall on 2 workers, its
+    per-condition costs committed in benchmarks/results/paper_fast_costs.json."""
     fast = load_spec("paper-fast")
     assert 2 * 953 / 1.5 < estimate(fast).cpu_seconds < 2 * 953 * 1.5
     measured = json.loads((RESULTS / "paper_fast_costs.json").read_text())["conditions"]

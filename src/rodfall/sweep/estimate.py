@@ -6,15 +6,17 @@ orientation correlation is an FFT of every sample, and the file) were measured o
 paper grid with fast 6: 28 s of the 60 CPU-s one realization of ``paper-fast`` costs.
 
 Kernel, exact method: free flight costs little; the steps it integrates one by one
-(contacts) dominate: ``(T / dt) * f(rho l^2) * STEP_SECONDS``, where ``f`` is the number
-of integrated steps per step of ``T`` (so trapping, which ends runs early, is in it):
-``f = min(F_SCALE (rho l^2)^F_POWER, F_DENSE_SCALE (rho l^2)^F_DENSE_POWER)``. The dilute
-branch is the demo's (l = 30, 300; f = 0.05 at rho l^2 = 5); the dense branch is fitted to
-47 measured conditions of the exact paper grid at ``rho l^2 >= 7`` (all 32 realizations at
-l <= 300, one at l >= 1000; scatter 0.23 in log10 about the fit). With ``STEP_SECONDS =
-60 ns`` one realization of the whole paper grid is estimated at ~1120 CPU-s against 1004
-measured for such a sample (issue 13), and the grid at ~10 CPU-hours. ``method =
-"verlet"`` integrates every step (``f = 1``).
+(contacts) dominate: ``(T / dt) * f * STEP_SECONDS``, where ``f`` is the number of
+integrated steps per step of ``T`` (so trapping, which ends runs early, is in it), ``f =
+min(F_MAX, 10**P(x, y))`` with ``x = log10(rho l^2)``, ``y = log10(l/d)`` and ``P`` cubic in
+``x`` with linear and quadratic terms in ``y`` (:data:`EXACT_FRACTION_COEFFS`), fitted by
+``benchmarks/fit_exact_cost.py`` to 145 measured conditions of the paper grid (2
+realizations at l <= 300, all 32 at l = 1000 and 3000, one at l = 10000; those
+integrating under 1e-5 of their steps, which cost milliseconds, left out): scatter 0.21 in
+log10 (factor 1.6), each length's total within 0.87-1.29 of measured. ``STEP_SECONDS`` is
+the median CPU time of an integrated step, 67 ns, measured with 2-3 processes on the
+2-core machine (as a campaign runs). ``method = "verlet"`` integrates every step
+(``f = 1``).
 
 Kernel, fast method (version 6): ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``,
 ``y = log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted to the
@@ -36,15 +38,15 @@ from .spec import CampaignSpec, Condition
 
 __all__ = ["CampaignEstimate", "estimate", "run_seconds"]
 
-STEP_SECONDS = 60e-9
+STEP_SECONDS = 67e-9
 SETUP_SECONDS = 0.05
 PER_OBSTACLE_SECONDS = 1.2e-7
 PER_SAMPLE_SECONDS = 1.6e-7
-F_SCALE = 0.012
-F_POWER = 0.75
 F_MAX = 0.9
-F_DENSE_SCALE = 0.0151
-F_DENSE_POWER = 0.228
+#: The exact method's integrated steps per step of ``T``: ``min(F_MAX, 10**P)`` with ``P``
+#: the sum of these coefficients times :func:`exact_terms` (module docstring).
+EXACT_FRACTION_TERMS = ("1", "x", "x^2", "x^3", "y", "y^2", "x y", "x^2 y")
+EXACT_FRACTION_COEFFS = (-2.3542, 0.7293, -0.3604, 0.0444, 0.1958, -0.0379, 0.0249, 0.0335)
 #: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
 #: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
 FAST_KERNEL_COEFFS = (-3.6757, 0.3086, 0.0385, -0.9451, -0.0059, 0.171)
@@ -70,11 +72,23 @@ def run_seconds(spec: CampaignSpec, c: Condition) -> float:
     if method == "fast":
         kernel = p.run_time * fast_kernel_rate(c.rho_l2, p.l)
     else:
-        dilute = min(F_MAX, F_SCALE * c.rho_l2**F_POWER)
-        f = 1.0 if method == "verlet" else min(dilute, F_DENSE_SCALE * c.rho_l2**F_DENSE_POWER)
+        f = 1.0 if method == "verlet" else exact_fraction(c.rho_l2, p.l)
         kernel = p.run_time / p.dt * f * STEP_SECONDS
     return (SETUP_SECONDS + p.n_obstacles * PER_OBSTACLE_SECONDS
             + p.run_time / spec.sample_dt * PER_SAMPLE_SECONDS + kernel)
+
+
+def exact_terms(x: float, y: float) -> tuple[float, ...]:
+    """The terms of the exact method's fitted integrated fraction (:data:`EXACT_FRACTION_TERMS`)
+    at ``x = log10(rho l^2)``, ``y = log10(l/d)``."""
+    return (1.0, x, x * x, x * x * x, y, y * y, x * y, x * x * y)
+
+
+def exact_fraction(rho_l2: float, l: float) -> float:
+    """Integrated steps per step of ``T`` of the exact method (module docstring)."""
+    terms = exact_terms(math.log10(rho_l2), math.log10(l))
+    return min(F_MAX, float(10.0 ** sum(c * t for c, t in zip(EXACT_FRACTION_COEFFS, terms,
+                                                               strict=True))))
 
 
 def fast_kernel_rate(rho_l2: float, l: float) -> float:
