@@ -87,7 +87,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         rebuilds, ``coarse_steps`` / ``steps_coarse_covered`` (fast method: sustained
         steps longer than dt and the dt they cover), ``contact_steps_at_dt`` (contact
         steps by velocity Verlet at dt), ``sustained_steps_at_dt``, ``wall_seconds`` and
-        ``cpu_seconds`` of the integration (the process's CPU time: a paused or
+        ``cpu_seconds`` of the integration (the thread's CPU time: a paused or
         oversubscribed worker inflates the wall time only).
     """
     if method not in METHODS:
@@ -119,7 +119,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     bar = (tqdm(total=duration, unit="t", leave=False,
                 bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]")
            if progress else None)  # tqdm costs ~0.1 ms even disabled: more than a run
-    start, start_cpu = time.perf_counter(), time.process_time()
+    start, start_cpu = time.perf_counter(), time.thread_time()
     while ws.count("step") < n_end and ws.count("status") == _records.STATUS_RUNNING:
         before = ws.count("step")
         run_chunk(ws.state, ws.counters, p, min(n_end, before + CHUNK_STEPS),
@@ -128,7 +128,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
                   ws.out, ws.out_nc)
         if bar is not None:
             bar.update((ws.count("step") - before) * params.dt)
-    wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
+    wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu
     if bar is not None:
         bar.close()
 

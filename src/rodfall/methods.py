@@ -19,11 +19,11 @@ METHODS: tuple[Method, ...] = ("exact", "verlet", "fast")
 ALGORITHM_VERSIONS: dict[str, int] = {
     "exact": 1,   # free-flight jumps + velocity Verlet at dt (exact = verlet to rounding)
     "verlet": 1,  # velocity Verlet at dt, LAMMPS order
-    "fast": 7,    # 1: explicit coarse steps, 2: signed flight bound, 3: backward Euler,
+    "fast": 8,    # 1: explicit coarse steps, 2: signed flight bound, 3: backward Euler,
                   # 4: backward Euler with friction, 5: steps bounded by the contacts'
                   # geometry (not a fixed move), 6: straight-path check, 4096 dt, wider
                   # far list, 7: step bounds fixed (cap normal, side end, non-pushing
-                  # contacts, shortened paths rechecked)
+                  # contacts, shortened paths rechecked), 8: 7's bounds in every case
 }
 
 

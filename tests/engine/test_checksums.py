@@ -25,6 +25,8 @@ CASES = [
     ("fast", {"l": 100.0, "rho_l2": 100.0}, 2, 50.0),
     ("fast", {"l": 30.0, "rho_l2": 30.0}, 1, 300.0),           # traps
     ("fast", {"l": 30.0, "rho_l2": 30.0, "mu": 0.3}, 5, 50.0),
+    # from fast 8 on: a run that meets the bounds fast 8 corrected (same as fast 7 to t = 200)
+    ("fast", {"l": 30.0, "rho_l2": 30.0}, 6, 300.0),
 ]
 PINNED = {
     ("exact", 1): ["614fab3a13cc1840", "2739baad6d0ab00c", "44e02dab94e62302",
@@ -35,6 +37,8 @@ PINNED = {
     ("fast", 5): ["d634fe85ab00adf0", "61d10d1b064e989c", "bafb1d1e42a2f6e2"],
     ("fast", 6): ["6099ccab1965004f", "2e702fd222d4b366", "e7a3ada0d94942b9"],
     ("fast", 7): ["1a39125c7626594b", "e99b240cc4698712", "05a10da56c2d80b5"],
+    ("fast", 8): ["1a39125c7626594b", "e99b240cc4698712", "05a10da56c2d80b5",
+                  "b64f4c2c6c907757"],  # the first three as fast 7; fast 7 gave c809f8ababcf65bc
 }
 
 

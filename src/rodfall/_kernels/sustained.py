@@ -26,7 +26,8 @@ backward-Euler step is as long as each contact's geometry stays what the step as
 
 Velocity-Verlet steps keep moving no rod point farther than ``FAST_MOVE * d``, and so do
 backward-Euler steps while an obstacle touches without pushing (it has no row, so the
-step cannot see it come back), in at most ``FAST_MAX_STEPS`` dt.
+step cannot see it come back), in at most ``FAST_MAX_STEPS`` dt and within the pushing
+contacts' geometric bounds.
 """
 
 import math
@@ -50,8 +51,8 @@ FAST_MAX_STEPS = 64
 FAST_OMEGA_STEP = 1.0
 #: Most contacts one implicit step handles (more: the caller steps at dt).
 MAX_CONTACTS = 8
-#: Path checks of one backward-Euler step, each shorter step's path checked anew; a
-#: path that still reaches an obstacle after them is stepped at dt.
+#: Shortenings of one backward-Euler step whose path would reach an obstacle, each
+#: shorter step's path checked anew; a path that still reaches one is stepped at dt.
 PATH_TRIES = 4
 
 
@@ -77,7 +78,11 @@ def sustained_step_length(implicit, con, n_con, n_touch, stiffness, dt, n_left, 
                                    IMPLICIT_MAX_STEPS * dt)
         return max(min(int(span / dt), n_left), 1)
     n_sub = FAST_MAX_STEPS  # implicit too: an obstacle touching without pushing has no row
-    if not implicit and stiffness > 0.0:
+    if implicit:  # and the pushing rows keep their geometry's bounds
+        span = geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r,
+                                   FAST_MAX_STEPS * dt)
+        n_sub = max(int(span / dt), 1)
+    elif stiffness > 0.0:
         n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
     if speed * n_sub * dt > move:
         n_sub = int(move / (speed * dt))
@@ -148,7 +153,7 @@ def sustained_step(p, implicit, con, n_con, n_touch, x, y, vx, vy, om, ux, uy, s
     if implicit:
         kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
         reach = min(math.sqrt(min_q2) - p.radius, near_left)
-        for _ in range(PATH_TRIES):  # each shorter step's kick, so its path, differs
+        for attempt in range(PATH_TRIES + 1):  # each shorter step's kick, so path, differs
             if not kick[0] or n_sub == 1:
                 break
             wx, wy, wom = vx + kick[1] - kick[4], vy + kick[2] - kick[5], om + kick[3] - kick[6]
@@ -159,12 +164,13 @@ def sustained_step(p, implicit, con, n_con, n_touch, x, y, vx, vy, om, ux, uy, s
                                        p.half_length, p.radius, 0.0, p.dt, near_left, True)
             if n_safe >= n_sub:
                 break
+            if attempt == PATH_TRIES:  # still reaching an obstacle: step at dt
+                kick = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+                break
             list_short = safe_free_steps(near_left, w_speed, abs(wom), p.half_length, 0.0,
                                          p.dt) <= n_safe
             n_sub = max(n_safe // 2, 1)
             kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
-        else:  # still reaching an obstacle after PATH_TRIES shorter steps
-            kick = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         if not kick[0]:  # no consistent stick/slip state: one velocity-Verlet step at dt
             n_sub = 1
             implicit = False

@@ -13,7 +13,7 @@ min(F_MAX, 10**P(x, y))`` with ``x = log10(rho l^2)``, ``y = log10(l/d)`` and ``
 ``benchmarks/fit_exact_cost.py`` to 145 measured conditions of the paper grid (2
 realizations at l <= 300, all 32 at l = 1000 and 3000, one at l = 10000; those
 integrating under 1e-5 of their steps, which cost milliseconds, left out): scatter 0.21 in
-log10 (factor 1.6), each length's total within 0.87-1.29 of measured. ``STEP_SECONDS`` is
+log10 (factor 1.6), each length's kernel total within 0.81-1.15 of measured. ``STEP_SECONDS`` is
 the median CPU time of an integrated step, 67 ns, measured with 2-3 processes on the
 2-core machine (as a campaign runs). ``method = "verlet"`` integrates every step
 (``f = 1``).
@@ -66,7 +66,8 @@ class CampaignEstimate:
 
 
 def run_seconds(spec: CampaignSpec, c: Condition) -> float:
-    """Estimated CPU seconds of one untrapped run of condition ``c``."""
+    """Estimated CPU seconds of one run of condition ``c`` (trapping as the fits saw it:
+    the exact fraction includes it; the fast rate is per unit of ``T`` run)."""
     p = spec.params(c)
     method = spec.setting(c, "method")  # a campaign may have the method as an axis
     if method == "fast":

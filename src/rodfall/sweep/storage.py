@@ -155,8 +155,9 @@ def read_record(path: str | Path) -> dict[str, Any]:
 
 
 #: A run's cost as a run file's ``stats`` give it, and the value where they do not:
-#: the integration's wall and CPU seconds and its integrated steps (``cpu_seconds`` is
-#: recorded since rodfall 0.9; a paused or oversubscribed worker inflates the wall only).
+#: the integration's wall and CPU seconds and its integrated steps (files from before
+#: ``cpu_seconds`` was recorded lack it; a paused or oversubscribed worker inflates the
+#: wall only).
 COST_FIELDS: dict[str, Any] = {"wall_seconds": math.nan, "cpu_seconds": math.nan,
                                "steps_integrated": -1}
 
@@ -176,13 +177,22 @@ def run_info(path: str | Path) -> dict[str, Any] | None:
             if "record" not in f or "samples" not in f:
                 return None
             a = f.attrs
-            stats = json.loads(a.get("stats", "{}"))
             return {"run_id": str(a.get("run_id", "")), "method": str(a.get("method", "")),
                     "algorithm_version": int(a.get("algorithm_version", 0)),
                     "rodfall_version": str(a.get("rodfall_version", "")),
-                    **{k: type(v)(stats.get(k, v)) for k, v in COST_FIELDS.items()}}
+                    **_cost(a.get("stats", "{}"))}
     except (OSError, KeyError, ValueError, TypeError):
         return None
+
+
+def _cost(stats_json: Any) -> dict[str, Any]:
+    """A run file's :data:`COST_FIELDS` from its ``stats`` attribute; the defaults where it
+    does not say (a cost that cannot be read never makes a finished run look unfinished)."""
+    try:
+        stats = json.loads(stats_json)
+        return {k: type(v)(stats.get(k, v)) for k, v in COST_FIELDS.items()}
+    except (TypeError, ValueError, AttributeError):
+        return dict(COST_FIELDS)
 
 
 def is_finished(path: str | Path, run_id: str | None = None) -> bool:
