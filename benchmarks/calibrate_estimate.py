@@ -28,15 +28,13 @@ from rodfall.sweep.spec import load_spec
 est = importlib.import_module("rodfall.sweep.estimate")  # the package exports a function
 
 
-def _cost(stats: dict) -> float:
-    """A run's kernel seconds: its CPU time where recorded (a paused or oversubscribed
-    worker inflates the wall time only), else its wall time."""
+def _kernel(stats: dict) -> dict:
+    """A run's kernel seconds, its CPU time where recorded (a paused or oversubscribed
+    worker inflates the wall time only), else its wall time; ``cpu``: which it is."""
     cpu = float(stats.get("cpu_seconds", math.nan))
-    return cpu if math.isfinite(cpu) else float(stats["wall_seconds"])
-
-
-def _has_cpu(stats: dict) -> bool:
-    return math.isfinite(float(stats.get("cpu_seconds", math.nan)))
+    if math.isfinite(cpu):
+        return {"kernel_seconds": cpu, "cpu": True}
+    return {"kernel_seconds": float(stats["wall_seconds"]), "cpu": False}
 
 
 def read_runs(source: Path) -> dict[tuple[float, float, float], list[dict]]:
@@ -57,9 +55,8 @@ def read_runs(source: Path) -> dict[tuple[float, float, float], list[dict]]:
                 if stats["steps_integrated"] < 0:
                     continue  # a run whose file did not say
                 key = (stats["l"], round(stats["rho_l2"], 6), stats["mu"])
-                out[key].append({"kernel_seconds": _cost(stats), "t_end": float(t_end),
-                                 "steps_integrated": stats["steps_integrated"],
-                                 "cpu": _has_cpu(stats)})
+                out[key].append({**_kernel(stats), "t_end": float(t_end),
+                                 "steps_integrated": stats["steps_integrated"]})
         return out
     for path in sorted((source / "runs").glob("*.h5")):
         try:
@@ -70,9 +67,8 @@ def read_runs(source: Path) -> dict[tuple[float, float, float], list[dict]]:
         except (OSError, KeyError):
             continue
         key = (float(params["l"]), round(float(params["rho_l2"]), 6), float(params["mu"]))
-        out[key].append({"kernel_seconds": _cost(stats), "t_end": t_end,
-                         "steps_integrated": float(stats["steps_integrated"]),
-                         "cpu": _has_cpu(stats)})
+        out[key].append({**_kernel(stats), "t_end": t_end,
+                         "steps_integrated": float(stats["steps_integrated"])})
     return out
 
 

@@ -73,17 +73,17 @@ def sustained_step_length(implicit, con, n_con, n_touch, stiffness, dt, n_left, 
     """
     move = FAST_MOVE * 2.0 * r
     speed = abs(vx) + abs(vy) + half_length * abs(om)
-    if implicit and n_touch == n_con:
-        span = geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r,
-                                   IMPLICIT_MAX_STEPS * dt)
-        return max(min(int(span / dt), n_left), 1)
-    n_sub = FAST_MAX_STEPS  # implicit too: an obstacle touching without pushing has no row
-    if implicit:  # and the pushing rows keep their geometry's bounds
-        span = geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r,
-                                   FAST_MAX_STEPS * dt)
+    if implicit:
+        # an obstacle touching without pushing has no row: short steps, and the move cap
+        most = IMPLICIT_MAX_STEPS if n_touch == n_con else FAST_MAX_STEPS
+        span = geometric_step_time(con, n_con, vx, vy, om, ux, uy, half_length, r, most * dt)
         n_sub = max(int(span / dt), 1)
-    elif stiffness > 0.0:
-        n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
+        if n_touch == n_con:
+            return max(min(n_sub, n_left), 1)
+    else:
+        n_sub = FAST_MAX_STEPS
+        if stiffness > 0.0:
+            n_sub = min(n_sub, int(FAST_OMEGA_STEP / (math.sqrt(stiffness) * dt)))
     if speed * n_sub * dt > move:
         n_sub = int(move / (speed * dt))
     gap = math.sqrt(min_q2) - r
