@@ -21,8 +21,8 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
+import numba
 import numpy as np
-import scipy.fft
 from numpy.typing import ArrayLike, NDArray
 
 from ._stats import mean_se
@@ -105,7 +105,9 @@ def orientation_correlation(
 
     Every origin ``t0`` of the series with ``t0 + t`` still in it enters (``n - j`` origins
     at lag ``j`` samples): ``C_j = Re sum_i z_{i+j} conj(z_i) / (n - j)`` with
-    ``z = exp(2i theta)``, computed for all lags at once by zero-padded real FFTs.
+    ``z = exp(2i theta)``, summed directly at the few log-spaced lags (``O(n k)``; at the
+    paper's ``n = 5e5`` and ``k ~ 50`` 1.7x faster than the FFT of every lag,
+    ``benchmarks/bench_analysis.py``).
 
     Parameters
     ----------
@@ -135,15 +137,21 @@ def orientation_correlation(
     idx = lag_indices(n, max_index, per_decade)
     if idx.size == 0:
         return np.zeros(0), np.zeros(0)
-    # Re sum_i conj(z_i) z_{i+j} = acf(cos 2 theta) + acf(sin 2 theta): two real FFTs and
-    # one inverse, ~40% of the complex pair's time (a run record's main cost)
-    size = scipy.fft.next_fast_len(n + int(idx[-1]), real=True)
-    power = np.zeros(size // 2 + 1)
-    for part in (np.cos(2.0 * theta), np.sin(2.0 * theta)):
-        spec = scipy.fft.rfft(part, size)
-        power += spec.real**2 + spec.imag**2
-    acf = scipy.fft.irfft(power, size)[idx]
-    return idx * sample_dt, acf / (n - idx)
+    return idx * sample_dt, _correlation_at(np.cos(2.0 * theta), np.sin(2.0 * theta), idx)
+
+
+@numba.njit(cache=True, nogil=True)
+def _correlation_at(c, s, idx):
+    """``sum_i (c_{i+j} c_i + s_{i+j} s_i) / (n - j)`` at each lag ``j`` of ``idx``."""
+    n = c.size
+    out = np.empty(idx.size)
+    for k in range(idx.size):
+        j = idx[k]
+        acc = 0.0
+        for i in range(n - j):
+            acc += c[i + j] * c[i] + s[i + j] * s[i]
+        out[k] = acc / (n - j)
+    return out
 
 
 def ensemble_orientation_correlation(

@@ -2,7 +2,7 @@
 
 CPU per run: ``seconds ~ SETUP + N_obstacles * PER_OBSTACLE + (T / sample_dt) *
 PER_SAMPLE + kernel``. The fixed costs (the field and its grid; the run record, whose
-orientation correlation is an FFT of every sample, and the file) were measured on the
+orientation correlation, summed at its log-spaced lags, and the file) were measured on the
 paper grid with fast 6: 28 s of the 60 CPU-s one realization of ``paper-fast`` costs.
 
 Kernel, exact method: free flight costs little; the steps it integrates one by one
