@@ -143,12 +143,15 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     final[0] += ws.value("shift_x")
     final[1] += ws.value("shift_y")
     trapped = status == _records.STATUS_TRAPPED
-    samples = ws.out[:count]
+    # a whole run's columns are views of the buffer (column-major); a run cut short
+    # copies its part, so that the unused rest is not kept alive
+    whole = count == ws.n_samples
+    x, y, theta, vx, vy, omega, n_contacts = (
+        column if whole else column.copy()
+        for column in (*ws.out[:count].T, ws.out_nc[:count]))
     return Trajectory(
         t=np.arange(count) * (sample_every * params.dt),
-        x=samples[:, 0].copy(), y=samples[:, 1].copy(), theta=samples[:, 2].copy(),
-        vx=samples[:, 3].copy(), vy=samples[:, 4].copy(), omega=samples[:, 5].copy(),
-        n_contacts=ws.out_nc[:count].copy(),
+        x=x, y=y, theta=theta, vx=vx, vy=vy, omega=omega, n_contacts=n_contacts,
         trapped=trapped,
         t_trap=t_end if trapped else math.nan,
         y_trap=float(final[1] - state.y) if trapped else math.nan,

@@ -65,8 +65,9 @@ class Workspace:
     """The arrays one run's kernel calls share, from its initial state.
 
     ``state`` and ``counters`` are structured arrays of length 1
-    (:data:`~.records.ROD_STATE`, :data:`~.records.COUNTERS`); ``out`` (n, 6) and
-    ``out_nc`` (n,) receive the samples.
+    (:data:`~.records.ROD_STATE`, :data:`~.records.COUNTERS`); ``out`` (n, 6), column-major
+    so that each sampled quantity is one contiguous column, and ``out_nc`` (n,) receive
+    the samples.
     """
 
     start: State
@@ -93,7 +94,7 @@ class Workspace:
         self.hist_seen = np.zeros(HISTORY_CAPACITY, dtype=np.int64)
         self.contacts = np.zeros(MAX_CONTACTS, dtype=CONTACT)
         self.contact_ids = np.full(MAX_CONTACTS, -1, dtype=np.int64)
-        self.out = np.empty((self.n_samples, 6))
+        self.out = np.empty((self.n_samples, 6), order="F")
         self.out_nc = np.zeros(self.n_samples, dtype=np.int32)
 
     def value(self, name: str) -> float:
