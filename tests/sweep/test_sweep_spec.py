@@ -159,13 +159,19 @@ def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_l
 
 
 def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
-    """The whole paper-fast campaign (fast 6) took 953 s wall on 2 workers, its
+    """The whole paper-fast campaign (fast 8) took 950 s wall on 2 workers, its
     per-condition costs committed in benchmarks/results/paper_fast_costs.json."""
     fast = load_spec("paper-fast")
-    assert 2 * 953 / 1.5 < estimate(fast).cpu_seconds < 2 * 953 * 1.5
+    assert 2 * 950 / 1.5 < estimate(fast).cpu_seconds < 2 * 950 * 1.5
     measured = json.loads((RESULTS / "paper_fast_costs.json").read_text())["conditions"]
     ratios = [row["t_end"] * fast_kernel_rate(row["rho_l2"], row["l"]) / row["kernel_seconds"]
               for row in measured]  # t_end: the mean run length (trapped runs end early)
     assert len(ratios) == 149
-    assert 1 / 3 < min(ratios) and max(ratios) < 3  # every condition's kernel within 3x
+    # every condition's kernel within 3x but one cheap trapping one: at (30, 23.2), where
+    # most rods trap by t ~ 600, fast 8 measured 0.44 s a run (fast 6: 0.08 s), its mean
+    # of 1.8e6 integrated steps a run (fast 6: 0.4e6) heavy-tailed over the runs
+    outside = [(row["l"], row["rho_l2"]) for row, ratio in zip(measured, ratios, strict=True)
+               if not 1 / 3 < ratio < 3]
+    assert outside == [(30.0, 23.207944)]
+    assert 1 / 15 < min(ratios) and max(ratios) < 3
     assert abs(np.mean(np.log10(ratios))) < 0.05  # and no bias over the grid

@@ -22,8 +22,9 @@ Kernel, fast method (version 6): ``T * 10**P(x, y)`` seconds with ``x = log10(rh
 ``y = log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted to the
 kernel time of all 149 conditions of ``paper-fast`` (4768 runs; 2-core VM, 2 workers;
 scatter 0.12 in log10 about the fit, factor 1.3): 953 s wall measured for the campaign,
-~950 s estimated. Outside the paper grid (other ``T``, friction, ``eps``) the same
-functions apply; runs much shorter than the paper's ``T`` contact more (up to ~3x).
+~950 s estimated; with fast 8 it took 950 s. Outside the paper grid (other ``T``,
+friction, ``eps``) the same functions apply; runs much shorter than the paper's ``T``
+contact more (up to ~3x).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
 compressed, plus a fixed HDF5 overhead per file.
