@@ -110,6 +110,39 @@ def test_a_temporary_file_left_during_the_campaign_is_removed_at_its_end(tiny_sp
     assert load_campaign(out).status()["temporary"] == 0
 
 
+def test_the_summary_at_the_end_rereads_only_the_runs_of_earlier_sessions(
+        serial_dir, tiny_spec, tmp_path, monkeypatch):
+    """The workers send each record back, so a fresh campaign's summary reads no run file;
+    a resumed one reads only the conditions with runs from before; both summaries equal
+    the one rebuilt from the files."""
+    import rodfall.sweep.campaign as campaign_module
+
+    read = []
+    real = campaign_module.read_record
+
+    def counting(path):
+        read.append(path)
+        return real(path)
+
+    monkeypatch.setattr(campaign_module, "read_record", counting)
+    fresh = tmp_path / "fresh"
+    assert run_campaign(tiny_spec, fresh, workers=2).complete
+    assert read == []
+    from_files = load_campaign(fresh).summary()
+    assert len(read) == 12
+    pd.testing.assert_frame_equal(pd.read_parquet(fresh / "summary.parquet"), from_files)
+    pd.testing.assert_frame_equal(from_files, load_campaign(serial_dir).summary())
+
+    resumed = tmp_path / "resumed"
+    tasks = plan_tasks(tiny_spec, resumed)
+    run_campaign(tiny_spec, resumed, workers=1, tasks=tasks[:2])  # one condition, 2 of 3
+    read.clear()
+    assert run_campaign(tiny_spec, resumed, workers=1).complete
+    condition = tasks[0].point.condition
+    assert len(read) == 3 and all(t.point.condition == condition for t in tasks[:3])
+    pd.testing.assert_frame_equal(pd.read_parquet(resumed / "summary.parquet"), from_files)
+
+
 def test_failing_run_is_recorded_and_the_rest_finish(serial_dir, tiny_spec, tmp_path):
     from click.testing import CliRunner
 

@@ -273,12 +273,16 @@ class Campaign:
                 "unplanned": len(self._finished - planned)}
 
     # -- summary ---------------------------------------------------------------------------
-    def summary(self, **options: Any) -> pd.DataFrame:
+    def summary(self, known: dict[Condition, dict[str, Any]] | None = None,
+                **options: Any) -> pd.DataFrame:
         """One row per condition with finished runs: ``mu``, a column per other axis, the
         columns of :func:`rodfall.analysis.summarize_condition` (``options`` go to it),
-        and ``n_planned``."""
-
-        rows = [summary_row(c, self.records(c), self.spec.realizations, **options)
+        and ``n_planned``. ``known``: rows already made (:func:`summary_row` of every
+        finished run of their condition, default ``options``), used instead of reading
+        those conditions' records again."""
+        known = known or {}
+        rows = [known[c] if c in known and not options
+                else summary_row(c, self.records(c), self.spec.realizations, **options)
                 for c in self.conditions()]
         return summary_table(rows, self.axes)
 
@@ -319,10 +323,13 @@ def load_campaign(out: str | Path) -> Any:
     return Campaign(path)
 
 
-def write_summary(out: str | Path, **options: Any) -> pd.DataFrame:
-    """Rebuild ``summary.csv`` and ``summary.parquet`` of a campaign (atomically)."""
+def write_summary(out: str | Path, known: dict[Condition, dict[str, Any]] | None = None,
+                  **options: Any) -> pd.DataFrame:
+    """Rebuild ``summary.csv`` and ``summary.parquet`` of a campaign (atomically);
+    ``known`` as for :meth:`Campaign.summary`."""
     out = Path(out)
-    table = load_campaign(out).summary(**options)
+    campaign = load_campaign(out)
+    table = campaign.summary(known, **options) if known else campaign.summary(**options)
     for name, write in ((SUMMARY_CSV, lambda p: table.to_csv(p, index=False)),
                         (SUMMARY_PARQUET, lambda p: table.to_parquet(p, index=False))):
         tmp = out / f".{name}.{os.getpid()}.tmp"

@@ -266,6 +266,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                 report.n_done += 1
             else:
                 _record_failure(out, by_id[outcome.run_id], outcome, report)
+            fresh.add(by_id[outcome.run_id], outcome)
             bar.update(1)
             bar.set_postfix(done=report.n_done, failed=report.n_failed, refresh=False)
             if on_outcome is not None:
@@ -281,6 +282,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                 last_write = time.monotonic()
 
         by_id = {t.run_id: t for t in todo}
+        fresh = _FreshRows(plan, todo, spec.realizations)
         handled: set[str] = set()
         status = "interrupted"
         flight = _Flight()
@@ -322,7 +324,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             from .campaign import write_summary
 
             try:
-                write_summary(out)
+                write_summary(out, fresh.rows)
             except Exception as exc:  # the runs are safe; `rodfall analyze` can retry
                 report.summary_error = f"{type(exc).__name__}: {exc}"
         return report
@@ -356,6 +358,40 @@ def stale_message(out: str | Path, runs: Sequence[dict[str, Any]],
             f"not the installed {current[0]} version {current[1]} (rodfall {__version__}); "
             f"in {describe_runs(runs)} (runs {ids}). Nothing was run. Use --rerun-stale to "
             f"redo them, or --keep-stale to keep them (recorded in the manifest)")
+
+
+class _FreshRows:
+    """Summary rows of the conditions all of whose runs ran in this session, made from
+    the records the workers send back as each condition's last run returns (so the
+    summary at the end rereads only earlier runs' files, ~3 ms each; the records are
+    dropped once their row is made: memory is the conditions in flight)."""
+
+    def __init__(self, plan: Sequence[RunTask], todo: Sequence[RunTask],
+                 realizations: int) -> None:
+        todo_ids = {t.run_id for t in todo}
+        planned: dict[Any, set[str]] = {}
+        for t in plan:
+            planned.setdefault(t.point.condition, set()).add(t.run_id)
+        self.waiting = {c: ids for c, ids in planned.items() if ids <= todo_ids}
+        self.records: dict[Any, list[dict[str, Any]]] = {c: [] for c in self.waiting}
+        self.realizations = realizations
+        self.rows: dict[Any, dict[str, Any]] = {}
+
+    def add(self, task: RunTask, outcome: RunOutcome) -> None:
+        c = task.point.condition
+        if c not in self.waiting:
+            return
+        self.waiting[c].discard(task.run_id)
+        if outcome.ok and outcome.record is not None:
+            self.records[c].append(dict(outcome.record, realization=task.point.realization,
+                                        mu=task.point.mu))
+        if not self.waiting[c]:
+            records = sorted(self.records.pop(c), key=lambda r: r["realization"])
+            del self.waiting[c]
+            if records:  # a condition whose runs all failed has no row
+                from .campaign import summary_row
+
+                self.rows[c] = summary_row(c, records, self.realizations)
 
 
 def _record_failure(out: Path, task: RunTask, outcome: RunOutcome,

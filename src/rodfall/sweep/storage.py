@@ -143,6 +143,16 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def stored_record(record: dict[str, Any], seed: int, run_id: str) -> dict[str, Any]:
+    """``record`` as :func:`read_record` reads it back from the run file :func:`write_run`
+    writes it to (scalars as Python numbers, plus ``seed`` and ``run_id``)."""
+    out = {key: value if isinstance(value, np.ndarray) else _plain(value)
+           for key, value in record.items()}
+    out["seed"] = int(seed)
+    out["run_id"] = str(run_id)
+    return out
+
+
 def read_record(path: str | Path) -> dict[str, Any]:
     """The run record stored in a run file (see :func:`rodfall.analysis.run_record`)."""
     with h5py.File(path, "r") as f:

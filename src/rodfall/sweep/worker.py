@@ -15,13 +15,14 @@ import threading
 import time
 import traceback
 from dataclasses import dataclass, replace
+from typing import Any
 
 from ..analysis import run_record
 from ..engine import simulate
 from ..params import Params
 from ..trajectory import Trajectory
 from .plan import RunTask
-from .storage import STORAGE_ERRNOS, storage_errno, write_run
+from .storage import STORAGE_ERRNOS, storage_errno, stored_record, write_run
 
 __all__ = ["RunOutcome", "decimate", "execute_task", "init_pool_worker", "watch_parent"]
 
@@ -42,6 +43,9 @@ class RunOutcome:
     #: The errno of writing the run file when it is one of
     #: :data:`~.storage.STORAGE_ERRNOS` (disk full, read-only): the campaign stops.
     storage_errno: int = 0
+    #: The record written to the run file, as :func:`~.storage.read_record` reads it
+    #: back (with ``seed`` and ``run_id``), so the driver's summary need not reread it.
+    record: dict[str, Any] | None = None
 
 
 def decimate(trajectory: Trajectory, store_dt: float) -> Trajectory:
@@ -73,7 +77,8 @@ def execute_task(task: RunTask) -> RunOutcome:
         code = storage_errno(exc)
         return _failed(task, start, exc, code if code in STORAGE_ERRNOS else 0)
     return RunOutcome(task.run_id, True, time.perf_counter() - start, trapped=traj.trapped,
-                      t_end=traj.t_end, host=host, pid=pid)
+                      t_end=traj.t_end, host=host, pid=pid,
+                      record=stored_record(record, task.seed, task.run_id))
 
 
 def _failed(task: RunTask, start: float, exc: Exception, code: int = 0) -> RunOutcome:
