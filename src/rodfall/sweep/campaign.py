@@ -325,11 +325,10 @@ def load_campaign(out: str | Path) -> Any:
 
 def write_summary(out: str | Path, known: dict[Condition, dict[str, Any]] | None = None,
                   **options: Any) -> pd.DataFrame:
-    """Rebuild ``summary.csv`` and ``summary.parquet`` of a campaign (atomically);
-    ``known`` as for :meth:`Campaign.summary`."""
+    """Rebuild ``summary.csv`` and ``summary.parquet`` of a campaign directory
+    (atomically); ``known`` as for :meth:`Campaign.summary`."""
     out = Path(out)
-    campaign = load_campaign(out)
-    table = campaign.summary(known, **options) if known else campaign.summary(**options)
+    table = Campaign(out).summary(known, **options)
     for name, write in ((SUMMARY_CSV, lambda p: table.to_csv(p, index=False)),
                         (SUMMARY_PARQUET, lambda p: table.to_parquet(p, index=False))):
         tmp = out / f".{name}.{os.getpid()}.tmp"

@@ -157,11 +157,8 @@ def read_record(path: str | Path) -> dict[str, Any]:
     """The run record stored in a run file (see :func:`rodfall.analysis.run_record`)."""
     with h5py.File(path, "r") as f:
         g = f["record"]
-        record = {key: _plain(value) for key, value in g.attrs.items()}
-        record.update({key: g[key][()] for key in g})
-        record["seed"] = int(f.attrs["seed"])
-        record["run_id"] = str(f.attrs["run_id"])
-    return record
+        record = {**g.attrs, **{key: g[key][()] for key in g}}
+        return stored_record(record, f.attrs["seed"], f.attrs["run_id"])
 
 
 #: A run's cost as a run file's ``stats`` give it, and the value where they do not:
