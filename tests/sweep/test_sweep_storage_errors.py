@@ -46,19 +46,19 @@ def _disk_full_after(monkeypatch, n_ok: int, how: str) -> list[str]:
 
         monkeypatch.setattr(storage, "_fsync", fsync)
     else:  # HDF5 fails part-way through the file: h5py's message, errno only in the text
-        real_save = storage.Trajectory.save
+        real_write = storage.Trajectory.to_group
 
-        def save(self, path):
+        def to_group(self, group):
+            path = group.file.filename
             calls.append(str(path))
-            if len(calls) > n_ok:
-                with open(path, "wb") as f:
-                    f.write(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
+            if len(calls) > n_ok:  # the file is open and partly written
+                group.attrs["format"] = "rodfall-trajectory"
                 raise OSError("Can't write data (file write failed: time = now, filename = "
                               f"'{path}', errno = 28, error message = 'No space left on "
                               "device', buf = 0x1, total write size = 4096)")
-            return real_save(self, path)
+            return real_write(self, group)
 
-        monkeypatch.setattr(storage.Trajectory, "save", save)
+        monkeypatch.setattr(storage.Trajectory, "to_group", to_group)
     return calls
 
 

@@ -106,7 +106,7 @@ def orientation_correlation(
     Every origin ``t0`` of the series with ``t0 + t`` still in it enters (``n - j`` origins
     at lag ``j`` samples): ``C_j = Re sum_i z_{i+j} conj(z_i) / (n - j)`` with
     ``z = exp(2i theta)``, summed directly at the few log-spaced lags (``O(n k)``; at the
-    paper's ``n = 5e5`` and ``k ~ 50`` 1.7x faster than the FFT of every lag,
+    paper's ``n = 5e5`` and ``k ~ 50`` 2.3-2.6x faster than the FFT of every lag,
     ``benchmarks/bench_analysis.py``).
 
     Parameters
@@ -147,11 +147,19 @@ def _correlation_at(c, s, idx):
     out = np.empty(idx.size)
     for k in range(idx.size):
         j = idx[k]
-        acc = 0.0
-        for i in range(n - j):
-            acc += c[i + j] * c[i] + s[i + j] * s[i]
-        out[k] = acc / (n - j)
+        out[k] = _lagged_dot(c[j:], c[:n - j], s[j:], s[:n - j]) / (n - j)
     return out
+
+
+# reassoc lets the sum run in SIMD lanes (1.8x): the order of the additions, so the last
+# bits, then depend on the CPU's vector width (as numpy's own sums do)
+@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _lagged_dot(a, b, p, q):
+    """``sum_i a_i b_i + p_i q_i`` over equal-length 1-d arrays."""
+    acc = 0.0
+    for i in range(a.size):
+        acc += a[i] * b[i] + p[i] * q[i]
+    return acc
 
 
 def ensemble_orientation_correlation(

@@ -32,7 +32,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, write_compressed
 
 __all__ = [
     "FORMAT_VERSION", "STORAGE_ERRNOS", "CampaignBusyError", "atomic_write_text",
@@ -115,15 +115,14 @@ def write_run(path: str | Path, trajectory: Trajectory, record: dict[str, Any],
     path = Path(path)
     tmp = path.with_name(f".{run_id}.{_host()}.{os.getpid()}.part.h5")
     try:
-        trajectory.save(tmp)
-        with h5py.File(tmp, "a") as f:
+        with h5py.File(tmp, "w") as f:
+            trajectory.to_group(f)
             f.attrs["run_id"] = run_id
             f.attrs["state_point"] = state_point
             g = f.create_group("record")
             for key, value in record.items():
                 if isinstance(value, np.ndarray):
-                    g.create_dataset(key, data=value, compression="gzip", compression_opts=4,
-                                     shuffle=True)
+                    write_compressed(g, key, value)
                 else:
                     g.attrs[key] = value
         _fsync(tmp)
