@@ -158,6 +158,18 @@ def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_l
     assert 1 / 1.25 < part.cpu_seconds / (2 * 5430 * 800 / 789) < 1.25
 
 
+@pytest.mark.parametrize("method", ["exact", "fast"])
+def test_the_estimate_is_within_1_5x_of_a_one_realization_sample_of_the_paper_grid(method):
+    """Issue 13's check: realization 0 of every paper condition (149 runs), run fresh with
+    2 workers and nothing else running; its wall time from start to end
+    (benchmarks/results/paper_sample_*_costs.json; 932 s exact, 37 s fast)."""
+    measured = json.loads((RESULTS / f"paper_sample_{method}_costs.json").read_text())
+    assert len(measured["conditions"]) == 149
+    spec = load_spec(str(ROOT / "campaigns" / f"paper-sample-{method}.toml"))
+    ratio = estimate(spec).wall_seconds(2) / measured["campaign_wall_seconds"]
+    assert 1 / 1.5 < ratio < 1.5, ratio
+
+
 def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
     """The whole paper-fast campaign (fast 8) took 950 s wall on 2 workers, its
     per-condition costs committed in benchmarks/results/paper_fast_costs.json."""
