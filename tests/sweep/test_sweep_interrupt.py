@@ -23,6 +23,10 @@ pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="POSIX si
 SLOW = {**FAULTS_SLOW, "T": 100.0}
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.fixture(scope="module")
 def slow_reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("ref")
@@ -38,8 +42,11 @@ def test_ctrl_c_stops_cleanly_says_what_is_done_and_the_rerun_completes(
     out = tmp_path / "out"
     command = [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
                str(out), "--workers", str(workers), "--no-progress"]
+    # a terminal's foreground job handles SIGINT; a job started in the background of a
+    # non-interactive shell (`cmd &`, as a CI runner may start the suite) inherits it
+    # ignored, and Python then keeps ignoring it: give the child the terminal's default
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=_default_sigint)
     try:
         deadline = time.monotonic() + 120
         while len([p for p in (out / "runs").glob("[0-9a-f]*.h5")]) < 3:
