@@ -17,10 +17,8 @@ from .params import Params
 COLUMNS = ("x", "y", "theta", "vx", "vy", "omega")
 FORMAT_VERSION = 1
 
-
-
 #: Elements per chunk of a stored column: a whole run's column in one chunk (fewer
-#: filter calls: a T = 5000 run's file in 16 ms instead of 25), at most 8 MB.
+#: filter calls: a T = 5000 run's 8 sample columns in 16 ms instead of 25), at most 8 MB.
 CHUNK_ELEMENTS = 1 << 20
 
 
@@ -31,6 +29,7 @@ def write_compressed(group: h5py.Group, name: str, data: np.ndarray) -> None:
     chunks = (max(1, min(data.shape[0], CHUNK_ELEMENTS)), *data.shape[1:])
     group.create_dataset(name, data=data, compression="gzip", compression_opts=1,
                          shuffle=True, chunks=chunks)
+
 
 @dataclass
 class Trajectory:
