@@ -1,21 +1,27 @@
-"""Wall time of two source trees of rodfall side by side in one process.
+"""Wall time of two source trees of rodfall side by side, alternating run by run.
 
-Run: ``.venv/bin/python benchmarks/compare_trees.py OLD_SRC [--repeats 5]`` where
+Run: ``.venv/bin/python benchmarks/compare_trees.py OLD_SRC [--repeats 5] [--long]`` where
 ``OLD_SRC`` is the ``src`` directory of another checkout (``git worktree add /tmp/old
-REV``). The old package is imported under the name ``rodfall_old`` (its imports are
-relative), both are compiled once, then every case runs alternately old, new, old, new
-... and the best of the repeats is compared, so a load that drifts during the run affects
-both alike. Prints new/old per case and in total; the samples of each case are compared
-too (identical checksums unless the change was meant to move trajectories).
+REV``); ``--long`` times the paper's long rods instead of the default cases. Each tree
+lives in its own worker process (the old one imported as ``rodfall_old``: its imports
+are relative), compiled once; then every case runs alternately old, new, old, new ... and
+the best of the repeats is compared, so a load that drifts during the run affects both
+alike. (One process holding both trees would not do: numba's dispatcher re-types a
+structured array whose dtype differs from the last one it saw, ~1 ms a kernel call, as
+soon as the two trees' state records differ.) Prints new/old per case and in total; the
+samples of each case are compared too (identical checksums unless the change was meant
+to move trajectories).
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
+import multiprocessing
 import shutil
 import sys
 import tempfile
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +40,16 @@ CASES = [
     ("verlet", {"l": 30.0, "rho_l2": 5.0}, 3, 5.0),
     ("verlet", {"l": 100.0, "rho_l2": 30.0}, 1, 5.0),
 ]
+#: The paper's long rods, where a run is mostly jumps, list rebuilds and sustained steps.
+LONG_CASES = [
+    ("fast", {"l": 10000.0, "rho_l2": 50.0}, 3, 2000.0),
+    ("fast", {"l": 10000.0, "rho_l2": 500.0}, 3, 2000.0),
+    ("fast", {"l": 3000.0, "rho_l2": 50.0}, 2, 2000.0),
+    ("fast", {"l": 1000.0, "rho_l2": 5.0}, 2, 2000.0),
+    ("exact", {"l": 10000.0, "rho_l2": 50.0}, 3, 1000.0),
+    ("exact", {"l": 3000.0, "rho_l2": 30.0}, 2, 1000.0),
+    ("exact", {"l": 1000.0, "rho_l2": 5.0}, 2, 500.0),
+]
 
 
 def _digest(traj) -> str:  # type: ignore[no-untyped-def]
@@ -43,31 +59,50 @@ def _digest(traj) -> str:  # type: ignore[no-untyped-def]
     return h.hexdigest()[:12]
 
 
+_TREE = rodfall
+
+
+def _load(old_copy: str | None) -> None:
+    """Worker initializer: import the tree (``old_copy``: the directory holding
+    ``rodfall_old``) and compile its kernels (or load them from the cache)."""
+    global _TREE
+    if old_copy is not None:
+        sys.path.insert(0, old_copy)
+        import rodfall_old  # type: ignore[import-not-found]
+
+        _TREE = rodfall_old
+    for method in ("exact", "fast", "verlet"):
+        for mu in (0.0, 0.3):
+            _TREE.simulate(_TREE.Params(l=30.0, rho_l2=5.0, mu=mu), seed=1, T=1.0,
+                           method=method)
+
+
+def _run(method: str, fields: dict[str, float], seed: int, T: float) -> tuple[float, str]:
+    traj = _TREE.simulate(_TREE.Params(**fields), seed=seed, T=T, method=method)
+    return traj.stats["wall_seconds"], _digest(traj)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old_src", type=Path, help="the src/ directory of the other tree")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--long", action="store_true",
+                    help="the paper's long rods (l/d = 1000-10000) instead of the default cases")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(args.old_src / "rodfall", tmp / "rodfall_old")
-    sys.path.insert(0, str(tmp))
-    import rodfall_old  # type: ignore[import-not-found]
-
-    trees = (("old", rodfall_old), ("new", rodfall))
-    for _, mod in trees:  # compile (or load the cache) before timing
-        for method in ("exact", "fast", "verlet"):
-            for mu in (0.0, 0.3):
-                mod.simulate(mod.Params(l=30.0, rho_l2=5.0, mu=mu), seed=1, T=1.0,
-                             method=method)
+    spawn = multiprocessing.get_context("spawn")
+    trees = {name: ProcessPoolExecutor(1, mp_context=spawn, initializer=_load,
+                                       initargs=(copy,))
+             for name, copy in (("old", str(tmp)), ("new", None))}
     total = {"old": 0.0, "new": 0.0}
-    for method, fields, seed, T in CASES:
+    for method, fields, seed, T in LONG_CASES if args.long else CASES:
         walls: dict[str, list[float]] = {"old": [], "new": []}
         digests = {}
         for _ in range(args.repeats):
-            for name, mod in trees:
-                traj = mod.simulate(mod.Params(**fields), seed=seed, T=T, method=method)
-                walls[name].append(traj.stats["wall_seconds"])
-                digests[name] = _digest(traj)
+            for name, tree in trees.items():  # one at a time: never both running
+                wall, digests[name] = tree.submit(_run, method, fields, seed, T).result()
+                walls[name].append(wall)
         old, new = min(walls["old"]), min(walls["new"])
         total["old"] += old
         total["new"] += new
@@ -76,6 +111,8 @@ def main() -> None:
               f"new/old {new / old:5.2f}  ({same})", flush=True)
     print(f"total: old {total['old']:.3f} s, new {total['new']:.3f} s, "
           f"new/old {total['new'] / total['old']:.3f}")
+    for tree in trees.values():
+        tree.shutdown()
 
 
 if __name__ == "__main__":

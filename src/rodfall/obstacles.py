@@ -97,10 +97,15 @@ class ObstacleField:
         """
         ox = math.floor(x / self.box) * self.box
         oy = math.floor(y / self.box) * self.box
-        buf = np.empty(16)
-        count, px, py, ids = query_capsule(
-            x - ox, y - oy, 0.0, 0.0, math.cos(theta), math.sin(theta), half_length,
-            radius, self.sorted_xy, self.sorted_ids, self.cell_start, self.n_cells,
-            self.box, buf, buf.copy(), np.empty(16, dtype=np.int64))
+        capacity = 16
+        while True:
+            px, py, ids = np.empty(capacity), np.empty(capacity), np.empty(capacity, np.int64)
+            count = query_capsule(
+                x - ox, y - oy, 0.0, 0.0, math.cos(theta), math.sin(theta), half_length,
+                radius, self.sorted_xy, self.sorted_ids, self.cell_start, self.n_cells,
+                self.box, px, py, ids)
+            if count <= capacity:
+                break
+            capacity = count  # the buffers held only the first ones: query again
         pos = np.column_stack((px[:count] + ox, py[:count] + oy))
         return pos, ids[:count].copy()

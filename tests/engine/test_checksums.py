@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import rodfall
+from rodfall._kernels import workspace
 from rodfall.methods import ALGORITHM_VERSIONS
 
 # (method, Params fields, seed, T) -> checksum, per algorithm version
@@ -67,6 +68,29 @@ def test_trajectories_match_the_pinned_checksums_of_the_installed_version(method
         f"the trajectories of method {method!r} changed: if that is intended, bump "
         f"ALGORITHM_VERSIONS[{method!r}] in rodfall/methods.py (now {version}), say why in "
         f"CHANGELOG.md and pin these checksums under the new version: {got}")
+
+
+@pytest.mark.parametrize("method", sorted(ALGORITHM_VERSIONS))
+def test_lists_outgrowing_their_buffers_leave_the_trajectories_unchanged(method, monkeypatch):
+    """With buffers of one obstacle the neighbour lists outgrow them at once, and again:
+    each time the driver stops before the list, Python grows the buffers, and the run
+    resumes as if they had been long enough (planning a jump or stepping, as it was)."""
+    grown = []
+    grow = workspace.Workspace.grow_lists
+
+    def spy(self, n):
+        grown.append(n)
+        grow(self, n)
+
+    monkeypatch.setattr(workspace, "LIST_CAPACITY", 1)
+    monkeypatch.setattr(workspace.Workspace, "grow_lists", spy)
+    got = []
+    for _, fields, seed, T in (c for c in CASES if c[0] == method):
+        before = len(grown)
+        traj = rodfall.simulate(rodfall.Params(**fields), seed=seed, T=T, method=method)
+        assert len(grown) > before
+        got.append(trajectory_digest(traj))
+    assert got == PINNED[(method, ALGORITHM_VERSIONS[method])]
 
 
 def test_every_version_pins_distinct_trajectories():

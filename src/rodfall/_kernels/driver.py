@@ -17,7 +17,15 @@ import numpy as np
 from . import jit
 from .flight import K_MIN, free_flight_steps, jump
 from .neighbors import filter_near, query_capsule
-from .records import MODE_VERLET, R_FREE, STATUS_NONFINITE, STATUS_RUNNING
+from .records import (
+    MODE_VERLET,
+    R_FREE,
+    RESUME_NONE,
+    RESUME_PLANNING,
+    RESUME_STEPPING,
+    STATUS_NONFINITE,
+    STATUS_RUNNING,
+)
 from .sampling import is_finite, record_flight_samples, record_sample
 from .stepping import integrate_steps
 
@@ -33,15 +41,12 @@ def _wrap(coordinate, box):
 
 
 @jit
-def _recenter(rod):
-    """Move the local origin next to the rod by a multiple of ORIGIN_GRID, which is
-    exact, so every method keeps identical physics whenever it recentres."""
-    kx = round(rod.x / ORIGIN_GRID) * ORIGIN_GRID
-    ky = round(rod.y / ORIGIN_GRID) * ORIGIN_GRID
-    rod.x -= kx
-    rod.y -= ky
-    rod.shift_x += kx
-    rod.shift_y += ky
+def _origin_shift(rod):
+    """The move ``(kx, ky)`` of the local origin next to the rod: a multiple of
+    ORIGIN_GRID, so that moving it is exact and every method keeps identical physics
+    whenever it recentres."""
+    return (round(rod.x / ORIGIN_GRID) * ORIGIN_GRID,
+            round(rod.y / ORIGIN_GRID) * ORIGIN_GRID)
 
 
 @jit
@@ -51,23 +56,32 @@ def _next_sample(i_sample, n_samples, sample_every):
 
 @jit
 def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_cells,
-              hist_id, hist_xi, hist_seen, con, con_id, out, out_nc):
+              far_x, far_y, far_id, near_x, near_y, near_id, hist_id, hist_xi, hist_seen,
+              con, con_id, out, out_nc):
     """Advance the run in ``state[0]`` to step ``n_stop`` (or trapping, or an error).
 
     ``xy_sorted, ids_sorted, cell_start, n_cells`` are the obstacle field's cell grid;
-    ``hist_*`` the friction springs; ``con, con_id`` the fast method's contacts;
-    ``out`` (n_samples, 6) and ``out_nc`` (n_samples,) receive the samples.
+    ``far_*`` and ``near_*`` (one length) hold the neighbour lists; ``hist_*`` the
+    friction springs; ``con, con_id`` the fast method's contacts; ``out``
+    (n_samples, 6) and ``out_nc`` (n_samples,) receive the samples.
+
+    Returns 0, or the far list's length when it outgrew the list buffers: the run then
+    stopped just before that list (the state says how to resume), and the caller grows
+    the buffers and calls again with the same ``n_stop``, which continues the run
+    exactly as if they had been long enough.
     """
     rod = state[0]
     ctr = counters[0]
     h = p.half_length
     n_samples = out.shape[0]
-    far_x, far_y, far_id = np.empty(64), np.empty(64), np.empty(64, dtype=np.int64)
-    near_x, near_y, near_id = np.empty(16), np.empty(16), np.empty(16, dtype=np.int64)
     n_far = n_near = 0
     rod.disp_far = math.inf
     rod.disp_near = math.inf
-    planning = p.mode != MODE_VERLET and rod.n_overlap == 0
+    if rod.resume != RESUME_NONE:  # after the lists outgrew their buffers
+        planning = rod.resume == RESUME_PLANNING
+        rod.resume = RESUME_NONE
+    else:
+        planning = p.mode != MODE_VERLET and rod.n_overlap == 0
 
     while rod.step < n_stop and rod.status == STATUS_RUNNING:
         n = rod.step
@@ -90,18 +104,24 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
             if not is_finite(rod):
                 rod.status = STATUS_NONFINITE
                 break
-            _recenter(rod)
-            n_far, far_x, far_y, far_id = query_capsule(
-                rod.x, rod.y, _wrap(rod.shift_x, p.box), _wrap(rod.shift_y, p.box),
-                rod.ux, rod.uy, h, p.radius + p.margin_far, xy_sorted, ids_sorted,
-                cell_start, n_cells, p.box, far_x, far_y, far_id)
+            kx, ky = _origin_shift(rod)
+            n_far = query_capsule(
+                rod.x - kx, rod.y - ky, _wrap(rod.shift_x + kx, p.box),
+                _wrap(rod.shift_y + ky, p.box), rod.ux, rod.uy, h, p.radius + p.margin_far,
+                xy_sorted, ids_sorted, cell_start, n_cells, p.box, far_x, far_y, far_id)
+            if n_far > far_x.shape[0]:
+                rod.resume = RESUME_PLANNING if planning else RESUME_STEPPING
+                return n_far
+            rod.x -= kx
+            rod.y -= ky
+            rod.shift_x += kx
+            rod.shift_y += ky
             rod.disp_far = 0.0
             rod.disp_near = math.inf
             ctr.far_list_builds += 1
         if not planning and rod.disp_near >= p.margin_near:
-            n_near, near_x, near_y, near_id = filter_near(
-                rod.x, rod.y, rod.ux, rod.uy, h, p.radius + p.margin_near,
-                far_x, far_y, far_id, n_far, near_x, near_y, near_id)
+            n_near = filter_near(rod.x, rod.y, rod.ux, rod.uy, h, p.radius + p.margin_near,
+                                 far_x, far_y, far_id, n_far, near_x, near_y, near_id)
             rod.disp_near = 0.0
             ctr.near_list_builds += 1
 
@@ -137,3 +157,4 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
     if i_sample < n_samples and rod.step == i_sample * p.sample_every:
         record_sample(out, out_nc, i_sample, rod)
         rod.next_sample = i_sample + 1
+    return 0

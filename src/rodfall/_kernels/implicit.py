@@ -122,7 +122,11 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
     e_scale = step * step * k + step * eta
     active = (1 << n_con) - 1
     dvx = dvy = dom = 0.0
-    for _ in range(n_con + 1):
+    # (a while loop, not a for loop with ``break``, which keeps numba from pruning the
+    # reference counts of ``con``: ~20 ns a call)
+    n_solves = 0
+    released = 1
+    while released != 0 and n_solves <= n_con:
         a11 = a12 = a13 = a22 = a23 = a33 = 0.0
         f1, f2, f3 = fx, fy, tau
         for i in range(n_con):
@@ -155,9 +159,8 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
                 g_v = gx * vx + gy * vy + gt * om + g_dv
                 if con[i].f_n + hk * g_v + eta * g_dv + e_scale * con[i].kappa < 0.0:
                     released |= 1 << i
-        if released == 0:
-            break
         active &= ~released
+        n_solves += 1
 
     lag_x, lag_y, lag_t = _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, step)
     return dvx, dvy, dom, lag_x, lag_y, lag_t
@@ -175,9 +178,7 @@ def _position_lag(con, n_con, active, dvx, dvy, dom, inv_m, inv_i, step):
     t0 = t1 = t2 = 0.0  # required G_j . d: step kappa_j / 2
     n_basis = 0
     for i in range(n_con):
-        if n_basis == 3:
-            break
-        if not active & (1 << i):
+        if n_basis == 3 or not active & (1 << i):
             continue
         ex, ey, et = con[i].gx, con[i].gy, con[i].gtheta
         full = (ex * ex + ey * ey) * inv_m + et * et * inv_i

@@ -40,28 +40,36 @@ def build_cell_grid(xy, box, n_cells):
     cell = box / n_cells
     rows_per_band = max(1, BAND_CELLS // n_cells)
     n_bands = (n_cells + rows_per_band - 1) // rows_per_band
+    # each obstacle's row once (the divisions are half the cost), and each row's band
+    # from a table rather than by an integer division (another third)
+    band_of_row = np.arange(n_cells) // rows_per_band
+    row = np.empty(n, dtype=np.int32)
     band_start = np.zeros(n_bands + 1, dtype=np.int64)
     for i in range(n):
-        band_start[min(int(xy[i, 1] / cell), n_cells - 1) // rows_per_band + 1] += 1
+        r = min(int(xy[i, 1] / cell), n_cells - 1)
+        row[i] = r
+        band_start[band_of_row[r] + 1] += 1
     band_start = np.cumsum(band_start)
-    # pass 1: index and position, band by band (by index within a band)
+    # pass 1: index, position and row, band by band (by index within a band)
     fill = band_start[:-1].copy()
     b_id = np.empty(n, dtype=np.int64)
     b_xy = np.empty((n, 2))
+    b_row = np.empty(n, dtype=np.int32)
     for i in range(n):
-        band = min(int(xy[i, 1] / cell), n_cells - 1) // rows_per_band
+        band = band_of_row[row[i]]
         slot = fill[band]
         fill[band] = slot + 1
         b_id[slot] = i
         b_xy[slot, 0] = xy[i, 0]
         b_xy[slot, 1] = xy[i, 1]
+        b_row[slot] = row[i]
     # pass 2: by cell within each band
     cell_start = np.empty(n_cells * n_cells + 1, dtype=np.int64)
     order = np.empty(n, dtype=np.int64)
     sorted_xy = np.empty((n, 2))
     band_cells = rows_per_band * n_cells
     next_slot = np.empty(band_cells, dtype=np.int64)
-    local = np.empty(n, dtype=np.int64)
+    local = np.empty(n, dtype=np.int32)
     for band in range(n_bands):
         lo, hi = band_start[band], band_start[band + 1]
         first = band * band_cells
@@ -69,8 +77,7 @@ def build_cell_grid(xy, box, n_cells):
         next_slot[:n_here] = 0
         for j in range(lo, hi):
             ix = min(int(b_xy[j, 0] / cell), n_cells - 1)
-            iy = min(int(b_xy[j, 1] / cell), n_cells - 1)
-            c = iy * n_cells + ix - first
+            c = b_row[j] * n_cells + ix - first
             local[j] = c
             next_slot[c] += 1
         offset = lo
@@ -90,13 +97,6 @@ def build_cell_grid(xy, box, n_cells):
 
 
 @jit
-def _grow(arr, n_keep):
-    out = np.empty(2 * arr.shape[0], dtype=arr.dtype)
-    out[:n_keep] = arr[:n_keep]
-    return out
-
-
-@jit
 def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sorted,
                   ids_sorted, cell_start, n_cells, box, out_x, out_y, out_id):
     """Obstacles closer than ``radius`` to the segment of center ``(x, y)``.
@@ -110,8 +110,11 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
 
     Walks the cell columns the capsule covers and, in each, only the rows within
     ``radius`` of the part of the segment above that column, so the cost grows with
-    ``l / cell`` and not ``(l / cell)^2``. Output buffers grow as needed and are
-    returned with the count.
+    ``l / cell`` and not ``(l / cell)^2``. Writes the first ``len(out_x)`` obstacles
+    found into ``out_x, out_y, out_id`` and returns how many there are: a count beyond
+    the buffers' length means "grow them and query again". (Buffers that grew inside the
+    kernels would be reassigned in the driver's loop, and numba reference-counts such
+    arrays at every iteration: 40% of a long rod's fast run, measured.)
     """
     cell = box / n_cells
     cx = origin_x + x
@@ -154,33 +157,25 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
                 px = xy_sorted[j, 0] - to_local_x
                 py = xy_sorted[j, 1] - to_local_y
                 if segment_distance_sq(px - x, py - y, ux, uy, half_length) < r2:
-                    if count == out_x.shape[0]:
-                        out_x = _grow(out_x, count)
-                        out_y = _grow(out_y, count)
-                        out_id = _grow(out_id, count)
-                    out_x[count] = px
-                    out_y[count] = py
-                    out_id[count] = ids_sorted[j]
+                    if count < out_x.shape[0]:
+                        out_x[count] = px
+                        out_y[count] = py
+                        out_id[count] = ids_sorted[j]
                     count += 1
-    return count, out_x, out_y, out_id
+    return count
 
 
 @jit
 def filter_near(x, y, ux, uy, h, reach, far_x, far_y, far_id, n_far, near_x, near_y, near_id):
-    """The near list: obstacles of the far list closer than ``reach`` to the segment.
-
-    Output buffers grow as needed and are returned with the count.
+    """The near list: obstacles of the far list closer than ``reach`` to the segment,
+    written into ``near_x, near_y, near_id`` (at least ``n_far`` long); returns their count.
     """
     reach2 = reach * reach
     n_near = 0
     for j in range(n_far):
         if segment_distance_sq(far_x[j] - x, far_y[j] - y, ux, uy, h) < reach2:
-            if n_near == near_x.shape[0]:
-                near_x = np.concatenate((near_x, np.empty(n_near)))
-                near_y = np.concatenate((near_y, np.empty(n_near)))
-                near_id = np.concatenate((near_id, np.empty(n_near, np.int64)))
             near_x[n_near] = far_x[j]
             near_y[n_near] = far_y[j]
             near_id[n_near] = far_id[j]
             n_near += 1
-    return n_near, near_x, near_y, near_id
+    return n_near

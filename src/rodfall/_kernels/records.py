@@ -48,7 +48,8 @@ _F8, _I8 = np.float64, np.int64
 #: neighbour lists, ``fx, fy, torque`` the force of the last step, ``stiffness`` a bound
 #: on ``omega_max^2`` of the contacts (fast method). Integers: the step, the trapping
 #: count, the next sample, the status, the overlapping obstacles, the friction
-#: histories, the steps the contact has been gentle, the pushing and touching contacts.
+#: histories, the steps the contact has been gentle, the pushing and touching contacts,
+#: and how the driver resumes after its list buffers had to grow (``RESUME_*``).
 ROD_STATE = np.dtype([
     ("x", _F8), ("y", _F8), ("theta", _F8), ("vx", _F8), ("vy", _F8), ("omega", _F8),
     ("fx", _F8), ("fy", _F8), ("torque", _F8), ("shift_x", _F8), ("shift_y", _F8),
@@ -56,6 +57,7 @@ ROD_STATE = np.dtype([
     ("comp_vy", _F8), ("disp_far", _F8), ("disp_near", _F8), ("stiffness", _F8),
     ("step", _I8), ("trap_count", _I8), ("next_sample", _I8), ("status", _I8),
     ("n_overlap", _I8), ("n_hist", _I8), ("gentle", _I8), ("n_con", _I8), ("n_touch", _I8),
+    ("resume", _I8),
 ], align=True)
 
 #: Counters of one run (``Trajectory.stats`` under the same names).
@@ -90,6 +92,10 @@ STATUS_TRAPPED = 1
 STATUS_NONFINITE = 2
 STATUS_PENETRATED = 3
 STATUS_HISTORY_FULL = 4
+
+#: How the driver resumes a run: afresh (a new chunk), or in the middle of a chunk that
+#: stopped because the neighbour lists outgrew their buffers, planning a jump or stepping.
+RESUME_NONE, RESUME_PLANNING, RESUME_STEPPING = range(3)
 
 #: Why a stretch of stepping returned: the step limit, the near list expired, free
 #: flight is safe, the run stopped (trapped or broken).

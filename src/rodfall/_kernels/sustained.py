@@ -151,30 +151,45 @@ def sustained_step(p, implicit, con, n_con, n_touch, x, y, vx, vy, om, ux, uy, s
     list_short = False
     kick = (True, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if implicit:
-        kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
         reach = min(math.sqrt(min_q2) - p.radius, near_left)
-        for attempt in range(PATH_TRIES + 1):  # each shorter step's kick, so path, differs
-            if not kick[0] or n_sub == 1:
-                break
-            wx, wy, wom = vx + kick[1] - kick[4], vy + kick[2] - kick[5], om + kick[3] - kick[6]
-            w_speed = math.sqrt(wx * wx + wy * wy)
-            if safe_free_steps(reach, w_speed, abs(wom), p.half_length, 0.0, p.dt) >= n_sub:
-                break
-            n_safe = free_flight_steps(x, y, ux, uy, wx, wy, wom, near_x, near_y, n_near,
-                                       p.half_length, p.radius, 0.0, p.dt, near_left, True)
-            if n_safe >= n_sub:
-                break
-            if attempt == PATH_TRIES:  # still reaching an obstacle: step at dt
-                kick = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-                break
-            list_short = safe_free_steps(near_left, w_speed, abs(wom), p.half_length, 0.0,
-                                         p.dt) <= n_safe
-            n_sub = max(n_safe // 2, 1)
-            kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
+        n_sub, list_short, kick = _path_checked_kick(p, con, n_con, x, y, vx, vy, om, ux, uy,
+                                                     n_sub, near_x, near_y, n_near, reach,
+                                                     near_left)
         if not kick[0]:  # no consistent stick/slip state: one velocity-Verlet step at dt
             n_sub = 1
             implicit = False
     return n_sub, implicit, list_short, (kick[1], kick[2], kick[3], kick[4], kick[5], kick[6])
+
+
+@jit
+def _path_checked_kick(p, con, n_con, x, y, vx, vy, om, ux, uy, n_sub, near_x, near_y, n_near,
+                       reach, near_left):
+    """``(n_sub, list_short, kick)``: the backward-Euler kick of a step of at most ``n_sub``
+    dt whose straight path reaches no near obstacle not touched now (``reach``: a lower
+    bound on their distance and the list's margin), shortened at most ``PATH_TRIES``
+    times; ``kick[0]`` is False when that fails or no stick/slip state settles."""
+    # (each exit returns: a for loop with ``break`` keeps numba from pruning the
+    # reference counts of the arrays, ~20 ns an exit)
+    list_short = False
+    kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
+    for attempt in range(PATH_TRIES + 1):  # each shorter step's kick, so path, differs
+        if not kick[0] or n_sub == 1:
+            return n_sub, list_short, kick
+        wx, wy, wom = vx + kick[1] - kick[4], vy + kick[2] - kick[5], om + kick[3] - kick[6]
+        w_speed = math.sqrt(wx * wx + wy * wy)
+        if safe_free_steps(reach, w_speed, abs(wom), p.half_length, 0.0, p.dt) >= n_sub:
+            return n_sub, list_short, kick
+        n_safe = free_flight_steps(x, y, ux, uy, wx, wy, wom, near_x, near_y, n_near,
+                                   p.half_length, p.radius, 0.0, p.dt, near_left, True)
+        if n_safe >= n_sub:
+            return n_sub, list_short, kick
+        if attempt == PATH_TRIES:  # still reaching an obstacle: step at dt
+            return n_sub, list_short, (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        list_short = safe_free_steps(near_left, w_speed, abs(wom), p.half_length, 0.0,
+                                     p.dt) <= n_safe
+        n_sub = max(n_safe // 2, 1)
+        kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
+    return n_sub, list_short, kick
 
 
 @jit(inline="always")

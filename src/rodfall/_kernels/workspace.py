@@ -14,6 +14,8 @@ from .sustained import MAX_CONTACTS
 MODES = {"verlet": MODE_VERLET, "exact": MODE_EXACT, "fast": MODE_FAST}
 #: Size of the per-contact friction history (simultaneous contacts).
 HISTORY_CAPACITY = 64
+#: Initial length of the neighbour-list buffers (obstacles).
+LIST_CAPACITY = 64
 #: The fast method's far margin, in half free paths.
 FAST_FAR_FACTOR = 4.0
 
@@ -65,15 +67,22 @@ class Workspace:
     """The arrays one run's kernel calls share, from its initial state.
 
     ``state`` and ``counters`` are structured arrays of length 1
-    (:data:`~.records.ROD_STATE`, :data:`~.records.COUNTERS`); ``out`` (n, 6), column-major
-    so that each sampled quantity is one contiguous column, and ``out_nc`` (n,) receive
-    the samples.
+    (:data:`~.records.ROD_STATE`, :data:`~.records.COUNTERS`); ``far_*`` and ``near_*``
+    hold the neighbour lists (positions and ids; one length, grown by
+    :meth:`grow_lists`); ``out`` (n, 6), column-major so that each sampled quantity is
+    one contiguous column, and ``out_nc`` (n,) receive the samples.
     """
 
     start: State
     n_samples: int
     state: np.ndarray = field(init=False)
     counters: np.ndarray = field(init=False)
+    far_x: np.ndarray = field(init=False)
+    far_y: np.ndarray = field(init=False)
+    far_id: np.ndarray = field(init=False)
+    near_x: np.ndarray = field(init=False)
+    near_y: np.ndarray = field(init=False)
+    near_id: np.ndarray = field(init=False)
     hist_id: np.ndarray = field(init=False)
     hist_xi: np.ndarray = field(init=False)
     hist_seen: np.ndarray = field(init=False)
@@ -89,6 +98,7 @@ class Workspace:
          rod["omega"]) = self.start.as_tuple()
         rod["ux"], rod["uy"] = math.cos(self.start.theta), math.sin(self.start.theta)
         self.counters = np.zeros(1, dtype=COUNTERS)
+        self._allocate_lists(LIST_CAPACITY)
         self.hist_id = np.full(HISTORY_CAPACITY, -1, dtype=np.int64)
         self.hist_xi = np.zeros(HISTORY_CAPACITY)
         self.hist_seen = np.zeros(HISTORY_CAPACITY, dtype=np.int64)
@@ -96,6 +106,16 @@ class Workspace:
         self.contact_ids = np.full(MAX_CONTACTS, -1, dtype=np.int64)
         self.out = np.empty((self.n_samples, 6), order="F")
         self.out_nc = np.zeros(self.n_samples, dtype=np.int32)
+
+    def grow_lists(self, n: int) -> None:
+        """Make the neighbour-list buffers hold at least ``n`` obstacles (and at least
+        twice as many as before). Their contents are not kept: the driver rebuilds the
+        lists when it resumes."""
+        self._allocate_lists(max(n, 2 * self.far_x.size))
+
+    def _allocate_lists(self, size: int) -> None:
+        self.far_x, self.far_y, self.near_x, self.near_y = (np.empty(size) for _ in range(4))
+        self.far_id, self.near_id = np.empty(size, np.int64), np.empty(size, np.int64)
 
     def value(self, name: str) -> float:
         """One float field of the rod's state record."""
