@@ -137,7 +137,20 @@ def orientation_correlation(
     idx = lag_indices(n, max_index, per_decade)
     if idx.size == 0:
         return np.zeros(0), np.zeros(0)
-    return idx * sample_dt, _correlation_at(np.cos(2.0 * theta), np.sin(2.0 * theta), idx)
+    c, s = _cos_sin_doubled(theta)
+    return idx * sample_dt, _correlation_at(c, s, idx)
+
+
+@numba.njit(cache=True, nogil=True)
+def _cos_sin_doubled(theta):
+    """``(cos 2 theta, sin 2 theta)``: one loop, which LLVM turns into one ``sincos`` per
+    sample (numpy's two passes cost 1.3-3x as much; the values are the same)."""
+    c = np.empty(theta.size)
+    s = np.empty(theta.size)
+    for i in range(theta.size):
+        c[i] = math.cos(2.0 * theta[i])
+        s[i] = math.sin(2.0 * theta[i])
+    return c, s
 
 
 @numba.njit(cache=True, nogil=True)
