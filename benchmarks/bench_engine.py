@@ -1,6 +1,7 @@
 """Exact free-flight jumps, the fast method and stepping every dt, side by side.
 
-Run: ``.venv/bin/python benchmarks/bench_engine.py [--T 30] [--seeds 3]``. Prints the
+Run: ``.venv/bin/python benchmarks/bench_engine.py [--T 30] [--seeds 3] [--long]``
+(``--long``: the paper's long rods instead of the default conditions). Prints the
 cost of a velocity-Verlet step in free flight and in contact, then per condition the wall
 ratio verlet/exact, the fraction of steps the exact method integrates, the contact
 fraction, ns per integrated step of each method, how close the exact method comes to
@@ -23,6 +24,8 @@ import rodfall
 
 CONDITIONS = [(10.0, 0.1), (100.0, 1.0), (30.0, 5.0), (100.0, 5.0), (100.0, 30.0),
               (300.0, 30.0)]
+#: The paper's long rods (``--long``), where the exact grid spends most of its time.
+LONG_CONDITIONS = [(1000.0, 5.0), (3000.0, 50.0), (10000.0, 50.0), (10000.0, 500.0)]
 
 
 def _peak_rss_mb() -> float:
@@ -111,6 +114,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--T", type=float, default=30.0, help="simulated time per run")
     ap.add_argument("--seeds", type=int, default=3, help="realizations per condition")
+    ap.add_argument("--long", action="store_true",
+                    help="the paper's long rods (l/d = 1000-10000) instead of the default grid")
     args = ap.parse_args()
     for method in ("exact", "verlet", "fast"):  # compile
         rodfall.simulate(rodfall.Params(l=30.0, rho_l2=5.0), seed=0, T=0.01, method=method)
@@ -125,7 +130,7 @@ def main() -> None:
           f"{'contact':>8} {'contact':>8} | {'ns/step verlet':>14} {'ns/step exact':>13} "
           f"{'exact/(int x verlet)':>20} {'exact/limit':>11} | {'exact/fast':>10} "
           f"{'verlet/fast':>11}")
-    for l, rho_l2 in CONDITIONS:
+    for l, rho_l2 in LONG_CONDITIONS if args.long else CONDITIONS:
         r = bench_condition(l, rho_l2, args.T, list(range(1, args.seeds + 1)), costs)
         print(f"{l:6g} {rho_l2:7g} | {r['ratio']:12.1f} {r['integrated']:10.2e} "
               f"{r['contact_exact']:8.2e} {r['contact']:8.2e} | "
