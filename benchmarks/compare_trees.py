@@ -1,16 +1,16 @@
 """Wall time of two source trees of rodfall side by side, alternating run by run.
 
-Run: ``.venv/bin/python benchmarks/compare_trees.py OLD_SRC [--repeats 5] [--long]`` where
-``OLD_SRC`` is the ``src`` directory of another checkout (``git worktree add /tmp/old
-REV``); ``--long`` times the paper's long rods instead of the default cases. Each tree
-lives in its own worker process (the old one imported as ``rodfall_old``: its imports
-are relative), compiled once; then every case runs alternately old, new, old, new ... and
-the best of the repeats is compared, so a load that drifts during the run affects both
-alike. (One process holding both trees would not do: numba's dispatcher re-types a
-structured array whose dtype differs from the last one it saw, ~1 ms a kernel call, as
-soon as the two trees' state records differ.) Prints new/old per case and in total; the
-samples of each case are compared too (identical checksums unless the change was meant
-to move trajectories).
+Run: ``.venv/bin/python benchmarks/compare_trees.py OLD_SRC [--repeats 5] [--long |
+--friction]`` where ``OLD_SRC`` is the ``src`` directory of another checkout (``git
+worktree add /tmp/old REV``); ``--long`` times the paper's long rods, ``--friction``
+frictional runs, instead of the default cases. Each tree lives in its own worker process
+(the old one imported as ``rodfall_old``: its imports are relative), compiled once; then
+every case runs alternately old, new, old, new ... and the best of the repeats is
+compared, so a load that drifts during the run affects both alike. (One process holding
+both trees would not do: numba's dispatcher re-types a structured array whose dtype
+differs from the last one it saw, ~1 ms a kernel call, as soon as the two trees' state
+records differ.) Prints new/old per case and in total; the samples of each case are
+compared too (identical checksums unless the change was meant to move trajectories).
 """
 
 from __future__ import annotations
@@ -51,6 +51,16 @@ LONG_CASES = [
     ("exact", {"l": 1000.0, "rho_l2": 5.0}, 2, 500.0),
 ]
 
+#: Frictional fast runs (``--friction``): the implicit step with stick / slip states.
+FRICTION_CASES = [
+    ("fast", {"l": 30.0, "rho_l2": 30.0, "mu": 0.3}, 5, 50.0),
+    ("fast", {"l": 100.0, "rho_l2": 30.0, "mu": 0.3}, 1, 300.0),
+    ("fast", {"l": 300.0, "rho_l2": 30.0, "mu": 0.3}, 2, 300.0),
+    ("fast", {"l": 100.0, "rho_l2": 10.0, "mu": 1.0}, 3, 300.0),
+    ("fast", {"l": 1000.0, "rho_l2": 30.0, "mu": 0.1}, 2, 300.0),
+    ("exact", {"l": 30.0, "rho_l2": 30.0, "mu": 0.3}, 5, 20.0),
+]
+
 
 def _digest(traj) -> str:  # type: ignore[no-untyped-def]
     h = hashlib.sha256()
@@ -86,8 +96,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old_src", type=Path, help="the src/ directory of the other tree")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--long", action="store_true",
-                    help="the paper's long rods (l/d = 1000-10000) instead of the default cases")
+    cases = ap.add_mutually_exclusive_group()
+    cases.add_argument("--long", action="store_true",
+                       help="the paper's long rods (l/d = 1000-10000) instead of the default cases")
+    cases.add_argument("--friction", action="store_true",
+                       help="frictional runs (mu = 0.1-1) instead of the default cases")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(args.old_src / "rodfall", tmp / "rodfall_old")
@@ -96,7 +109,8 @@ def main() -> None:
                                        initargs=(copy,))
              for name, copy in (("old", str(tmp)), ("new", None))}
     total = {"old": 0.0, "new": 0.0}
-    for method, fields, seed, T in LONG_CASES if args.long else CASES:
+    chosen = LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES
+    for method, fields, seed, T in chosen:
         walls: dict[str, list[float]] = {"old": [], "new": []}
         digests = {}
         for _ in range(args.repeats):

@@ -30,26 +30,41 @@ as constrained (moved by ``h v'``; after all the normals, whose path curvature k
 sliding contact closed) and sliding ones free (velocity Verlet).
 """
 
-import numpy as np
-
 from . import jit
 
 RELEASED, STICK, SLIP_POS, SLIP_NEG = 0, 1, 2, 3
 
+# The contacts' states are packed two bits a contact into one integer, and the 3x3 system
+# and the Gram-Schmidt basis are scalars: this runs once or twice per sustained step, and
+# the small arrays it used to allocate (a dozen a call) and their reference counts cost
+# more than the arithmetic.
+
+
+@jit(inline="always")
+def _state(states, i):
+    """The state of contact ``i`` in the packed ``states``."""
+    return (states >> (2 * i)) & 3
+
+
+@jit(inline="always")
+def _with_state(states, i, state):
+    """``states`` with contact ``i`` set to ``state``."""
+    return (states & ~(3 << (2 * i))) | (state << (2 * i))
+
 
 @jit
-def _solve3(a, b1, b2, b3):
+def _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b1, b2, b3):
     """Solve the general 3x3 system ``a x = b`` by Cramer's rule; also returns ``det a``."""
-    c11 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
-    c12 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
-    c13 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
-    det = a[0, 0] * c11 + a[0, 1] * c12 + a[0, 2] * c13
-    c21 = a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]
-    c22 = a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]
-    c23 = a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]
-    c31 = a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]
-    c32 = a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]
-    c33 = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
+    c11 = a11 * a22 - a12 * a21
+    c12 = a12 * a20 - a10 * a22
+    c13 = a10 * a21 - a11 * a20
+    det = a00 * c11 + a01 * c12 + a02 * c13
+    c21 = a02 * a21 - a01 * a22
+    c22 = a00 * a22 - a02 * a20
+    c23 = a01 * a20 - a00 * a21
+    c31 = a01 * a12 - a02 * a11
+    c32 = a02 * a10 - a00 * a12
+    c33 = a00 * a11 - a01 * a10
     return ((c11 * b1 + c21 * b2 + c31 * b3) / det,
             (c12 * b1 + c22 * b2 + c32 * b3) / det,
             (c13 * b1 + c23 * b2 + c33 * b3) / det, det)
@@ -64,111 +79,162 @@ def _normal_force0(row, vx, vy, om, k, eta, step):
 
 @jit
 def _solve_states(con, n_con, states, vx, vy, om, m, inertia, g, k, eta, k_t, eta_t, mu,
-                  step, a):
-    """``dv`` of the step for the contact ``states`` (``a``: a 3x3 scratch matrix), and
-    ``det a / det M`` (not positive: a slipping contact makes the step unsolvable, the
-    Painlevé case of ``mu`` above about 4/3)."""
-    a[:, :] = 0.0
-    a[0, 0] = m
-    a[1, 1] = m
-    a[2, 2] = inertia
+                  step):
+    """``dv`` of the step for the contact ``states`` (packed), and ``det a / det M`` (not
+    positive: a slipping contact makes the step unsolvable, the Painlevé case of ``mu``
+    above about 4/3)."""
+    a00, a01, a02 = m, 0.0, 0.0
+    a10, a11, a12 = 0.0, m, 0.0
+    a20, a21, a22 = 0.0, 0.0, inertia
     b1, b2, b3 = 0.0, -step * m * g, 0.0
     cn = step * (step * k + eta)
     ct = step * (step * k_t + eta_t)
     for i in range(n_con):
-        if states[i] == RELEASED:
+        state = _state(states, i)
+        if state == RELEASED:
             continue
         row = con[i]
-        gv = (row.gx, row.gy, row.gtheta)
-        tv = (row.tx, row.ty, row.ttheta)
+        g0, g1, g2 = row.gx, row.gy, row.gtheta
+        t0, t1, t2 = row.tx, row.ty, row.ttheta
         fn0 = _normal_force0(row, vx, vy, om, k, eta, step)
-        for r in range(3):
-            for c in range(3):
-                a[r, c] += cn * gv[r] * gv[c]
-        b1 -= step * fn0 * gv[0]
-        b2 -= step * fn0 * gv[1]
-        b3 -= step * fn0 * gv[2]
-        if states[i] == STICK:
-            ft0 = -k_t * row.xi - (step * k_t + eta_t) * (tv[0] * vx + tv[1] * vy + tv[2] * om)
-            for r in range(3):
-                for c in range(3):
-                    a[r, c] += ct * tv[r] * tv[c]
+        a00 += cn * g0 * g0
+        a01 += cn * g0 * g1
+        a02 += cn * g0 * g2
+        a10 += cn * g1 * g0
+        a11 += cn * g1 * g1
+        a12 += cn * g1 * g2
+        a20 += cn * g2 * g0
+        a21 += cn * g2 * g1
+        a22 += cn * g2 * g2
+        b1 -= step * fn0 * g0
+        b2 -= step * fn0 * g1
+        b3 -= step * fn0 * g2
+        if state == STICK:
+            ft0 = -k_t * row.xi - (step * k_t + eta_t) * (t0 * vx + t1 * vy + t2 * om)
+            a00 += ct * t0 * t0
+            a01 += ct * t0 * t1
+            a02 += ct * t0 * t2
+            a10 += ct * t1 * t0
+            a11 += ct * t1 * t1
+            a12 += ct * t1 * t2
+            a20 += ct * t2 * t0
+            a21 += ct * t2 * t1
+            a22 += ct * t2 * t2
         else:
-            sigma = 1.0 if states[i] == SLIP_POS else -1.0
+            sigma = 1.0 if state == SLIP_POS else -1.0
             ft0 = sigma * mu * fn0
-            for r in range(3):
-                for c in range(3):
-                    a[r, c] -= sigma * mu * cn * tv[r] * gv[c]
-        b1 += step * ft0 * tv[0]
-        b2 += step * ft0 * tv[1]
-        b3 += step * ft0 * tv[2]
-    dvx, dvy, dom, det = _solve3(a, b1, b2, b3)
+            a00 -= sigma * mu * cn * t0 * g0
+            a01 -= sigma * mu * cn * t0 * g1
+            a02 -= sigma * mu * cn * t0 * g2
+            a10 -= sigma * mu * cn * t1 * g0
+            a11 -= sigma * mu * cn * t1 * g1
+            a12 -= sigma * mu * cn * t1 * g2
+            a20 -= sigma * mu * cn * t2 * g0
+            a21 -= sigma * mu * cn * t2 * g1
+            a22 -= sigma * mu * cn * t2 * g2
+        b1 += step * ft0 * t0
+        b2 += step * ft0 * t1
+        b3 += step * ft0 * t2
+    dvx, dvy, dom, det = _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b1, b2, b3)
     return dvx, dvy, dom, det / (m * m * inertia)
 
 
 @jit
 def _update_states(con, n_con, states, vx, vy, om, dvx, dvy, dom, k, eta, k_t, eta_t, mu,
                    step):
-    """Move each contact to the state its forces after ``dv`` call for; True if any moved."""
+    """The states each contact's forces after ``dv`` call for (packed), and whether any
+    contact moved."""
     changed = False
     for i in range(n_con):
-        if states[i] == RELEASED:
+        state = _state(states, i)
+        if state == RELEASED:
             continue
         row = con[i]
         f_n = (_normal_force0(row, vx, vy, om, k, eta, step)
                + (step * k + eta) * (row.gx * dvx + row.gy * dvy + row.gtheta * dom))
         if f_n < 0.0:
-            states[i] = RELEASED
+            states = _with_state(states, i, RELEASED)
             changed = True
             continue
         v_t = row.tx * (vx + dvx) + row.ty * (vy + dvy) + row.ttheta * (om + dom)
-        new = states[i]
+        new = state
         if new == STICK:
             f_t = -k_t * row.xi - (step * k_t + eta_t) * v_t
             if abs(f_t) > mu * f_n:
                 new = SLIP_POS if f_t > 0.0 else SLIP_NEG
         elif (v_t > 0.0) == (new == SLIP_POS) and v_t != 0.0:
             new = STICK  # the slip reversed within the step: the friction force holds it
-        if new != states[i]:
-            states[i] = new
+        if new != state:
+            states = _with_state(states, i, new)
             changed = True
-    return changed
+    return states, changed
+
+
+@jit(inline="always")
+def _project_out(e0, e1, e2, b0, b1, b2, norm, inv_m, inv_i):
+    """``(p, e - p b)`` with ``p = <b, e> / norm`` in the metric ``M^-1``."""
+    p = ((b0 * e0 + b1 * e1) * inv_m + b2 * e2 * inv_i) / norm
+    return p, e0 - p * b0, e1 - p * b1, e2 - p * b2
+
+
+@jit(inline="always")
+def _take_out(lag_x, lag_y, lag_t, b0, b1, b2, norm, coef, dvx, dvy, dom, inv_m, inv_i):
+    """The lag less basis direction ``b``'s part: ``w M^-1 b``."""
+    w = 0.5 * (b0 * dvx + b1 * dvy + b2 * dom) / norm + coef
+    return lag_x - w * b0 * inv_m, lag_y - w * b1 * inv_m, lag_t - w * b2 * inv_i
 
 
 @jit
-def _lag(dirs, targets, n_dirs, dvx, dvy, dom, inv_m, inv_i):
-    """``dv_f / 2 - d`` for the constrained directions ``dirs[:n_dirs]`` (rows of 3) with
-    required ``dir . d = targets`` (see :mod:`.implicit`): Gram-Schmidt in ``M^-1``."""
-    basis = np.zeros((3, 3))
-    norms = np.ones(3)
-    coef = np.zeros(3)        # d = sum_j coef_j M^-1 e_j
+def _lag(con, n_con, states, step, dvx, dvy, dom, inv_m, inv_i):
+    """``dv_f / 2 - d`` for the constrained directions (see :mod:`.implicit`): every
+    pushing normal ``G`` (required ``G . d = step kappa / 2``), then the tangents ``T`` of
+    sticking contacts (``T . d = 0``); Gram-Schmidt in ``M^-1``, at most three."""
+    b00 = b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0  # the basis, row by row
+    n0 = n1 = n2 = 1.0  # their norms
+    k0 = k1 = k2 = 0.0  # d = sum_j k_j M^-1 b_j
     n_basis = 0
-    for i in range(n_dirs):
-        if n_basis == 3:
-            break
-        e = dirs[i].copy()
-        full = (e[0] * e[0] + e[1] * e[1]) * inv_m + e[2] * e[2] * inv_i
-        p = np.zeros(3)
-        for j in range(n_basis):
-            p[j] = ((basis[j, 0] * e[0] + basis[j, 1] * e[1]) * inv_m
-                    + basis[j, 2] * e[2] * inv_i) / norms[j]
-            e -= p[j] * basis[j]
-        norm = (e[0] * e[0] + e[1] * e[1]) * inv_m + e[2] * e[2] * inv_i
+    for d in range(2 * n_con):
+        normal = d < n_con
+        i = d if normal else d - n_con
+        state = _state(states, i)
+        if n_basis == 3 or (state == RELEASED if normal else state != STICK):
+            continue
+        row = con[i]
+        if normal:
+            e0, e1, e2, target = row.gx, row.gy, row.gtheta, 0.5 * step * row.kappa
+        else:
+            e0, e1, e2, target = row.tx, row.ty, row.ttheta, 0.0
+        full = (e0 * e0 + e1 * e1) * inv_m + e2 * e2 * inv_i
+        p0 = p1 = 0.0
+        if n_basis > 0:
+            p0, e0, e1, e2 = _project_out(e0, e1, e2, b00, b01, b02, n0, inv_m, inv_i)
+        if n_basis > 1:
+            p1, e0, e1, e2 = _project_out(e0, e1, e2, b10, b11, b12, n1, inv_m, inv_i)
+        norm = (e0 * e0 + e1 * e1) * inv_m + e2 * e2 * inv_i
         if norm <= 1e-12 * full:
             continue  # dependent on the directions before it
-        basis[n_basis] = e
-        norms[n_basis] = norm
-        rest = targets[i]
-        for j in range(n_basis):
-            rest -= p[j] * coef[j] * norms[j]
-        coef[n_basis] = rest / norm
+        rest = target
+        if n_basis > 0:
+            rest -= p0 * k0 * n0
+        if n_basis > 1:
+            rest -= p1 * k1 * n1
+        if n_basis == 0:
+            b00, b01, b02, n0, k0 = e0, e1, e2, norm, rest / norm
+        elif n_basis == 1:
+            b10, b11, b12, n1, k1 = e0, e1, e2, norm, rest / norm
+        else:
+            b20, b21, b22, n2, k2 = e0, e1, e2, norm, rest / norm
         n_basis += 1
     lag_x, lag_y, lag_t = 0.5 * dvx, 0.5 * dvy, 0.5 * dom
-    for j in range(n_basis):
-        w = 0.5 * (basis[j, 0] * dvx + basis[j, 1] * dvy + basis[j, 2] * dom) / norms[j] + coef[j]
-        lag_x -= w * basis[j, 0] * inv_m
-        lag_y -= w * basis[j, 1] * inv_m
-        lag_t -= w * basis[j, 2] * inv_i
+    if n_basis > 0:
+        lag_x, lag_y, lag_t = _take_out(lag_x, lag_y, lag_t, b00, b01, b02, n0, k0, dvx, dvy,
+                                        dom, inv_m, inv_i)
+    if n_basis > 1:
+        lag_x, lag_y, lag_t = _take_out(lag_x, lag_y, lag_t, b10, b11, b12, n1, k1, dvx, dvy,
+                                        dom, inv_m, inv_i)
+    if n_basis > 2:
+        lag_x, lag_y, lag_t = _take_out(lag_x, lag_y, lag_t, b20, b21, b22, n2, k2, dvx, dvy,
+                                        dom, inv_m, inv_i)
     return lag_x, lag_y, lag_t
 
 
@@ -185,44 +251,33 @@ def implicit_friction_kick(con, n_con, vx, vy, om, m, inertia, g, k, eta, k_t, e
     system is singular: no state set then gives forces inside the Coulomb cone, and the
     caller takes the step at ``dt`` with velocity Verlet instead.
     """
-    states = np.empty(n_con, dtype=np.int64)
+    states = 0
     for i in range(n_con):
         row = con[i]
         if abs(row.f_t) < mu * row.f0:  # the measured force: f_n has the curvature term
-            states[i] = STICK
+            state = STICK
         else:
-            states[i] = SLIP_POS if row.f_t > 0.0 else SLIP_NEG
-    a = np.empty((3, 3))
-    used = states.copy()
+            state = SLIP_POS if row.f_t > 0.0 else SLIP_NEG
+        states = _with_state(states, i, state)
+    used = states
     dvx = dvy = dom = 0.0
     converged = False
-    for _ in range(2 * n_con + 2):
-        used[:] = states
+    solvable = True
+    n_solves = 0
+    while solvable and not converged and n_solves < 2 * n_con + 2:
+        used = states
         dvx, dvy, dom, det_ratio = _solve_states(con, n_con, used, vx, vy, om, m, inertia, g,
-                                                 k, eta, k_t, eta_t, mu, step, a)
+                                                 k, eta, k_t, eta_t, mu, step)
+        n_solves += 1
         if not det_ratio > 1e-12:
-            break  # unsolvable (a slip with mu above ~4/3): the caller steps at dt
-        if not _update_states(con, n_con, states, vx, vy, om, dvx, dvy, dom, k, eta, k_t,
-                              eta_t, mu, step):
-            converged = True
-            break
+            solvable = False  # a slip with mu above ~4/3: the caller steps at dt
+        else:
+            states, changed = _update_states(con, n_con, states, vx, vy, om, dvx, dvy, dom,
+                                             k, eta, k_t, eta_t, mu, step)
+            converged = not changed
     if not converged:  # the caller steps at dt: the forces of no state set are consistent
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     # constrained directions: every pushing normal first (their path curvature keeps a
     # sliding contact closed), then the tangents of sticking contacts
-    dirs = np.empty((2 * n_con, 3))
-    targets = np.zeros(2 * n_con)
-    n_dirs = 0
-    for i in range(n_con):
-        if used[i] != RELEASED:
-            row = con[i]
-            dirs[n_dirs, 0], dirs[n_dirs, 1], dirs[n_dirs, 2] = row.gx, row.gy, row.gtheta
-            targets[n_dirs] = 0.5 * step * row.kappa
-            n_dirs += 1
-    for i in range(n_con):
-        if used[i] == STICK:
-            row = con[i]
-            dirs[n_dirs, 0], dirs[n_dirs, 1], dirs[n_dirs, 2] = row.tx, row.ty, row.ttheta
-            n_dirs += 1
-    lag_x, lag_y, lag_t = _lag(dirs, targets, n_dirs, dvx, dvy, dom, 1.0 / m, 1.0 / inertia)
+    lag_x, lag_y, lag_t = _lag(con, n_con, used, step, dvx, dvy, dom, 1.0 / m, 1.0 / inertia)
     return True, dvx, dvy, dom, lag_x, lag_y, lag_t
