@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 import rodfall
-from rodfall._kernels import workspace
+from rodfall import engine
+from rodfall._kernels import records, workspace
 from rodfall.methods import ALGORITHM_VERSIONS
 
 # (method, Params fields, seed, T) -> checksum, per algorithm version
@@ -74,7 +75,7 @@ def test_trajectories_match_the_pinned_checksums_of_the_installed_version(method
 def test_lists_outgrowing_their_buffers_leave_the_trajectories_unchanged(method, monkeypatch):
     """With buffers of one obstacle the neighbour lists outgrow them at once, and again:
     each time the driver stops before the list, Python grows the buffers, and the run
-    resumes as if they had been long enough (planning a jump or stepping, as it was)."""
+    resumes as if they had been long enough (the mode it resumes in: the next test)."""
     grown = []
     grow = workspace.Workspace.grow_lists
 
@@ -91,6 +92,36 @@ def test_lists_outgrowing_their_buffers_leave_the_trajectories_unchanged(method,
         assert len(grown) > before
         got.append(trajectory_digest(traj))
     assert got == PINNED[(method, ALGORITHM_VERSIONS[method])]
+
+
+@pytest.mark.parametrize("method", ["exact", "fast"])
+def test_a_run_resumed_in_the_middle_of_stepping_is_the_run_with_long_buffers(method,
+                                                                             monkeypatch):
+    """Buffers grown to exactly the list's length overflow again and again, also while
+    the rod steps clear of every obstacle (where a fresh call would plan a jump): the
+    run must resume in the mode it stopped in, so samples and counters stay those of a
+    run whose buffers were long enough."""
+    fields, seed, T = {"l": 100.0, "rho_l2": 100.0}, 11, 20.0
+    reference = rodfall.simulate(rodfall.Params(**fields), seed=seed, T=T, method=method)
+    resumed_stepping_clear = []
+    chunk = engine.run_chunk
+
+    def spy(state, *args):
+        n_far = chunk(state, *args)
+        rod = state[0]
+        if n_far and rod["resume"] == records.RESUME_STEPPING and rod["n_overlap"] == 0:
+            resumed_stepping_clear.append(int(rod["step"]))
+        return n_far
+
+    monkeypatch.setattr(workspace, "LIST_CAPACITY", 1)
+    monkeypatch.setattr(workspace.Workspace, "grow_lists", lambda ws, n: ws._allocate_lists(n))
+    monkeypatch.setattr(engine, "run_chunk", spy)
+    traj = rodfall.simulate(rodfall.Params(**fields), seed=seed, T=T, method=method)
+    assert resumed_stepping_clear  # the case a fresh call would get wrong
+    assert trajectory_digest(traj) == trajectory_digest(reference)
+    timing = ("wall_seconds", "cpu_seconds")
+    assert ({k: v for k, v in traj.stats.items() if k not in timing}
+            == {k: v for k, v in reference.stats.items() if k not in timing})
 
 
 def test_every_version_pins_distinct_trajectories():

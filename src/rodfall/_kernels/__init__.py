@@ -28,9 +28,10 @@ Every kernel is compiled with the same flags (:data:`JIT`). IEEE semantics are k
 Arrays cost nothing to pass to a kernel, but numba keeps reference counts of them
 (atomic, ~10 ns each here) wherever its pruning pass cannot prove them balanced: in a
 function with a ``for`` loop left by ``break``, and for an array variable reassigned in a
-loop. So hot loops leave by ``return`` or by their condition, and buffers are never
-reassigned inside the kernels (the neighbour lists grow in Python, between calls):
-before that, reference counting took 44% of a long rod's fast run (measured, perf).
+loop. So ``for`` loops in kernels that take arrays leave by ``return`` or by their
+condition, never by ``break``, and buffers are never reassigned inside the kernels (the
+neighbour lists grow in Python, between calls): before that, reference counting took
+44% of a long rod's fast run (measured, perf).
 
 Compiled kernels are cached on disk. Numba's own cache checks only the file of each
 function, not the kernels it calls or the constants it imports from other files, so a

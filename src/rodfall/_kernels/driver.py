@@ -7,7 +7,10 @@ steps (``engine.CHUNK_STEPS``) so it can show progress; everything a chunk needs
 continue is carried in the state record, the counters and the friction history. A chunk
 boundary recentres the frame and rebuilds the lists, which changes the trajectory at
 rounding level (and contacts amplify it), so ``CHUNK_STEPS`` is part of the algorithm
-that the pinned checksums fix; the progress bar never changes it.
+that the pinned checksums fix; the progress bar never changes it. A call that stops
+because the neighbour lists outgrew their buffers is not such a boundary: it returns at
+a far-list rebuild, before changing anything, and the next call repeats that rebuild
+(its displacement bounds start infinite) in the same mode, planning or stepping.
 """
 
 import math
@@ -61,7 +64,8 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
     """Advance the run in ``state[0]`` to step ``n_stop`` (or trapping, or an error).
 
     ``xy_sorted, ids_sorted, cell_start, n_cells`` are the obstacle field's cell grid;
-    ``far_*`` and ``near_*`` (one length) hold the neighbour lists; ``hist_*`` the
+    ``far_*`` and ``near_*`` (all six one length: the near list is filtered from the
+    far one) hold the neighbour lists; ``hist_*`` the
     friction springs; ``con, con_id`` the fast method's contacts; ``out``
     (n_samples, 6) and ``out_nc`` (n_samples,) receive the samples.
 
@@ -109,7 +113,7 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
                 rod.x - kx, rod.y - ky, _wrap(rod.shift_x + kx, p.box),
                 _wrap(rod.shift_y + ky, p.box), rod.ux, rod.uy, h, p.radius + p.margin_far,
                 xy_sorted, ids_sorted, cell_start, n_cells, p.box, far_x, far_y, far_id)
-            if n_far > far_x.shape[0]:
+            if n_far > far_x.shape[0]:  # stop before the list; this step's sample is taken
                 rod.resume = RESUME_PLANNING if planning else RESUME_STEPPING
                 return n_far
             rod.x -= kx

@@ -122,10 +122,10 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
     e_scale = step * step * k + step * eta
     active = (1 << n_con) - 1
     dvx = dvy = dom = 0.0
-    # (a while loop, not a for loop with ``break``, which keeps numba from pruning the
-    # reference counts of ``con``: ~20 ns a call)
+    # at most n_con + 1 solves, until none releases (a while loop: a ``for`` loop left by
+    # ``break`` would keep numba from pruning the reference counts of ``con``)
     n_solves = 0
-    released = 1
+    released = 1  # not solved yet
     while released != 0 and n_solves <= n_con:
         a11 = a12 = a13 = a22 = a23 = a33 = 0.0
         f1, f2, f3 = fx, fy, tau

@@ -40,8 +40,8 @@ def build_cell_grid(xy, box, n_cells):
     cell = box / n_cells
     rows_per_band = max(1, BAND_CELLS // n_cells)
     n_bands = (n_cells + rows_per_band - 1) // rows_per_band
-    # each obstacle's row once (the divisions are half the cost), and each row's band
-    # from a table rather than by an integer division (another third)
+    # each obstacle's row once, and each row's band from a table rather than by an
+    # integer division (int32 holds rows and band-local cells: n_cells <= 2^15)
     band_of_row = np.arange(n_cells) // rows_per_band
     row = np.empty(n, dtype=np.int32)
     band_start = np.zeros(n_bands + 1, dtype=np.int64)
@@ -112,9 +112,9 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
     ``radius`` of the part of the segment above that column, so the cost grows with
     ``l / cell`` and not ``(l / cell)^2``. Writes the first ``len(out_x)`` obstacles
     found into ``out_x, out_y, out_id`` and returns how many there are: a count beyond
-    the buffers' length means "grow them and query again". (Buffers that grew inside the
-    kernels would be reassigned in the driver's loop, and numba reference-counts such
-    arrays at every iteration: 40% of a long rod's fast run, measured.)
+    the buffers' length means "grow them and query again" (buffers that grew here would
+    be reassigned in the driver's loop: see the package docstring on reference counts).
+    All three buffers must have one length.
     """
     cell = box / n_cells
     cx = origin_x + x

@@ -148,7 +148,8 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
             for i in range(n_before):
                 before[i] = con_id[i]
             n_con = n_touch = 0
-        # The sum over the near obstacles, in this function with scalar helpers.
+        # the sum over the near obstacles: the contact law, the fast method's contact
+        # rows and the friction springs
         for j in range(n_near):
             s, nx, ny, q2 = closest_point(near_x[j] - x, near_y[j] - y, ux, uy, h)
             if q2 >= r2:

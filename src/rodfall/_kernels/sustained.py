@@ -189,7 +189,7 @@ def _path_checked_kick(p, con, n_con, x, y, vx, vy, om, ux, uy, n_sub, near_x, n
                                      p.dt) <= n_safe
         n_sub = max(n_safe // 2, 1)
         kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
-    return n_sub, list_short, kick
+    return n_sub, list_short, kick  # not reached (the last attempt returns): for typing
 
 
 @jit(inline="always")

@@ -144,7 +144,7 @@ def orientation_correlation(
 @numba.njit(cache=True, nogil=True)
 def _cos_sin_doubled(theta):
     """``(cos 2 theta, sin 2 theta)``: one loop, which LLVM turns into one ``sincos`` per
-    sample (numpy's two passes take 1.5x as long on 5e5 samples; the values are the same)."""
+    sample (numpy's two passes took 1.5x as long on 5e5 samples here, with the same values)."""
     c = np.empty(theta.size)
     s = np.empty(theta.size)
     for i in range(theta.size):
