@@ -162,7 +162,7 @@ def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_l
 def test_the_estimate_is_within_1_5x_of_a_one_realization_sample_of_the_paper_grid(method):
     """Issue 13's check: realization 0 of every paper condition (149 runs), run fresh with
     2 workers and nothing else running; its wall time from start to end
-    (benchmarks/results/paper_sample_*_costs.json; 932 s exact, 37 s fast)."""
+    (benchmarks/results/paper_sample_*_costs.json; 932 s exact, 36 s fast)."""
     measured = json.loads((RESULTS / f"paper_sample_{method}_costs.json").read_text())
     assert len(measured["conditions"]) == 149
     spec = load_spec(str(ROOT / "campaigns" / f"paper-sample-{method}.toml"))
@@ -171,19 +171,20 @@ def test_the_estimate_is_within_1_5x_of_a_one_realization_sample_of_the_paper_gr
 
 
 def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
-    """The whole paper-fast campaign (fast 8) took 950 s wall on 2 workers, its
-    per-condition costs committed in benchmarks/results/paper_fast_costs.json."""
+    """The whole paper-fast campaign (fast 8, current kernels) run fresh on 2 workers, its
+    wall time and per-condition costs in benchmarks/results/paper_fast_costs.json."""
     fast = load_spec("paper-fast")
-    assert 2 * 950 / 1.5 < estimate(fast).cpu_seconds < 2 * 950 * 1.5
-    measured = json.loads((RESULTS / "paper_fast_costs.json").read_text())["conditions"]
-    ratios = [row["t_end"] * fast_kernel_rate(row["rho_l2"], row["l"]) / row["kernel_seconds"]
-              for row in measured]  # t_end: the mean run length (trapped runs end early)
+    costs = json.loads((RESULTS / "paper_fast_costs.json").read_text())
+    wall = costs["campaign_wall_seconds"]
+    assert 2 * wall / 1.5 < estimate(fast).cpu_seconds < 2 * wall * 1.5
+    measured = costs["conditions"]
+    ratios = [row["T"] * fast_kernel_rate(row["rho_l2"], row["l"]) / row["kernel_seconds"]
+              for row in measured]  # the rate is per unit of T: trapping is in it
     assert len(ratios) == 149
-    # every condition's kernel within 3x but one cheap trapping one: at (30, 23.2), where
-    # most rods trap by t ~ 600, fast 8 measured 0.44 s a run (fast 6: 0.08 s), its mean
-    # of 1.8e6 integrated steps a run (fast 6: 0.4e6) heavy-tailed over the runs
+    # every condition's kernel within 3x but one cheap trapping one: at (10, 7.34) most
+    # rods trap early, so its runs cost a quarter of what the smooth rate gives
     outside = [(row["l"], row["rho_l2"]) for row, ratio in zip(measured, ratios, strict=True)
                if not 1 / 3 < ratio < 3]
-    assert outside == [(30.0, 23.207944)]
-    assert 1 / 15 < min(ratios) and max(ratios) < 3
+    assert outside == [(10.0, 7.338996)]
+    assert 1 / 3 < min(ratios) and max(ratios) < 5
     assert abs(np.mean(np.log10(ratios))) < 0.05  # and no bias over the grid

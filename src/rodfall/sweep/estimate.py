@@ -18,13 +18,14 @@ the median CPU time of an integrated step, 67 ns, measured with 2-3 processes on
 2-core machine (as a campaign runs). ``method = "verlet"`` integrates every step
 (``f = 1``).
 
-Kernel, fast method (version 6): ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``,
-``y = log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted to the
-kernel time of all 149 conditions of ``paper-fast`` (4768 runs; 2-core VM, 2 workers;
-scatter 0.12 in log10 about the fit, factor 1.3): 953 s wall measured for the campaign,
-~950 s estimated; with fast 8 it took 950 s. Outside the paper grid (other ``T``,
-friction, ``eps``) the same functions apply; runs much shorter than the paper's ``T``
-contact more (up to ~3x).
+Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``y =
+log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
+``benchmarks/fit_fast_cost.py`` to the kernel CPU time of all 149 conditions of
+``paper-fast`` run fresh on the current kernels (fast 8, 4768 runs; 2-core VM, 2 workers;
+``benchmarks/results/paper_fast_costs.json``; scatter 0.13 in log10 about the fit, factor
+1.34, each length's kernel total within 0.80-1.09 of measured): 759 s wall measured for
+the campaign. Outside the paper grid (other ``T``, friction, ``eps``) the same functions
+apply; runs much shorter than the paper's ``T`` contact more (up to ~3x).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
 compressed, plus a fixed HDF5 overhead per file.
@@ -50,7 +51,7 @@ EXACT_FRACTION_TERMS = ("1", "x", "x^2", "x^3", "y", "y^2", "x y", "x^2 y")
 EXACT_FRACTION_COEFFS = (-2.3542, 0.7293, -0.3604, 0.0444, 0.1958, -0.0379, 0.0249, 0.0335)
 #: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
 #: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
-FAST_KERNEL_COEFFS = (-3.6757, 0.3086, 0.0385, -0.9451, -0.0059, 0.171)
+FAST_KERNEL_COEFFS = (-4.1466, 0.023, -0.034, -0.486, 0.1114, 0.0761)
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
 RECORD_POINT_BYTES = 10.0
