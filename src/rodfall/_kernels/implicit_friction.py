@@ -77,6 +77,14 @@ def _normal_force0(row, vx, vy, om, k, eta, step):
     return row.f_n + step * k * g_v + (step * k + eta) * step * row.kappa
 
 
+@jit(inline="always")
+def _add_outer(a00, a01, a02, a10, a11, a12, a20, a21, a22, c, u0, u1, u2, v0, v1, v2):
+    """The 3x3 matrix ``a`` plus ``c u v^T``, row by row (``(c u_r) v_k`` each)."""
+    return (a00 + c * u0 * v0, a01 + c * u0 * v1, a02 + c * u0 * v2,
+            a10 + c * u1 * v0, a11 + c * u1 * v1, a12 + c * u1 * v2,
+            a20 + c * u2 * v0, a21 + c * u2 * v1, a22 + c * u2 * v2)
+
+
 @jit
 def _solve_states(con, n_con, states, vx, vy, om, m, inertia, g, k, eta, k_t, eta_t, mu,
                   step):
@@ -97,41 +105,21 @@ def _solve_states(con, n_con, states, vx, vy, om, m, inertia, g, k, eta, k_t, et
         g0, g1, g2 = row.gx, row.gy, row.gtheta
         t0, t1, t2 = row.tx, row.ty, row.ttheta
         fn0 = _normal_force0(row, vx, vy, om, k, eta, step)
-        a00 += cn * g0 * g0
-        a01 += cn * g0 * g1
-        a02 += cn * g0 * g2
-        a10 += cn * g1 * g0
-        a11 += cn * g1 * g1
-        a12 += cn * g1 * g2
-        a20 += cn * g2 * g0
-        a21 += cn * g2 * g1
-        a22 += cn * g2 * g2
+        a00, a01, a02, a10, a11, a12, a20, a21, a22 = _add_outer(
+            a00, a01, a02, a10, a11, a12, a20, a21, a22, cn, g0, g1, g2, g0, g1, g2)
         b1 -= step * fn0 * g0
         b2 -= step * fn0 * g1
         b3 -= step * fn0 * g2
         if state == STICK:
             ft0 = -k_t * row.xi - (step * k_t + eta_t) * (t0 * vx + t1 * vy + t2 * om)
-            a00 += ct * t0 * t0
-            a01 += ct * t0 * t1
-            a02 += ct * t0 * t2
-            a10 += ct * t1 * t0
-            a11 += ct * t1 * t1
-            a12 += ct * t1 * t2
-            a20 += ct * t2 * t0
-            a21 += ct * t2 * t1
-            a22 += ct * t2 * t2
+            a00, a01, a02, a10, a11, a12, a20, a21, a22 = _add_outer(
+                a00, a01, a02, a10, a11, a12, a20, a21, a22, ct, t0, t1, t2, t0, t1, t2)
         else:
             sigma = 1.0 if state == SLIP_POS else -1.0
             ft0 = sigma * mu * fn0
-            a00 -= sigma * mu * cn * t0 * g0
-            a01 -= sigma * mu * cn * t0 * g1
-            a02 -= sigma * mu * cn * t0 * g2
-            a10 -= sigma * mu * cn * t1 * g0
-            a11 -= sigma * mu * cn * t1 * g1
-            a12 -= sigma * mu * cn * t1 * g2
-            a20 -= sigma * mu * cn * t2 * g0
-            a21 -= sigma * mu * cn * t2 * g1
-            a22 -= sigma * mu * cn * t2 * g2
+            a00, a01, a02, a10, a11, a12, a20, a21, a22 = _add_outer(
+                a00, a01, a02, a10, a11, a12, a20, a21, a22, -(sigma * mu * cn), t0, t1, t2,
+                g0, g1, g2)
         b1 += step * ft0 * t0
         b2 += step * ft0 * t1
         b3 += step * ft0 * t2
