@@ -39,41 +39,37 @@ def tangential_force(xi, v_t, f_n, k_t, eta_t, mu):
 
 
 @jit
-def _history_slot(hist_id, n_hist, obstacle):
-    for i in range(n_hist):
-        if hist_id[i] == obstacle:
-            return i
-    return -1
+def history_slot(hist_id, n_hist, obstacle):
+    """The slot of ``obstacle``'s spring in ``hist_id[:n_hist]``, or ``n_hist`` if none.
+
+    (A ``while`` loop and one return: numba then balances the array's reference count at
+    compile time, where a loop left by ``return`` or ``break`` costs two atomic
+    operations a call.)
+    """
+    slot = 0
+    while slot < n_hist and hist_id[slot] != obstacle:
+        slot += 1
+    return slot
 
 
-@jit
-def pair_friction_force(obstacle, s, unx, uny, q, f_n, ux, uy, vx, vy, om,
-                        k_t, eta_t, mu, dt, hist_id, hist_xi, hist_seen, n_hist, stamp):
+@jit(inline="always")
+def pair_friction_force(xi, s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t, mu, dt):
     """Tangential force of one overlapping obstacle over a step of length ``dt``.
 
-    The spring ``xi`` is a scalar along ``u_t``: in 2D the tangent is one-dimensional,
-    so this is the magnitude-preserving re-projection onto the current tangent. ``xi``
-    grows by ``v_t dt``, where ``v_t`` is the tangential velocity of the rod's material
-    point at the obstacle (lever arm ``s u + q u_n``, which also gives the force its
-    torque).
+    The spring ``xi`` (before the step) is a scalar along ``u_t``: in 2D the tangent is
+    one-dimensional, so this is the magnitude-preserving re-projection onto the current
+    tangent. ``xi`` grows by ``v_t dt``, where ``v_t`` is the tangential velocity of the
+    rod's material point at the obstacle (lever arm ``s u + q u_n``, which also gives
+    the force its torque).
 
-    Returns ``(fx, fy, torque, n_hist, ok, f_t, xi)``; ``ok`` is False when the history
-    is full; ``f_t`` and ``xi`` are the force along ``u_t`` and the spring after the step.
+    Returns ``(fx, fy, torque, f_t, xi)``: the force on the rod, its torque, the force
+    along ``u_t`` and the spring after the step. Scalars only: the history's arrays stay
+    with the caller (passed to a function with branches, numba keeps their reference
+    counts at run time, ~60 ns a call).
     """
-    slot = _history_slot(hist_id, n_hist, obstacle)
-    if slot < 0:
-        if n_hist == hist_id.shape[0]:
-            return 0.0, 0.0, 0.0, n_hist, False, 0.0, 0.0
-        slot = n_hist
-        hist_id[slot] = obstacle
-        hist_xi[slot] = 0.0
-        n_hist += 1
     v_t = -(vx - om * s * uy) * uny + (vy + om * s * ux) * unx + om * q
-    f_t, xi = tangential_force(hist_xi[slot] + v_t * dt, v_t, f_n, k_t, eta_t, mu)
-    hist_xi[slot] = xi
-    hist_seen[slot] = stamp
-    return (-f_t * uny, f_t * unx, f_t * (s * (ux * unx + uy * uny) + q), n_hist, True, f_t,
-            xi)
+    f_t, xi = tangential_force(xi + v_t * dt, v_t, f_n, k_t, eta_t, mu)
+    return -f_t * uny, f_t * unx, f_t * (s * (ux * unx + uy * uny) + q), f_t, xi
 
 
 @jit

@@ -10,7 +10,7 @@ import numpy as np
 from . import jit
 from .contact import PENETRATION_Q2, pair_normal_force
 from .flight import flight_is_safe, free_flight_steps
-from .friction import drop_separated, pair_friction_force
+from .friction import drop_separated, history_slot, pair_friction_force
 from .geometry import closest_point
 from .records import (
     MODE_FAST,
@@ -181,14 +181,23 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
                         row.s, row.q, row.nx, row.ny, row.f0 = s, q, unx, uny, f_n
                     n_con += 1
             if mu > 0.0:
-                dfx, dfy, dtau, n_hist, ok, f_t, xi = pair_friction_force(
-                    near_id[j], s, unx, uny, q, f_n, ux, uy, vx, vy, om, p.k_t, p.eta_t,
-                    mu, step, hist_id, hist_xi, hist_seen, n_hist, n)
-                if not ok:
+                slot = history_slot(hist_id, n_hist, near_id[j])
+                if slot == n_hist and n_hist < hist_id.shape[0]:  # a new spring
+                    hist_id[slot] = near_id[j]
+                    hist_xi[slot] = 0.0
+                    n_hist += 1
+                if slot < n_hist:
+                    dfx, dfy, dtau, f_t, xi = pair_friction_force(
+                        hist_xi[slot], s, unx, uny, q, f_n, ux, uy, vx, vy, om, p.k_t,
+                        p.eta_t, mu, step)
+                    hist_xi[slot] = xi
+                    hist_seen[slot] = n
+                    fx += dfx
+                    fy += dfy
+                    tau += dtau
+                else:
                     status = STATUS_HISTORY_FULL
-                fx += dfx
-                fy += dfy
-                tau += dtau
+                    f_t = xi = 0.0
                 if fast and f_n > 0.0 and n_con <= MAX_CONTACTS:
                     # the row written above for this contact (n_con counted it already)
                     row = con[n_con - 1]
