@@ -128,7 +128,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
                 ws.state, ws.counters, p, n_stop, field.sorted_xy, field.sorted_ids,
                 field.cell_start, field.n_cells, ws.far_x, ws.far_y, ws.far_id, ws.near_x,
                 ws.near_y, ws.near_id, ws.hist_id, ws.hist_xi, ws.hist_seen, ws.contacts,
-                ws.contact_ids, ws.out, ws.out_nc)
+                ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc)
             if n_far == 0:  # reached n_stop, trapped or stopped
                 break
             ws.grow_lists(n_far)  # the far list outgrew the buffers: resume with longer ones

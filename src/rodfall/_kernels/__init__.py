@@ -25,13 +25,14 @@ workspace           ``workspace.py``: (Python) the arrays and constants of one r
 Every kernel is compiled with the same flags (:data:`JIT`). IEEE semantics are kept
 (no fastmath) so that the exact and step-every-dt methods round alike.
 
-Arrays cost nothing to pass to a kernel, but numba keeps reference counts of them
-(atomic, ~10 ns each here) wherever its pruning pass cannot prove them balanced: in a
-function with a ``for`` loop left by ``break``, and for an array variable reassigned in a
-loop. So ``for`` loops in kernels that take arrays leave by ``return`` or by their
-condition, never by ``break``, and buffers are never reassigned inside the kernels (the
-neighbour lists grow in Python, between calls): before that, reference counting took
-44% of a long rod's fast run (measured, perf).
+Kernels allocate nothing (the buffers are the workspace's, grown in Python between
+calls), so they are compiled without numba's reference counting (``_nrt=False``; only
+the cell grid's sort, which allocates, keeps it: ``@jit(nrt=True)``). With it, numba
+counts references to every array a kernel uses on some paths only or passes to another
+kernel (an atomic operation, ~10 ns here, each way), as its pruning pass cannot prove
+them balanced (numba issue #2350, whose workaround this is): 44% of a long rod's fast
+run before the buffers stopped being reassigned in the kernels, still ~30% after, and
+six operations per contact per step with friction (measured, perf).
 
 Compiled kernels are cached on disk. Numba's own cache checks only the file of each
 function, not the kernels it calls or the constants it imports from other files, so a
@@ -64,12 +65,13 @@ numba.config.CACHE_DIR = os.path.join(_base, _kernel_digest())  # type: ignore[a
 JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-def jit(fn=None, *, inline="never"):
+def jit(fn=None, *, inline="never", nrt=False):
     """Compile ``fn`` with the package's shared numba flags.
 
     ``@jit(inline="always")`` marks a small helper of a hot loop: numba inlines it at
-    the IR level, so the loop compiles as if written in one piece.
+    the IR level, so the loop compiles as if written in one piece. ``@jit(nrt=True)``
+    is for a kernel that allocates arrays (module docstring).
     """
     if fn is None:
-        return lambda f: njit(inline=inline, **JIT)(f)
-    return njit(**JIT)(fn)
+        return lambda f: njit(inline=inline, _nrt=nrt, **JIT)(f)
+    return njit(_nrt=False, **JIT)(fn)

@@ -60,13 +60,13 @@ def _next_sample(i_sample, n_samples, sample_every):
 @jit
 def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_cells,
               far_x, far_y, far_id, near_x, near_y, near_id, hist_id, hist_xi, hist_seen,
-              con, con_id, out, out_nc):
+              con, con_id, con_before, out, out_nc):
     """Advance the run in ``state[0]`` to step ``n_stop`` (or trapping, or an error).
 
     ``xy_sorted, ids_sorted, cell_start, n_cells`` are the obstacle field's cell grid;
     ``far_*`` and ``near_*`` (all six one length: the near list is filtered from the
     far one) hold the neighbour lists; ``hist_*`` the
-    friction springs; ``con, con_id`` the fast method's contacts; ``out``
+    friction springs; ``con, con_id, con_before`` the fast method's contacts; ``out``
     (n_samples, 6) and ``out_nc`` (n_samples,) receive the samples.
 
     Returns 0, or the far list's length when it outgrew the list buffers: the run then
@@ -152,7 +152,8 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
         # -- near obstacles: steps of dt, exact free multi-steps, sustained steps ----------
         n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
         reason = integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id,
-                                 n_near, hist_id, hist_xi, hist_seen, con, con_id)
+                                 n_near, hist_id, hist_xi, hist_seen, con, con_id,
+                                 con_before)
         if reason == R_FREE:
             planning = True
 

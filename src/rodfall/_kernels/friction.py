@@ -40,12 +40,7 @@ def tangential_force(xi, v_t, f_n, k_t, eta_t, mu):
 
 @jit
 def history_slot(hist_id, n_hist, obstacle):
-    """The slot of ``obstacle``'s spring in ``hist_id[:n_hist]``, or ``n_hist`` if none.
-
-    (A ``while`` loop and one return: numba then balances the array's reference count at
-    compile time, where a loop left by ``return`` or ``break`` costs two atomic
-    operations a call.)
-    """
+    """The slot of ``obstacle``'s spring in ``hist_id[:n_hist]``, or ``n_hist`` if none."""
     slot = 0
     while slot < n_hist and hist_id[slot] != obstacle:
         slot += 1
@@ -63,9 +58,7 @@ def pair_friction_force(xi, s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t,
     the force its torque).
 
     Returns ``(fx, fy, torque, f_t, xi)``: the force on the rod, its torque, the force
-    along ``u_t`` and the spring after the step. Scalars only: the history's arrays stay
-    with the caller (passed to a function with branches, numba keeps their reference
-    counts at run time, ~60 ns a call).
+    along ``u_t`` and the spring after the step.
     """
     v_t = -(vx - om * s * uy) * uny + (vy + om * s * ux) * unx + om * q
     f_t, xi = tangential_force(xi + v_t * dt, v_t, f_n, k_t, eta_t, mu)

@@ -122,8 +122,7 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
     e_scale = step * step * k + step * eta
     active = (1 << n_con) - 1
     dvx = dvy = dom = 0.0
-    # at most n_con + 1 solves, until none releases (a while loop: a ``for`` loop left by
-    # ``break`` would keep numba from pruning the reference counts of ``con``)
+    # at most n_con + 1 solves, until none releases
     n_solves = 0
     released = 1  # not solved yet
     while released != 0 and n_solves <= n_con:

@@ -23,7 +23,7 @@ from .geometry import segment_distance_sq
 BAND_CELLS = 1 << 14
 
 
-@jit
+@jit(nrt=True)
 def build_cell_grid(xy, box, n_cells):
     """Sort obstacles ``xy`` (N, 2) in ``[0, box)^2`` into ``n_cells x n_cells`` cells.
 

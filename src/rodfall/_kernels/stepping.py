@@ -5,8 +5,6 @@ expires. Free flight far from obstacles is the driver's (:mod:`.driver`, :mod:`.
 
 import math
 
-import numpy as np
-
 from . import jit
 from .contact import PENETRATION_Q2, pair_normal_force
 from .flight import flight_is_safe, free_flight_steps
@@ -37,7 +35,7 @@ from .verlet import advance_axis, compensated_add, drift, half_kick
 
 @jit
 def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near,
-                    hist_id, hist_xi, hist_seen, con, con_id):
+                    hist_id, hist_xi, hist_seen, con, con_id, before):
     """Advance ``state[0]`` step by step until ``n_limit``, an event, or the list expires.
 
     Each step is chosen first: a force-free step near obstacles may span many dt (exact
@@ -47,7 +45,8 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     velocity-Verlet step at dt. Then: first half kick (or the implicit kick), drift,
     forces at the new positions, second half kick, contact and trapping bookkeeping.
     ``con`` and ``con_id`` carry the pushing contacts and the touching obstacles' ids
-    from one call to the next (counts ``n_con``, ``n_touch`` in the state).
+    from one call to the next (counts ``n_con``, ``n_touch`` in the state); ``before``
+    (as long as ``con_id``) is scratch space for the ids touching before each step.
 
     Returns one of ``R_LIMIT, R_NEAR_LIST, R_FREE`` (exact and fast methods: free flight
     is safe for ``K_EXIT`` steps) or ``R_STOP`` (``state[0].status``: trapped or broken).
@@ -76,9 +75,6 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     episodes = contact_steps = coarse_steps = coarse_covered = 0
     contact_at_dt = sustained_at_dt = free_jumps = free_jumped = 0
     reason = R_LIMIT
-    # a local buffer, not an argument: LLVM then knows it aliases nothing, which keeps
-    # the step loop 8-9% faster (measured, verlet)
-    before = np.empty(MAX_CONTACTS, dtype=np.int64)
     # the near list may be new: sustained steps need the nearest untouched obstacle
     min_q2 = 0.0
     if fast and n_overlap > 0 and gentle >= GENTLE_STEPS:
@@ -245,8 +241,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
 
 @jit
 def _contains(ids, n, value):
-    """Whether ``value`` is among ``ids[:n]`` (returning from the loop: a ``break`` there
-    would keep numba from pruning the arrays' reference counts)."""
+    """Whether ``value`` is among ``ids[:n]``."""
     for i in range(n):
         if ids[i] == value:
             return True

@@ -168,8 +168,6 @@ def _path_checked_kick(p, con, n_con, x, y, vx, vy, om, ux, uy, n_sub, near_x, n
     dt whose straight path reaches no near obstacle not touched now (``reach``: a lower
     bound on their distance and the list's margin), shortened at most ``PATH_TRIES``
     times; ``kick[0]`` is False when that fails or no stick/slip state settles."""
-    # (each exit returns: a for loop with ``break`` keeps numba from pruning the
-    # reference counts of the arrays, ~20 ns an exit)
     list_short = False
     kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
     for attempt in range(PATH_TRIES + 1):  # each shorter step's kick, so path, differs

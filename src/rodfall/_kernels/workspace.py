@@ -88,6 +88,7 @@ class Workspace:
     hist_seen: np.ndarray = field(init=False)
     contacts: np.ndarray = field(init=False)
     contact_ids: np.ndarray = field(init=False)
+    previous_ids: np.ndarray = field(init=False)
     out: np.ndarray = field(init=False)
     out_nc: np.ndarray = field(init=False)
 
@@ -104,6 +105,7 @@ class Workspace:
         self.hist_seen = np.zeros(HISTORY_CAPACITY, dtype=np.int64)
         self.contacts = np.zeros(MAX_CONTACTS, dtype=CONTACT)
         self.contact_ids = np.full(MAX_CONTACTS, -1, dtype=np.int64)
+        self.previous_ids = np.full(MAX_CONTACTS, -1, dtype=np.int64)
         self.out = np.empty((self.n_samples, 6), order="F")
         self.out_nc = np.zeros(self.n_samples, dtype=np.int32)
 
