@@ -22,9 +22,9 @@ Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``
 log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
 ``benchmarks/fit_fast_cost.py`` to the kernel CPU time of all 149 conditions of
 ``paper-fast`` run fresh on the current kernels (fast 8, 4768 runs; 2-core VM, 2 workers;
-``benchmarks/results/paper_fast_costs.json``; scatter 0.13 in log10 about the fit, factor
-1.34, each length's kernel total within 0.80-1.09 of measured): 759 s wall measured for
-the campaign. Outside the paper grid (other ``T``, friction, ``eps``) the same functions
+``benchmarks/results/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
+1.30, each length's kernel total within 0.80-1.09 of measured): 632 s wall measured for
+the campaign, 12.6 min estimated. Outside the paper grid (other ``T``, friction, ``eps``) the same functions
 apply; runs much shorter than the paper's ``T`` contact more (up to ~3x).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
@@ -51,7 +51,7 @@ EXACT_FRACTION_TERMS = ("1", "x", "x^2", "x^3", "y", "y^2", "x y", "x^2 y")
 EXACT_FRACTION_COEFFS = (-2.3542, 0.7293, -0.3604, 0.0444, 0.1958, -0.0379, 0.0249, 0.0335)
 #: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
 #: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
-FAST_KERNEL_COEFFS = (-4.1466, 0.023, -0.034, -0.486, 0.1114, 0.0761)
+FAST_KERNEL_COEFFS = (-4.4567, -0.0902, -0.0055, -0.2681, 0.1183, 0.0325)
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
 RECORD_POINT_BYTES = 10.0
