@@ -24,8 +24,9 @@ log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
 ``paper-fast`` run fresh on the current kernels (fast 8, 4768 runs; 2-core VM, 2 workers;
 ``benchmarks/results/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
 1.30, each length's kernel total within 0.80-1.09 of measured): 632 s wall measured for
-the campaign, 12.6 min estimated. Outside the paper grid (other ``T``, friction, ``eps``) the same functions
-apply; runs much shorter than the paper's ``T`` contact more (up to ~3x).
+the campaign, 12.6 min estimated. Outside the paper grid (other ``T``, friction, ``eps``)
+the same functions apply; runs much shorter than the paper's ``T`` contact more (up to
+~3x).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
 compressed, plus a fixed HDF5 overhead per file.
