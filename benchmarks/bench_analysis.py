@@ -2,8 +2,10 @@
 
 Run: ``.venv/bin/python benchmarks/bench_analysis.py``. Times
 :func:`rodfall.analysis.orientation_correlation` on 5e5 samples (lags to 2500, the
-direct sum at the log-spaced lags) side by side with the zero-padded FFT of every lag
-that it replaced, in one process, and prints their largest difference.
+direct sum at the log-spaced lags, blocked over origins) side by side, in one process,
+with the same sum lag by lag over the whole series (the package's form before
+2026-12-18) and with the zero-padded FFT of every lag (before 2026-12-17), and prints
+the largest differences.
 """
 
 from __future__ import annotations
@@ -11,11 +13,29 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+import numba
 import numpy as np
 import scipy.fft
 
 from rodfall.analysis import orientation_correlation
-from rodfall.analysis.rotation import lag_indices
+from rodfall.analysis.rotation import _cos_sin_doubled, _lagged_dot, lag_indices
+
+
+@numba.njit(cache=True)
+def _lag_by_lag(c: np.ndarray, s: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    n = c.size
+    out = np.empty(idx.size)
+    for k in range(idx.size):
+        j = idx[k]
+        out[k] = _lagged_dot(c[j:], c[:n - j], s[j:], s[:n - j]) / (n - j)
+    return out
+
+
+def lag_by_lag_correlation(theta: np.ndarray, sample_dt: float, max_lag: float) -> np.ndarray:
+    """The unblocked direct sum at the same lags (the package's method before 2026-12-18)."""
+    idx = lag_indices(theta.size, int(max_lag / sample_dt + 1e-9))
+    c, s = _cos_sin_doubled(theta)
+    return _lag_by_lag(c, s, idx)
 
 
 def fft_correlation(theta: np.ndarray, sample_dt: float, max_lag: float) -> np.ndarray:
@@ -42,13 +62,16 @@ def best_of(fn: Callable[[], object], repeats: int = 5) -> float:
 def main() -> None:
     theta = np.cumsum(np.random.default_rng(0).normal(0, 0.01, 500_000))
     _, direct = orientation_correlation(theta, 0.01, 2500.0)  # compiles
+    unblocked = lag_by_lag_correlation(theta, 0.01, 2500.0)
     reference = fft_correlation(theta, 0.01, 2500.0)
     t_direct = best_of(lambda: orientation_correlation(theta, 0.01, 2500.0))
+    t_lag = best_of(lambda: lag_by_lag_correlation(theta, 0.01, 2500.0))
     t_fft = best_of(lambda: fft_correlation(theta, 0.01, 2500.0))
-    worst = np.abs(direct - reference).max()
-    print(f"orientation_correlation, 5e5 samples, {direct.size} lags to 2500 (best of 5): "
-          f"direct {t_direct * 1e3:.1f} ms, FFT {t_fft * 1e3:.1f} ms, "
-          f"ratio {t_fft / t_direct:.2f}; largest difference {worst:.1e}")
+    print(f"orientation_correlation, 5e5 samples, {direct.size} lags to 2500 (best of 5, "
+          f"cos and sin included): blocked {t_direct * 1e3:.1f} ms, "
+          f"lag by lag {t_lag * 1e3:.1f} ms (ratio {t_lag / t_direct:.2f}), "
+          f"FFT {t_fft * 1e3:.1f} ms (ratio {t_fft / t_direct:.2f}); largest differences "
+          f"{np.abs(direct - unblocked).max():.1e} and {np.abs(direct - reference).max():.1e}")
 
 
 if __name__ == "__main__":

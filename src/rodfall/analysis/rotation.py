@@ -106,7 +106,7 @@ def orientation_correlation(
     Every origin ``t0`` of the series with ``t0 + t`` still in it enters (``n - j`` origins
     at lag ``j`` samples): ``C_j = Re sum_i z_{i+j} conj(z_i) / (n - j)`` with
     ``z = exp(2i theta)``, summed directly at the few log-spaced lags (``O(n k)``; at the
-    paper's ``n = 5e5`` and ``k ~ 50`` 2.3-2.6x faster than the FFT of every lag,
+    paper's ``n = 5e5`` and ``k ~ 50`` 4.0-4.8x faster than the FFT of every lag, sincos included,
     ``benchmarks/bench_analysis.py``).
 
     Parameters
@@ -153,14 +153,31 @@ def _cos_sin_doubled(theta):
     return c, s
 
 
+#: Origins per block of :func:`_correlation_at` (two 128 kB slices, which stay in cache).
+ORIGIN_BLOCK = 1 << 14
+
+
 @numba.njit(cache=True, nogil=True)
 def _correlation_at(c, s, idx):
-    """``sum_i (c_{i+j} c_i + s_{i+j} s_i) / (n - j)`` at each lag ``j`` of ``idx``."""
+    """``sum_i (c_{i+j} c_i + s_{i+j} s_i) / (n - j)`` at each lag ``j`` of ``idx``.
+
+    Summed block of origins by block of origins, every lag of a block before the next:
+    the block's ``c_i, s_i`` are then read from cache at every lag, and so are the
+    ``c_{i+j}, s_{i+j}`` of the short lags. Lag by lag over the whole series, every
+    lag streamed all four arrays from memory: 2x the time on 5e5 samples here
+    (``benchmarks/bench_analysis.py``), with sums equal to rounding.
+    """
     n = c.size
-    out = np.empty(idx.size)
+    out = np.zeros(idx.size)
+    for start in range(0, n, ORIGIN_BLOCK):
+        for k in range(idx.size):
+            j = idx[k]
+            stop = min(start + ORIGIN_BLOCK, n - j)
+            if stop > start:
+                out[k] += _lagged_dot(c[start + j:stop + j], c[start:stop],
+                                      s[start + j:stop + j], s[start:stop])
     for k in range(idx.size):
-        j = idx[k]
-        out[k] = _lagged_dot(c[j:], c[:n - j], s[j:], s[:n - j]) / (n - j)
+        out[k] /= n - idx[k]
     return out
 
 
