@@ -126,16 +126,12 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         while True:
             n_far = run_chunk(
                 ws.state, ws.counters, p, n_stop, field.sorted_xy, field.sorted_ids,
-                field.cell_start, field.n_cells, field.strip_cols, field.strip_sorted,
-                ws.far_x, ws.far_y, ws.far_id, ws.near_x, ws.near_y, ws.near_id, ws.hist_id,
-                ws.hist_xi, ws.hist_seen, ws.contacts, ws.contact_ids, ws.previous_ids,
-                ws.out, ws.out_nc)
+                field.cell_start, field.n_cells, ws.far_x, ws.far_y, ws.far_id, ws.near_x,
+                ws.near_y, ws.near_id, ws.hist_id, ws.hist_xi, ws.hist_seen, ws.contacts,
+                ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc)
             if n_far == 0:  # reached n_stop, trapped or stopped
                 break
-            if n_far < 0:  # the far list reaches a strip of the grid not sorted yet
-                field.sort_strip(-n_far - 1)
-            else:  # the far list outgrew the buffers: resume with longer ones
-                ws.grow_lists(n_far)
+            ws.grow_lists(n_far)  # the far list outgrew the buffers: resume with longer ones
         if bar is not None:
             bar.update((ws.count("step") - before) * params.dt)
     wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu

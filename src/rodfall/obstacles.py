@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._kernels.geometry import closest_point
-from ._kernels.neighbors import MAX_STRIPS, assign_strips, query_capsule, sort_strip
+from ._kernels.neighbors import build_cell_grid, query_capsule
 from .params import ParameterError, Params
 
 
@@ -63,59 +63,21 @@ class ObstacleField:
     Cells have side about ``1 / sqrt(rho)`` (one obstacle per cell on average), never
     fewer than 4 per box side, so memory stays ``O(N)``: the paper's densest, longest
     case (five million obstacles) takes about 200 MB.
-
-    The grid is sorted lazily by strips of cell columns (at most
-    :data:`~rodfall._kernels.neighbors.MAX_STRIPS`): a strip's cells are sorted the first
-    time a query reaches it (:meth:`sort_strip`; :meth:`sort_all` sorts every one), so
-    ``cell_start``, ``sorted_xy`` and ``sorted_ids`` hold only the strips flagged in
-    ``strip_sorted``. A falling rod reaches few: set-up then costs a pass over the
-    obstacles instead of a sort of all of them.
     """
 
     xy: np.ndarray
     box: float
     n_cells: int = field(init=False)
-    strip_cols: int = field(init=False)
-    strip_sorted: np.ndarray = field(init=False, repr=False)
     cell_start: np.ndarray = field(init=False, repr=False)
     sorted_xy: np.ndarray = field(init=False, repr=False)
     sorted_ids: np.ndarray = field(init=False, repr=False)
-    _strip_ids: np.ndarray = field(init=False, repr=False)
-    _strip_start: np.ndarray = field(init=False, repr=False)
-    _slots: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.xy = validate_obstacles(self.xy, self.box)
         n = self.xy.shape[0]
         self.n_cells = max(4, min(int(math.sqrt(max(n, 1))), 1 << 15))
-        self.strip_cols = -(-self.n_cells // MAX_STRIPS)
-        n_strips = -(-self.n_cells // self.strip_cols)
-        self.strip_sorted = np.zeros(n_strips, dtype=np.uint8)
-        # np.empty: the pages of strips never sorted are never touched
-        self.cell_start = np.empty(self.n_cells * self.n_cells + 1, dtype=np.int64)
-        self.sorted_xy = np.empty((n, 2))
-        self.sorted_ids = np.empty(n, dtype=np.int64)
-        self._strip_ids = np.empty(n, dtype=np.int64)
-        self._strip_start = np.empty(n_strips + 1, dtype=np.int64)
-        self._slots = np.empty(self.strip_cols * self.n_cells, dtype=np.int64)
-        assign_strips(self.xy, self.box, self.n_cells, self.strip_cols, self._strip_start,
-                      self._strip_ids, self.cell_start)
-
-    def sort_strip(self, strip: int) -> None:
-        """Sort column strip ``strip`` into its cells (once; a no-op after)."""
-        if not 0 <= strip < self.strip_sorted.size:
-            raise IndexError(f"strip must be in [0, {self.strip_sorted.size}), got {strip}")
-        if self.strip_sorted[strip]:
-            return
-        sort_strip(strip, self.xy, self.box, self.n_cells, self.strip_cols,
-                   self._strip_start, self._strip_ids, self.cell_start, self.sorted_ids,
-                   self.sorted_xy, self._slots)
-        self.strip_sorted[strip] = 1
-
-    def sort_all(self) -> None:
-        """Sort every strip: the whole grid, as :meth:`sort_strip` would leave it."""
-        for strip in range(self.strip_sorted.size):
-            self.sort_strip(strip)
+        self.cell_start, self.sorted_ids, self.sorted_xy = build_cell_grid(
+            self.xy, self.box, self.n_cells)
 
     def __len__(self) -> int:
         return self.xy.shape[0]
@@ -123,8 +85,8 @@ class ObstacleField:
     @property
     def nbytes(self) -> int:
         """Memory held by the field and its grid, in bytes."""
-        return sum(a.nbytes for a in (self.xy, self.cell_start, self.sorted_xy,
-                                       self.sorted_ids, self._strip_ids, self._slots))
+        return (self.xy.nbytes + self.cell_start.nbytes + self.sorted_xy.nbytes
+                + self.sorted_ids.nbytes)
 
     def near_segment(self, x: float, y: float, theta: float, half_length: float,
                      radius: float) -> tuple[np.ndarray, np.ndarray]:
@@ -141,10 +103,7 @@ class ObstacleField:
             count = query_capsule(
                 x - ox, y - oy, 0.0, 0.0, math.cos(theta), math.sin(theta), half_length,
                 radius, self.sorted_xy, self.sorted_ids, self.cell_start, self.n_cells,
-                self.strip_cols, self.strip_sorted, self.box, px, py, ids)
-            if count < 0:
-                self.sort_strip(-count - 1)
-                continue
+                self.box, px, py, ids)
             if count <= capacity:
                 break
             capacity = count  # the buffers held only the first ones: query again

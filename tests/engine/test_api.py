@@ -35,65 +35,6 @@ def test_neighbour_query_matches_brute_force_including_periodic_images(n, h, rad
         assert np.all(np.hypot(pos[:, 0] - x, pos[:, 1] - y) <= h + radius + 1e-9)
 
 
-def test_grid_sorted_strip_by_strip_in_any_order_is_the_whole_sort():
-    box, n = 1000.0, 30000
-    xy = np.random.default_rng(3).uniform(0, box, size=(n, 2))
-    field = rodfall.ObstacleField(xy, box)
-    assert field.strip_sorted.size > 1 and not field.strip_sorted.any()
-    for strip in np.random.default_rng(4).permutation(field.strip_sorted.size):
-        field.sort_strip(int(strip))
-    cell = box / field.n_cells
-    column, row = (np.minimum((xy[:, k] / cell).astype(int), field.n_cells - 1) for k in (0, 1))
-    cells = column * field.n_cells + row
-    order = np.lexsort((np.arange(n), cells))  # by cell, by index within a cell
-    np.testing.assert_array_equal(field.sorted_ids, order)
-    np.testing.assert_array_equal(field.sorted_xy, xy[order])
-    counts = np.bincount(cells, minlength=field.n_cells**2)
-    np.testing.assert_array_equal(field.cell_start, np.concatenate(([0], np.cumsum(counts))))
-
-
-def test_a_falling_rod_sorts_few_strips_of_a_big_field():
-    p = rodfall.Params(l=100.0, rho_l2=50.0)
-    xy = rodfall.random_obstacles(p, np.random.default_rng(5))
-    field = rodfall.ObstacleField(xy, p.box)
-    x, y = center(p)
-    for y_rod in np.linspace(y, y + 3 * p.box, 200):  # a straight fall through the box
-        field.near_segment(x, y_rod, 0.4, 0.5 * p.l, 2.0)
-    assert 0 < field.strip_sorted.sum() <= 3  # of 64
-    with pytest.raises(IndexError):
-        field.sort_strip(field.strip_sorted.size)
-
-
-@pytest.mark.parametrize("method", ["exact", "fast", "verlet"])
-def test_strips_sorted_mid_run_leave_the_trajectory_unchanged(monkeypatch, method):
-    import rodfall.start
-
-    fields = []
-
-    class Lazy(rodfall.ObstacleField):
-        def __post_init__(self) -> None:
-            super().__post_init__()
-            fields.append(self)
-
-    class Whole(rodfall.ObstacleField):
-        def __post_init__(self) -> None:
-            super().__post_init__()
-            self.sort_all()
-
-    p = rodfall.Params(l=30.0, rho_l2=5.0)
-    run = {"seed": 11, "T": 20.0, "method": method,
-           "vx_std": 100.0}  # sideways through several strips
-    monkeypatch.setattr(rodfall.start, "ObstacleField", Lazy)
-    lazy = rodfall.simulate(p, **run)
-    monkeypatch.setattr(rodfall.start, "ObstacleField", Whole)
-    whole = rodfall.simulate(p, **run)
-    (field,) = fields
-    assert 3 <= field.strip_sorted.sum() < field.strip_sorted.size
-    assert lazy.stats["contact_steps"] > 0
-    for name in ("x", "y", "theta", "vx", "vy", "omega"):
-        np.testing.assert_array_equal(getattr(lazy, name), getattr(whole, name))
-
-
 def test_paper_scale_field_fits_in_memory():
     p = rodfall.Params(l=10000.0, rho_l2=500.0, allow_dense=False)
     assert p.n_obstacles == 5_000_000

@@ -1,6 +1,6 @@
-"""Every numba kernel is compiled without run-time reference counting: a kernel added
-with a plain ``@njit`` would bring back the atomic ``NRT_incref``/``NRT_decref`` pairs
-that took 30-44% of a long rod's fast run."""
+"""Every numba kernel is compiled without run-time reference counting (but the one that
+allocates): a kernel added with a plain ``@njit`` would bring back the atomic
+``NRT_incref``/``NRT_decref`` pairs that took 30-44% of a long rod's fast run."""
 
 import importlib
 import pkgutil
@@ -8,6 +8,9 @@ import pkgutil
 from numba.core.registry import CPUDispatcher
 
 from rodfall import _kernels
+
+#: Kernels that allocate arrays, so need numba's runtime.
+ALLOCATING = {"rodfall._kernels.neighbors.build_cell_grid"}
 
 
 def _kernels_by_name() -> dict[str, CPUDispatcher]:
@@ -24,4 +27,16 @@ def test_kernels_compile_without_reference_counting() -> None:
     kernels = _kernels_by_name()
     assert len(kernels) > 30  # the kernels were found at all
     with_nrt = {name for name, k in kernels.items() if k.targetoptions.get("_nrt", True)}
-    assert with_nrt == set()
+    assert with_nrt == ALLOCATING
+
+
+def test_the_allocating_kernel_works() -> None:
+    import numpy as np
+
+    from rodfall._kernels.neighbors import build_cell_grid
+
+    xy = np.array([[0.5, 0.5], [3.5, 0.5], [0.5, 3.5], [0.6, 0.4]])
+    cell_start, order, sorted_xy = build_cell_grid(xy, 4.0, 4)
+    assert cell_start[-1] == 4
+    assert list(order[cell_start[0]:cell_start[1]]) == [0, 3]  # cell (0, 0), by index
+    np.testing.assert_array_equal(sorted_xy, xy[order])

@@ -26,8 +26,8 @@ Every kernel is compiled with the same flags (:data:`JIT`). IEEE semantics are k
 (no fastmath) so that the exact and step-every-dt methods round alike.
 
 Kernels allocate nothing (the buffers are the workspace's, grown in Python between
-calls; the cell grid's arrays are the obstacle field's), so they are compiled without
-numba's reference counting (``_nrt=False``). With it, numba
+calls), so they are compiled without numba's reference counting (``_nrt=False``; only
+the cell grid's sort, which allocates, keeps it: ``@jit(nrt=True)``). With it, numba
 counts references to every array a kernel uses on some paths only or passes to another
 kernel (an atomic operation, ~10 ns here, each way), as its pruning pass cannot prove
 them balanced (numba issue #2350, whose workaround this is): 44% of a long rod's fast
@@ -65,12 +65,13 @@ numba.config.CACHE_DIR = os.path.join(_base, _kernel_digest())  # type: ignore[a
 JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-def jit(fn=None, *, inline="never"):
-    """Compile ``fn`` with the package's shared numba flags, without reference counting.
+def jit(fn=None, *, inline="never", nrt=False):
+    """Compile ``fn`` with the package's shared numba flags.
 
     ``@jit(inline="always")`` marks a small helper of a hot loop: numba inlines it at
-    the IR level, so the loop compiles as if written in one piece.
+    the IR level, so the loop compiles as if written in one piece. ``@jit(nrt=True)``
+    is for a kernel that allocates arrays (module docstring).
     """
     if fn is None:
-        return lambda f: njit(inline=inline, _nrt=False, **JIT)(f)
+        return lambda f: njit(inline=inline, _nrt=nrt, **JIT)(f)
     return njit(_nrt=False, **JIT)(fn)

@@ -8,8 +8,7 @@ continue is carried in the state record, the counters and the friction history. 
 boundary recentres the frame and rebuilds the lists, which changes the trajectory at
 rounding level (and contacts amplify it), so ``CHUNK_STEPS`` is part of the algorithm
 that the pinned checksums fix; the progress bar never changes it. A call that stops
-because the neighbour lists outgrew their buffers, or reached an unsorted strip of the
-grid, is not such a boundary: it returns at
+because the neighbour lists outgrew their buffers is not such a boundary: it returns at
 a far-list rebuild, before changing anything, and the next call repeats that rebuild
 (its displacement bounds start infinite) in the same mode, planning or stepping.
 """
@@ -60,22 +59,20 @@ def _next_sample(i_sample, n_samples, sample_every):
 
 @jit
 def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_cells,
-              strip_cols, strip_sorted, far_x, far_y, far_id, near_x, near_y, near_id,
-              hist_id, hist_xi, hist_seen, con, con_id, con_before, out, out_nc):
+              far_x, far_y, far_id, near_x, near_y, near_id, hist_id, hist_xi, hist_seen,
+              con, con_id, con_before, out, out_nc):
     """Advance the run in ``state[0]`` to step ``n_stop`` (or trapping, or an error).
 
-    ``xy_sorted, ids_sorted, cell_start, n_cells, strip_cols, strip_sorted`` are the
-    obstacle field's cell grid (sorted lazily, strip by strip: see :mod:`.neighbors`);
+    ``xy_sorted, ids_sorted, cell_start, n_cells`` are the obstacle field's cell grid;
     ``far_*`` and ``near_*`` (all six one length: the near list is filtered from the
     far one) hold the neighbour lists; ``hist_*`` the
     friction springs; ``con, con_id, con_before`` the fast method's contacts; ``out``
     (n_samples, 6) and ``out_nc`` (n_samples,) receive the samples.
 
-    Returns 0, or the far list's length when it outgrew the list buffers, or
-    ``-(s + 1)`` when the far list needs column strip ``s`` of the grid, not sorted yet:
-    the run then stopped just before that list (the state says how to resume), and the
-    caller grows the buffers (or sorts the strip) and calls again with the same
-    ``n_stop``, which continues the run exactly as if they had been there all along.
+    Returns 0, or the far list's length when it outgrew the list buffers: the run then
+    stopped just before that list (the state says how to resume), and the caller grows
+    the buffers and calls again with the same ``n_stop``, which continues the run
+    exactly as if they had been long enough.
     """
     rod = state[0]
     ctr = counters[0]
@@ -84,7 +81,7 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
     n_far = n_near = 0
     rod.disp_far = math.inf
     rod.disp_near = math.inf
-    if rod.resume != RESUME_NONE:  # after a stop just before a far list
+    if rod.resume != RESUME_NONE:  # after the lists outgrew their buffers
         planning = rod.resume == RESUME_PLANNING
         rod.resume = RESUME_NONE
     else:
@@ -115,9 +112,8 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
             n_far = query_capsule(
                 rod.x - kx, rod.y - ky, _wrap(rod.shift_x + kx, p.box),
                 _wrap(rod.shift_y + ky, p.box), rod.ux, rod.uy, h, p.radius + p.margin_far,
-                xy_sorted, ids_sorted, cell_start, n_cells, strip_cols, strip_sorted, p.box,
-                far_x, far_y, far_id)
-            if n_far < 0 or n_far > far_x.shape[0]:  # stop before the list (sample taken)
+                xy_sorted, ids_sorted, cell_start, n_cells, p.box, far_x, far_y, far_id)
+            if n_far > far_x.shape[0]:  # stop before the list; this step's sample is taken
                 rod.resume = RESUME_PLANNING if planning else RESUME_STEPPING
                 return n_far
             rod.x -= kx

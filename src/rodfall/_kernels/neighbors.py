@@ -9,102 +9,96 @@ was built (``|dx| + |dy| + (l/2)|dtheta|`` per step or jump), so a list stays ex
 while its margin exceeds that bound.
 
 The grid is a CSR layout: obstacles sorted by cell, ``cell_start[c]:cell_start[c+1]``
-indexes the obstacles of cell ``c = ix * n_cells + iy`` (column by column). It is sorted
-lazily, one strip of columns at a time: a query that reaches an unsorted strip returns
-``-(strip + 1)`` before reading anything, and the caller sorts that strip and asks again.
+indexes the obstacles of cell ``c = iy * n_cells + ix``.
 """
 
 import math
 
+import numpy as np
+
 from . import jit
 from .geometry import segment_distance_sq
 
-#: Most column strips of a cell grid (each sorted the first time a query reaches it).
-MAX_STRIPS = 64
+#: Cells per band of the grid's two-pass sort (a band's counts and obstacles fit in cache).
+BAND_CELLS = 1 << 14
 
 
-@jit(inline="always")
-def _column(x, cell, n_cells):
-    """Cell column (or row) of coordinate ``x`` in ``[0, box)``."""
-    return min(int(x / cell), n_cells - 1)
+@jit(nrt=True)
+def build_cell_grid(xy, box, n_cells):
+    """Sort obstacles ``xy`` (N, 2) in ``[0, box)^2`` into ``n_cells x n_cells`` cells.
 
+    Returns ``(cell_start, order, sorted_xy)``: ``order`` lists obstacle indices cell by
+    cell (by index within a cell), ``sorted_xy`` their positions in that order.
 
-@jit
-def assign_strips(xy, box, n_cells, strip_cols, strip_start, strip_ids, cell_start):
-    """Bucket obstacles ``xy`` (N, 2) by column strip: the grid's eager part.
-
-    Strip ``s`` holds the cell columns ``[s strip_cols, (s + 1) strip_cols)``. Writes the
-    strips' offsets into ``strip_start`` (n_strips + 1,), the obstacle indices strip by
-    strip (by index within a strip) into ``strip_ids`` (N,), and the offsets at each
-    strip's first cell (and at the end) of ``cell_start`` (n_cells^2 + 1,), so that a
-    strip sorted later (:func:`sort_strip`) ends where the next one begins.
+    A stable counting sort in two passes: into bands of rows (a few dozen sequential
+    streams), then by cell within each band (a band's cells and obstacles fit in cache).
+    One pass straight into the ``n_cells^2`` cells of a five-million-obstacle field
+    misses the cache at every write: 1.4 s instead of 0.5 s for five million (measured
+    side by side on the loaded 2-core machine; identical output).
     """
+    n = xy.shape[0]
     cell = box / n_cells
-    n_strips = strip_start.size - 1
-    strip_start[:] = 0
-    for i in range(xy.shape[0]):
-        strip_start[_column(xy[i, 0], cell, n_cells) // strip_cols + 1] += 1
-    for s in range(n_strips):
-        strip_start[s + 1] += strip_start[s]
-    for s in range(n_strips + 1):
-        cell_start[min(s * strip_cols, n_cells) * n_cells] = strip_start[s]
-    fill = strip_start  # used as the strips' next free slot, then shifted back
-    for i in range(xy.shape[0]):
-        s = _column(xy[i, 0], cell, n_cells) // strip_cols
-        strip_ids[fill[s]] = i
-        fill[s] += 1
-    for s in range(n_strips, 0, -1):
-        strip_start[s] = strip_start[s - 1]
-    strip_start[0] = 0
-
-
-@jit
-def sort_strip(strip, xy, box, n_cells, strip_cols, strip_start, strip_ids, cell_start,
-               order, sorted_xy, slots):
-    """Sort the obstacles of column strip ``strip`` into its cells (a counting sort).
-
-    Cells are numbered column by column, ``c = ix * n_cells + iy``, so a strip's cells
-    and obstacles are contiguous: ``cell_start[c]:cell_start[c + 1]`` indexes into
-    ``order`` (obstacle indices, by index within a cell) and ``sorted_xy`` (their
-    positions). ``slots`` is scratch of at least ``strip_cols * n_cells``.
-
-    A field is sorted strip by strip as the rod reaches them: a run that never crosses
-    the box sideways leaves most of the 64 unsorted (a whole sort took 100-130 ns per
-    obstacle here, 0.5-0.7 s for the paper's five million).
-    """
-    cell = box / n_cells
-    first_col = strip * strip_cols
-    n_here = min(strip_cols, n_cells - first_col) * n_cells
-    first = first_col * n_cells
-    lo, hi = strip_start[strip], strip_start[strip + 1]
-    for c in range(n_here):
-        slots[c] = 0
-    for k in range(lo, hi):
-        i = strip_ids[k]
-        c = ((_column(xy[i, 0], cell, n_cells) - first_col) * n_cells
-             + _column(xy[i, 1], cell, n_cells))
-        slots[c] += 1
-    offset = lo
-    for c in range(n_here):
-        count = slots[c]
-        cell_start[first + c] = offset
-        slots[c] = offset
-        offset += count
-    for k in range(lo, hi):
-        i = strip_ids[k]
-        c = ((_column(xy[i, 0], cell, n_cells) - first_col) * n_cells
-             + _column(xy[i, 1], cell, n_cells))
-        slot = slots[c]
-        slots[c] = slot + 1
-        order[slot] = i
-        sorted_xy[slot, 0] = xy[i, 0]
-        sorted_xy[slot, 1] = xy[i, 1]
+    rows_per_band = max(1, BAND_CELLS // n_cells)
+    n_bands = (n_cells + rows_per_band - 1) // rows_per_band
+    # each obstacle's row once, and each row's band from a table rather than by an
+    # integer division (int32 holds rows and band-local cells: n_cells <= 2^15)
+    band_of_row = np.arange(n_cells) // rows_per_band
+    row = np.empty(n, dtype=np.int32)
+    band_start = np.zeros(n_bands + 1, dtype=np.int64)
+    for i in range(n):
+        r = min(int(xy[i, 1] / cell), n_cells - 1)
+        row[i] = r
+        band_start[band_of_row[r] + 1] += 1
+    band_start = np.cumsum(band_start)
+    # pass 1: index, position and row, band by band (by index within a band)
+    fill = band_start[:-1].copy()
+    b_id = np.empty(n, dtype=np.int64)
+    b_xy = np.empty((n, 2))
+    b_row = np.empty(n, dtype=np.int32)
+    for i in range(n):
+        band = band_of_row[row[i]]
+        slot = fill[band]
+        fill[band] = slot + 1
+        b_id[slot] = i
+        b_xy[slot, 0] = xy[i, 0]
+        b_xy[slot, 1] = xy[i, 1]
+        b_row[slot] = row[i]
+    # pass 2: by cell within each band
+    cell_start = np.empty(n_cells * n_cells + 1, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+    sorted_xy = np.empty((n, 2))
+    band_cells = rows_per_band * n_cells
+    next_slot = np.empty(band_cells, dtype=np.int64)
+    local = np.empty(n, dtype=np.int32)
+    for band in range(n_bands):
+        lo, hi = band_start[band], band_start[band + 1]
+        first = band * band_cells
+        n_here = min(band_cells, n_cells * n_cells - first)
+        next_slot[:n_here] = 0
+        for j in range(lo, hi):
+            ix = min(int(b_xy[j, 0] / cell), n_cells - 1)
+            c = b_row[j] * n_cells + ix - first
+            local[j] = c
+            next_slot[c] += 1
+        offset = lo
+        for c in range(n_here):
+            count = next_slot[c]
+            cell_start[first + c] = offset
+            next_slot[c] = offset
+            offset += count
+        for j in range(lo, hi):
+            slot = next_slot[local[j]]
+            next_slot[local[j]] = slot + 1
+            order[slot] = b_id[j]
+            sorted_xy[slot, 0] = b_xy[j, 0]
+            sorted_xy[slot, 1] = b_xy[j, 1]
+    cell_start[n_cells * n_cells] = n
+    return cell_start, order, sorted_xy
 
 
 @jit
 def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sorted,
-                  ids_sorted, cell_start, n_cells, strip_cols, strip_sorted, box, out_x, out_y,
-                  out_id):
+                  ids_sorted, cell_start, n_cells, box, out_x, out_y, out_id):
     """Obstacles closer than ``radius`` to the segment of center ``(x, y)``.
 
     ``(x, y)`` is in a local frame whose origin sits at ``(origin_x, origin_y)`` in
@@ -120,8 +114,7 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
     found into ``out_x, out_y, out_id`` and returns how many there are: a count beyond
     the buffers' length means "grow them and query again" (buffers that grew here would
     be reassigned in the driver's loop: see the package docstring on reference counts).
-    All three buffers must have one length. A negative return ``-(s + 1)`` means "column
-    strip ``s`` is not sorted yet" (``strip_sorted[s] == 0``): sort it and query again.
+    All three buffers must have one length.
     """
     cell = box / n_cells
     cx = origin_x + x
@@ -139,9 +132,6 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
     r2 = radius * radius
     count = 0
     for ix in range(ix0, ix1 + 1):
-        wx = ix % n_cells
-        if strip_sorted[wx // strip_cols] == 0:
-            return -(wx // strip_cols + 1)
         xa = max(ix * cell - radius, sx_lo)
         xb = min((ix + 1) * cell + radius, sx_hi)
         if xa > xb:
@@ -157,11 +147,12 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
         iy1 = math.floor((max(ya, yb) + radius) / cell)
         if iy1 - iy0 + 1 > n_cells:
             iy1 = iy0 + n_cells - 1
+        wx = ix % n_cells
         to_local_x = origin_x - (ix - wx) // n_cells * box
         for iy in range(iy0, iy1 + 1):
             wy = iy % n_cells
             to_local_y = origin_y - (iy - wy) // n_cells * box
-            c = wx * n_cells + wy
+            c = wy * n_cells + wx
             for j in range(cell_start[c], cell_start[c + 1]):
                 px = xy_sorted[j, 0] - to_local_x
                 py = xy_sorted[j, 1] - to_local_y
