@@ -72,3 +72,21 @@ def test_the_agreement_figure_is_legible_at_full_data(full_summary):
     assert problems(fig) == []
     gids = {str(artist.get_gid()) for ax in axes.flat for artist in ax.get_children()}
     assert len({g for g in gids if g.startswith("plateau_speed l=")}) == 7  # one per length
+
+
+def test_the_agreement_figure_says_so_where_an_observable_has_no_values(full_summary):
+    """tau_rot is NaN wherever every ensemble traps first (the densest frictional
+    conditions): its panel says so instead of staying blank, and the z panel skips it."""
+    import warnings
+
+    from rodfall.analysis.agreement import compare_summaries
+    from rodfall.figures import agreement
+
+    dense = full_summary.assign(tau_rot=float("nan"), tau_rot_err=float("nan"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an empty density histogram divides by zero
+        fig, axes = agreement.draw(compare_summaries(dense, paper_like_summary(seed=5)))
+    assert problems(fig) == []
+    gids = {str(a.get_gid()) for ax in axes.flat for a in ax.get_children()}
+    assert "no values" in gids and "z tau_rot" not in gids
+    assert "z plateau_speed" in gids

@@ -70,6 +70,11 @@ def _scatter(ax: Axes, table: pd.DataFrame, name: str, lengths: list[float],
     if z.size:
         ax.set_title(f"z: {z.mean():+.2f} ± {z.std(ddof=1) if z.size > 1 else 0:.2f} "
                      f"(n = {z.size}, |z| > 3: {int(np.sum(np.abs(z) > 3))})", fontsize=8)
+    else:  # e.g. tau_rot where every ensemble traps before C(t) reaches 1/e
+        ax.text(0.5, 0.5, "no condition with a value\nin both campaigns", ha="center",
+                va="center", transform=ax.transAxes, fontsize=8, gid="no values")
+        ax.set_xticks([])
+        ax.set_yticks([])
 
 
 def _z_panel(ax: Axes, table: pd.DataFrame) -> None:
@@ -77,6 +82,8 @@ def _z_panel(ax: Axes, table: pd.DataFrame) -> None:
     for name, _, _ in OBSERVABLES:
         z = table[f"{name}_z"].to_numpy(float)
         z = np.clip(z[np.isfinite(z)], -4.99, 4.99)
+        if not z.size:
+            continue
         ax.hist(z, bins=bins, histtype="step", density=True, label=LABELS[name], gid=f"z {name}")
     grid = np.linspace(-5, 5, 201)
     ax.plot(grid, np.exp(-0.5 * grid**2) / np.sqrt(2 * np.pi), color="k", lw=0.8,
