@@ -4,7 +4,7 @@ Run: ``.venv/bin/python benchmarks/bench_analysis.py``. Times
 :func:`rodfall.analysis.orientation_correlation` on 5e5 samples (lags to 2500, the
 direct sum at the log-spaced lags, blocked over origins) side by side, in one process,
 with the same sum lag by lag over the whole series (the package's form before
-2026-12-18) and with the zero-padded FFT of every lag (before 2026-12-17), and prints
+``0ea14b1``) and with the zero-padded FFT of every lag (before 2026-12-17), and prints
 the largest differences.
 """
 
@@ -32,7 +32,7 @@ def _lag_by_lag(c: np.ndarray, s: np.ndarray, idx: np.ndarray) -> np.ndarray:
 
 
 def lag_by_lag_correlation(theta: np.ndarray, sample_dt: float, max_lag: float) -> np.ndarray:
-    """The unblocked direct sum at the same lags (the package's method before 2026-12-18)."""
+    """The unblocked direct sum at the same lags (the package's method before 0ea14b1)."""
     idx = lag_indices(theta.size, int(max_lag / sample_dt + 1e-9))
     c, s = _cos_sin_doubled(theta)
     return _lag_by_lag(c, s, idx)

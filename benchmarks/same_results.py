@@ -11,17 +11,18 @@ meant not to move any trajectory.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import h5py
 import numpy as np
 
 
-def _load(path: str) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+def _load(path: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     with h5py.File(path, "r") as f:
         ids = f["runs/run_id"][()]
         order = np.argsort(ids)
         runs = {name: f["runs"][name][()][order] for name in ("run_id", "l", "cpu_seconds")}
-        records = {}
+        records: dict[str, Any] = {}  # ragged columns as lists of arrays
         for name, item in f["records"].items():
             if isinstance(item, h5py.Group):  # ragged: offsets and values
                 offsets, values = item["offsets"][()], item["values"][()]

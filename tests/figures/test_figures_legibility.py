@@ -75,7 +75,7 @@ def test_the_agreement_figure_is_legible_at_full_data(full_summary):
 
 
 def test_the_agreement_figure_says_so_where_an_observable_has_no_values(full_summary):
-    """tau_rot is NaN wherever every ensemble traps first (the densest frictional
+    """tau_rot is NaN where the ensemble C(t) never reaches 1/e (the densest frictional
     conditions): its panel says so instead of staying blank, and the z panel skips it."""
     import warnings
 

@@ -70,7 +70,7 @@ def _scatter(ax: Axes, table: pd.DataFrame, name: str, lengths: list[float],
     if z.size:
         ax.set_title(f"z: {z.mean():+.2f} ± {z.std(ddof=1) if z.size > 1 else 0:.2f} "
                      f"(n = {z.size}, |z| > 3: {int(np.sum(np.abs(z) > 3))})", fontsize=8)
-    else:  # e.g. tau_rot where every ensemble traps before C(t) reaches 1/e
+    else:  # e.g. tau_rot where no ensemble C(t) reaches 1/e within the lag window
         ax.text(0.5, 0.5, "no condition with a value\nin both campaigns", ha="center",
                 va="center", transform=ax.transAxes, fontsize=8, gid="no values")
         ax.set_xticks([])
