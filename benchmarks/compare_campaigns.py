@@ -1,8 +1,10 @@
 """Two campaigns of one grid compared condition by condition (fast vs exact).
 
-Run: ``.venv/bin/python benchmarks/compare_campaigns.py A B [--names exact fast]
+Run: ``.venv/bin/python benchmarks/compare_campaigns.py A [A ...] B [--names exact fast]
 [--json benchmarks/results/fast_vs_exact_paper.json] [--figure docs/images/x.png]``,
-with ``A`` and ``B`` campaign directories or exports (``rodfall sweep export``). Prints
+with ``A`` and ``B`` campaign directories or exports (``rodfall sweep export``); several
+``A`` are parts of one grid (e.g. the exact friction grid, run length by length), whose
+summaries are combined (a condition in two parts is an error). Prints
 per observable (plateau speed, ``tau_rot``, trapped fraction, mean trapping distance)
 the distribution of ``z`` (the difference in combined standard errors: mean and spread,
 which are 0 and 1 for two samples of one distribution), the conditions with ``|z| > 3``,
@@ -19,7 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from rodfall.analysis.agreement import OBSERVABLES, compare_summaries, z_distribution
+from rodfall.analysis.agreement import (
+    OBSERVABLES,
+    combine_parts,
+    compare_summaries,
+    z_distribution,
+)
 from rodfall.figures import agreement, style
 from rodfall.sweep import load_campaign
 
@@ -39,14 +46,16 @@ def _where(worst: dict, with_mu: bool) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("a", type=Path)
+    ap.add_argument("a", type=Path, nargs="+", help="campaign A, or the parts of its grid")
     ap.add_argument("b", type=Path)
     ap.add_argument("--names", nargs=2, default=("exact", "fast"))
     ap.add_argument("--json", type=Path)
     ap.add_argument("--figure", type=Path)
     args = ap.parse_args()
-    camps = [load_campaign(p) for p in (args.a, args.b)]
-    table = compare_summaries(*(c.summary() for c in camps))
+    parts = [load_campaign(p) for p in args.a]
+    other = load_campaign(args.b)
+    camps = [*parts, other]
+    table = compare_summaries(combine_parts([c.summary() for c in parts]), other.summary())
     dist = z_distribution(table)
     print(f"{args.names[1]} vs {args.names[0]}: {len(table)} common conditions")
     for name, _, _ in OBSERVABLES:
@@ -61,7 +70,8 @@ def main() -> None:
                 print(f"    by {key}: " + "  ".join(groups))
     if args.json:
         provenance = [c.provenance() for c in camps]
-        doc = {"a": str(args.a), "b": str(args.b), "names": list(args.names),
+        a = str(args.a[0]) if len(args.a) == 1 else [str(p) for p in args.a]
+        doc = {"a": a, "b": str(args.b), "names": list(args.names),
                "provenance": provenance, "distribution": dist,
                "conditions": [{k: _clean(v) for k, v in row.items()}
                               for row in table.to_dict("records")]}
@@ -70,7 +80,8 @@ def main() -> None:
     if args.figure:
         fig, _ = agreement.draw(table, names=tuple(args.names))
         style.save_figure(fig, args.figure, provenance={
-            "source": f"{args.names[1]} ({args.b.name}) vs {args.names[0]} ({args.a.name})",
+            "source": f"{args.names[1]} ({args.b.name}) vs {args.names[0]} "
+                      f"({' + '.join(p.name for p in args.a)})",
             "campaigns": [c.provenance() for c in camps]})
         print(f"wrote {args.figure}")
 

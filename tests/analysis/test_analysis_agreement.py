@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rodfall.analysis.agreement import compare_summaries, z_distribution
+from rodfall.analysis.agreement import combine_parts, compare_summaries, z_distribution
 
 
 def _table(rows):
@@ -70,3 +70,19 @@ def test_conditions_keep_their_friction_coefficient_and_empty_comparisons_are_em
     assert z_distribution(empty)["plateau_speed"]["n"] == 0
     none_run = compare_summaries(other, other)  # a condition without runs: no trapped z
     assert math.isnan(none_run["trapped_fraction_z"].iloc[0])
+
+
+def test_parts_of_one_grid_combine_and_a_condition_in_two_parts_is_refused():
+    short = pd.concat([_table([(l, 1.0, 32, 4, 10.0, 0.3, 5.0, 0.5, -1e4, 2e3)]).assign(mu=0.3)
+                       for l in (30.0, 10.0)], ignore_index=True)
+    long = _table([(300.0, 1.0, 32, 4, 12.0, 0.3, 5.0, 0.5, -1e4, 2e3),
+                   (300.0, 1.0, 32, 4, 12.0, 0.3, 5.0, 0.5, -1e4, 2e3)]).assign(mu=[0.1, 0.3])
+    whole = combine_parts([long, short])
+    assert list(zip(whole["mu"], whole["l"], strict=True)) == [(0.1, 300.0), (0.3, 10.0),
+                                                                (0.3, 30.0), (0.3, 300.0)]
+    # the combined table compares as the whole grid would
+    assert len(compare_summaries(whole, whole)) == 4
+    with pytest.raises(ValueError, match=r"\(300, 1, 0.3\)"):
+        combine_parts([whole, long])
+    with pytest.raises(ValueError, match="no summary"):
+        combine_parts([])

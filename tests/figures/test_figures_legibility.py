@@ -90,3 +90,22 @@ def test_the_agreement_figure_says_so_where_an_observable_has_no_values(full_sum
     gids = {str(a.get_gid()) for ax in axes.flat for a in ax.get_children()}
     assert "no values" in gids and "z tau_rot" not in gids
     assert "z plateau_speed" in gids
+
+
+def test_the_agreement_figure_marks_each_friction_coefficient():
+    """A frictional comparison (three mu) keeps the mu apart: a marker each, a legend of
+    them beside that of the lengths, and still nothing over the data."""
+    from rodfall.analysis.agreement import compare_summaries
+    from rodfall.figures import agreement
+
+    mus = (0.1, 0.3, 1.0)
+    a = paper_like_summary(seed=1, mus=mus, a_by_mu={1.0: 0.1})
+    b = paper_like_summary(seed=2, mus=mus, a_by_mu={1.0: 0.1})
+    fig, axes = agreement.draw(compare_summaries(a, b))
+    assert problems(fig) == []
+    lines = [a for a in axes.flat[0].get_lines()  # the points, not the bars' caps
+             if str(a.get_gid()).startswith("plateau_speed l=") and a.get_marker() not in "_|"]
+    markers = {str(line.get_gid()).split(" mu=")[1]: line.get_marker() for line in lines}
+    assert markers == {"0.1": "o", "0.3": "s", "1": "^"}
+    legends = [c for c in axes.flat[5].get_children() if c.__class__.__name__ == "Legend"]
+    assert sorted(leg.get_title().get_text() for leg in legends) == ["$\\mu$", "$l/d$"]

@@ -81,6 +81,25 @@ def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values([*keys[len(KEYS):], *KEYS], ignore_index=True)
 
 
+def combine_parts(tables: list[pd.DataFrame]) -> pd.DataFrame:
+    """The summary tables of the parts of one grid (e.g. an exact campaign run length by
+    length) as one table, sorted like :func:`compare_summaries` sorts.
+
+    Raises ``ValueError`` when a condition is in two parts: its runs would be counted
+    twice, or two ensembles of it silently mixed.
+    """
+    if not tables:
+        raise ValueError("no summary tables to combine")
+    whole = pd.concat(tables, ignore_index=True)
+    keys = [*KEYS, *(k for k in OPTIONAL_KEYS if all(k in t.columns for t in tables))]
+    twice = whole[whole.duplicated(keys, keep=False)]
+    if len(twice):
+        where = ", ".join(sorted({"(" + ", ".join(f"{v:g}" for v in row) + ")"
+                                  for row in twice[keys].itertuples(index=False)}))
+        raise ValueError(f"conditions {'/'.join(keys)} in more than one part: {where}")
+    return whole.sort_values([*keys[len(KEYS):], *KEYS], ignore_index=True)
+
+
 def _binomial_se(f: float, n: int) -> float:
     return math.sqrt(f * (1 - f) / n) if n > 0 else math.nan
 

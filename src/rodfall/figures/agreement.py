@@ -1,6 +1,7 @@
 """Two campaigns of one grid against each other: each observable of B against A per
-condition (log-log, the identity dashed), coloured by ``l/d``, and the distribution of
-the differences in combined standard errors ``z`` beside a unit normal.
+condition (log-log, the identity dashed), coloured by ``l/d`` (and marked by ``mu``
+where the table has several), and the distribution of the differences in combined
+standard errors ``z`` beside a unit normal.
 
 Draws :func:`rodfall.analysis.agreement.compare_summaries` rows; nothing is computed here.
 """
@@ -20,6 +21,8 @@ from . import style
 
 __all__ = ["LABELS", "draw"]
 
+#: Markers of the friction coefficients, in increasing order, where a table has several.
+MU_MARKERS = ("o", "s", "^", "D", "v")
 LABELS = {"plateau_speed": r"plateau speed $v_\infty$", "tau_rot": r"$\tau_\mathrm{rot}$",
           "trapped_fraction": "trapped fraction", "trap_distance": r"mean trap distance"}
 
@@ -28,33 +31,52 @@ LABELS = {"plateau_speed": r"plateau speed $v_\infty$", "tau_rot": r"$\tau_\math
 def draw(table: pd.DataFrame, names: tuple[str, str] = ("exact", "fast"),
          ) -> tuple[Figure | SubFigure, np.ndarray]:
     """Four scatter panels (B against A per observable) and one of the ``z`` histograms;
-    returns ``(figure, axes)``. Points have ``gid = "<observable> l=<l>"``."""
+    returns ``(figure, axes)``. Points have ``gid = "<observable> l=<l>"`` (with several
+    ``mu``: ``"<observable> l=<l> mu=<mu>"``)."""
     fig = style.new_figure((9.6, 5.4))
     axes = fig.subplots(2, 3)
     lengths = sorted(table["l"].unique())
     colors = {l: style.color_for_l(l) for l in lengths}
+    mus = sorted(table["mu"].unique()) if "mu" in table.columns else []
+    markers = dict(zip(mus, MU_MARKERS, strict=False)) if len(mus) > 1 else {}
     for ax, (name, _, _) in zip(axes.flat, OBSERVABLES, strict=False):
-        _scatter(ax, table, name, lengths, colors, names)
+        _scatter(ax, table, name, lengths, colors, markers, names)
     _z_panel(axes.flat[4], table)
     axes.flat[5].set_axis_off()
     handles = [axes.flat[0].plot([], [], "o", color=colors[l], ms=4, label=f"{l:g}")[0]
                for l in lengths]
-    axes.flat[5].legend(handles=handles, title=r"$l/d$", loc="center", ncols=2, frameon=False)
+    legend = axes.flat[5].legend(handles=handles, title=r"$l/d$", loc="center left",
+                                 ncols=2, frameon=False)
+    if markers:
+        axes.flat[5].add_artist(legend)
+        handles = [axes.flat[0].plot([], [], m, color="0.3", ms=4, label=f"{mu:g}")[0]
+                   for mu, m in markers.items()]
+        axes.flat[5].legend(handles=handles, title=r"$\mu$", loc="center right",
+                            frameon=False)
     return fig, axes
 
 
 def _scatter(ax: Axes, table: pd.DataFrame, name: str, lengths: list[float],
-             colors: dict[float, Any], names: tuple[str, str]) -> None:
+             colors: dict[float, Any], markers: dict[float, str],
+             names: tuple[str, str]) -> None:
+    """One observable, B against A: a point per condition (``markers``: per ``mu``, or
+    empty for one marker)."""
     a, b = table[f"{name}_a"].to_numpy(float), table[f"{name}_b"].to_numpy(float)
     log = name != "trapped_fraction"
     ok = np.isfinite(a) & np.isfinite(b) & ((a > 0) & (b > 0) if log else True)
+    groups: list[tuple[float | None, str, np.ndarray]] = [
+        (mu, m, table["mu"].to_numpy() == mu) for mu, m in markers.items()]
+    if not groups:
+        groups = [(None, "o", np.ones(len(table), dtype=bool))]
     for l in lengths:
-        sel = ok & (table["l"].to_numpy() == l)
-        if not sel.any():
-            continue
-        ax.errorbar(a[sel], b[sel], xerr=table[f"{name}_a_se"].to_numpy(float)[sel],
-                    yerr=table[f"{name}_b_se"].to_numpy(float)[sel], fmt="o", ms=3,
-                    color=colors[l], elinewidth=0.6, gid=f"{name} l={l:g}")
+        for mu, marker, of_mu in groups:
+            sel = ok & of_mu & (table["l"].to_numpy() == l)
+            if not sel.any():
+                continue
+            ax.errorbar(a[sel], b[sel], xerr=table[f"{name}_a_se"].to_numpy(float)[sel],
+                        yerr=table[f"{name}_b_se"].to_numpy(float)[sel], fmt=marker, ms=3,
+                        color=colors[l], elinewidth=0.6,
+                        gid=f"{name} l={l:g}" + ("" if mu is None else f" mu={mu:g}"))
     if ok.any():
         lo, hi = min(a[ok].min(), b[ok].min()), max(a[ok].max(), b[ok].max())
         if log:
