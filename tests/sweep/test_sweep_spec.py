@@ -190,3 +190,22 @@ def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
     assert all(row["t_end"] < 0.5 * row["T"] for row in outside)
     assert 1 / 4 < min(ratios) and max(ratios) < 5
     assert abs(np.mean(np.log10(ratios))) < 0.05  # and no bias over the grid
+
+
+def test_every_part_of_an_exact_grid_runs_its_presets_runs_and_the_fast_presets_seeds(tmp_path):
+    """The exact grids run in parts (campaigns/*-exact-*.toml, split by length, density or
+    what was complete at a session's end) are compared with the fast presets condition by
+    condition and exported together: each part's run must be one of its preset's (same
+    state point, so the same run file) and start as the fast preset's run does (seeds
+    depend only on the campaign seed, the condition and the realization)."""
+    files = sorted((ROOT / "campaigns").glob("*-exact-*.toml"))
+    assert any(f.name.startswith("friction-") for f in files)
+    for preset in ("paper", "friction"):
+        exact, fast = load_spec(preset), load_spec(f"{preset}-fast")
+        assert fast.seed == exact.seed and set(fast.conditions()) == set(exact.conditions())
+        runs = {t.run_id for t in plan_tasks(exact, tmp_path)}
+        for f in (f for f in files if f.name.startswith(f"{preset}-")):
+            tasks = plan_tasks(load_spec(str(f)), tmp_path)
+            assert tasks, f.name
+            outside = [t.run_id for t in tasks if t.run_id not in runs]
+            assert not outside, (f.name, len(outside))

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ..analysis import lag_window
-from .seeding import run_seed
+from .condition import Condition
+from .seeding import condition_words, realization_seed
 from .spec import CampaignSpec, RunPoint
 
 __all__ = ["STATE_POINT_VERSION", "RunTask", "plan_tasks", "run_id", "spec_hash",
@@ -48,14 +50,18 @@ class RunTask:
 
 def state_point(spec: CampaignSpec, point: RunPoint) -> dict[str, Any]:
     """The canonical state point of one run of ``spec``."""
-    c = point.condition
+    shared, words = _condition_state(spec, point.condition)
+    return _with_realization(spec, shared, words, point.realization)
+
+
+def _condition_state(spec: CampaignSpec, c: Condition) -> tuple[dict[str, Any], tuple[int, ...]]:
+    """What a condition's runs share: their state point without the realization and seed,
+    and the seed's spawn key (:func:`.seeding.condition_words`)."""
     p = spec.params(c)
+    words = condition_words(c.l, c.rho_l2, c.mu, spec.seed_axes(c))
     return {
         "version": STATE_POINT_VERSION,
         "campaign_seed": spec.seed,
-        "realization": point.realization,
-        "seed": run_seed(spec.seed, point.l, point.rho_l2, point.mu, point.realization,
-                         spec.seed_axes(c)),
         "params": p.to_dict(),
         "T": p.run_time,
         "sample_dt": spec.sample_dt,
@@ -65,7 +71,13 @@ def state_point(spec: CampaignSpec, point: RunPoint) -> dict[str, Any]:
         "omega_std": spec.setting(c, "omega_std"),
         "coarse_dt": spec.coarse_dt,
         "max_lag": spec.max_lag if spec.max_lag is not None else lag_window(p.l, p.run_time),
-    }
+    }, words
+
+
+def _with_realization(spec: CampaignSpec, shared: dict[str, Any], words: tuple[int, ...],
+                      realization: int) -> dict[str, Any]:
+    return {**shared, "params": dict(shared["params"]), "realization": realization,
+            "seed": realization_seed(spec.seed, words, realization)}
 
 
 def canonical_json(data: dict[str, Any]) -> str:
@@ -74,7 +86,11 @@ def canonical_json(data: dict[str, Any]) -> str:
 
 def run_id(point_state: dict[str, Any]) -> str:
     """32 hex digits of the SHA-256 of the canonical state point."""
-    return hashlib.sha256(canonical_json(point_state).encode()).hexdigest()[:32]
+    return _digest(canonical_json(point_state))
+
+
+def _digest(canonical: str) -> str:
+    return hashlib.sha256(canonical.encode()).hexdigest()[:32]
 
 
 def spec_hash(spec: CampaignSpec | dict[str, Any]) -> str:
@@ -90,15 +106,20 @@ def plan_tasks(spec: CampaignSpec, out: str | Path) -> list[RunTask]:
     """One task per run of ``spec``, writing under ``out/runs`` (grid order)."""
     from .storage import run_path
 
-    out = Path(out).resolve()
+    runs_dir = str(run_path(Path(out).resolve(), "x").parent)
     tasks = []
+    shared: dict[Condition, tuple[dict[str, Any], tuple[int, ...]]] = {}
     for point in spec.runs():
-        sp = state_point(spec, point)
-        rid = run_id(sp)
+        c = point.condition
+        if c not in shared:  # a condition's runs share all but the seed
+            shared[c] = _condition_state(spec, c)
+        sp = _with_realization(spec, *shared[c], point.realization)
+        text = canonical_json(sp)
+        rid = _digest(text)
         tasks.append(RunTask(
-            run_id=rid, path=str(run_path(out, rid)), point=point, seed=sp["seed"],
+            run_id=rid, path=os.path.join(runs_dir, f"{rid}.h5"), point=point, seed=sp["seed"],
             params=sp["params"], T=sp["T"], sample_dt=spec.sample_dt, store_dt=spec.store_dt,
             method=sp["method"], vx_std=sp["vx_std"], omega_std=sp["omega_std"],
-            coarse_dt=spec.coarse_dt, max_lag=sp["max_lag"], state_point=canonical_json(sp),
+            coarse_dt=spec.coarse_dt, max_lag=sp["max_lag"], state_point=text,
         ))
     return tasks

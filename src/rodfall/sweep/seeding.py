@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["condition_key", "run_seed"]
+__all__ = ["condition_key", "condition_words", "realization_seed", "run_seed"]
 
 Extra = Mapping[str, Any] | Iterable[tuple[str, Any]] | None
 
@@ -45,10 +45,21 @@ def condition_key(l: float, rho_l2: float, mu: float, extra: Extra = None) -> st
 def run_seed(campaign_seed: int, l: float, rho_l2: float, mu: float, realization: int,
              extra: Extra = None) -> int:
     """The engine seed (``0 <= seed < 2**63``) of one run of a campaign."""
+    return realization_seed(campaign_seed, condition_words(l, rho_l2, mu, extra), realization)
+
+
+def condition_words(l: float, rho_l2: float, mu: float, extra: Extra = None) -> tuple[int, ...]:
+    """The eight 32-bit words of the SHA-256 of :func:`condition_key`: the spawn key of
+    a condition's runs, before the realization."""
+    digest = hashlib.sha256(condition_key(l, rho_l2, mu, extra).encode()).digest()
+    return tuple(int(w) for w in np.frombuffer(digest, dtype="<u4"))
+
+
+def realization_seed(campaign_seed: int, words: tuple[int, ...], realization: int) -> int:
+    """:func:`run_seed` from the condition's :func:`condition_words` (a campaign's
+    planner computes those once per condition, not once per run)."""
     if campaign_seed < 0 or realization < 0:
         raise ValueError("campaign_seed and realization must be >= 0")
-    digest = hashlib.sha256(condition_key(l, rho_l2, mu, extra).encode()).digest()
-    words = [int(w) for w in np.frombuffer(digest, dtype="<u4")]
     seq = np.random.SeedSequence(entropy=int(campaign_seed),
                                  spawn_key=(*words, int(realization)))
     return int(seq.generate_state(1, np.uint64)[0] >> np.uint64(1))
