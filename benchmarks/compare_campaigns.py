@@ -44,6 +44,28 @@ def _where(worst: dict, with_mu: bool) -> str:
     return f"{worst['l']:g}, {worst['rho_l2']:.3g}" + (f", mu {worst['mu']:g}" if with_mu else "")
 
 
+def _markdown(dist: dict) -> str:
+    """The z distribution per observable by ``l`` and over all: ``mean ± spread (n)``,
+    and the largest ``|z|``."""
+    names = [name for name, _, _ in OBSERVABLES]
+    lengths = sorted({float(v) for name in names for v in dist[name]["by_l"]})
+
+    def cell(g: dict) -> str:
+        if not g.get("n"):
+            return "-"
+        spread = f"{g['std']:.2f}" if math.isfinite(g["std"]) else "-"
+        top = g["max_abs"] if "max_abs" in g else max((abs(w["z"]) for w in g["worst"]),
+                                                       default=math.nan)
+        return f"{g['mean']:+.2f} ± {spread} ({g['n']}; max {top:.1f})"
+
+    lines = ["| l/d | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    for l in lengths:
+        lines.append(f"| {l:g} | " + " | ".join(cell(dist[n]["by_l"].get(f"{l:g}", {}))
+                                                  for n in names) + " |")
+    lines.append("| all | " + " | ".join(cell(dist[n]) for n in names) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("a", type=Path, nargs="+", help="campaign A, or the parts of its grid")
@@ -51,6 +73,8 @@ def main() -> None:
     ap.add_argument("--names", nargs=2, default=("exact", "fast"))
     ap.add_argument("--json", type=Path)
     ap.add_argument("--figure", type=Path)
+    ap.add_argument("--markdown", action="store_true",
+                    help="also print the z distribution by l/d as a Markdown table")
     args = ap.parse_args()
     parts = [load_campaign(p) for p in args.a]
     other = load_campaign(args.b)
@@ -68,6 +92,8 @@ def main() -> None:
                 groups = (f"{v}: {g['mean']:+.2f}+-{g['std']:.2f} (max {g['max_abs']:.1f})"
                           for v, g in d[f"by_{key}"].items())
                 print(f"    by {key}: " + "  ".join(groups))
+    if args.markdown:
+        print(_markdown(dist))
     if args.json:
         provenance = [c.provenance() for c in camps]
         a = str(args.a[0]) if len(args.a) == 1 else [str(p) for p in args.a]
