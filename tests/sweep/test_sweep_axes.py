@@ -163,7 +163,8 @@ def test_figure_cli_selects_with_where_and_refuses_to_mix(tmp_path):
     assert summary.exit_code == 0 and summary.output.splitlines()[1].split()[:4] == [
         "l", "rho_l2", "mu", "box_factor"]
     status = runner.invoke(sweep, ["status", str(out)])
-    assert "box_factor" in status.output.splitlines()[1]
+    header = next(line for line in status.output.splitlines() if line.split()[:1] == ["l"])
+    assert header.split()[:4] == ["l", "rho_l2", "mu", "box_factor"]
 
 
 def test_a_method_axis_is_not_reported_stale(tmp_path):

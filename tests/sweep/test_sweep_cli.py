@@ -70,3 +70,33 @@ def test_run_status_analyze_round_trip(tmp_path):
     assert list(table[["l", "rho_l2"]].itertuples(index=False, name=None)) == [
         (10, 2), (10, 8), (30, 2), (30, 8)]
     assert _invoke(sweep, "status", tmp_path).exit_code != 0  # not a campaign directory
+
+
+def test_status_says_what_the_done_runs_took_and_the_missing_ones_should(tmp_path):
+    from rodfall.sweep import load_campaign
+    from rodfall.sweep.estimate import run_seconds
+    from rodfall.sweep.storage import run_info
+    from rodfall.sweep.text import human_seconds
+
+    spec = tmp_path / "campaign.toml"
+    spec.write_text(toml_text(TINY))
+    out = tmp_path / "out"
+    assert _invoke(sweep, "run", spec, "--out", out, "--workers", 1, "--no-progress"
+                   ).exit_code == 0
+    campaign = load_campaign(out)
+    gone = campaign.runs()[-2:]  # both at (30, 8): two runs missing
+    cpu = sum(run_info(campaign.path(r["run_id"]))["cpu_seconds"] for r in campaign.runs()[:-2])
+    for r in gone:
+        campaign.path(r["run_id"]).unlink()
+    campaign = load_campaign(out)
+    status = _invoke(sweep, "status", out, "-j", 4)
+    assert status.exit_code == 0, status.output
+    line = next(x for x in status.output.splitlines() if x.startswith("  time:"))
+    done_est = sum(run_seconds(campaign.spec, c) * (3 if c.l != 30 or c.rho_l2 != 8 else 1)
+                   for c in campaign.spec.conditions())
+    left_est = 2 * run_seconds(campaign.spec, campaign.spec.conditions()[-1])
+    ratio = cpu / done_est
+    assert f"the 10 done runs' kernels took {human_seconds(cpu)} of CPU" in line
+    assert f"{ratio:.2f}x their estimate" in line
+    assert f"the 2 missing: {human_seconds(left_est)} estimated" in line
+    assert f"~{human_seconds(left_est * ratio / 4)} wall on 4 worker(s)" in line

@@ -195,12 +195,16 @@ def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
 @click.argument("directory", type=click.Path(exists=True))
 @click.option("--verbose", "-v", is_flag=True, help="Show the tracebacks of failed runs.")
 @click.option("--missing", "list_missing", is_flag=True, help="List the missing runs.")
-def status(directory: str, verbose: bool, list_missing: bool) -> None:
-    """List done / failed / missing / stale runs of a campaign directory (or export)."""
+@click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
+              help="Workers for the wall time left (default: CPUs here).")
+def status(directory: str, verbose: bool, list_missing: bool, workers: int | None) -> None:
+    """List done / failed / missing / stale runs of a campaign directory (or export), and
+    the time the done runs took and the missing ones should take."""
+    from ..sweep import default_workers
     from ..sweep.text import describe_status
 
     click.echo(describe_status(_campaign(directory), verbose=verbose,
-                               list_missing=list_missing))
+                               list_missing=list_missing, workers=workers or default_workers()))
 
 
 @click.command("analyze")

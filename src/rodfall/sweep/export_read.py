@@ -165,6 +165,12 @@ class ExportedCampaign:
     def missing(self) -> list[dict[str, Any]]:
         return missing_runs(self.runs(), self.failed())
 
+    def run_infos(self) -> dict[str, dict[str, Any]]:
+        """Done runs: run id -> ``method, algorithm_version, rodfall_version`` and their
+        cost (:data:`~.storage.COST_FIELDS`), as :meth:`.Campaign.run_infos` reads them."""
+        keys = ("run_id", "method", "algorithm_version", "rodfall_version", *COST_FIELDS)
+        return {r["run_id"]: {k: r[k] for k in keys} for r in self._runs if r["done"]}
+
     def status(self) -> dict[str, int]:
         n_done = sum(r["done"] for r in self._runs)
         n_failed = len(self.failed())

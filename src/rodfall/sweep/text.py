@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 from .campaign import Campaign, run_condition
-from .estimate import estimate
+from .estimate import estimate, run_seconds
 from .spec import CampaignSpec
 
-__all__ = ["describe_runs", "describe_spec", "describe_stale", "describe_status",
+__all__ = ["describe_runs", "describe_spec", "describe_stale", "describe_status", "describe_time",
            "human_bytes", "human_seconds"]
 
 
@@ -96,12 +97,53 @@ def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
     return "\n".join(lines)
 
 
+def describe_time(campaign: Campaign, workers: int = 1) -> str | None:
+    """What the done runs cost against their estimate, and what the missing ones should:
+    their estimate, and the same scaled by the done runs' ratio (kernel CPU time, which
+    the files record, over the whole-run estimate: per-run set-up is in the estimate
+    only). None when nothing is done or missing."""
+    axes = tuple(campaign.axes)
+    infos, failed = campaign.run_infos(), campaign.failed()
+    per: dict[Any, float] = {}
+    cpu = done_est = left_est = 0.0
+    n_cost = n_left = 0
+    for r in campaign.runs():
+        c = run_condition(r, axes)
+        est = per[c] if c in per else per.setdefault(c, run_seconds(campaign.spec, c))
+        info = infos.get(r["run_id"])
+        if info is not None:
+            if math.isfinite(info["cpu_seconds"]):
+                cpu += info["cpu_seconds"]
+                done_est += est
+                n_cost += 1
+        elif r["run_id"] not in failed:
+            left_est += est
+            n_left += 1
+    parts = []
+    ratio = cpu / done_est if done_est > 0 else math.nan
+    if n_cost:
+        parts.append(f"the {n_cost} done runs' kernels took {human_seconds(cpu)} of CPU, "
+                     f"{ratio:.2f}x their estimate")
+    if n_left:
+        left = f"the {n_left} missing: {human_seconds(left_est)} estimated"
+        if math.isfinite(ratio) and ratio > 0:
+            left += f", ~{human_seconds(left_est * ratio)} at that ratio"
+            left_est *= ratio
+        parts.append(left + f", ~{human_seconds(left_est / max(1, workers))} wall on "
+                     f"{workers} worker(s)")
+    return "  time: " + "; ".join(parts) if parts else None
+
+
 def describe_status(campaign: Campaign, verbose: bool = False, list_missing: bool = False,
-                    ) -> str:
-    """Done / failed / missing counts, per condition, and the failed runs' errors."""
+                    workers: int = 1) -> str:
+    """Done / failed / missing counts, the time taken and left (:func:`describe_time`,
+    on ``workers``), per condition, and the failed runs' errors."""
     s = campaign.status()
     lines = [f"{campaign.out}: {s['done']} done, {s['failed']} failed, {s['missing']} missing "
              f"of {s['planned']} planned"]
+    timing = describe_time(campaign, workers)
+    if timing:
+        lines.append(timing)
     stale = describe_stale(campaign)
     if stale:
         lines.append(f"  stale: {stale}")
