@@ -13,8 +13,9 @@ Run::
     .venv/bin/python benchmarks/perf_kernels.py --report /tmp/perf.data
 
 The report lists the kernels' samples by function (share of the kernels' samples, and
-microseconds per run at the sampling frequency) and the kernels' share of all samples
-(the rest is Python, compilation and the field's set-up).
+microseconds per run at the sampling frequency), the kernels' share of all samples
+(the rest is Python, compilation and the field's set-up), and the libm functions
+sampled (called by kernels and by numpy alike).
 """
 
 from __future__ import annotations
@@ -105,7 +106,7 @@ def report(path: str, runs: int) -> None:
         text=True).stdout)
     if header:
         freq = int(header.group(1))
-    total, by_fn = 0, Counter()
+    total, by_fn, libm = 0, Counter(), Counter()
     for line in out.splitlines():
         cols = line.split()
         if len(cols) < 5 or not cols[0].endswith("%"):
@@ -115,11 +116,15 @@ def report(path: str, runs: int) -> None:
         symbol = re.search(r"\[\.\] (\S+)", line)
         if "[JIT]" in line and symbol:
             by_fn[_short(symbol.group(1))] += samples
+        elif "libm" in line and symbol:  # sqrt is inlined; pow, sincos, ... are calls
+            libm[symbol.group(1)] += samples
     jit = sum(by_fn.values())
     print(f"kernels: {jit} of {total} samples ({100 * jit / max(total, 1):.1f}%), "
           f"{freq} Hz")
     for name, n in by_fn.most_common(20):
         print(f"  {100 * n / jit:5.1f}%  {1e6 * n / freq / max(runs, 1):10.0f} us/run  {name}")
+    for name, n in libm.most_common(5):  # the kernels' calls and the Python layer's alike
+        print(f"  libm {name}: {n} samples ({100 * n / max(jit, 1):.1f}% of the kernels')")
 
 
 def main() -> None:
