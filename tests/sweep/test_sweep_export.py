@@ -196,3 +196,36 @@ def test_export_keeps_each_runs_cost_and_reads_older_exports_without_it(campaign
         assert np.isnan(f["runs/wall_seconds"][()]).all()
         assert (f["runs/steps_integrated"][()] == -1).all()
     assert load_campaign(again).runs() == load_campaign(out).runs()
+
+
+def test_complete_only_leaves_out_the_conditions_still_running(campaigns, tmp_path):
+    import shutil
+
+    _, _, _, parts = campaigns
+    running = tmp_path / "running"
+    shutil.copytree(parts[1], running)
+    d = load_campaign(running)
+    cut = d.conditions()[0]
+    first = d.runs(cut)[0]["run_id"]
+    d.path(first).unlink()  # one realization of `cut` not done yet
+    d = load_campaign(running)
+    out = tmp_path / "complete.h5"
+    result = CliRunner().invoke(main, ["sweep", "export", str(running), str(out),
+                                       "--complete-only", "--full-records"])
+    assert result.exit_code == 0, result.output
+    assert "1 incomplete condition(s) left out" in result.output
+    e = load_campaign(out)
+    assert cut not in e.conditions() and len(e.conditions()) == len(d.conditions()) - 1
+    assert len(e.summary()) == len(d.summary()) - 1
+    for c in e.conditions():
+        for a, b in zip(d.records(c), e.records(c), strict=True):
+            _same_record(a, b)
+    s = e.status()  # both of cut's runs count as missing: the export holds neither
+    assert (s["planned"], s["missing"]) == (d.status()["planned"], 2)
+    with h5py.File(out) as f:
+        assert json.loads(f.attrs["manifest"])["complete_only"] == {"conditions_left_out": 1}
+    status = CliRunner().invoke(main, ["sweep", "status", str(out)]).output
+    assert "complete conditions only: 1 incomplete condition(s) left out" in status
+    # without the flag the condition is there, on its one run
+    everything = load_campaign(export_campaign(running, tmp_path / "all.h5").path)
+    assert cut in everything.conditions() and len(everything.records(cut)) == 1

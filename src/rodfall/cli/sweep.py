@@ -156,8 +156,11 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
                    "conditions: a few MB instead of ~100 MB for the paper grid).")
 @click.option("--name", default=None, help="Campaign name of the export [default: the "
                                             "parts' names joined by +].")
+@click.option("--complete-only", is_flag=True,
+              help="Only the conditions whose every run is done (a campaign still "
+                   "running); the others' runs are listed as not done.")
 def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
-           name: str | None) -> None:
+           name: str | None, complete_only: bool) -> None:
     """Write campaign directories (or exports) SOURCE... into one compact file OUT.h5.
 
     The file holds the manifests with provenance, the summary table, every run's record
@@ -182,13 +185,16 @@ def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
             raise click.BadParameter(f"{out} is also a source", param_hint="OUT.h5")
     try:
         report = export_campaign(inputs, out, trajectories=trajectories,
+                                 complete_only=complete_only,
                                  full_records=full_records, name=name)
     except (FileNotFoundError, ValueError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
     click.echo(f"wrote {report.path}: {human_bytes(report.bytes)}, {report.parts} part(s), "
                f"{report.records} records of {report.runs} planned runs in "
                f"{report.conditions} conditions, {report.trajectories} trajectories"
-               + (f", {report.thinned} records with vbar_y thinned" if report.thinned else ""))
+               + (f", {report.thinned} records with vbar_y thinned" if report.thinned else "")
+               + (f"; {report.left_out} incomplete condition(s) left out" if complete_only
+                  else ""))
 
 
 @sweep.command("status")

@@ -54,6 +54,8 @@ class ExportReport:
     conditions: int
     trajectories: int
     thinned: int
+    #: conditions with finished runs not exported (``complete_only``: not complete)
+    left_out: int = 0
 
 
 def _source(path: str | Path) -> Any:
@@ -72,7 +74,7 @@ def _figure_conditions(available: Sequence[Condition]) -> tuple[list[Condition],
 
 def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path, *,
                     trajectories: int = 0, full_records: bool = False,
-                    name: str | None = None) -> ExportReport:
+                    name: str | None = None, complete_only: bool = False) -> ExportReport:
     """Write the campaigns ``sources`` (directories or exports) into one export ``out``.
 
     Parameters
@@ -84,18 +86,28 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
         Keep every record's ``vbar_y`` exactly (else thinned outside Fig. 2's conditions).
     name : str, optional
         The export's campaign name (default: the parts' names joined by ``+``).
+    complete_only : bool
+        Export the runs of complete conditions only (every planned realization done), for
+        a campaign still running: the other conditions' runs are listed as planned and
+        not done, and the manifest's ``complete_only`` says how many conditions were
+        left out, so the export never compares or plots a condition on part of its
+        ensemble.
     """
     if isinstance(sources, (str, Path)):
         sources = [sources]
     if not sources:
         raise ValueError("nothing to export: give at least one campaign directory or export")
     campaigns = [_source(s) for s in sources]
+    # per source, its conditions exported (all with finished runs, or the complete ones)
+    chosen = [_exported_conditions(src, complete_only) for src in campaigns]
+    left_out = sum(len(src.conditions()) - len(c) for src, c in zip(campaigns, chosen,
+                                                                     strict=True))
     parts: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
     by_condition: dict[Condition, tuple[int, set[str]]] = {}
     all_axes = tuple(dict.fromkeys(k for src in campaigns for k in src.axes))
     run_index: dict[str, int] = {}
-    for src in campaigns:
+    for src, kept in zip(campaigns, chosen, strict=True):
         src_parts = src.parts if isinstance(src, ExportedCampaign) else [None]
         base = len(parts)
         for info in src_parts:
@@ -114,6 +126,8 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
             if r["run_id"] in run_index:
                 continue
             by_condition[key][1].add(r["run_id"])
+            if r["done"] and key not in kept:  # an incomplete condition left out
+                r = {**r, "done": False}
             if infos is not None:
                 info = infos.get(r["run_id"], {})
                 row = {**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", *src.axes,
@@ -127,7 +141,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
             run_index[r["run_id"]] = len(runs)
             runs.append(row)
 
-    conditions = _unique([c for src in campaigns for c in src.conditions()])
+    conditions = _unique([c for kept in chosen for c in kept])
     traj_conds, full_conds = _figure_conditions(conditions)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -141,9 +155,9 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
         with h5py.File(tmp, "w") as f:
             tg = f.create_group("trajectories")
             seen: set[Condition] = set()
-            for src in campaigns:
+            for src, kept in zip(campaigns, chosen, strict=True):
                 src_summary = src.summary() if isinstance(src, ExportedCampaign) else None
-                for c in src.conditions():
+                for c in kept:
                     if c in seen:
                         continue
                     seen.add(c)
@@ -183,6 +197,8 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                 "trajectories": {"per_condition": trajectories,
                                  "figure_conditions": [_plain_condition(c)
                                                        for c in traj_conds]},
+                "complete_only": {"conditions_left_out": left_out} if complete_only
+                else None,
                 "records": {"thin_points": THIN_POINTS, "full_records": full_records,
                             "full_conditions": [_plain_condition(c) for c in full_conds]},
             }
@@ -195,7 +211,15 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     finally:
         tmp.unlink(missing_ok=True)
     return ExportReport(out, out.stat().st_size, len(parts), len(runs), len(record_rows),
-                        len(conditions), n_traj, n_thin)
+                        len(conditions), n_traj, n_thin, left_out)
+
+
+def _exported_conditions(src: Any, complete_only: bool) -> list[Condition]:
+    """The conditions of ``src`` with finished runs, or (``complete_only``) those whose
+    every planned run is done, in ``src``'s order."""
+    if not complete_only:
+        return list(src.conditions())
+    return [c for c in src.conditions() if all(r["done"] for r in src.runs(c))]
 
 
 def _hash(items: list[str]) -> str:

@@ -141,6 +141,11 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
     s = campaign.status()
     lines = [f"{campaign.out}: {s['done']} done, {s['failed']} failed, {s['missing']} missing "
              f"of {s['planned']} planned"]
+    partial = (getattr(campaign, "manifest", None) or {}).get("complete_only")
+    if partial:
+        lines.append(f"  an export of the complete conditions only: "
+                     f"{partial['conditions_left_out']} incomplete condition(s) left out, "
+                     f"their runs counted missing")
     timing = describe_time(campaign, workers)
     if timing:
         lines.append(timing)
