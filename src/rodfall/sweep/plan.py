@@ -108,12 +108,13 @@ def plan_tasks(spec: CampaignSpec, out: str | Path) -> list[RunTask]:
 
     runs_dir = str(run_path(Path(out).resolve(), "x").parent)
     tasks = []
-    shared: dict[Condition, tuple[dict[str, Any], tuple[int, ...]]] = {}
+    shared: dict[str, tuple[dict[str, Any], tuple[int, ...]]] = {}
     for point in spec.runs():
         c = point.condition
-        if c not in shared:  # a condition's runs share all but the seed
-            shared[c] = _condition_state(spec, c)
-        sp = _with_realization(spec, *shared[c], point.realization)
+        key = repr(c)  # exact values: 0.0 and -0.0, 1 and True would compare equal
+        if key not in shared:  # a condition's runs share all but the seed
+            shared[key] = _condition_state(spec, c)
+        sp = _with_realization(spec, *shared[key], point.realization)
         text = canonical_json(sp)
         rid = _digest(text)
         tasks.append(RunTask(
