@@ -99,13 +99,23 @@ def test_the_agreement_figure_marks_each_friction_coefficient():
     from rodfall.figures import agreement
 
     mus = (0.1, 0.3, 1.0)
-    a = paper_like_summary(seed=1, mus=mus, a_by_mu={1.0: 0.1})
-    b = paper_like_summary(seed=2, mus=mus, a_by_mu={1.0: 0.1})
-    fig, axes = agreement.draw(compare_summaries(a, b))
+    exact = paper_like_summary(seed=1, mus=mus, a_by_mu={1.0: 0.1})
+    fast = paper_like_summary(seed=2, mus=mus, a_by_mu={1.0: 0.1})
+    fig, axes = agreement.draw(compare_summaries(exact, fast))
     assert problems(fig) == []
-    lines = [a for a in axes.flat[0].get_lines()  # the points, not the bars' caps
-             if str(a.get_gid()).startswith("plateau_speed l=") and a.get_marker() not in "_|"]
-    markers = {str(line.get_gid()).split(" mu=")[1]: line.get_marker() for line in lines}
-    assert markers == {"0.1": "o", "0.3": "s", "1": "^"}
+    assert _markers_by_mu(axes) == {"0.1": "o", "0.3": "s", "1": "^"}
     legends = [c for c in axes.flat[5].get_children() if c.__class__.__name__ == "Legend"]
     assert sorted(leg.get_title().get_text() for leg in legends) == ["$\\mu$", "$l/d$"]
+    # beyond five mu the markers repeat: no condition left undrawn
+    many = [0.05, 0.1, 0.2, 0.3, 0.5, 1.0]
+    six = paper_like_summary(seed=3, mus=tuple(many)).query("l == 100")
+    _, axes = agreement.draw(compare_summaries(six, six))
+    assert len(_markers_by_mu(axes)) == 6
+
+
+def _markers_by_mu(axes):
+    """``mu`` -> marker of the plateau panel's points (not their error bars' caps)."""
+    lines = [line for line in axes.flat[0].get_lines()
+             if str(line.get_gid()).startswith("plateau_speed l=")
+             and line.get_marker() not in "_|"]
+    return {str(line.get_gid()).split(" mu=")[1]: line.get_marker() for line in lines}

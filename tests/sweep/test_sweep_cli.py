@@ -97,6 +97,7 @@ def test_status_says_what_the_done_runs_took_and_the_missing_ones_should(tmp_pat
     left_est = 2 * run_seconds(campaign.spec, campaign.spec.conditions()[-1])
     ratio = cpu / done_est
     assert f"the 10 done runs' kernels took {human_seconds(cpu)} of CPU" in line
-    assert f"{ratio:.2f}x their estimate" in line
+    assert f"{ratio:.2f}x their whole-run estimate" in line
     assert f"the 2 missing: {human_seconds(left_est)} estimated" in line
-    assert f"~{human_seconds(left_est * ratio / 4)} wall on 4 worker(s)" in line
+    # two runs keep two of the four workers busy: half their CPU time, not a quarter
+    assert f"~{human_seconds(left_est * ratio / 2)} wall on 4 worker(s)" in line

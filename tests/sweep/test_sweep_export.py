@@ -226,6 +226,13 @@ def test_complete_only_leaves_out_the_conditions_still_running(campaigns, tmp_pa
         assert json.loads(f.attrs["manifest"])["complete_only"] == {"conditions_left_out": 1}
     status = CliRunner().invoke(main, ["sweep", "status", str(out)]).output
     assert "complete conditions only: 1 incomplete condition(s) left out" in status
+    # an export of it keeps saying so; the export and the directory that went on running
+    # plan the same conditions, complete in one and not the other: refused
+    again = export_campaign(out, tmp_path / "again.h5")
+    with h5py.File(again.path) as f:
+        assert json.loads(f.attrs["manifest"])["complete_only"] == {"conditions_left_out": 1}
+    with pytest.raises(ValueError, match="is in two sources"):
+        export_campaign([out, running], tmp_path / "both.h5", complete_only=True)
     # without the flag the condition is there, on its one run
     everything = load_campaign(export_campaign(running, tmp_path / "all.h5").path)
     assert cut in everything.conditions() and len(everything.records(cut)) == 1

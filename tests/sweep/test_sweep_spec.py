@@ -196,8 +196,10 @@ def test_every_part_of_an_exact_grid_runs_its_presets_runs_and_the_fast_presets_
     """The exact grids run in parts (campaigns/*-exact-*.toml, split by length, density or
     what was complete at a session's end) are compared with the fast presets condition by
     condition and exported together: each part's run must be one of its preset's (same
-    state point, so the same run file) and start as the fast preset's run does (seeds
-    depend only on the campaign seed, the condition and the realization)."""
+    state point, so the same run file) and start as the fast preset's run does: seeds
+    depend only on the campaign seed, the condition and the realization
+    (``test_seeds_depend_only_on_condition_and_realization``), so equal campaign seeds and
+    conditions give the fast preset's seed map."""
     files = sorted((ROOT / "campaigns").glob("*-exact-*.toml"))
     assert any(f.name.startswith("friction-") for f in files)
     for preset in ("paper", "friction"):

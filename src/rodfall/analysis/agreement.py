@@ -85,8 +85,9 @@ def combine_parts(tables: list[pd.DataFrame]) -> pd.DataFrame:
     """The summary tables of the parts of one grid (e.g. an exact campaign run length by
     length) as one table, sorted like :func:`compare_summaries` sorts.
 
-    Raises ``ValueError`` when a condition is in two parts: its runs would be counted
-    twice, or two ensembles of it silently mixed.
+    Raises ``ValueError`` when a condition is twice in the tables (in two parts, or twice
+    in one over an axis not in the keys): its runs would be counted twice, or two
+    ensembles of it silently mixed.
     """
     if not tables:
         raise ValueError("no summary tables to combine")
@@ -96,7 +97,7 @@ def combine_parts(tables: list[pd.DataFrame]) -> pd.DataFrame:
     if len(twice):
         where = ", ".join(sorted({"(" + ", ".join(f"{v:g}" for v in row) + ")"
                                   for row in twice[keys].itertuples(index=False)}))
-        raise ValueError(f"conditions {'/'.join(keys)} in more than one part: {where}")
+        raise ValueError(f"conditions {'/'.join(keys)} twice in the tables: {where}")
     return whole.sort_values([*keys[len(KEYS):], *KEYS], ignore_index=True)
 
 

@@ -8,6 +8,7 @@ Draws :func:`rodfall.analysis.agreement.compare_summaries` rows; nothing is comp
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
@@ -21,7 +22,8 @@ from . import style
 
 __all__ = ["LABELS", "draw"]
 
-#: Markers of the friction coefficients, in increasing order, where a table has several.
+#: Markers of the friction coefficients, in increasing order (cycled beyond five), where a
+#: table has several.
 MU_MARKERS = ("o", "s", "^", "D", "v")
 LABELS = {"plateau_speed": r"plateau speed $v_\infty$", "tau_rot": r"$\tau_\mathrm{rot}$",
           "trapped_fraction": "trapped fraction", "trap_distance": r"mean trap distance"}
@@ -38,15 +40,16 @@ def draw(table: pd.DataFrame, names: tuple[str, str] = ("exact", "fast"),
     lengths = sorted(table["l"].unique())
     colors = {l: style.color_for_l(l) for l in lengths}
     mus = sorted(table["mu"].unique()) if "mu" in table.columns else []
-    markers = dict(zip(mus, MU_MARKERS, strict=False)) if len(mus) > 1 else {}
+    markers = dict(zip(mus, itertools.cycle(MU_MARKERS))) if len(mus) > 1 else {}
     for ax, (name, _, _) in zip(axes.flat, OBSERVABLES, strict=False):
         _scatter(ax, table, name, lengths, colors, markers, names)
     _z_panel(axes.flat[4], table)
     axes.flat[5].set_axis_off()
     handles = [axes.flat[0].plot([], [], "o", color=colors[l], ms=4, label=f"{l:g}")[0]
                for l in lengths]
-    legend = axes.flat[5].legend(handles=handles, title=r"$l/d$", loc="center left",
-                                 ncols=2, frameon=False)
+    legend = axes.flat[5].legend(handles=handles, title=r"$l/d$",
+                                 loc="center left" if markers else "center", ncols=2,
+                                 frameon=False)
     if markers:
         axes.flat[5].add_artist(legend)
         handles = [axes.flat[0].plot([], [], m, color="0.3", ms=4, label=f"{mu:g}")[0]

@@ -100,14 +100,21 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     campaigns = [_source(s) for s in sources]
     # per source, its conditions exported (all with finished runs, or the complete ones)
     chosen = [_exported_conditions(src, complete_only) for src in campaigns]
+    # conditions left out now, and by the exports given as sources
     left_out = sum(len(src.conditions()) - len(c) for src, c in zip(campaigns, chosen,
                                                                      strict=True))
+    left_out += sum(((getattr(src, "manifest", None) or {}).get("complete_only") or {})
+                    .get("conditions_left_out", 0) for src in campaigns
+                    if isinstance(src, ExportedCampaign))
+    if complete_only:
+        _refuse_shared_conditions(campaigns)
     parts: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
     by_condition: dict[Condition, tuple[int, set[str]]] = {}
     all_axes = tuple(dict.fromkeys(k for src in campaigns for k in src.axes))
     run_index: dict[str, int] = {}
     for src, kept in zip(campaigns, chosen, strict=True):
+        kept_set = set(kept)
         src_parts = src.parts if isinstance(src, ExportedCampaign) else [None]
         base = len(parts)
         for info in src_parts:
@@ -126,7 +133,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
             if r["run_id"] in run_index:
                 continue
             by_condition[key][1].add(r["run_id"])
-            if r["done"] and key not in kept:  # an incomplete condition left out
+            if r["done"] and key not in kept_set:  # an incomplete condition left out
                 r = {**r, "done": False}
             if infos is not None:
                 info = infos.get(r["run_id"], {})
@@ -197,8 +204,8 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                 "trajectories": {"per_condition": trajectories,
                                  "figure_conditions": [_plain_condition(c)
                                                        for c in traj_conds]},
-                "complete_only": {"conditions_left_out": left_out} if complete_only
-                else None,
+                "complete_only": {"conditions_left_out": left_out}
+                if complete_only or left_out else None,
                 "records": {"thin_points": THIN_POINTS, "full_records": full_records,
                             "full_conditions": [_plain_condition(c) for c in full_conds]},
             }
@@ -216,10 +223,24 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
 
 def _exported_conditions(src: Any, complete_only: bool) -> list[Condition]:
     """The conditions of ``src`` with finished runs, or (``complete_only``) those whose
-    every planned run is done, in ``src``'s order."""
+    every planned run is done (a failed run leaves its condition out too), in ``src``'s
+    order."""
     if not complete_only:
         return list(src.conditions())
-    return [c for c in src.conditions() if all(r["done"] for r in src.runs(c))]
+    undone = {run_condition(r, src.axes) for r in src.runs() if not r["done"]}
+    return [c for c in src.conditions() if c not in undone]
+
+
+def _refuse_shared_conditions(campaigns: list[Any]) -> None:
+    """``complete_only`` decides per source: a condition two sources plan (an export and
+    the directory that went on running) could be complete in one and not the other."""
+    seen: dict[Condition, int] = {}
+    for i, src in enumerate(campaigns):
+        for c in {run_condition(r, src.axes) for r in src.runs()}:
+            if seen.setdefault(c, i) != i:
+                raise ValueError(
+                    f"--complete-only: the condition {c.label(sep=', ')} is in two sources "
+                    f"({campaigns[seen[c]].out} and {src.out}); export the newer one alone")
 
 
 def _hash(items: list[str]) -> str:

@@ -104,9 +104,9 @@ def spec_hash(spec: CampaignSpec | dict[str, Any]) -> str:
 
 def plan_tasks(spec: CampaignSpec, out: str | Path) -> list[RunTask]:
     """One task per run of ``spec``, writing under ``out/runs`` (grid order)."""
-    from .storage import run_path
+    from .storage import runs_dir
 
-    runs_dir = str(run_path(Path(out).resolve(), "x").parent)
+    directory = str(runs_dir(Path(out).resolve()))
     tasks = []
     shared: dict[str, tuple[dict[str, Any], tuple[int, ...]]] = {}
     for point in spec.runs():
@@ -118,7 +118,7 @@ def plan_tasks(spec: CampaignSpec, out: str | Path) -> list[RunTask]:
         text = canonical_json(sp)
         rid = _digest(text)
         tasks.append(RunTask(
-            run_id=rid, path=os.path.join(runs_dir, f"{rid}.h5"), point=point, seed=sp["seed"],
+            run_id=rid, path=os.path.join(directory, f"{rid}.h5"), point=point, seed=sp["seed"],
             params=sp["params"], T=sp["T"], sample_dt=spec.sample_dt, store_dt=spec.store_dt,
             method=sp["method"], vx_std=sp["vx_std"], omega_std=sp["omega_std"],
             coarse_dt=spec.coarse_dt, max_lag=sp["max_lag"], state_point=text,

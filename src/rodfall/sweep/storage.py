@@ -82,8 +82,13 @@ def _host() -> str:
     return re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname())[:64]
 
 
+def runs_dir(out: Path) -> Path:
+    """The directory of a campaign's run files."""
+    return Path(out) / RUNS
+
+
 def run_path(out: Path, run_id: str) -> Path:
-    return Path(out) / RUNS / f"{run_id}.h5"
+    return runs_dir(out) / f"{run_id}.h5"
 
 
 def _fsync(path: Path) -> None:

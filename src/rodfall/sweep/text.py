@@ -101,11 +101,13 @@ def describe_time(campaign: Campaign, workers: int = 1) -> str | None:
     """What the done runs cost against their estimate, and what the missing ones should:
     their estimate, and the same scaled by the done runs' ratio (kernel CPU time, which
     the files record, over the whole-run estimate: per-run set-up is in the estimate
-    only). None when nothing is done or missing."""
+    only, so short runs read low), and the wall time on ``workers`` (no shorter than the
+    longest missing run). Failed runs are not counted. None when nothing is done or
+    missing."""
     axes = tuple(campaign.axes)
     infos, failed = campaign.run_infos(), campaign.failed()
     per: dict[Any, float] = {}
-    cpu = done_est = left_est = 0.0
+    cpu = done_est = left_est = longest = 0.0
     n_cost = n_left = 0
     for r in campaign.runs():
         c = run_condition(r, axes)
@@ -119,18 +121,24 @@ def describe_time(campaign: Campaign, workers: int = 1) -> str | None:
         elif r["run_id"] not in failed:
             left_est += est
             n_left += 1
+            longest = max(longest, est)
     parts = []
     ratio = cpu / done_est if done_est > 0 else math.nan
     if n_cost:
-        parts.append(f"the {n_cost} done runs' kernels took {human_seconds(cpu)} of CPU, "
-                     f"{ratio:.2f}x their estimate")
+        which = f"{n_cost} done runs" if n_cost == len(infos) else (
+            f"{n_cost} of the {len(infos)} done runs (those that recorded their cost)")
+        parts.append(f"the {which}' kernels took {human_seconds(cpu)} of CPU, "
+                     f"{ratio:.2f}x their whole-run estimate")
     if n_left:
         left = f"the {n_left} missing: {human_seconds(left_est)} estimated"
         if math.isfinite(ratio) and ratio > 0:
             left += f", ~{human_seconds(left_est * ratio)} at that ratio"
             left_est *= ratio
-        parts.append(left + f", ~{human_seconds(left_est / max(1, workers))} wall on "
-                     f"{workers} worker(s)")
+        # no faster than the longest run, however many workers
+        wall = max(left_est / max(1, min(workers, n_left)), longest * (
+            ratio if math.isfinite(ratio) and ratio > 0 else 1.0))
+        parts.append(left + f", ~{human_seconds(wall)} wall on {workers} worker(s)"
+                     + (f" ({len(failed)} failed runs not counted)" if failed else ""))
     return "  time: " + "; ".join(parts) if parts else None
 
 
@@ -142,7 +150,7 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
     lines = [f"{campaign.out}: {s['done']} done, {s['failed']} failed, {s['missing']} missing "
              f"of {s['planned']} planned"]
     partial = (getattr(campaign, "manifest", None) or {}).get("complete_only")
-    if partial:
+    if partial and partial.get("conditions_left_out"):
         lines.append(f"  an export of the complete conditions only: "
                      f"{partial['conditions_left_out']} incomplete condition(s) left out, "
                      f"their runs counted missing")
