@@ -84,20 +84,23 @@ def test_status_says_what_the_done_runs_took_and_the_missing_ones_should(tmp_pat
     assert _invoke(sweep, "run", spec, "--out", out, "--workers", 1, "--no-progress"
                    ).exit_code == 0
     campaign = load_campaign(out)
-    gone = campaign.runs()[-2:]  # both at (30, 8): two runs missing
-    cpu = sum(run_info(campaign.path(r["run_id"]))["cpu_seconds"] for r in campaign.runs()[:-2])
+    runs = campaign.runs()
+    gone = runs[-2:]  # both at (30, 8): two runs missing
+    est = {c: run_seconds(campaign.spec, c) for c in campaign.spec.conditions()}
+    done = [(est[(r["l"], r["rho_l2"], 0.0)], run_info(campaign.path(r["run_id"]))["cpu_seconds"])
+            for r in runs[:-2]]
     for r in gone:
         campaign.path(r["run_id"]).unlink()
-    campaign = load_campaign(out)
     status = _invoke(sweep, "status", out, "-j", 4)
     assert status.exit_code == 0, status.output
     line = next(x for x in status.output.splitlines() if x.startswith("  time:"))
-    done_est = sum(run_seconds(campaign.spec, c) * (3 if c.l != 30 or c.rho_l2 != 8 else 1)
-                   for c in campaign.spec.conditions())
-    left_est = 2 * run_seconds(campaign.spec, campaign.spec.conditions()[-1])
-    ratio = cpu / done_est
+    cpu, left_est = sum(c for _, c in done), 2 * est[(30.0, 8.0, 0.0)]
     assert f"the 10 done runs' kernels took {human_seconds(cpu)} of CPU" in line
-    assert f"{ratio:.2f}x their whole-run estimate" in line
+    assert f"{cpu / sum(e for e, _ in done):.2f}x their whole-run estimate" in line
     assert f"the 2 missing: {human_seconds(left_est)} estimated" in line
+    # scaled by the done runs no costlier by estimate than the missing ones
+    alike = [(e, c) for e, c in done if e <= est[(30.0, 8.0, 0.0)]]
+    ratio = sum(c for _, c in alike) / sum(e for e, _ in alike)
+    assert f"the {len(alike)} done runs no costlier by estimate ({ratio:.2f}x)" in line
     # two runs keep two of the four workers busy: half their CPU time, not a quarter
     assert f"~{human_seconds(left_est * ratio / 2)} wall on 4 worker(s)" in line

@@ -98,45 +98,47 @@ def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
 
 
 def describe_time(campaign: Campaign, workers: int = 1) -> str | None:
-    """What the done runs cost against their estimate, and what the missing ones should:
-    their estimate, and the same scaled by the done runs' ratio (kernel CPU time, which
-    the files record, over the whole-run estimate: per-run set-up is in the estimate
-    only, so short runs read low), and the wall time on ``workers`` (no shorter than the
-    longest missing run). Failed runs are not counted. None when nothing is done or
-    missing."""
+    """What the done runs cost against their estimate, and what the missing ones should.
+
+    The done runs' kernel CPU time (which the files record) against their whole-run
+    estimate (per-run set-up is in the estimate only, so short runs read low); the
+    missing runs' estimate, and the same scaled by the ratio of the done runs no costlier
+    by estimate than the costliest missing one (a campaign runs its costliest runs first,
+    and the cost model errs differently by regime), and the wall time that makes on
+    ``workers`` (no shorter than the longest missing run). Failed runs are not counted.
+    None when nothing is done or missing.
+    """
     axes = tuple(campaign.axes)
     infos, failed = campaign.run_infos(), campaign.failed()
     per: dict[Any, float] = {}
-    cpu = done_est = left_est = longest = 0.0
-    n_cost = n_left = 0
+    done: list[tuple[float, float]] = []  # (estimate, kernel CPU) of each done run
+    missing: list[float] = []
     for r in campaign.runs():
         c = run_condition(r, axes)
         est = per[c] if c in per else per.setdefault(c, run_seconds(campaign.spec, c))
         info = infos.get(r["run_id"])
         if info is not None:
             if math.isfinite(info["cpu_seconds"]):
-                cpu += info["cpu_seconds"]
-                done_est += est
-                n_cost += 1
+                done.append((est, info["cpu_seconds"]))
         elif r["run_id"] not in failed:
-            left_est += est
-            n_left += 1
-            longest = max(longest, est)
+            missing.append(est)
     parts = []
-    ratio = cpu / done_est if done_est > 0 else math.nan
-    if n_cost:
-        which = f"{n_cost} done runs" if n_cost == len(infos) else (
-            f"{n_cost} of the {len(infos)} done runs (those that recorded their cost)")
+    if done:
+        cpu, est_done = sum(c for _, c in done), sum(e for e, _ in done)
+        which = f"{len(done)} done runs" if len(done) == len(infos) else (
+            f"{len(done)} of the {len(infos)} done runs (those that recorded their cost)")
         parts.append(f"the {which}' kernels took {human_seconds(cpu)} of CPU, "
-                     f"{ratio:.2f}x their whole-run estimate")
-    if n_left:
-        left = f"the {n_left} missing: {human_seconds(left_est)} estimated"
-        if math.isfinite(ratio) and ratio > 0:
-            left += f", ~{human_seconds(left_est * ratio)} at that ratio"
-            left_est *= ratio
+                     f"{cpu / est_done:.2f}x their whole-run estimate")
+    if missing:
+        left_est, longest = sum(missing), max(missing)
+        left = f"the {len(missing)} missing: {human_seconds(left_est)} estimated"
+        alike = [(e, c) for e, c in done if e <= longest] or done
+        ratio = sum(c for _, c in alike) / sum(e for e, _ in alike) if alike else 1.0
+        if alike:
+            left += (f", ~{human_seconds(left_est * ratio)} at the ratio of the "
+                     f"{len(alike)} done runs no costlier by estimate ({ratio:.2f}x)")
         # no faster than the longest run, however many workers
-        wall = max(left_est / max(1, min(workers, n_left)), longest * (
-            ratio if math.isfinite(ratio) and ratio > 0 else 1.0))
+        wall = ratio * max(left_est / max(1, min(workers, len(missing))), longest)
         parts.append(left + f", ~{human_seconds(wall)} wall on {workers} worker(s)"
                      + (f" ({len(failed)} failed runs not counted)" if failed else ""))
     return "  time: " + "; ".join(parts) if parts else None
