@@ -121,3 +121,32 @@ def test_newer_campaign_format_is_refused_naming_both_versions(tmp_path):
     spec_file.write_text(toml_text({**TINY, "realizations": 1, "l": [10], "rho_l2": [2.0]}))
     result = _invoke("sweep", "run", spec_file, "--out", out, "-j", 1, "--no-progress")
     assert result.exit_code == 1 and "format version 99" in result.output
+
+
+def test_run_infos_are_cached_by_file_size_and_time_and_a_changed_file_is_read_again(
+        campaign_with_stale, monkeypatch):
+    """``sweep status`` and a resumed ``sweep run`` read every run file's attributes (a few
+    ms each); the directory's run_infos.json keeps them, keyed by each file's size and
+    modification time, so only new or rewritten files are opened again."""
+    from rodfall.sweep import storage
+
+    _, out, old = campaign_with_stale
+    ids = sorted(r["run_id"] for r in load_campaign(out).runs())
+    first = storage.cached_run_infos(out, ids)  # the stale edit came after any cache
+    assert {rid for rid, info in first.items() if info["algorithm_version"] == 0} == set(old)
+    opened = []
+    real = storage.run_info
+    monkeypatch.setattr(storage, "run_info", lambda path: opened.append(path) or real(path))
+    assert storage.cached_run_infos(out, ids) == first and opened == []
+    with h5py.File(out / "runs" / f"{old[0]}.h5", "a") as f:  # rewritten: read again
+        f.attrs["algorithm_version"] = ALGORITHM_VERSIONS["exact"]
+    again = storage.cached_run_infos(out, ids)
+    assert [p.stem for p in opened] == [old[0]]
+    assert again[old[0]]["algorithm_version"] == ALGORITHM_VERSIONS["exact"]
+    (out / "runs" / f"{old[1]}.h5").unlink()  # gone: out of the answer and the cache
+    (out / storage.INFO_CACHE).write_text("{not json")  # a corrupt cache is ignored
+    opened.clear()
+    rest = storage.cached_run_infos(out, ids)
+    assert old[1] not in rest and len(rest) == len(ids) - 1 and len(opened) == len(ids) - 1
+    assert old[1] not in json.loads((out / storage.INFO_CACHE).read_text())
+    assert "stale" not in _invoke("sweep", "status", out).output  # status agrees: none left

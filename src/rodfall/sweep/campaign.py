@@ -16,11 +16,11 @@ from .spec import CampaignSpec
 from .storage import (
     SUMMARY_CSV,
     SUMMARY_PARQUET,
+    cached_run_infos,
     finished_ids,
     read_failures,
     read_manifest,
     read_record,
-    run_info,
     run_path,
     temp_files,
 )
@@ -193,11 +193,12 @@ class Campaign:
 
     def run_infos(self) -> dict[str, dict[str, Any]]:
         """Finished planned runs: run id -> ``method, algorithm_version, rodfall_version``
-        from each file's HDF5 attributes (no dataset read; cached until :meth:`refresh`)."""
+        and cost, from each file's HDF5 attributes (no dataset read; kept in memory until
+        :meth:`refresh`, and on disk, keyed by each file's size and modification time, by
+        :func:`.storage.cached_run_infos`)."""
         if self._infos is None:
             planned = {r["run_id"] for r in self._runs}
-            infos = {rid: run_info(self.path(rid)) for rid in sorted(planned & self._finished)}
-            self._infos = {rid: info for rid, info in infos.items() if info is not None}
+            self._infos = cached_run_infos(self.out, sorted(planned & self._finished))
         return self._infos
 
     def stale(self) -> list[dict[str, Any]]:

@@ -33,13 +33,13 @@ from .plan import RunTask, plan_tasks
 from .spec import CampaignSpec
 from .storage import (
     FORMAT_VERSION,
+    cached_run_infos,
     campaign_lock,
     clear_failure,
     is_finished,
     read_failures,
     read_manifest,
     remove_stale_temp,
-    run_info,
     write_failure,
     write_manifest,
 )
@@ -223,7 +223,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             previous = read_manifest(out)
         except FileNotFoundError:
             previous = {}
-        infos = {t.run_id: run_info(t.path) for t in todo_all}
+        found = cached_run_infos(out, [t.run_id for t in todo_all])
+        infos = {t.run_id: found.get(t.run_id) for t in todo_all}
         done = {rid for rid, info in infos.items() if info and info["run_id"] == rid}
         current = (spec.method, algorithm_version(spec.method))
         stale_runs = _stale_runs(todo_all, infos, current)

@@ -24,7 +24,7 @@ import os
 import re
 import socket
 import time
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -204,6 +204,59 @@ def _cost(stats_json: Any) -> dict[str, Any]:
         return {k: type(v)(stats.get(k, v)) for k, v in COST_FIELDS.items()}
     except (TypeError, ValueError, AttributeError):
         return dict(COST_FIELDS)
+
+
+#: What :func:`cached_run_infos` keeps in a campaign directory.
+INFO_CACHE = "run_infos.json"
+
+
+def cached_run_infos(out: str | Path, run_ids: Iterable[str]) -> dict[str, dict[str, Any]]:
+    """:func:`run_info` of each of ``run_ids`` (None-valued runs left out), read from
+    ``out/run_infos.json`` where a run file's size and modification time are those the
+    cache recorded, else from the file (a few ms each: the cache makes ``sweep status``
+    and a resumed ``sweep run`` of a 14304-run campaign take seconds, not minutes).
+
+    Run files are written once under their final name, and replaced only whole (a
+    rerun), so size and modification time tell a changed file. The cache is rewritten
+    atomically when something was read afresh; a cache that cannot be read or written
+    (corrupt, a read-only directory) is ignored.
+    """
+    out = Path(out)
+    cache_path = out / INFO_CACHE
+    try:
+        cache = json.loads(cache_path.read_text(encoding="utf-8"))
+        if not isinstance(cache, dict):
+            cache = {}
+    except (OSError, ValueError):
+        cache = {}
+    infos: dict[str, dict[str, Any]] = {}
+    fresh: dict[str, Any] = {}
+    changed = False
+    for rid in run_ids:
+        path = run_path(out, rid)
+        try:
+            st = path.stat()
+        except OSError:
+            changed |= rid in cache
+            continue
+        key = [st.st_size, st.st_mtime_ns]
+        entry = cache.get(rid)
+        if isinstance(entry, dict) and entry.get("file") == key and isinstance(
+                entry.get("info"), dict):
+            info = entry["info"]
+        else:
+            info = run_info(path)
+            changed = True
+            if info is None:
+                continue
+        infos[rid] = info
+        fresh[rid] = {"file": key, "info": info}
+    if changed or fresh.keys() != cache.keys():
+        try:
+            atomic_write_text(cache_path, json.dumps(fresh, sort_keys=True))
+        except OSError:
+            pass
+    return infos
 
 
 def is_finished(path: str | Path, run_id: str | None = None) -> bool:
