@@ -98,9 +98,7 @@ def test_status_says_what_the_done_runs_took_and_the_missing_ones_should(tmp_pat
     assert f"the 10 done runs' kernels took {human_seconds(cpu)} of CPU" in line
     assert f"{cpu / sum(e for e, _ in done):.2f}x their whole-run estimate" in line
     assert f"the 2 missing: {human_seconds(left_est)} estimated" in line
-    # scaled by the done runs no costlier by estimate than the missing ones
-    alike = [(e, c) for e, c in done if e <= est[(30.0, 8.0, 0.0)]]
-    ratio = sum(c for _, c in alike) / sum(e for e, _ in alike)
-    assert f"the {len(alike)} done runs no costlier by estimate ({ratio:.2f}x)" in line
+    ratio = cpu / sum(e for e, _ in done)
+    assert f"~{human_seconds(left_est * ratio)} at the done runs' ratio" in line
     # two runs keep two of the four workers busy: half their CPU time, not a quarter
     assert f"~{human_seconds(left_est * ratio / 2)} wall on 4 worker(s)" in line

@@ -102,11 +102,12 @@ def describe_time(campaign: Campaign, workers: int = 1) -> str | None:
 
     The done runs' kernel CPU time (which the files record) against their whole-run
     estimate (per-run set-up is in the estimate only, so short runs read low); the
-    missing runs' estimate, and the same scaled by the ratio of the done runs no costlier
-    by estimate than the costliest missing one (a campaign runs its costliest runs first,
-    and the cost model errs differently by regime), and the wall time that makes on
-    ``workers`` (no shorter than the longest missing run). Failed runs are not counted.
-    None when nothing is done or missing.
+    missing runs' estimate, and the same scaled by the done runs' ratio (rough: the
+    model errs by regime, 0.2-2.6x on single conditions of the exact friction grid, and a
+    campaign runs its costliest conditions first, so the done and the missing runs are
+    of different regimes; no subset of the done runs predicted better), and the wall
+    time that makes on ``workers`` (no shorter than the longest missing run). Failed runs
+    are not counted. None when nothing is done or missing.
     """
     axes = tuple(campaign.axes)
     infos, failed = campaign.run_infos(), campaign.failed()
@@ -123,20 +124,18 @@ def describe_time(campaign: Campaign, workers: int = 1) -> str | None:
         elif r["run_id"] not in failed:
             missing.append(est)
     parts = []
+    cpu, est_done = sum(c for _, c in done), sum(e for e, _ in done)
+    ratio = cpu / est_done if est_done > 0 else 1.0
     if done:
-        cpu, est_done = sum(c for _, c in done), sum(e for e, _ in done)
         which = f"{len(done)} done runs" if len(done) == len(infos) else (
             f"{len(done)} of the {len(infos)} done runs (those that recorded their cost)")
         parts.append(f"the {which}' kernels took {human_seconds(cpu)} of CPU, "
-                     f"{cpu / est_done:.2f}x their whole-run estimate")
+                     f"{ratio:.2f}x their whole-run estimate")
     if missing:
         left_est, longest = sum(missing), max(missing)
         left = f"the {len(missing)} missing: {human_seconds(left_est)} estimated"
-        alike = [(e, c) for e, c in done if e <= longest] or done
-        ratio = sum(c for _, c in alike) / sum(e for e, _ in alike) if alike else 1.0
-        if alike:
-            left += (f", ~{human_seconds(left_est * ratio)} at the ratio of the "
-                     f"{len(alike)} done runs no costlier by estimate ({ratio:.2f}x)")
+        if done:
+            left += f", ~{human_seconds(left_est * ratio)} at the done runs' ratio (rough)"
         # no faster than the longest run, however many workers
         wall = ratio * max(left_est / max(1, min(workers, len(missing))), longest)
         parts.append(left + f", ~{human_seconds(wall)} wall on {workers} worker(s)"
