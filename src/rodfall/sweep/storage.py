@@ -231,13 +231,13 @@ def cached_run_infos(out: str | Path, run_ids: Iterable[str]) -> dict[str, dict[
         cache = {}
     infos: dict[str, dict[str, Any]] = {}
     fresh: dict[str, Any] = {}
-    changed = False
+    changed = False  # something read afresh (a run gone shows in the keys)
+    directory = str(runs_dir(out))
     for rid in run_ids:
-        path = run_path(out, rid)
+        path = os.path.join(directory, f"{rid}.h5")
         try:
-            st = path.stat()
+            st = os.stat(path)
         except OSError:
-            changed |= rid in cache
             continue
         key = [st.st_size, st.st_mtime_ns]
         entry = cache.get(rid)
@@ -245,10 +245,10 @@ def cached_run_infos(out: str | Path, run_ids: Iterable[str]) -> dict[str, dict[
                 entry.get("info"), dict):
             info = entry["info"]
         else:
-            info = run_info(path)
-            changed = True
-            if info is None:
+            info = run_info(Path(path))
+            if info is None:  # not a complete run file: nothing to keep
                 continue
+            changed = True
         infos[rid] = info
         fresh[rid] = {"file": key, "info": info}
     if changed or fresh.keys() != cache.keys():

@@ -116,7 +116,9 @@ def describe_time(campaign: Campaign, workers: int = 1) -> str | None:
     missing: list[float] = []
     for r in campaign.runs():
         c = run_condition(r, axes)
-        est = per[c] if c in per else per.setdefault(c, run_seconds(campaign.spec, c))
+        if c not in per:
+            per[c] = run_seconds(campaign.spec, c)
+        est = per[c]
         info = infos.get(r["run_id"])
         if info is not None:
             if math.isfinite(info["cpu_seconds"]):
