@@ -1,4 +1,4 @@
-"""CLI of campaigns: ``rodfall sweep show|run|status|presets`` and ``rodfall analyze``.
+"""CLI of campaigns: ``rodfall sweep show|run|export|rest|status|presets`` and ``rodfall analyze``.
 
 The commands parse their arguments and hand off to :mod:`rodfall.sweep`;
 :mod:`rodfall.cli` mounts them on the ``rodfall`` group.
@@ -195,6 +195,47 @@ def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
                + (f", {report.thinned} records with vbar_y thinned" if report.thinned else "")
                + (f"; {report.left_out} incomplete condition(s) left out" if complete_only
                   else ""))
+
+
+@sweep.command("rest")
+@click.argument("spec")
+@click.argument("sources", nargs=-1, required=True, metavar="SOURCE... OUT.toml")
+@click.option("--name", default=None, help="Campaign name of the rest [default: SPEC's "
+                                            "name + -rest].")
+@click.option("--force", is_flag=True, help="Overwrite OUT.toml if it exists.")
+def rest(spec: str, sources: tuple[str, ...], name: str | None, force: bool) -> None:
+    """Write the conditions of SPEC that no SOURCE holds complete as a campaign OUT.toml.
+
+    SOURCEs are campaign directories or exports (`rodfall sweep export --complete-only`)
+    with runs of SPEC. The rest has SPEC's seeds and run files, so running it on a fresh
+    machine and exporting it with the sources gives SPEC's whole campaign, no run done
+    twice. A condition is complete only when all its runs are done with the installed
+    algorithm.
+    """
+    from ..sweep.rest import rest_spec, spec_toml
+
+    if len(sources) < 2:
+        raise click.UsageError("give the source(s) and the output file")
+    *inputs, out = sources
+    if not out.endswith(".toml"):
+        raise click.BadParameter(f"{out}: the output must be a .toml file (the last "
+                                 f"argument)", param_hint="OUT.toml")
+    if Path(out).exists() and not force:
+        raise click.ClickException(f"{out} exists; give --force to overwrite it")
+    whole = _spec(spec)
+    campaigns = [_campaign(src) for src in inputs]
+    try:
+        report = rest_spec(whole, campaigns, name=name)
+    except SpecError as exc:
+        raise click.ClickException(str(exc)) from None
+    if report.spec is None:
+        click.echo(f"nothing left: all {report.complete} conditions of {spec} are complete "
+                   f"in the sources; {out} not written")
+        return
+    Path(out).write_text(spec_toml(report.spec), encoding="utf-8")
+    click.echo(f"wrote {out}: {report.rest} condition(s), {report.runs} runs left "
+               f"({report.complete} of {report.complete + report.rest} complete in the "
+               f"sources)")
 
 
 @sweep.command("status")

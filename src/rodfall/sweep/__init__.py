@@ -7,7 +7,9 @@
 - :mod:`.worker`, :mod:`.execute`: running tasks serially, on a local process pool or on
   a Dask distributed cluster;
 - :mod:`.campaign`: reading a campaign back (records, trajectories, summary table);
-- :mod:`.estimate`: rough CPU-time and disk estimates.
+- :mod:`.estimate`: rough CPU-time and disk estimates;
+- :mod:`.export`: one compact file of a campaign (or its parts); :mod:`.rest`: the
+  conditions a part left undone, as a campaign file.
 """
 
 from . import presets

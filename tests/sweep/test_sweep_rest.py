@@ -1,0 +1,144 @@
+"""`rodfall sweep rest`: the conditions a part left undone, as a campaign of the same runs."""
+
+from __future__ import annotations
+
+import shutil
+import tomllib
+
+import h5py
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from sweep_helpers import run_arrays
+
+from rodfall.cli import main
+from rodfall.sweep import load_campaign, load_spec, parse_spec, plan_tasks, run_campaign
+from rodfall.sweep.export import export_campaign
+from rodfall.sweep.rest import rest_spec, spec_toml
+
+GRID = {"l": [10, 30], "rho_l2": [2.0, 8.0], "realizations": 2, "T": 3.0,
+        "sample_dt": 0.01, "store_dt": 0.1, "seed": 11}
+
+
+@pytest.fixture(scope="module")
+def whole(tmp_path_factory):
+    """The whole tiny campaign, run once (4 conditions x 2 realizations)."""
+    out = tmp_path_factory.mktemp("rest") / "whole"
+    spec = parse_spec({"name": "tiny", "sweep": GRID})
+    run_campaign(spec, out, workers=1)
+    return spec, out
+
+
+def _partial(whole, tmp_path):
+    """A copy of ``whole`` as a session might leave it: (30, 2) lacks one realization,
+    (30, 8) has none; the l = 10 conditions are complete."""
+    _, src = whole
+    out = tmp_path / "partial"
+    shutil.copytree(src, out)
+    c = load_campaign(out)
+    c.path(c.runs(30, 2.0)[1]["run_id"]).unlink()
+    for r in c.runs(30, 8.0):
+        c.path(r["run_id"]).unlink()
+    return out
+
+
+def test_rest_runs_exactly_the_missing_conditions_and_closes_the_campaign(whole, tmp_path):
+    spec, whole_dir = whole
+    partial = _partial(whole, tmp_path)
+    out = tmp_path / "rest.toml"
+    result = CliRunner().invoke(main, ["sweep", "rest", "--name", "tiny-rest",
+                                       str(_toml(spec, tmp_path)), str(partial), str(out)])
+    assert result.exit_code == 0, result.output
+    assert "2 condition(s), 4 runs left (2 of 4 complete" in result.output
+    rest = load_spec(str(out))
+    assert rest.name == "tiny-rest" and rest.points
+    assert [(c.l, c.rho_l2) for c in rest.conditions()] == [(30, 2.0), (30, 8.0)]
+    # the same runs (state points, so seeds and files) as the whole campaign's
+    ids = {t.run_id for t in plan_tasks(spec, tmp_path) if t.point.condition.l == 30}
+    assert {t.run_id for t in plan_tasks(rest, tmp_path)} == ids
+    # run on a 'fresh machine' and exported with the part's complete conditions, it gives
+    # the whole campaign, run files byte for byte
+    fresh = tmp_path / "fresh"
+    run_campaign(rest, fresh, workers=1)
+    for rid in ids:
+        a = run_arrays(whole_dir / "runs" / f"{rid}.h5")
+        b = run_arrays(fresh / "runs" / f"{rid}.h5")
+        assert all(a[k].tobytes() == b[k].tobytes() for k in a)
+    part = export_campaign(partial, tmp_path / "part.h5", complete_only=True).path
+    both = load_campaign(export_campaign([part, fresh], tmp_path / "both.h5").path)
+    ref = load_campaign(export_campaign(whole_dir, tmp_path / "ref.h5").path)
+    key = ["l", "rho_l2", "mu"]
+    pd.testing.assert_frame_equal(
+        both.summary().sort_values(key).reset_index(drop=True),
+        ref.summary().sort_values(key).reset_index(drop=True))
+    # the export and the rest's directory together leave nothing
+    again = CliRunner().invoke(main, ["sweep", "rest", str(_toml(spec, tmp_path)), str(part),
+                                      str(fresh), str(tmp_path / "none.toml")])
+    assert again.exit_code == 0 and "nothing left: all 4 conditions" in again.output
+    assert not (tmp_path / "none.toml").exists()
+
+
+def _toml(spec, tmp_path):
+    """``spec`` as a campaign file (the CLI takes files or presets)."""
+    path = tmp_path / "tiny.toml"
+    lines = ['name = "tiny"', "[sweep]"]
+    lines += [f"{k} = {v!r}" for k, v in GRID.items()]
+    path.write_text("\n".join(lines) + "\n")
+    assert load_spec(str(path)).to_dict() == spec.to_dict()
+    return path
+
+
+def test_an_export_counts_as_the_directory_it_came_from(whole, tmp_path):
+    spec, _ = whole
+    partial = _partial(whole, tmp_path)
+    from_dir = rest_spec(spec, [load_campaign(partial)])
+    exported = export_campaign(partial, tmp_path / "p.h5").path  # (30, 2) in it, incomplete
+    from_export = rest_spec(spec, [load_campaign(exported)])
+    assert from_dir.spec is not None and from_export.spec is not None
+    assert from_export.spec.conditions() == from_dir.spec.conditions()
+    assert str(exported) in from_export.spec.description  # says what it rests on
+    assert (from_dir.complete, from_dir.rest, from_dir.runs) == (2, 2, 4)
+
+
+def test_runs_of_another_seed_or_algorithm_version_do_not_count(whole, tmp_path):
+    spec, whole_dir = whole
+    other = parse_spec({"name": "tiny", "sweep": {**GRID, "seed": 12}})
+    assert rest_spec(other, [load_campaign(whole_dir)]).rest == 4  # no run of `other`
+    stale = tmp_path / "stale"
+    shutil.copytree(whole_dir, stale)
+    c = load_campaign(stale)
+    with h5py.File(c.path(c.runs(10, 8.0)[0]["run_id"]), "r+") as f:
+        f.attrs["algorithm_version"] = 0  # made by an older exact method
+    report = rest_spec(spec, [load_campaign(stale)])
+    assert report.spec is not None
+    assert [(x.l, x.rho_l2) for x in report.spec.conditions()] == [(10, 8.0)]
+
+
+def test_the_written_file_reads_back_the_same_spec_with_other_axes():
+    spec = parse_spec({"name": 'odd "name"', "description": "a\\b\nc ü", "sweep": {
+        "points": [{"l": 30, "rho_l2": 0.0733899633811, "eps": 0.7},
+                   {"l": 300, "rho_l2": 5.0, "eps": 0.9, "T": 4.0}],
+        "realizations": 3, "seed": 2**62, "sample_dt": 0.01, "store_dt": 0.1, "T": 3.0,
+        "method": "fast", "omega_std": 0.5, "k": 2e4}})
+    text = spec_toml(spec)
+    back = parse_spec(tomllib.loads(text))
+    assert back.to_dict() == spec.to_dict()
+    assert [t.run_id for t in plan_tasks(back, ".")] == [t.run_id for t in plan_tasks(spec, ".")]
+    with pytest.raises(ValueError, match="points specs only"):
+        spec_toml(parse_spec({"sweep": GRID}))
+
+
+def test_cli_refuses_to_overwrite_or_to_write_elsewhere_than_toml(whole, tmp_path):
+    spec, whole_dir = whole
+    src = str(_toml(spec, tmp_path))
+    existing = tmp_path / "there.toml"
+    existing.write_text("keep me")
+    runner = CliRunner()
+    r = runner.invoke(main, ["sweep", "rest", src, str(tmp_path / "nowhere"), str(existing)])
+    assert r.exit_code != 0 and "exists; give --force" in r.output
+    assert existing.read_text() == "keep me"
+    r = runner.invoke(main, ["sweep", "rest", src, str(whole_dir), str(tmp_path / "x.h5")])
+    assert r.exit_code != 0 and "must be a .toml file" in r.output
+    r = runner.invoke(main, ["sweep", "rest", src, str(tmp_path / "nowhere"),
+                             str(tmp_path / "y.toml")])
+    assert r.exit_code != 0 and "nowhere" in r.output
