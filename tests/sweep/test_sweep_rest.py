@@ -112,10 +112,58 @@ def test_runs_of_another_seed_or_algorithm_version_do_not_count(whole, tmp_path)
     report = rest_spec(spec, [load_campaign(stale)])
     assert report.spec is not None
     assert [(x.l, x.rho_l2) for x in report.spec.conditions()] == [(10, 8.0)]
+    # the complete-only export leaves that condition out too, so the rest's fresh runs
+    # are the only ones of it when the two are exported together
+    part = load_campaign(export_campaign(stale, tmp_path / "s.h5", complete_only=True).path)
+    assert (10, 8.0) not in [(x.l, x.rho_l2) for x in part.conditions()]
+    assert len(part.conditions()) == 3 and not [r for r in part.stale() if r["done"]]
+
+
+def test_a_condition_split_between_two_sources_is_not_complete(whole, tmp_path):
+    spec, whole_dir = whole
+    a, b = tmp_path / "a", tmp_path / "b"
+    shutil.copytree(whole_dir, a)
+    shutil.copytree(whole_dir, b)
+    ca, cb = load_campaign(a), load_campaign(b)
+    first, second = (r["run_id"] for r in ca.runs(30, 2.0))
+    ca.path(second).unlink()  # a holds realization 0 of (30, 2), b realization 1
+    cb.path(first).unlink()
+    report = rest_spec(spec, [load_campaign(a), load_campaign(b)])
+    assert report.spec is not None and report.rest == 1
+    assert [(x.l, x.rho_l2) for x in report.spec.conditions()] == [(30, 2.0)]
+
+
+def test_other_axes_and_a_method_axis_through_an_export(tmp_path):
+    spec = parse_spec({"name": "axes", "sweep": {**GRID, "l": [10], "rho_l2": [2.0],
+                                                 "eps": [0.7, 0.9],
+                                                 "method": ["exact", "verlet"]}})
+    out = tmp_path / "axes"
+    run_campaign(spec, out, workers=1)
+    c = load_campaign(out)
+    gone = c.runs(10, 2.0, 0.0, eps=0.9, method="verlet")[0]["run_id"]
+    c.path(gone).unlink()
+    e = load_campaign(export_campaign(out, tmp_path / "axes.h5", complete_only=True).path)
+    assert not e.stale()  # the verlet runs are no exact runs of another version
+    assert {r["method"] for r in e.runs()} == {"exact", "verlet"}  # the axis survives
+    assert len(e.conditions()) == 3
+    for source in (load_campaign(out), e):
+        report = rest_spec(spec, [source])
+        assert report.spec is not None and report.rest == 1 and report.runs == 2
+        (left,) = report.spec.conditions()
+        assert dict(left.axes) == {"eps": 0.9, "method": "verlet"}
+        back = load_spec(_write(report.spec, tmp_path))
+        assert {t.run_id for t in plan_tasks(back, tmp_path)} == {
+            r["run_id"] for r in c.runs(left)}
+
+
+def _write(spec, tmp_path):
+    path = tmp_path / "rest.toml"
+    path.write_text(spec_toml(spec))
+    return str(path)
 
 
 def test_the_written_file_reads_back_the_same_spec_with_other_axes():
-    spec = parse_spec({"name": 'odd "name"', "description": "a\\b\nc ü", "sweep": {
+    spec = parse_spec({"name": 'odd "name"\x7f', "description": "a\\b\nc ü", "sweep": {
         "points": [{"l": 30, "rho_l2": 0.0733899633811, "eps": 0.7},
                    {"l": 300, "rho_l2": 5.0, "eps": 0.9, "T": 4.0}],
         "realizations": 3, "seed": 2**62, "sample_dt": 0.01, "store_dt": 0.1, "T": 3.0,

@@ -209,8 +209,8 @@ def rest(spec: str, sources: tuple[str, ...], name: str | None, force: bool) -> 
     SOURCEs are campaign directories or exports (`rodfall sweep export --complete-only`)
     with runs of SPEC. The rest has SPEC's seeds and run files, so running it on a fresh
     machine and exporting it with the sources gives SPEC's whole campaign, no run done
-    twice. A condition is complete only when all its runs are done with the installed
-    algorithm.
+    twice. A condition is complete only when one source holds all its runs done with the
+    installed algorithm.
     """
     from ..sweep.rest import rest_spec, spec_toml
 
@@ -232,7 +232,11 @@ def rest(spec: str, sources: tuple[str, ...], name: str | None, force: bool) -> 
         click.echo(f"nothing left: all {report.complete} conditions of {spec} are complete "
                    f"in the sources; {out} not written")
         return
-    Path(out).write_text(spec_toml(report.spec), encoding="utf-8")
+    try:
+        text = spec_toml(report.spec)
+    except ValueError as exc:
+        raise click.ClickException(str(exc)) from None
+    Path(out).write_text(text, encoding="utf-8")
     click.echo(f"wrote {out}: {report.rest} condition(s), {report.runs} runs left "
                f"({report.complete} of {report.complete + report.rest} complete in the "
                f"sources)")

@@ -116,7 +116,7 @@ class ExportedCampaign:
         out = []
         for r in sorted(sel, key=lambda r: self._order[r["run_id"]]):
             r = dict(r)
-            for key in ("part", "method", "algorithm_version", "rodfall_version",
+            for key in ("part", "run_method", "algorithm_version", "rodfall_version",
                         *COST_FIELDS):
                 r.pop(key)
             out.append(r)
@@ -168,8 +168,9 @@ class ExportedCampaign:
     def run_infos(self) -> dict[str, dict[str, Any]]:
         """Done runs: run id -> ``method, algorithm_version, rodfall_version`` and their
         cost (:data:`~.storage.COST_FIELDS`), as :meth:`.Campaign.run_infos` reads them."""
-        keys = ("run_id", "method", "algorithm_version", "rodfall_version", *COST_FIELDS)
-        return {r["run_id"]: {k: r[k] for k in keys} for r in self._runs if r["done"]}
+        keys = ("run_id", "algorithm_version", "rodfall_version", *COST_FIELDS)
+        return {r["run_id"]: {"method": r["run_method"], **{k: r[k] for k in keys}}
+                for r in self._runs if r["done"]}
 
     def status(self) -> dict[str, int]:
         n_done = sum(r["done"] for r in self._runs)
@@ -198,17 +199,18 @@ class ExportedCampaign:
         kept = {k for p in self.parts for k in p.get("kept_stale", {})}
         out = []
         for r in self._runs:
-            method = self.specs[r["part"]].method
-            if r["done"] and (r["method"], r["algorithm_version"]) != (
+            method = r.get("method", self.specs[r["part"]].method)  # may be an axis
+            if r["done"] and (r["run_method"], r["algorithm_version"]) != (
                     method, ALGORITHM_VERSIONS.get(method, 0)):
                 out.append({**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", *self.axes,
-                                                 "realization", "seed", "method",
-                                                 "algorithm_version")},
-                            "done": True, "kept": r["run_id"] in kept})
+                                                 "realization", "seed", "algorithm_version")},
+                            "method": r["run_method"], "done": True,
+                            "kept": r["run_id"] in kept})
         return out
 
     def algorithm_versions(self) -> dict[str, Any]:
-        return _versions((r["method"], r["algorithm_version"]) for r in self._runs if r["done"])
+        return _versions((r["run_method"], r["algorithm_version"])
+                         for r in self._runs if r["done"])
 
     def stale_note(self) -> list[str]:
         return Campaign.stale_note(self)  # type: ignore[arg-type]
@@ -257,7 +259,7 @@ def _read_runs(g: h5py.Group) -> list[dict[str, Any]]:
              "rho_l2": float(cols["rho_l2"][i]), "mu": float(cols["mu"][i]), **axes[i],
              "realization": int(cols["realization"][i]), "seed": int(cols["seed"][i]),
              "done": bool(cols["done"][i]), "part": int(cols["part"][i]),
-             "method": str(cols["method"][i]),
+             "run_method": str(cols["method"][i]),  # made with; "method" is the axis
              "algorithm_version": int(cols["algorithm_version"][i]),
              "rodfall_version": str(cols["rodfall_version"][i]),
              **{k: type(v)(cols[k][i]) if k in cols else v for k, v in COST_FIELDS.items()}}

@@ -139,7 +139,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                 info = infos.get(r["run_id"], {})
                 row = {**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", *src.axes,
                                             "realization", "seed", "done")},
-                       "part": part, "method": info.get("method", ""),
+                       "part": part, "run_method": info.get("method", ""),
                        "algorithm_version": info.get("algorithm_version", 0),
                        "rodfall_version": info.get("rodfall_version", ""),
                        **{k: info.get(k, v) for k, v in COST_FIELDS.items()}}
@@ -197,7 +197,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                 _hash([p["spec_hash"] for p in parts]),
                 "rodfall_version": __version__,
                 "installed_algorithm_versions": dict(ALGORITHM_VERSIONS),
-                "algorithm_versions": _versions((r["method"], r["algorithm_version"])
+                "algorithm_versions": _versions((r["run_method"], r["algorithm_version"])
                                                 for r in runs if r["done"]),
                 "counts": counts,
                 "parts": parts,
@@ -223,11 +223,13 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
 
 def _exported_conditions(src: Any, complete_only: bool) -> list[Condition]:
     """The conditions of ``src`` with finished runs, or (``complete_only``) those whose
-    every planned run is done (a failed run leaves its condition out too), in ``src``'s
-    order."""
+    every planned run is done with the installed algorithm (a failed or stale run leaves
+    its condition out too; runs kept with ``--keep-stale`` count), in ``src``'s order."""
     if not complete_only:
         return list(src.conditions())
     undone = {run_condition(r, src.axes) for r in src.runs() if not r["done"]}
+    # a stale run (another algorithm version, not kept with --keep-stale) is not done
+    undone |= {run_condition(r, src.axes) for r in src.stale() if not r["kept"]}
     return [c for c in src.conditions() if c not in undone]
 
 
@@ -325,7 +327,10 @@ def _write_runs(g: h5py.Group, runs: list[dict[str, Any]], axes: tuple[str, ...]
     str_cols = ("run_id", "method", "rodfall_version", "axes")
     for key in ("run_id", "part", "l", "rho_l2", "mu", "realization", "seed", "done",
                 "method", "algorithm_version", "rodfall_version", "axes", *COST_FIELDS):
-        values = [r.get(key, COST_FIELDS.get(key)) for r in runs]
+        # the dataset "method" is the method a run was made with (a run dict's
+        # "run_method"; its "method", where an axis, is in "axes")
+        values = [r.get("run_method" if key == "method" else key, COST_FIELDS.get(key))
+                  for r in runs]
         if key in str_cols:  # fixed-length ASCII: compressed, unlike variable-length strings
             data = np.array([str(v).encode("ascii", "replace") for v in values] or [b""])
             g.create_dataset(key, data=data[:len(values)], **_GZIP)

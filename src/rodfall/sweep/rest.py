@@ -7,7 +7,9 @@ hold some of its runs (directories or exports) and returns the spec's conditions
 no source holds complete, as a ``points`` spec with the same seeds and run files;
 :func:`spec_toml` writes it. A condition counts as complete only when every one of its
 runs is done with the installed algorithm: same state point (so the same seed, method,
-length and sampling) and no stale run.
+length and sampling) and no stale run (another algorithm version; runs kept with
+``--keep-stale`` count), all in one source (an export keeps one source's runs of a
+condition, so a condition split between two sources is not complete).
 """
 
 from __future__ import annotations
@@ -68,28 +70,34 @@ def rest_spec(spec: CampaignSpec, sources: Sequence[Any], name: str | None = Non
         The rest as a spec whose runs are ``spec``'s runs of those conditions, with the
         same run ids (checked).
     """
-    done: set[str] = set()
-    for src in sources:
-        stale = {r["run_id"] for r in src.stale()}
-        done |= {r["run_id"] for r in src.runs() if r["done"] and r["run_id"] not in stale}
+    done = [_done_ids(src) for src in sources]
     tasks = plan_tasks(spec, ".")  # only the run ids are used, not the paths
     by_condition: dict[Condition, list[str]] = {}
     for task in tasks:
         by_condition.setdefault(task.point.condition, []).append(task.run_id)
-    complete = {c for c, ids in by_condition.items() if all(i in done for i in ids)}
+    # complete in one source: an export keeps one source's runs of a condition
+    complete = {c for c, ids in by_condition.items()
+                if any(all(i in ids_done for i in ids) for ids_done in done)}
     left = [c for c in spec.conditions() if c not in complete]
     if not left:
         return RestReport(None, len(complete), 0, 0)
     base = name or f"{spec.name or 'campaign'}-rest"
-    sources_text = ", ".join(str(src.out) for src in sources)
+    where = ", ".join(str(src.out) for src in sources)
     description = (f"The {len(left)} condition(s) of {spec.name or 'the campaign'} not "
-                   f"complete in {sources_text or 'no source'} ({len(complete)} were): same "
-                   f"seeds and run files. Export it together with those sources.")
+                   + (f"complete in {where} ({len(complete)} were)" if sources else "run")
+                   + ": same seeds and run files. Export it together with the --complete-only "
+                   "exports of those sources.")
     rest = parse_spec(_rest_data(spec, left, base, description), source=base)
     want = [t.run_id for t in tasks if t.point.condition not in complete]
     if [t.run_id for t in plan_tasks(rest, ".")] != want:  # a guard: seeds must not move
         raise SpecError(f"{base}: the rest would not plan the campaign's own runs")
     return RestReport(rest, len(complete), len(left), rest.n_runs)
+
+
+def _done_ids(src: Any) -> set[str]:
+    """Run ids ``src`` holds done with the installed algorithm (or kept stale)."""
+    stale = {r["run_id"] for r in src.stale() if not r["kept"]}
+    return {r["run_id"] for r in src.runs() if r["done"] and r["run_id"] not in stale}
 
 
 def _rest_data(spec: CampaignSpec, conditions: list[Condition], name: str,
@@ -149,7 +157,7 @@ def _value(v: Any) -> str:
         if math.isnan(v):
             return "nan"
         return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf")
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)  # JSON escapes are TOML basic-string escapes
+    if isinstance(v, str):  # JSON escapes are TOML basic-string escapes; TOML bars DEL too
+        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
     raise TypeError(f"cannot write {v!r} as TOML")
 
