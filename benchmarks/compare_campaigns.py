@@ -8,8 +8,10 @@ summaries are combined (a condition in two parts is an error). Prints
 per observable (plateau speed, ``tau_rot``, trapped fraction, mean trapping distance)
 the distribution of ``z`` (the difference in combined standard errors: mean and spread,
 which are 0 and 1 for two samples of one distribution), the conditions with ``|z| > 3``,
-and the same per ``l``; writes the per-condition table and the distribution as JSON
-and draws :mod:`rodfall.figures.agreement`.
+and the same per ``l``; then the trapping paired by seed (campaigns sharing seeds share
+each run's obstacle field: McNemar's test of the seeds that trap in one campaign only,
+pooled per ``l``, per ``mu`` and over all); writes the per-condition table and the
+distribution as JSON and draws :mod:`rodfall.figures.agreement`.
 """
 
 from __future__ import annotations
@@ -20,11 +22,16 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from rodfall.analysis.agreement import (
     OBSERVABLES,
+    PAIRED_COLUMNS,
     combine_parts,
     compare_summaries,
+    paired_test,
+    paired_trapping,
+    pooled_paired,
     z_distribution,
 )
 from rodfall.figures import agreement, style
@@ -44,11 +51,41 @@ def _where(worst: dict, with_mu: bool) -> str:
     return f"{worst['l']:g}, {worst['rho_l2']:.3g}" + (f", mu {worst['mu']:g}" if with_mu else "")
 
 
-def _markdown(dist: dict) -> str:
+def _add_paired(table: pd.DataFrame, parts: list, other) -> pd.DataFrame:
+    """``table`` with :data:`PAIRED_COLUMNS` and ``trapped_paired_z, _p`` per condition,
+    from the runs' seeds and trapping outcomes."""
+    def by_key(campaign) -> dict:
+        return {(c.l, c.rho_l2, c.mu): (campaign, c) for c in campaign.conditions()}
+
+    in_a = {k: v for part in parts for k, v in by_key(part).items()}
+    in_b = by_key(other)
+    rows = []
+    for r in table.to_dict("records"):
+        key = (r["l"], r["rho_l2"], r.get("mu", 0.0))
+        rec_a = in_a[key][0].records(in_a[key][1])
+        rec_b = in_b[key][0].records(in_b[key][1])
+        counts = paired_trapping([x["seed"] for x in rec_a], [x["trapped"] for x in rec_a],
+                                 [x["seed"] for x in rec_b], [x["trapped"] for x in rec_b])
+        z, p = paired_test(counts["trapped_a_only"], counts["trapped_b_only"])
+        rows.append({**counts, "trapped_paired_z": z, "trapped_paired_p": p})
+    return pd.concat([table, pd.DataFrame(rows, columns=[*PAIRED_COLUMNS, "trapped_paired_z",
+                                                         "trapped_paired_p"],
+                                          index=table.index)], axis=1)
+
+
+def _paired_cell(g: dict) -> str:
+    if not g or not g["conditions"]:
+        return "-"
+    return f"{g['trapped_a_only']} / {g['trapped_b_only']} (p {g['p']:.2g})"
+
+
+def _markdown(dist: dict, paired: dict | None = None,
+              names: tuple[str, str] = ("a", "b")) -> str:
     """The z distribution per observable by ``l`` and over all: ``mean ± spread (n)``,
-    and the largest ``|z|``."""
-    names = [name for name, _, _ in OBSERVABLES]
-    lengths = sorted({float(v) for name in names for v in dist[name]["by_l"]})
+    and the largest ``|z|``; with ``paired``, the seeds trapped in a only / b only and
+    McNemar's p."""
+    observables = [name for name, _, _ in OBSERVABLES]
+    lengths = sorted({float(v) for name in observables for v in dist[name]["by_l"]})
 
     def cell(g: dict) -> str:
         if not g.get("n"):
@@ -58,11 +95,16 @@ def _markdown(dist: dict) -> str:
                                                        default=math.nan)
         return f"{g['mean']:+.2f} ± {spread} ({g['n']}; max {top:.1f})"
 
-    lines = ["| l/d | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    extra = [f"trapped, paired: {names[0]} only / {names[1]} only (McNemar p)"] if paired \
+        else []
+    lines = ["| l/d | " + " | ".join([*observables, *extra]) + " |",
+             "|---" * (len(observables) + len(extra) + 1) + "|"]
     for l in lengths:
-        lines.append(f"| {l:g} | " + " | ".join(cell(dist[n]["by_l"].get(f"{l:g}", {}))
-                                                  for n in names) + " |")
-    lines.append("| all | " + " | ".join(cell(dist[n]) for n in names) + " |")
+        more = [_paired_cell(paired["by_l"].get(f"{l:g}", {}))] if paired else []
+        lines.append(f"| {l:g} | " + " | ".join([*(cell(dist[n]["by_l"].get(f"{l:g}", {}))
+                                                   for n in observables), *more]) + " |")
+    more = [_paired_cell(paired["all"])] if paired else []
+    lines.append("| all | " + " | ".join([*(cell(dist[n]) for n in observables), *more]) + " |")
     return "\n".join(lines)
 
 
@@ -81,6 +123,13 @@ def main() -> None:
     camps = [*parts, other]
     table = compare_summaries(combine_parts([c.summary() for c in parts]), other.summary())
     dist = z_distribution(table)
+    table = _add_paired(table, parts, other)
+    paired = {"by_l": pooled_paired(table, "l")}
+    if "mu" in table.columns and table["mu"].nunique() > 1:
+        paired["by_mu"] = pooled_paired(table, "mu")
+    paired["all"] = paired["by_l"].pop("all")
+    paired.get("by_mu", {}).pop("all", None)
+    dist["trapped_paired"] = paired
     print(f"{args.names[1]} vs {args.names[0]}: {len(table)} common conditions")
     for name, _, _ in OBSERVABLES:
         d = dist[name]
@@ -92,8 +141,19 @@ def main() -> None:
                 groups = (f"{v}: {g['mean']:+.2f}+-{g['std']:.2f} (max {g['max_abs']:.1f})"
                           for v, g in d[f"by_{key}"].items())
                 print(f"    by {key}: " + "  ".join(groups))
+    a_name, b_name = args.names
+    g = paired["all"]
+    print(f"trapped, paired by seed: {g['trapped_pairs']} pairs in {g['conditions']} "
+          f"conditions with traps; {g['trapped_both']} both, {g['trapped_a_only']} {a_name} "
+          f"only, {g['trapped_b_only']} {b_name} only: z = {g['z']:+.2f}, McNemar p = "
+          f"{g['p']:.3g}")
+    for key in ("by_l", "by_mu"):
+        if key in paired:
+            print(f"    {key.replace('_', ' ')}: " + "  ".join(
+                f"{v}: {x['trapped_a_only']}/{x['trapped_b_only']} (p {x['p']:.2g})"
+                for v, x in paired[key].items() if x["conditions"]))
     if args.markdown:
-        print(_markdown(dist))
+        print(_markdown(dist, paired, tuple(args.names)))
     if args.json:
         provenance = [c.provenance() for c in camps]
         a = str(args.a[0]) if len(args.a) == 1 else [str(p) for p in args.a]

@@ -6,7 +6,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rodfall.analysis.agreement import combine_parts, compare_summaries, z_distribution
+from rodfall.analysis.agreement import (
+    combine_parts,
+    compare_summaries,
+    paired_test,
+    paired_trapping,
+    pooled_paired,
+    z_distribution,
+)
 
 
 def _table(rows):
@@ -86,3 +93,57 @@ def test_parts_of_one_grid_combine_and_a_condition_in_two_parts_is_refused():
         combine_parts([whole, long])
     with pytest.raises(ValueError, match="no summary"):
         combine_parts([])
+
+
+def test_paired_trapping_counts_the_common_seeds_only():
+    counts = paired_trapping([1, 2, 3, 4, 9], [True, True, False, False, True],
+                             [4, 3, 2, 1, 7], [True, False, False, True, True])
+    assert counts == {"trapped_pairs": 4, "trapped_both": 1, "trapped_a_only": 1,
+                      "trapped_b_only": 1}
+    z, p = paired_test(0, 6)  # six discordant seeds, all b: p = 2 / 2^6
+    assert z == pytest.approx(6 / math.sqrt(6)) and p == pytest.approx(2 / 64)
+    assert paired_test(3, 3) == (0.0, 1.0)
+    z, p = paired_test(0, 0)
+    assert math.isnan(z) and p == 1.0
+
+
+def _shared_field_outcomes(rng, n_conditions, n_seeds, bias):
+    """Trapping where the field decides most of it (as a shared obstacle field does):
+    ``depth ~ U(0, 1)`` per seed, a traps if ``depth + 0.1 N(0, 1) < 0.5``, b the same with
+    its own noise and the threshold moved by ``bias``."""
+    rows = []
+    seeds = np.arange(n_seeds)
+    for i in range(n_conditions):
+        depth = rng.uniform(size=n_seeds)
+        ta = depth + 0.1 * rng.normal(size=n_seeds) < 0.5
+        tb = depth + 0.1 * rng.normal(size=n_seeds) < 0.5 + bias
+        rows.append({"l": 30.0 if i % 2 else 300.0, "rho_l2": float(i), "n_a": ta.sum(),
+                     "n_b": tb.sum(), **paired_trapping(seeds, ta, seeds, tb)})
+    return pd.DataFrame(rows)
+
+
+def _pooled_z(table):
+    """``pooled_paired(table)["all"]["z"]`` without the per-group p-values."""
+    return paired_test(int(table["trapped_a_only"].sum()), int(table["trapped_b_only"].sum()))[0]
+
+
+def test_the_paired_test_is_calibrated_and_finds_a_bias_the_unpaired_z_misses():
+    rng = np.random.default_rng(8)
+    null = pooled_paired(_shared_field_outcomes(rng, 30, 32, 0.0))
+    assert null["all"]["trapped_pairs"] == 960 and null["all"]["conditions"] == 30
+    assert abs(null["all"]["z"]) < 2 and null["all"]["p"] > 0.05
+    assert set(null) == {"30", "300", "all"}
+    assert null["30"]["trapped_pairs"] + null["300"]["trapped_pairs"] == 960
+    # over many such grids the pooled z is a unit normal
+    zs = [_pooled_z(_shared_field_outcomes(rng, 10, 32, 0.0)) for _ in range(200)]
+    assert abs(np.mean(zs)) < 0.2 and 0.8 < np.std(zs) < 1.2
+    # b traps 3% more often: over such grids the pairs see it at about twice the z
+    paired, unpaired = [], []
+    for _ in range(50):
+        biased = _shared_field_outcomes(rng, 30, 32, 0.03)
+        paired.append(_pooled_z(biased))
+        fa, fb = biased["n_a"].sum() / 960, biased["n_b"].sum() / 960
+        pooled = (fa + fb) / 2
+        unpaired.append((fb - fa) / math.sqrt(pooled * (1 - pooled) * 2 / 960))
+    assert np.mean(paired) > 2.2 and np.mean(unpaired) < 1.6
+    assert np.mean(paired) > 1.8 * np.mean(unpaired)

@@ -5,12 +5,19 @@ the difference in combined standard errors, ``z = (b - a) / sqrt(se_a^2 + se_b^2
 the plateau speed, ``tau_rot``, the trapped fraction (two-proportion z with the pooled
 fraction) and the mean trapping distance. Where the two campaigns share seeds (``paper``
 and ``paper-fast``), their start states are the same but their trajectories are not
-beyond the first contacts, so the two ensembles are treated as independent samples.
+beyond the first contacts, and the z above treat the two ensembles as independent
+samples. They share each seed's obstacle field, though, which the rod crosses many times
+in a periodic box: whether a run traps depends on its field, so the two methods'
+outcomes are correlated seed by seed, and the unpaired z of the trapped fraction is
+conservative there. :func:`paired_trapping`, :func:`paired_test` and
+:func:`pooled_paired` (McNemar's test: of the seeds that trap in one campaign only, how
+many in each) use the pairing.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -141,3 +148,61 @@ def _groups(ok: pd.DataFrame, key: str, col: str) -> dict[str, dict[str, float]]
                        "std": float(g[col].std(ddof=1)) if g[col].size > 1 else math.nan,
                        "max_abs": float(g[col].abs().max())}
             for v, g in ok.groupby(key)}
+
+
+#: The columns :func:`paired_trapping` adds (counts of seeds).
+PAIRED_COLUMNS = ("trapped_pairs", "trapped_both", "trapped_a_only", "trapped_b_only")
+
+
+def paired_trapping(seeds_a: Sequence[int], trapped_a: Sequence[bool], seeds_b: Sequence[int],
+                    trapped_b: Sequence[bool]) -> dict[str, int]:
+    """Trapping of the runs two campaigns made with the same seeds, counted.
+
+    Parameters
+    ----------
+    seeds_a, trapped_a : sequences, shape (n_a,)
+        Each run's seed and whether it trapped, campaign a.
+    seeds_b, trapped_b : sequences, shape (n_b,)
+        The same for campaign b.
+
+    Returns
+    -------
+    dict
+        :data:`PAIRED_COLUMNS`: the seeds both ran, of them those trapped in both, in
+        a only and in b only.
+    """
+    a = dict(zip((int(s) for s in seeds_a), (bool(t) for t in trapped_a), strict=True))
+    b = dict(zip((int(s) for s in seeds_b), (bool(t) for t in trapped_b), strict=True))
+    common = a.keys() & b.keys()
+    return {"trapped_pairs": len(common),
+            "trapped_both": sum(a[s] and b[s] for s in common),
+            "trapped_a_only": sum(a[s] and not b[s] for s in common),
+            "trapped_b_only": sum(b[s] and not a[s] for s in common)}
+
+
+def paired_test(a_only: int, b_only: int) -> tuple[float, float]:
+    """McNemar's test of the seeds that trap in one campaign only.
+
+    Returns ``(z, p)``: ``z = (b_only - a_only) / sqrt(a_only + b_only)`` (positive:
+    b traps more) and the two-sided exact binomial p-value of ``b_only`` among the
+    discordant seeds at probability 1/2 (NaN and 1 when there are none).
+    """
+    from scipy.stats import binomtest
+
+    n = a_only + b_only
+    if n == 0:
+        return math.nan, 1.0
+    return (b_only - a_only) / math.sqrt(n), float(binomtest(b_only, n).pvalue)
+
+
+def pooled_paired(table: pd.DataFrame, by: str = "l") -> dict[str, dict[str, Any]]:
+    """:func:`paired_test` of the counts summed over the conditions of each value of
+    ``by`` (a column of ``table``, which has :data:`PAIRED_COLUMNS`) and over all
+    (key ``"all"``): ``conditions``, the summed counts, ``z`` and ``p``."""
+    out: dict[str, dict[str, Any]] = {}
+    groups = [*((f"{v:g}", g) for v, g in table.groupby(by)), ("all", table)]
+    for key, g in groups:
+        sums = {c: int(g[c].sum()) for c in PAIRED_COLUMNS}
+        z, p = paired_test(sums["trapped_a_only"], sums["trapped_b_only"])
+        out[key] = {"conditions": int((g["trapped_pairs"] > 0).sum()), **sums, "z": z, "p": p}
+    return out
