@@ -144,7 +144,7 @@ def main() -> None:
     a_name, b_name = args.names
     g = paired["all"]
     print(f"trapped, paired by seed: {g['trapped_pairs']} pairs in {g['conditions']} "
-          f"conditions with traps; {g['trapped_both']} both, {g['trapped_a_only']} {a_name} "
+          f"conditions; {g['trapped_both']} trapped in both, {g['trapped_a_only']} {a_name} "
           f"only, {g['trapped_b_only']} {b_name} only: z = {g['z']:+.2f}, McNemar p = "
           f"{g['p']:.3g}")
     for key in ("by_l", "by_mu"):
