@@ -22,6 +22,7 @@ from scipy.stats import ks_2samp
 
 import rodfall
 from rodfall.analysis import run_record, summarize_condition
+from rodfall.analysis.agreement import paired_test, paired_trapping
 from rodfall.methods import ALGORITHM_VERSIONS
 
 LENGTHS = (30.0, 100.0, 300.0)
@@ -55,8 +56,9 @@ def _earlier_exact(args: argparse.Namespace) -> dict[tuple[float, float], dict]:
     out = {}
     for row in doc["rows"]:
         exact = {k: (nan if v is None else v) for k, v in row["exact"].items()}
-        out[(float(row["l"]), float(row["rho_l2"]))] = {"exact": exact,
-                                                       "wall_ratio": row["wall_ratio"]}
+        out[(float(row["l"]), float(row["rho_l2"]))] = {
+            "exact": exact, "wall_ratio": row["wall_ratio"],
+            "trapped_exact_by_seed": row.get("trapped_exact_by_seed")}  # older: none
     missing = [c for c in conditions(args.conditions) if c not in out]
     if missing:
         raise SystemExit(f"{args.exact_from} lacks the conditions {missing}")
@@ -132,6 +134,16 @@ def main() -> None:
         }
         if earlier:  # the exact wall is not measured here: time the earlier ratio says
             row["wall_ratio"] = math.nan
+        # trapping paired by seed (both methods run each seed in the same field)
+        row["trapped_fast_by_seed"] = [bool(x["trapped"]) for x in records[(l, r, "fast")]]
+        row["trapped_exact_by_seed"] = (earlier[(l, r)].get("trapped_exact_by_seed")
+                                        if earlier else
+                                        [bool(x["trapped"]) for x in records[(l, r, "exact")]])
+        if row["trapped_exact_by_seed"] is not None:
+            row.update(paired_trapping(seeds, row["trapped_exact_by_seed"], seeds,
+                                       row["trapped_fast_by_seed"]))
+            row["z_paired"], row["p_paired"] = paired_test(row["trapped_a_only"],
+                                                           row["trapped_b_only"])
         rows.append(row)
         print(f"{l:5g} {r:6g} | {e['plateau_speed']:7.3f}±{e['plateau_speed_se']:<6.3f}"
               f"{f['plateau_speed']:7.3f}±{f['plateau_speed_se']:<6.3f} "
@@ -141,7 +153,10 @@ def main() -> None:
               f"{e['y_trap_mean']:7.3g}±{e['y_trap_se']:<6.2g}"
               f"{f['y_trap_mean']:7.3g}±{f['y_trap_se']:<6.2g} {row['z_y_trap']:5.2f} | "
               f"{row['wall_ratio']:8.1f} {row['steps_ratio']:9.1f} "
-              f"KS p {row['ks_p_final_vbar']:.2f}")
+              f"KS p {row['ks_p_final_vbar']:.2f}"
+              + (f" | trapped exact/fast only {row['trapped_a_only']}/"
+                 f"{row['trapped_b_only']} (McNemar p {row['p_paired']:.2g})"
+                 if "p_paired" in row else ""))
     total_e = sum(wall[k] for k in wall if k[2] == "exact")
     total_f = sum(wall[k] for k in wall if k[2] == "fast")
     if earlier:
