@@ -38,11 +38,11 @@ class RestReport:
         The conditions still to run, as a ``points`` spec (None when every condition is
         complete).
     complete : int
-        Conditions of the given spec complete in some source.
+        Conditions of the whole campaign that one source holds complete.
     rest : int
-        Conditions in ``spec`` (those not complete).
+        Conditions of the rest (``spec``), those not complete.
     runs : int
-        Runs of ``spec``.
+        Runs of the rest.
     """
 
     spec: CampaignSpec | None
