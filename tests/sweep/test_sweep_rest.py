@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import tomllib
 
@@ -71,6 +72,16 @@ def test_rest_runs_exactly_the_missing_conditions_and_closes_the_campaign(whole,
     pd.testing.assert_frame_equal(
         both.summary().sort_values(key).reset_index(drop=True),
         ref.summary().sort_values(key).reset_index(drop=True))
+    # and its run table: every run done, the rest's by the rest (the part listed them as
+    # planned, not done), nothing left out
+    assert load_campaign(part).status()["done"] == 4
+    assert (both.status()["done"], both.status()["missing"]) == (8, 0)
+    with h5py.File(part) as f:
+        assert json.loads(f.attrs["manifest"])["complete_only"] == {"conditions_left_out": 2}
+    with h5py.File(tmp_path / "both.h5") as f:
+        assert json.loads(f.attrs["manifest"])["complete_only"] is None
+        made_by = dict(zip(f["runs/run_id"].asstr()[()], f["runs/part"][()], strict=True))
+    assert {rid for rid, k in made_by.items() if k == 1} == ids
     # the export and the rest's directory together leave nothing
     again = CliRunner().invoke(main, ["sweep", "rest", str(_toml(spec, tmp_path)), str(part),
                                       str(fresh), str(tmp_path / "none.toml")])

@@ -89,9 +89,11 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     complete_only : bool
         Export the runs of complete conditions only (every planned realization done), for
         a campaign still running: the other conditions' runs are listed as planned and
-        not done, and the manifest's ``complete_only`` says how many conditions were
-        left out, so the export never compares or plots a condition on part of its
-        ensemble.
+        not done, and the manifest's ``complete_only`` says how many planned conditions
+        the export holds no runs of, so it never compares or plots a condition on part
+        of its ensemble. A run one source lists as not done and a later one finished
+        (a campaign's rest exported beside such an export) counts as done, the later
+        source's.
     """
     if isinstance(sources, (str, Path)):
         sources = [sources]
@@ -100,12 +102,9 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     campaigns = [_source(s) for s in sources]
     # per source, its conditions exported (all with finished runs, or the complete ones)
     chosen = [_exported_conditions(src, complete_only) for src in campaigns]
-    # conditions left out now, and by the exports given as sources
-    left_out = sum(len(src.conditions()) - len(c) for src, c in zip(campaigns, chosen,
-                                                                     strict=True))
-    left_out += sum(((getattr(src, "manifest", None) or {}).get("complete_only") or {})
-                    .get("conditions_left_out", 0) for src in campaigns
-                    if isinstance(src, ExportedCampaign))
+    # partial: some condition left out now, or by an export given as a source
+    partial = complete_only or any((getattr(src, "manifest", None) or {}).get("complete_only")
+                                   for src in campaigns if isinstance(src, ExportedCampaign))
     if complete_only:
         _refuse_shared_conditions(campaigns)
     parts: list[dict[str, Any]] = []
@@ -130,10 +129,14 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                     f"two parts plan the condition {key.label(sep=', ')} with different runs "
                     f"(parts {parts[prev[0]]['name']!r} and {parts[part]['name']!r}); "
                     f"export them separately")
-            if r["run_id"] in run_index:
+            done = bool(r["done"]) and key in kept_set  # an incomplete condition: not done
+            i = run_index.get(r["run_id"])
+            if i is not None and (runs[i]["done"] or not done):
                 continue
+            # (i set: an earlier source, e.g. a --complete-only export, lists this run as
+            # not done and this one, e.g. the campaign's rest, finished it: its row wins)
             by_condition[key][1].add(r["run_id"])
-            if r["done"] and key not in kept_set:  # an incomplete condition left out
+            if r["done"] != done:
                 r = {**r, "done": False}
             if infos is not None:
                 info = infos.get(r["run_id"], {})
@@ -145,10 +148,15 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                        **{k: info.get(k, v) for k, v in COST_FIELDS.items()}}
             else:
                 row = {**r, "part": part}
-            run_index[r["run_id"]] = len(runs)
-            runs.append(row)
+            if i is None:
+                run_index[r["run_id"]] = len(runs)
+                runs.append(row)
+            else:
+                runs[i] = row
 
     conditions = _unique([c for kept in chosen for c in kept])
+    # the planned conditions the export holds no runs of
+    left_out = len(set(by_condition) - set(conditions)) if partial else 0
     traj_conds, full_conds = _figure_conditions(conditions)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
