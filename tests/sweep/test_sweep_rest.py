@@ -82,6 +82,11 @@ def test_rest_runs_exactly_the_missing_conditions_and_closes_the_campaign(whole,
         assert json.loads(f.attrs["manifest"])["complete_only"] is None
         made_by = dict(zip(f["runs/run_id"].asstr()[()], f["runs/part"][()], strict=True))
     assert {rid for rid, k in made_by.items() if k == 1} == ids
+    # the partial directory itself with the rest: (30, 2) has finished runs in both, and
+    # the export would hold one source's records of it only: refused
+    with pytest.raises(ValueError, match=r"finished runs in two sources, 1 of them only"):
+        export_campaign([partial, fresh], tmp_path / "mixed.h5")
+    assert not (tmp_path / "mixed.h5").exists()
     # the export and the rest's directory together leave nothing
     again = CliRunner().invoke(main, ["sweep", "rest", str(_toml(spec, tmp_path)), str(part),
                                       str(fresh), str(tmp_path / "none.toml")])

@@ -169,14 +169,23 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     try:
         with h5py.File(tmp, "w") as f:
             tg = f.create_group("trajectories")
-            seen: set[Condition] = set()
+            seen: dict[Condition, set[str]] = {}  # the run ids exported
             for src, kept in zip(campaigns, chosen, strict=True):
                 src_summary = src.summary() if isinstance(src, ExportedCampaign) else None
                 for c in kept:
                     if c in seen:
+                        # a condition two sources finished runs of: the first one's records
+                        # are exported, so the second may hold no other finished run
+                        extra = {r["run_id"] for r in src.runs(c) if r["done"]} - seen[c]
+                        if extra:
+                            raise ValueError(
+                                f"the condition {c.label(sep=', ')} has finished runs in two "
+                                f"sources, {len(extra)} of them only in {src.out}: export "
+                                f"with --complete-only (a part's export and its rest), or "
+                                f"the sources separately")
                         continue
-                    seen.add(c)
                     recs = src.records(c)
+                    seen[c] = {rec["run_id"] for rec in recs}
                     if src_summary is None:
                         summary_rows.append(summary_table(
                             [summary_row(c, recs, src.spec.realizations)], all_axes))
