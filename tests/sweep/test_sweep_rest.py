@@ -92,6 +92,32 @@ def test_rest_runs_exactly_the_missing_conditions_and_closes_the_campaign(whole,
                                       str(fresh), str(tmp_path / "none.toml")])
     assert again.exit_code == 0 and "nothing left: all 4 conditions" in again.output
     assert not (tmp_path / "none.toml").exists()
+    # in either order each condition's records are the whole campaign's, and every row
+    # carries its run's own cost
+    flipped = load_campaign(export_campaign([fresh, part], tmp_path / "flipped.h5").path)
+    for e, name in ((both, "both.h5"), (flipped, "flipped.h5")):
+        assert e.status()["done"] == 8
+        for c in ref.conditions():
+            ends = {r["run_id"]: r["vbar_y"][-1] for r in e.records(c)}
+            assert ends == {r["run_id"]: r["vbar_y"][-1] for r in ref.records(c)}
+        with h5py.File(tmp_path / name) as f:
+            assert (f["runs/wall_seconds"][()] > 0).all()
+    # a source holding a subset of another's finished runs of a condition: exported
+    subset = load_campaign(export_campaign([whole_dir, partial], tmp_path / "sub.h5").path)
+    assert subset.status()["done"] == 8
+    # a rest that did not finish either: with --complete-only its complete conditions join
+    # the part's; without, (30, 8) is held on part of its ensemble, so not marked complete
+    unfinished = tmp_path / "unfinished"
+    shutil.copytree(fresh, unfinished)
+    u = load_campaign(unfinished)
+    u.path(u.runs(30, 8.0)[0]["run_id"]).unlink()
+    three = export_campaign([part, unfinished], tmp_path / "three.h5", complete_only=True)
+    assert [(c.l, c.rho_l2) for c in load_campaign(three.path).conditions()] == [
+        (10, 2.0), (10, 8.0), (30, 2.0)]
+    all_of_it = export_campaign([part, unfinished], tmp_path / "all.h5")
+    for path, marked in ((three.path, {"conditions_left_out": 1}), (all_of_it.path, None)):
+        with h5py.File(path) as f:
+            assert json.loads(f.attrs["manifest"])["complete_only"] == marked
 
 
 def _toml(spec, tmp_path):

@@ -54,7 +54,7 @@ class ExportReport:
     conditions: int
     trajectories: int
     thinned: int
-    #: conditions with finished runs not exported (``complete_only``: not complete)
+    #: planned conditions the export holds no runs of, where it holds complete ones only
     left_out: int = 0
 
 
@@ -112,6 +112,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     by_condition: dict[Condition, tuple[int, set[str]]] = {}
     all_axes = tuple(dict.fromkeys(k for src in campaigns for k in src.axes))
     run_index: dict[str, int] = {}
+    row_keys: list[Condition] = []  # each row's condition
     for src, kept in zip(campaigns, chosen, strict=True):
         kept_set = set(kept)
         src_parts = src.parts if isinstance(src, ExportedCampaign) else [None]
@@ -151,12 +152,17 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
             if i is None:
                 run_index[r["run_id"]] = len(runs)
                 runs.append(row)
+                row_keys.append(key)
             else:
                 runs[i] = row
 
     conditions = _unique([c for kept in chosen for c in kept])
-    # the planned conditions the export holds no runs of
-    left_out = len(set(by_condition) - set(conditions)) if partial else 0
+    # complete only (asked for, or what a partial export combined with others gives): the
+    # planned conditions it holds no runs of; an export holding part of an ensemble is not
+    held = set(conditions)
+    only_complete = partial and all(r["done"] for r, key in zip(runs, row_keys, strict=True)
+                                    if key in held)
+    left_out = len(set(by_condition) - held) if only_complete else 0
     traj_conds, full_conds = _figure_conditions(conditions)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -181,8 +187,8 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                             raise ValueError(
                                 f"the condition {c.label(sep=', ')} has finished runs in two "
                                 f"sources, {len(extra)} of them only in {src.out}: export "
-                                f"with --complete-only (a part's export and its rest), or "
-                                f"the sources separately")
+                                f"the part alone with --complete-only and then that export "
+                                f"with the rest, or the sources separately")
                         continue
                     recs = src.records(c)
                     seen[c] = {rec["run_id"] for rec in recs}
@@ -222,7 +228,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                                  "figure_conditions": [_plain_condition(c)
                                                        for c in traj_conds]},
                 "complete_only": {"conditions_left_out": left_out}
-                if complete_only or left_out else None,
+                if only_complete and (complete_only or left_out) else None,
                 "records": {"thin_points": THIN_POINTS, "full_records": full_records,
                             "full_conditions": [_plain_condition(c) for c in full_conds]},
             }
@@ -251,11 +257,12 @@ def _exported_conditions(src: Any, complete_only: bool) -> list[Condition]:
 
 
 def _refuse_shared_conditions(campaigns: list[Any]) -> None:
-    """``complete_only`` decides per source: a condition two sources plan (an export and
-    the directory that went on running) could be complete in one and not the other."""
+    """``complete_only`` decides per source: a condition two sources finished runs of (an
+    export and the directory that went on running) could be complete in one and not the
+    other. (A part's export lists its rest's runs as planned only: not shared.)"""
     seen: dict[Condition, int] = {}
     for i, src in enumerate(campaigns):
-        for c in {run_condition(r, src.axes) for r in src.runs()}:
+        for c in {run_condition(r, src.axes) for r in src.runs() if r["done"]}:
             if seen.setdefault(c, i) != i:
                 raise ValueError(
                     f"--complete-only: the condition {c.label(sep=', ')} is in two sources "
