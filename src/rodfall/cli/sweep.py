@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -89,25 +90,41 @@ def _terminate(signum: int, frame: Any) -> None:
               help="Redo finished runs made with another algorithm version (stale).")
 @click.option("--keep-stale", is_flag=True,
               help="Keep stale runs as they are (recorded in the manifest).")
+@click.option("--time-limit", default=None, metavar="DURATION",
+              help="Start no run after this wall time (5400, 90m, 2h30m; a batch job's "
+                   "limit less its longest run): the runs in flight finish, nothing is "
+                   "lost, rerun to resume. SIGUSR1 does the same at once.")
 def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
-        redo_failed: bool, rerun_stale: bool, keep_stale: bool) -> None:
+        redo_failed: bool, rerun_stale: bool, keep_stale: bool,
+        time_limit: str | None) -> None:
     """Run the missing runs of SPEC into --out; finished runs are skipped.
 
     Exits 0 when every run of the campaign is finished, 1 when some failed, 2 when
     finished runs are stale (made with another algorithm version than the installed
-    one) and neither --rerun-stale nor --keep-stale is given (nothing is run then).
+    one) and neither --rerun-stale nor --keep-stale is given (nothing is run then), 3
+    when it stopped starting runs (--time-limit or SIGUSR1) with runs left.
+    Ctrl-C or SIGTERM stop at once: the runs in flight are discarded.
     """
     from ..sweep import CampaignBusyError, StaleRunsError, run_campaign
-    from ..sweep.execute import CampaignInterrupted
+    from ..sweep.execute import CampaignInterrupted, parse_duration
 
     if rerun_stale and keep_stale:
         raise click.UsageError("give --rerun-stale or --keep-stale, not both")
+    try:
+        limit = None if time_limit is None else parse_duration(time_limit)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--time-limit") from None
     campaign = _spec(spec)
     stale = "rerun" if rerun_stale else ("keep" if keep_stale else "refuse")
+    stop_starting = threading.Event()
     previous = signal.signal(signal.SIGTERM, _terminate)
+    usr1 = getattr(signal, "SIGUSR1", None)  # not on Windows
+    previous_usr1 = (signal.signal(usr1, lambda *_: stop_starting.set())
+                     if usr1 is not None else None)
     try:
         report = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
-                              progress=progress, redo_failed=redo_failed, stale=stale)
+                              progress=progress, redo_failed=redo_failed, stale=stale,
+                              time_limit=limit, stop_starting=stop_starting)
     except StaleRunsError as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(2)
@@ -124,6 +141,8 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
                                    f"{exc}") from None
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if usr1 is not None:
+            signal.signal(usr1, previous_usr1)
     if report.n_stale_rerun or report.n_stale_kept:
         click.echo(f"note: stale runs: {report.n_stale_rerun} redone, {report.n_stale_kept} "
                    f"kept", err=True)
@@ -145,6 +164,10 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     if report.n_failed:
         click.echo("failed runs are listed by `rodfall sweep status DIR -v`", err=True)
         sys.exit(1)
+    if report.paused:
+        click.echo(f"{report.out}: {report.paused}: the runs in flight finished, "
+                   f"{report.n_left} left; rerun the same command to resume", err=True)
+        sys.exit(3)
 
 
 @sweep.command("export")

@@ -17,8 +17,8 @@ import socket
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -92,6 +92,9 @@ class CampaignReport:
     #: Runs that were executing when the campaign stopped or was interrupted (discarded;
     #: the next call redoes them).
     n_in_flight: int = 0
+    #: Why the campaign stopped starting runs before its end (``time_limit`` reached or
+    #: ``stop_starting`` set); the runs in flight then finished. Empty otherwise.
+    paused: str = ""
     #: Why the manifest could not be updated at the end (empty when it was).
     manifest_error: str = ""
 
@@ -129,6 +132,55 @@ class _Flight:
     """How many runs were executing when a backend was stopped (set by the backend)."""
 
     n = 0
+
+
+class _Gate:
+    """Whether a backend may start another run: not once ``time_limit`` seconds have
+    passed since ``start`` (``time.perf_counter``), nor once ``stop`` is set; ``reason``
+    says which closed it (and stays)."""
+
+    def __init__(self, start: float, time_limit: float | None,
+                 stop: threading.Event | None) -> None:
+        self.start, self.time_limit, self.stop = start, time_limit, stop
+        self.reason = ""
+
+    def open(self) -> bool:
+        if self.reason:
+            return False
+        if self.stop is not None and self.stop.is_set():
+            self.reason = "asked to start no more runs"
+        elif (self.time_limit is not None
+              and time.perf_counter() - self.start >= self.time_limit):
+            self.reason = f"time limit of {format_duration(self.time_limit)} reached"
+        return not self.reason
+
+
+def format_duration(seconds: float) -> str:
+    """``5400`` -> ``"1h30m"``, ``90`` -> ``"1m30s"``, ``42.5`` -> ``"42.5s"``."""
+    if seconds < 60:
+        return f"{seconds:g}s"
+    h, rest = divmod(round(seconds), 3600)
+    m, s = divmod(rest, 60)
+    return "".join(f"{v}{u}" for v, u in ((h, "h"), (m, "m"), (s, "s")) if v) or "0s"
+
+
+def parse_duration(text: str) -> float:
+    """Seconds of a duration: ``"5400"``, ``"90s"``, ``"45m"``, ``"2h30m"``, ``"1.5h"``.
+
+    Raises ValueError for anything else, and for a duration that is not positive.
+    """
+    import re
+
+    t = text.strip().lower()
+    parts = re.fullmatch(r"(?:(\d+(?:\.\d*)?)h)?(?:(\d+(?:\.\d*)?)m)?"
+                         r"(?:(\d+(?:\.\d*)?)s?)?", t)
+    if not t or parts is None or not any(parts.groups()):
+        raise ValueError(f"{text!r} is not a duration (e.g. 5400, 90s, 45m, 2h30m)")
+    h, m, sec = (float(g) if g else 0.0 for g in parts.groups())
+    seconds = 3600 * h + 60 * m + sec
+    if seconds <= 0:
+        raise ValueError(f"{text!r}: a duration must be positive")
+    return seconds
 
 
 def default_workers() -> int:
@@ -174,7 +226,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                  scheduler: Any = None, progress: bool = False, redo_failed: bool = True,
                  tasks: Sequence[RunTask] | None = None, summarize: bool = True,
                  on_outcome: Callable[[RunOutcome], None] | None = None,
-                 stale: str = "refuse") -> CampaignReport:
+                 stale: str = "refuse", time_limit: float | None = None,
+                 stop_starting: threading.Event | None = None) -> CampaignReport:
     """Run the missing runs of ``spec`` into the campaign directory ``out``.
 
     Parameters
@@ -199,6 +252,12 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         :class:`StaleRunsError` before anything runs, unless each of them was kept
         before; ``"rerun"`` redoes them; ``"keep"`` keeps them and records them in the
         manifest (``kept_stale``).
+    time_limit : float, optional
+        Wall seconds after which no run is started (a batch job's time limit less the
+        longest run): the runs in flight finish, then the call returns with ``paused``
+        set; the next call resumes.
+    stop_starting : threading.Event, optional
+        The same on demand: once set, no run is started (the CLI sets it on SIGUSR1).
 
     Returns a :class:`CampaignReport`. A run that raises is recorded as failed and the
     others go on; a run file that cannot be written because the disk (or quota) is full
@@ -210,7 +269,10 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
     """
     if stale not in STALE_CHOICES:
         raise ValueError(f"stale must be one of {STALE_CHOICES}, got {stale!r}")
+    if time_limit is not None and not time_limit > 0:
+        raise ValueError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
     start = time.perf_counter()
+    gate = _Gate(start, time_limit, stop_starting)
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)
@@ -252,7 +314,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         backend = "dask" if scheduler is not None else ("serial" if n_workers <= 1 else "pool")
         session = {"started": _now(), "host": socket.gethostname(), "backend": backend,
                    "workers": None if backend == "dask" else n_workers, "n_todo": len(todo),
-                   "status": "running"}
+                   "status": "running", "time_limit": time_limit}
         manifest["sessions"].append(session)
         write_manifest(out, manifest)
 
@@ -290,16 +352,20 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         interrupted: KeyboardInterrupt | None = None
         try:
             if backend == "dask":
-                _run_dask(todo, scheduler, handle, flight)
+                _run_dask(todo, scheduler, handle, flight, gate)
             elif backend == "serial":
                 for task in todo:
+                    if not gate.open():
+                        break
                     flight.n = 1
                     outcome = execute_task(task)
                     flight.n = 0
                     handle(outcome)
             else:
-                _run_pool(todo, n_workers, handle, flight)
-            status = "complete" if report.complete else "incomplete"
+                _run_pool(todo, n_workers, handle, flight, gate)
+            report.paused = gate.reason if report.n_left else ""
+            status = ("complete" if report.complete else
+                      "paused" if report.paused else "incomplete")
         except _StopCampaign:
             status = "stopped"
         except KeyboardInterrupt as exc:
@@ -436,32 +502,49 @@ def _refresh(out: Path, manifest: dict[str, Any], session: dict[str, Any],
     write_manifest(out, manifest)
 
 
-def _run_pool(todo: Iterable[RunTask], workers: int,
-              handle: Callable[[RunOutcome], None], flight: _Flight) -> None:
-    """Local process pool (spawn); a pool broken by a dying worker is rebuilt."""
+def _feed(pool: ProcessPoolExecutor, queue: Iterator[RunTask],
+          running: dict[Future[RunOutcome], RunTask], workers: int, gate: _Gate) -> None:
+    """Submit runs from ``queue`` until ``workers`` are in flight, the queue is empty or
+    ``gate`` closes."""
+    while len(running) < workers and gate.open():
+        task = next(queue, None)
+        if task is None:
+            return
+        with _no_sigint():  # the workers start during the first submission
+            running[pool.submit(execute_task, task)] = task
+
+
+def _run_pool(todo: Iterable[RunTask], workers: int, handle: Callable[[RunOutcome], None],
+              flight: _Flight, gate: _Gate) -> None:
+    """Local process pool (spawn), fed one run per free worker while ``gate`` is open (so
+    that a closed gate starts nothing more); a pool broken by a dying worker is rebuilt."""
     pending = {t.run_id: t for t in todo}
     context = multiprocessing.get_context("spawn")
     for _attempt in range(MAX_POOL_RESTARTS + 1):
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                    initializer=init_pool_worker, initargs=(os.getpid(),))
-        clean = False
-        futures: dict[Any, RunTask] = {}
+        clean = broken = False
+        running: dict[Future[RunOutcome], RunTask] = {}
+        queue = iter(list(pending.values()))
         try:
-            with _no_sigint():  # the workers start during the submissions
-                futures = {pool.submit(execute_task, t): t for t in pending.values()}
-            broken = False
-            for fut in as_completed(futures):
-                exc = fut.exception()
-                if isinstance(exc, BrokenProcessPool):
-                    broken = True
-                    continue
-                outcome = fut.result() if exc is None else _failure(futures[fut], exc)
-                del pending[outcome.run_id]
-                handle(outcome)
+            _feed(pool, queue, running, workers, gate)
+            while running:
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    task = running.pop(fut)
+                    exc = fut.exception()
+                    if isinstance(exc, BrokenProcessPool):
+                        broken = True
+                        continue
+                    outcome = fut.result() if exc is None else _failure(task, exc)
+                    del pending[outcome.run_id]
+                    handle(outcome)
+                if not broken:
+                    _feed(pool, queue, running, workers, gate)
             clean = True
         finally:
             if not clean:  # interrupted: do not wait for the runs in flight
-                flight.n = min(workers, sum(f.running() for f in futures))
+                flight.n = min(workers, sum(f.running() for f in running))
                 processes = list(getattr(pool, "_processes", {}).values())
                 for process in processes:
                     process.terminate()
@@ -476,10 +559,12 @@ def _run_pool(todo: Iterable[RunTask], workers: int,
                                 f"{MAX_POOL_RESTARTS + 1} times; run not attempted again"))
 
 
-def _run_dask(todo: Sequence[RunTask], scheduler: Any,
-              handle: Callable[[RunOutcome], None], flight: _Flight) -> None:
+def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutcome], None],
+              flight: _Flight, gate: _Gate) -> None:
     """Dask distributed: tasks keyed by run id; a task whose worker died is rescheduled
-    by the scheduler (up to ``distributed.scheduler.allowed-failures`` times)."""
+    by the scheduler (up to ``distributed.scheduler.allowed-failures`` times). Once
+    ``gate`` closes (seen at the next run's end), the runs no worker is processing yet
+    are cancelled and the others finish."""
     from distributed import Client
     from distributed import as_completed as dask_completed
 
@@ -490,18 +575,26 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any,
         client = Client(scheduler) if own else scheduler
     futures: list[Any] = []
     try:
-        if not todo:
+        if not todo or not gate.open():
             return
         futures = client.map(execute_task, list(todo),
                              key=[f"rodfall-run-{t.run_id}" for t in todo], pure=False)
         by_key = {f.key: t for f, t in zip(futures, todo, strict=True)}
+        closed = False
         for fut in dask_completed(futures):
+            if fut.cancelled():
+                continue
             try:
                 outcome = fut.result()
             except Exception as exc:
                 outcome = _failure(by_key[fut.key], exc)
             fut.release()
             handle(outcome)
+            if not closed and not gate.open():
+                closed = True
+                processing = {k for keys in client.processing().values() for k in keys}
+                client.cancel([f for f in futures
+                               if not f.done() and f.key not in processing])
         futures = []
     finally:
         if futures:

@@ -93,9 +93,12 @@ def _failed(task: RunTask, start: float, exc: Exception, code: int = 0) -> RunOu
 
 
 def init_pool_worker(parent_pid: int) -> None:
-    """Pool initializer: leave Ctrl-C (SIGINT) to the driver, which stops the workers
-    itself, and exit when the driver dies (:func:`watch_parent`)."""
+    """Pool initializer: leave Ctrl-C (SIGINT) and SIGUSR1 (start no more runs) to the
+    driver, which stops the workers itself, and exit when the driver dies
+    (:func:`watch_parent`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "SIGUSR1"):  # its default would kill a worker sent it by group
+        signal.signal(signal.SIGUSR1, signal.SIG_IGN)
     watch_parent(parent_pid)
 
 

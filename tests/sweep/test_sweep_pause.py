@@ -1,0 +1,159 @@
+"""Stopping a campaign from starting runs (``--time-limit``, SIGUSR1): the runs in flight
+finish, nothing is discarded, the next call resumes."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from click.testing import CliRunner
+from sweep_helpers import assert_same_runs, toml_text
+from test_sweep_execution import cluster  # noqa: F401 (a fixture)
+from test_sweep_faults import _group_alive
+from test_sweep_interrupt import SLOW, _default_sigint
+
+from rodfall.cli import main
+from rodfall.sweep import load_campaign, parse_spec, run_campaign
+from rodfall.sweep.execute import format_duration, parse_duration
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    from sweep_helpers import TINY
+
+    out = tmp_path_factory.mktemp("ref")
+    assert run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1).complete
+    return out
+
+
+def _stop_after(n: int):
+    """An event set once ``n`` outcomes have arrived, and the ``on_outcome`` callback
+    that counts them and sets it."""
+    stop, seen = threading.Event(), [0]
+
+    def on_outcome(_outcome) -> None:
+        seen[0] += 1
+        if seen[0] >= n:
+            stop.set()
+    return stop, on_outcome
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_stop_starting_finishes_the_runs_in_flight_and_the_rerun_completes(
+        tiny_spec, tmp_path, reference, workers):
+    stop, on_outcome = _stop_after(3)
+    out = tmp_path / "out"
+    report = run_campaign(tiny_spec, out, workers=workers, stop_starting=stop,
+                          on_outcome=on_outcome)
+    # no run starts once the third has ended: serially none, on 2 workers the one in
+    # flight beside it finishes
+    assert 3 <= report.n_done <= 3 + (workers - 1)
+    assert report.paused == "asked to start no more runs" and not report.complete
+    assert report.n_in_flight == 0 and report.n_left == 12 - report.n_done
+    assert len(list((out / "runs").glob("*.h5"))) == report.n_done  # nothing half-written
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["sessions"][-1]["status"] == "paused"
+    assert load_campaign(out).status()["done"] == report.n_done
+
+    rest = run_campaign(tiny_spec, out, workers=workers)
+    assert rest.complete and rest.n_skipped == report.n_done and not rest.paused
+    assert assert_same_runs(reference, out) == 12
+
+
+def test_time_limit_starts_nothing_after_it_and_is_not_a_pause_when_all_done(
+        tiny_spec, tmp_path):
+    report = run_campaign(tiny_spec, tmp_path / "a", workers=2, time_limit=1e-6)
+    assert report.n_done == 0 and report.paused == "time limit of 1e-06s reached"
+    assert report.n_left == 12
+    full = run_campaign(tiny_spec, tmp_path / "b", workers=2, time_limit=3600)
+    assert full.complete and full.paused == ""
+    with pytest.raises(ValueError, match="time_limit"):
+        run_campaign(tiny_spec, tmp_path / "c", time_limit=0)
+
+
+def test_dask_stop_starting_cancels_the_queued_runs(tiny_spec, tmp_path, reference,
+                                                    cluster):  # noqa: F811
+    stop, on_outcome = _stop_after(2)
+    out = tmp_path / "dask"
+    report = run_campaign(tiny_spec, out, scheduler=cluster.scheduler_address,
+                          stop_starting=stop, on_outcome=on_outcome)
+    # the runs a worker was processing when the gate closed may finish (2 workers of
+    # one thread, each perhaps with one more assigned): never the whole campaign
+    assert 2 <= report.n_done <= 6 and report.paused and report.n_in_flight == 0
+    assert len(list((out / "runs").glob("*.h5"))) == report.n_done
+    rest = run_campaign(tiny_spec, out, scheduler=cluster.scheduler_address)
+    assert rest.complete and assert_same_runs(reference, out) == 12
+
+
+@pytest.mark.parametrize(("text", "seconds"), [
+    ("5400", 5400), ("90s", 90), ("45m", 2700), ("2h30m", 9000), ("1.5h", 5400),
+    ("1h0m30s", 3630), (" 2H ", 7200), ("0.5s", 0.5)])
+def test_parse_duration(text, seconds):
+    assert parse_duration(text) == pytest.approx(seconds)
+
+
+@pytest.mark.parametrize("text", ["", "abc", "0", "-5m", "1h1h", "m", "5 min", "0s"])
+def test_parse_duration_refuses(text):
+    with pytest.raises(ValueError, match="duration"):
+        parse_duration(text)
+
+
+def test_format_duration():
+    assert [format_duration(s) for s in (42.5, 90, 5400, 3630, 7200)] == [
+        "42.5s", "1m30s", "1h30m", "1h30s", "2h"]
+
+
+def test_cli_time_limit(tmp_path):
+    spec_file = tmp_path / "campaign.toml"
+    from sweep_helpers import TINY
+
+    spec_file.write_text(toml_text(TINY))
+    runner = CliRunner()
+    bad = runner.invoke(main, ["sweep", "run", str(spec_file), "--out", str(tmp_path / "x"),
+                               "--time-limit", "soon"])
+    assert bad.exit_code == 2 and "not a duration" in bad.output
+    # planning alone takes longer than a microsecond: nothing starts, exit 3
+    paused = runner.invoke(main, ["sweep", "run", str(spec_file), "--out",
+                                  str(tmp_path / "y"), "-j", "1", "--no-progress",
+                                  "--time-limit", "0.000001s"])
+    assert paused.exit_code == 3, paused.output
+    assert "time limit of 1e-06s reached" in paused.output and "12 left" in paused.output
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGUSR1"), reason="POSIX signals")
+def test_sigusr1_to_the_process_group_drains_and_the_rerun_completes(tmp_path):
+    spec_file = tmp_path / "campaign.toml"
+    spec_file.write_text(toml_text(SLOW))
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
+               str(out), "--workers", "2", "--no-progress"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True, preexec_fn=_default_sigint)
+    try:
+        deadline = time.monotonic() + 120
+        while len(list((out / "runs").glob("[0-9a-f]*.h5"))) < 2:
+            assert proc.poll() is None, proc.communicate()[0]
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+        os.killpg(proc.pid, signal.SIGUSR1)  # the workers too: they must not die of it
+        output, _ = proc.communicate(timeout=120)
+    finally:
+        if _group_alive(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 3, output
+    assert "asked to start no more runs" in output and "rerun the same command" in output
+    done = len(list((out / "runs").glob("*.h5")))
+    assert 2 <= done < 12, output
+    assert load_campaign(out).status()["temporary"] == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["sessions"][-1]["status"] == "paused"
+    assert manifest["sessions"][-1]["n_done"] == done  # nothing discarded
+    rest = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert rest.returncode == 0, rest.stdout + rest.stderr
+    assert f"{12 - done} run, {done} already done" in rest.stdout
