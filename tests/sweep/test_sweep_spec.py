@@ -18,7 +18,14 @@ from rodfall.sweep import (
     plan_tasks,
     run_seed,
 )
-from rodfall.sweep.estimate import STEP_SECONDS, exact_fraction, fast_kernel_rate
+from rodfall.sweep.estimate import (
+    STEP_SECONDS,
+    exact_fraction,
+    exact_friction_factor,
+    exact_kernel_seconds,
+    fast_kernel_rate,
+)
+from rodfall.sweep.estimate import run_seconds as estimate_run_seconds
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -156,6 +163,35 @@ def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_l
         assert 1 / 1.5 < est / got < 1.5, (l, est / got)
     part = estimate(load_spec(str(ROOT / "campaigns" / "paper-exact-l3000.toml")))
     assert 1 / 1.25 < part.cpu_seconds / (2 * 5430 * 800 / 789) < 1.25
+
+
+def test_the_exact_friction_estimate_is_within_1_5x_of_each_measured_part():
+    """The exact friction parts run here (benchmarks/results/friction_exact_costs.json,
+    per condition: realizations and mean kernel CPU seconds): each (l, mu) part's kernel
+    estimate within 1.5x of measured where it took an hour or more, within 1.75x where
+    less (l = 10 at mu = 0.3 costs 0.6x its estimate), and the whole within 1.15x."""
+    rows = json.loads((RESULTS / "friction_exact_costs.json").read_text())["conditions"]
+    parts: dict[tuple[float, float], list[float]] = {}
+    for r in rows:
+        t = parts.setdefault((r["l"], r["mu"]), [0.0, 0.0])
+        t[0] += r["n"] * exact_kernel_seconds(r["rho_l2"], r["l"], r["T"], r["dt"], r["mu"])
+        t[1] += r["n"] * r["kernel_seconds"]
+    assert {mu for _, mu in parts} == {0.1, 0.3, 1.0} and len(parts) >= 17
+    for key, (est, got) in parts.items():
+        bound = 1.5 if got >= 3600 else 1.75
+        assert 1 / bound < est / got < bound, (key, est / got)
+    total = [sum(v[i] for v in parts.values()) for i in (0, 1)]
+    assert 1 / 1.15 < total[0] / total[1] < 1.15
+    # the factor is what run_seconds applies, and only to friction with the exact method
+    spec = load_spec("friction")
+    c = next(c for c in spec.conditions() if c.l == 1000 and c.mu == 1.0)
+    p = spec.params(c)
+    setup = estimate_run_seconds(spec, c) - exact_kernel_seconds(c.rho_l2, c.l, p.run_time,
+                                                                 p.dt, c.mu)
+    assert 0 < setup < 1
+    assert exact_friction_factor(0.0, 1000) == 1.0
+    assert exact_friction_factor(0.01, 1000) == exact_friction_factor(0.1, 1000)
+    assert exact_friction_factor(1.0, 30) == pytest.approx(exact_friction_factor(1.0, 3000))
 
 
 @pytest.mark.parametrize("method", ["exact", "fast"])

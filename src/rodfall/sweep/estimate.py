@@ -16,7 +16,13 @@ integrating under 1e-5 of their steps, which cost milliseconds, left out): scatt
 log10 (factor 1.6), each length's kernel total within 0.81-1.15 of measured. ``STEP_SECONDS`` is
 the median CPU time of an integrated step, 67 ns, measured with 2-3 processes on the
 2-core machine (as a campaign runs). ``method = "verlet"`` integrates every step
-(``f = 1``).
+(``f = 1``). With friction (``mu > 0``) the exact kernel is that times
+:func:`exact_friction_factor`, ``10**(c0 + c1 m + c2 m y)`` with ``m = log10(mu)``
+clipped to ``[-1, 0]`` (:data:`EXACT_FRICTION_COEFFS`), fitted by
+``benchmarks/fit_exact_friction_cost.py`` to the kernel totals of the exact ``friction``
+parts run here (``benchmarks/results/friction_exact_costs.json``): rods that stick
+integrate fewer steps, while each frictional step costs more; the factor is 0.6 at ``mu =
+1`` for every length and 0.9-2.0 at ``mu = 0.1`` (long to short rods).
 
 Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``y =
 log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
@@ -24,9 +30,9 @@ log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
 ``paper-fast`` run fresh on the current kernels (fast 8, 4768 runs; 2-core VM, 2 workers;
 ``benchmarks/results/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
 1.30, each length's kernel total within 0.80-1.09 of measured): 632 s wall measured for
-the campaign, 12.6 min estimated. Outside the paper grid (other ``T``, friction, ``eps``)
-the same functions apply; runs much shorter than the paper's ``T`` contact more (up to
-~3x).
+the campaign, 12.6 min estimated (with friction, ``friction-fast`` ran 1.2x its
+estimate). Outside the paper grid (other ``T``, ``eps``) the same functions apply; runs
+much shorter than the paper's ``T`` contact more (up to ~3x).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
 compressed, plus a fixed HDF5 overhead per file.
@@ -53,6 +59,9 @@ EXACT_FRACTION_COEFFS = (-2.3542, 0.7293, -0.3604, 0.0444, 0.1958, -0.0379, 0.02
 #: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
 #: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
 FAST_KERNEL_COEFFS = (-4.4567, -0.0902, -0.0055, -0.2681, 0.1183, 0.0325)
+#: The exact method's kernel factor with friction: ``10**(c0 + c1 m + c2 m y)``, ``m =
+#: log10(mu)`` clipped to ``[-1, 0]``, ``y = log10(l/d)`` (module docstring).
+EXACT_FRICTION_COEFFS = (-0.2238, -0.6403, 0.1184)
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
 RECORD_POINT_BYTES = 10.0
@@ -75,9 +84,10 @@ def run_seconds(spec: CampaignSpec, c: Condition) -> float:
     method = spec.setting(c, "method")  # a campaign may have the method as an axis
     if method == "fast":
         kernel = p.run_time * fast_kernel_rate(c.rho_l2, p.l)
+    elif method == "verlet":
+        kernel = p.run_time / p.dt * STEP_SECONDS
     else:
-        f = 1.0 if method == "verlet" else exact_fraction(c.rho_l2, p.l)
-        kernel = p.run_time / p.dt * f * STEP_SECONDS
+        kernel = exact_kernel_seconds(c.rho_l2, p.l, p.run_time, p.dt, p.mu)
     return (SETUP_SECONDS + p.n_obstacles * PER_OBSTACLE_SECONDS
             + p.run_time / spec.sample_dt * PER_SAMPLE_SECONDS + kernel)
 
@@ -93,6 +103,23 @@ def exact_fraction(rho_l2: float, l: float) -> float:
     terms = exact_terms(math.log10(rho_l2), math.log10(l))
     return min(F_MAX, float(10.0 ** sum(c * t for c, t in zip(EXACT_FRACTION_COEFFS, terms,
                                                                strict=True))))
+
+
+def exact_friction_factor(mu: float, l: float) -> float:
+    """The exact method's kernel with friction ``mu`` over the frictionless estimate
+    (module docstring); 1 for ``mu = 0``."""
+    if mu <= 0:
+        return 1.0
+    m = min(0.0, max(-1.0, math.log10(mu)))
+    c0, c1, c2 = EXACT_FRICTION_COEFFS
+    return float(10.0 ** (c0 + c1 * m + c2 * m * math.log10(l)))
+
+
+def exact_kernel_seconds(rho_l2: float, l: float, run_time: float, dt: float,
+                         mu: float = 0.0) -> float:
+    """Estimated kernel CPU seconds of one exact run (module docstring)."""
+    return (run_time / dt * exact_fraction(rho_l2, l) * STEP_SECONDS
+            * exact_friction_factor(mu, l))
 
 
 def fast_kernel_rate(rho_l2: float, l: float) -> float:

@@ -82,7 +82,8 @@ def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
         lines.append("physics: " + ", ".join(f"{k} = {v:g}" for k, v in spec.physics.items()))
     lines += [
         f"estimated CPU time: {human_seconds(est.cpu_seconds)} (calibrated on measured runs "
-        f"of the paper grid, within ~1.5x of it there; rodfall.sweep.estimate); wall on "
+        f"of the paper and friction grids, totals within ~1.5x there; "
+        f"rodfall.sweep.estimate); wall on "
         f"{workers} worker(s): {human_seconds(est.wall_seconds(workers))}",
         f"estimated disk: {human_bytes(est.disk_bytes)}",
     ]
