@@ -3,6 +3,7 @@ finish, nothing is discarded, the next call resumes."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -10,6 +11,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -98,7 +100,8 @@ def test_parse_duration(text, seconds):
     assert parse_duration(text) == pytest.approx(seconds)
 
 
-@pytest.mark.parametrize("text", ["", "abc", "0", "-5m", "1h1h", "m", "5 min", "0s"])
+@pytest.mark.parametrize("text", ["", "abc", "0", "-5m", "1h1h", "m", "5 min", "0s",
+                                  "1h30", "1m90", "1e3", "\u0663"])
 def test_parse_duration_refuses(text):
     with pytest.raises(ValueError, match="duration"):
         parse_duration(text)
@@ -157,3 +160,96 @@ def test_sigusr1_to_the_process_group_drains_and_the_rerun_completes(tmp_path):
     rest = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert rest.returncode == 0, rest.stdout + rest.stderr
     assert f"{12 - done} run, {done} already done" in rest.stdout
+
+
+def test_a_pool_broken_before_a_submission_keeps_the_task_for_the_rebuilt_pool():
+    """A worker that dies while another run's result is handled breaks the pool before
+    the next submission: the feed reports it, and the task stays queued (pending)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from rodfall.sweep.execute import _feed, _Gate
+
+    class Broken:
+        def submit(self, *args):
+            raise BrokenProcessPool("a worker died")
+
+    running: dict = {}
+    assert _feed(Broken(), iter(["task"]), running, 2, _Gate(0.0, None, None)) is True
+    assert running == {}
+
+
+@pytest.mark.parametrize(("failed", "paused", "left", "code"), [
+    (1, "time limit of 1h reached", 5, 3), (1, "", 0, 1), (0, "", 2, 1), (0, "", 0, 0)])
+def test_cli_exit_code_paused_before_failed(tmp_path, monkeypatch, failed, paused, left,
+                                            code):
+    """Paused with runs left exits 3 even where runs failed (the resuming rerun redoes
+    them), failures alone 1, runs neither done nor failed (lost by a scheduler) 1."""
+    import rodfall.sweep
+    from rodfall.sweep.execute import CampaignReport
+
+    def fake(spec, out, **kwargs):
+        report = CampaignReport(out, 10, 0)
+        report.n_done, report.n_failed, report.paused = 10 - left - failed, failed, paused
+        return report
+
+    monkeypatch.setattr(rodfall.sweep, "run_campaign", fake)
+    spec_file = tmp_path / "campaign.toml"
+    from sweep_helpers import TINY
+
+    spec_file.write_text(toml_text(TINY))
+    result = CliRunner().invoke(main, ["sweep", "run", str(spec_file), "--out",
+                                       str(tmp_path / "x"), "--no-progress"])
+    assert result.exit_code == code, result.output
+    assert ("rerun the same command to resume" in result.output) == bool(paused)
+    assert ("failed runs are listed" in result.output) == bool(failed)
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGUSR1") or not os.path.isdir("/proc"),
+                    reason="POSIX signals, Linux /proc")
+def test_sigusr1_while_workers_start_kills_neither_them_nor_the_resource_tracker(tmp_path):
+    """A SIGUSR1 sent to the process group reaches the pool's workers while they are
+    still starting (before their initializer ignores it), and multiprocessing's resource
+    tracker, which never ignores it: both are started with it blocked, so none dies (no
+    broken pool, no tracker traceback) and the campaign completes."""
+    spec_file = tmp_path / "campaign.toml"
+    spec_file.write_text(toml_text(SLOW))
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
+               str(out), "--workers", "2", "--no-progress"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True, preexec_fn=_default_sigint)
+
+    def children() -> list[int]:
+        """The driver's multiprocessing children (workers, tracker) now."""
+        found = []
+        try:
+            pids = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+            for pid in pids:
+                if b"multiprocessing" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                    found.append(int(pid))
+        except OSError:  # gone meanwhile
+            pass
+        return found
+
+    signalled: set[int] = set()
+    try:
+        deadline = time.monotonic() + 120
+        while not children():  # the tracker or the first worker is starting
+            assert proc.poll() is None, proc.communicate()[0]
+            assert time.monotonic() < deadline
+            time.sleep(0.002)
+        for _ in range(15):  # through the workers' start-up (imports take ~1 s)
+            for pid in children():
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGUSR1)
+                    signalled.add(pid)
+            time.sleep(0.05)
+        alive = [pid for pid in signalled if Path(f"/proc/{pid}").exists()]
+        output, _ = proc.communicate(timeout=120)
+    finally:
+        if _group_alive(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert len(signalled) >= 2 and len(alive) == len(signalled), (signalled, alive, output)
+    assert proc.returncode == 0, output
+    assert "Traceback" not in output and "12 run, 0 already done, 0 failed" in output, output
+    assert load_campaign(out).status()["done"] == 12

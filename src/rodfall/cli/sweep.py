@@ -102,7 +102,8 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     Exits 0 when every run of the campaign is finished, 1 when some failed, 2 when
     finished runs are stale (made with another algorithm version than the installed
     one) and neither --rerun-stale nor --keep-stale is given (nothing is run then), 3
-    when it stopped starting runs (--time-limit or SIGUSR1) with runs left.
+    when it stopped starting runs (--time-limit or SIGUSR1) with runs left (failed ones
+    too: rerunning redoes them unless --skip-failed).
     Ctrl-C or SIGTERM stop at once: the runs in flight are discarded.
     """
     from ..sweep import CampaignBusyError, StaleRunsError, run_campaign
@@ -163,11 +164,16 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
                f"({report.wall_seconds:.1f} s)")
     if report.n_failed:
         click.echo("failed runs are listed by `rodfall sweep status DIR -v`", err=True)
-        sys.exit(1)
-    if report.paused:
+    if report.paused:  # before the failures: the rerun that resumes redoes them too
         click.echo(f"{report.out}: {report.paused}: the runs in flight finished, "
                    f"{report.n_left} left; rerun the same command to resume", err=True)
         sys.exit(3)
+    if report.n_failed:
+        sys.exit(1)
+    if not report.complete:  # e.g. runs a Dask scheduler lost without failing them
+        click.echo(f"{report.out}: incomplete: {report.n_left} runs not done; rerun the "
+                   f"same command", err=True)
+        sys.exit(1)
 
 
 @sweep.command("export")

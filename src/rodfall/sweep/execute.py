@@ -172,9 +172,11 @@ def parse_duration(text: str) -> float:
     import re
 
     t = text.strip().lower()
-    parts = re.fullmatch(r"(?:(\d+(?:\.\d*)?)h)?(?:(\d+(?:\.\d*)?)m)?"
-                         r"(?:(\d+(?:\.\d*)?)s?)?", t)
-    if not t or parts is None or not any(parts.groups()):
+    number = r"([0-9]+(?:\.[0-9]*)?)"
+    parts = re.fullmatch(rf"(?:{number}h)?(?:{number}m)?(?:{number}s?)?", t)
+    # a bare number is seconds only alone: "1h30" would read as 1 h 30 s
+    bare = t[-1:].isdigit() and ("h" in t or "m" in t)
+    if not t or parts is None or not any(parts.groups()) or bare:
         raise ValueError(f"{text!r} is not a duration (e.g. 5400, 90s, 45m, 2h30m)")
     h, m, sec = (float(g) if g else 0.0 for g in parts.groups())
     seconds = 3600 * h + 60 * m + sec
@@ -363,9 +365,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                     handle(outcome)
             else:
                 _run_pool(todo, n_workers, handle, flight, gate)
-            report.paused = gate.reason if report.n_left else ""
-            status = ("complete" if report.complete else
-                      "paused" if report.paused else "incomplete")
+            status = "complete" if report.complete else "incomplete"
         except _StopCampaign:
             status = "stopped"
         except KeyboardInterrupt as exc:
@@ -378,6 +378,12 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                         and status != "complete" and is_finished(t.path, t.run_id)]
                 report.n_done += len(late)
                 report.n_in_flight = max(0, flight.n - len(late))
+                if status in ("complete", "incomplete"):  # the backend returned
+                    report.paused = gate.reason if report.n_left else ""
+                    status = ("complete" if report.complete else
+                              "paused" if report.paused else "incomplete")
+                    if report.paused:
+                        session["paused"] = report.paused
                 # a worker killed mid-write leaves its temporary file (its pid is dead)
                 remove_stale_temp(out)
                 report.wall_seconds = time.perf_counter() - start
@@ -477,6 +483,24 @@ def _record_failure(out: Path, task: RunTask, outcome: RunOutcome,
             raise
 
 
+class _usr1_blocked:
+    """Block SIGUSR1 inside the block (POSIX; elsewhere a no-op): processes started inside
+    it (pool workers, multiprocessing's resource tracker) inherit the blocked signal, so
+    that a SIGUSR1 sent to the whole process group (a batch system's warning signal)
+    neither kills a worker before its initializer ignores it nor the tracker; the
+    driver's own arrives as soon as the block ends."""
+
+    def __enter__(self) -> None:
+        self.previous = None
+        usr1 = getattr(signal, "SIGUSR1", None)
+        if usr1 is not None and hasattr(signal, "pthread_sigmask"):
+            self.previous = signal.pthread_sigmask(signal.SIG_BLOCK, {usr1})
+
+    def __exit__(self, *exc: object) -> None:
+        if self.previous is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, self.previous)
+
+
 class _no_sigint:
     """Ignore SIGINT inside the block (main thread only; elsewhere a no-op). Processes
     started inside it inherit the ignored SIGINT, so that Ctrl-C reaches the driver
@@ -503,15 +527,20 @@ def _refresh(out: Path, manifest: dict[str, Any], session: dict[str, Any],
 
 
 def _feed(pool: ProcessPoolExecutor, queue: Iterator[RunTask],
-          running: dict[Future[RunOutcome], RunTask], workers: int, gate: _Gate) -> None:
+          running: dict[Future[RunOutcome], RunTask], workers: int, gate: _Gate) -> bool:
     """Submit runs from ``queue`` until ``workers`` are in flight, the queue is empty or
-    ``gate`` closes."""
+    ``gate`` closes; returns True if the pool turned out broken (a worker died since the
+    last wait): the task it refused stays pending for the rebuilt pool."""
     while len(running) < workers and gate.open():
         task = next(queue, None)
         if task is None:
-            return
-        with _no_sigint():  # the workers start during the first submission
-            running[pool.submit(execute_task, task)] = task
+            return False
+        with _no_sigint(), _usr1_blocked():  # the workers start during a submission
+            try:
+                running[pool.submit(execute_task, task)] = task
+            except BrokenProcessPool:
+                return True
+    return False
 
 
 def _run_pool(todo: Iterable[RunTask], workers: int, handle: Callable[[RunOutcome], None],
@@ -521,13 +550,14 @@ def _run_pool(todo: Iterable[RunTask], workers: int, handle: Callable[[RunOutcom
     pending = {t.run_id: t for t in todo}
     context = multiprocessing.get_context("spawn")
     for _attempt in range(MAX_POOL_RESTARTS + 1):
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                                   initializer=init_pool_worker, initargs=(os.getpid(),))
+        with _usr1_blocked():  # its queues' locks start the resource tracker
+            pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                       initializer=init_pool_worker, initargs=(os.getpid(),))
         clean = broken = False
         running: dict[Future[RunOutcome], RunTask] = {}
         queue = iter(list(pending.values()))
         try:
-            _feed(pool, queue, running, workers, gate)
+            broken = _feed(pool, queue, running, workers, gate)
             while running:
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for fut in finished:
@@ -540,7 +570,7 @@ def _run_pool(todo: Iterable[RunTask], workers: int, handle: Callable[[RunOutcom
                     del pending[outcome.run_id]
                     handle(outcome)
                 if not broken:
-                    _feed(pool, queue, running, workers, gate)
+                    broken = _feed(pool, queue, running, workers, gate)
             clean = True
         finally:
             if not clean:  # interrupted: do not wait for the runs in flight
@@ -581,8 +611,9 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
                              key=[f"rodfall-run-{t.run_id}" for t in todo], pure=False)
         by_key = {f.key: t for f, t in zip(futures, todo, strict=True)}
         closed = False
+        cancelled: set[Any] = set()  # keys cancelled by the closed gate (others fail)
         for fut in dask_completed(futures):
-            if fut.cancelled():
+            if fut.key in cancelled and fut.cancelled():
                 continue
             try:
                 outcome = fut.result()
@@ -593,8 +624,9 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
             if not closed and not gate.open():
                 closed = True
                 processing = {k for keys in client.processing().values() for k in keys}
-                client.cancel([f for f in futures
-                               if not f.done() and f.key not in processing])
+                queued = [f for f in futures if not f.done() and f.key not in processing]
+                cancelled.update(f.key for f in queued)
+                client.cancel(queued)
         futures = []
     finally:
         if futures:
