@@ -61,7 +61,11 @@ def test_stop_starting_finishes_the_runs_in_flight_and_the_rerun_completes(
     assert len(list((out / "runs").glob("*.h5"))) == report.n_done  # nothing half-written
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["sessions"][-1]["status"] == "paused"
+    assert manifest["sessions"][-1]["paused"] == "asked to start no more runs"
     assert load_campaign(out).status()["done"] == report.n_done
+    status = CliRunner().invoke(main, ["sweep", "status", str(out)])
+    assert ("last session: paused (asked to start no more runs), started "
+            in status.output and f"{report.n_done} runs done, 0 failed" in status.output)
 
     rest = run_campaign(tiny_spec, out, workers=workers)
     assert rest.complete and rest.n_skipped == report.n_done and not rest.paused

@@ -158,6 +158,13 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
         lines.append(f"  an export of the complete conditions only: "
                      f"{partial['conditions_left_out']} incomplete condition(s) left out, "
                      f"their runs counted missing")
+    sessions = (getattr(campaign, "manifest", None) or {}).get("sessions") or []
+    if sessions:
+        last = sessions[-1]
+        why = f" ({last['paused']})" if last.get("paused") else ""
+        lines.append(f"  last session: {last.get('status', '?')}{why}, started "
+                     f"{last.get('started', '?')} on {last.get('host', '?')}, "
+                     f"{last.get('n_done', 0)} runs done, {last.get('n_failed', 0)} failed")
     timing = describe_time(campaign, workers)
     if timing:
         lines.append(timing)
