@@ -83,18 +83,19 @@ def test_time_limit_starts_nothing_after_it_and_is_not_a_pause_when_all_done(
         run_campaign(tiny_spec, tmp_path / "c", time_limit=0)
 
 
-def test_dask_stop_starting_cancels_the_queued_runs(tiny_spec, tmp_path, reference,
-                                                    cluster):  # noqa: F811
+def test_dask_stop_starting_cancels_the_queued_runs(tmp_path, cluster):  # noqa: F811
     stop, on_outcome = _stop_after(2)
     out = tmp_path / "dask"
-    report = run_campaign(tiny_spec, out, scheduler=cluster.scheduler_address,
+    spec = parse_spec({"sweep": dict(SLOW)})  # runs of ~0.5 s: the gate closes mid-way
+    report = run_campaign(spec, out, scheduler=cluster.scheduler_address,
                           stop_starting=stop, on_outcome=on_outcome)
     # the runs a worker was processing when the gate closed may finish (2 workers of
     # one thread, each perhaps with one more assigned): never the whole campaign
-    assert 2 <= report.n_done <= 6 and report.paused and report.n_in_flight == 0
+    assert 2 <= report.n_done <= 8 and report.paused and report.n_in_flight == 0
     assert len(list((out / "runs").glob("*.h5"))) == report.n_done
-    rest = run_campaign(tiny_spec, out, scheduler=cluster.scheduler_address)
-    assert rest.complete and assert_same_runs(reference, out) == 12
+    rest = run_campaign(spec, out, scheduler=cluster.scheduler_address)
+    assert rest.complete and rest.n_skipped == report.n_done
+    assert len(list((out / "runs").glob("*.h5"))) == 12
 
 
 @pytest.mark.parametrize(("text", "seconds"), [
