@@ -134,15 +134,22 @@ def test_cli_time_limit(tmp_path):
     assert "time limit of 1e-06s reached" in paused.output and "12 left" in paused.output
 
 
-@pytest.mark.skipif(not hasattr(signal, "SIGUSR1"), reason="POSIX signals")
-def test_sigusr1_to_the_process_group_drains_and_the_rerun_completes(tmp_path):
+def _start_slow_campaign(tmp_path, out):
+    """``rodfall sweep run`` of SLOW into ``out`` on 2 workers, in a process group of its
+    own with the default SIGINT: the command and the running process."""
     spec_file = tmp_path / "campaign.toml"
     spec_file.write_text(toml_text(SLOW))
-    out = tmp_path / "out"
     command = [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
                str(out), "--workers", "2", "--no-progress"]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, start_new_session=True, preexec_fn=_default_sigint)
+    return command, proc
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGUSR1"), reason="POSIX signals")
+def test_sigusr1_to_the_process_group_drains_and_the_rerun_completes(tmp_path):
+    out = tmp_path / "out"
+    command, proc = _start_slow_campaign(tmp_path, out)
     try:
         deadline = time.monotonic() + 120
         while len(list((out / "runs").glob("[0-9a-f]*.h5"))) < 2:
@@ -216,13 +223,8 @@ def test_sigusr1_while_workers_start_kills_neither_them_nor_the_resource_tracker
     still starting (before their initializer ignores it), and multiprocessing's resource
     tracker, which never ignores it: both are started with it blocked, so none dies (no
     broken pool, no tracker traceback) and the campaign completes."""
-    spec_file = tmp_path / "campaign.toml"
-    spec_file.write_text(toml_text(SLOW))
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
-               str(out), "--workers", "2", "--no-progress"]
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, start_new_session=True, preexec_fn=_default_sigint)
+    _, proc = _start_slow_campaign(tmp_path, out)
 
     def children() -> list[int]:
         """The driver's multiprocessing children (workers, tracker) now."""
