@@ -1,15 +1,19 @@
 """Wall time of two source trees of rodfall side by side, alternating run by run.
 
 Run: ``.venv/bin/python benchmarks/compare_trees.py OLD_SRC [--repeats 5] [--long |
---friction]`` where ``OLD_SRC`` is the ``src`` directory of another checkout (``git
-worktree add /tmp/old REV``); ``--long`` times the paper's long rods, ``--friction``
-frictional runs, instead of the default cases. Each tree lives in its own worker process
-(the old one imported as ``rodfall_old``: its imports are relative), compiled once; then
-every case runs alternately old, new, old, new ... and the best of the repeats is
-compared, so a load that drifts during the run affects both alike. (One process holding
-both trees would not do: numba's dispatcher re-types a structured array whose dtype
-differs from the last one it saw, ~1 ms a kernel call, as soon as the two trees' state
-records differ.) Prints new/old per case and in total; the samples of each case are
+--friction | --paper-row L [--realizations N]] [--end-to-end]`` where ``OLD_SRC`` is the
+``src`` directory of another checkout (``git worktree add /tmp/old REV``); ``--long``
+times the paper's long rods, ``--friction`` frictional runs, ``--paper-row L`` the
+``paper-fast`` preset's runs at ``l/d = L`` (its first ``N`` realizations of every
+condition, its seeds and T), instead of the default cases. ``--end-to-end`` (implied by
+``--paper-row``) times the whole ``simulate`` call, the field's draw and the start
+included, not only the integration (``stats["wall_seconds"]``). Each tree lives in its own
+worker process (the old one imported as ``rodfall_old``: its imports are relative),
+compiled once; then every case runs alternately old, new, old, new ... and the best of the
+repeats is compared, so a load that drifts during the run affects both alike. (One process
+holding both trees would not do: numba's dispatcher re-types a structured array whose
+dtype differs from the last one it saw, ~1 ms a kernel call, as soon as the two trees'
+state records differ.) Prints new/old per case and in total; the samples of each case are
 compared too (identical checksums unless the change was meant to move trajectories).
 """
 
@@ -21,6 +25,7 @@ import multiprocessing
 import shutil
 import sys
 import tempfile
+import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -90,9 +95,22 @@ def _load(old_copy: str | None) -> None:
                            method=method)
 
 
-def _run(method: str, fields: dict[str, float], seed: int, T: float) -> tuple[float, str]:
+def _run(method: str, fields: dict[str, float], seed: int, T: float,
+         end_to_end: bool = False) -> tuple[float, str]:
+    start = time.perf_counter()
     traj = _TREE.simulate(_TREE.Params(**fields), seed=seed, T=T, method=method)
-    return traj.stats["wall_seconds"], _digest(traj)
+    wall = time.perf_counter() - start if end_to_end else traj.stats["wall_seconds"]
+    return wall, _digest(traj)
+
+
+def paper_row(l: float, realizations: int) -> list[tuple[str, dict[str, float], int, float]]:
+    """The ``paper-fast`` preset's runs at ``l/d = l``: its first ``realizations`` of
+    every condition, with the preset's seeds and durations."""
+    from rodfall.sweep import load_spec, plan_tasks
+
+    tasks = plan_tasks(load_spec("paper-fast"), tempfile.mkdtemp())
+    return [("fast", {"l": t.point.l, "rho_l2": t.point.rho_l2}, t.seed, t.T)
+            for t in tasks if t.point.l == l and t.point.realization < realizations]
 
 
 def main() -> None:
@@ -104,6 +122,12 @@ def main() -> None:
                        help="the paper's long rods (l/d = 1000-10000) instead of the default cases")
     cases.add_argument("--friction", action="store_true",
                        help="frictional runs (mu = 0.1-1) instead of the default cases")
+    cases.add_argument("--paper-row", type=float, metavar="L",
+                       help="the paper-fast preset's runs at l/d = L (implies --end-to-end)")
+    ap.add_argument("--realizations", type=int, default=1,
+                    help="with --paper-row: realizations per condition (default 1)")
+    ap.add_argument("--end-to-end", action="store_true",
+                    help="time the whole simulate call (field and start included)")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(args.old_src / "rodfall", tmp / "rodfall_old")
@@ -112,13 +136,16 @@ def main() -> None:
                                        initargs=(copy,))
              for name, copy in (("old", str(tmp)), ("new", None))}
     total = {"old": 0.0, "new": 0.0}
-    chosen = LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES
+    chosen = (paper_row(args.paper_row, args.realizations) if args.paper_row
+              else LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES)
+    end_to_end = args.end_to_end or args.paper_row is not None
     for method, fields, seed, T in chosen:
         walls: dict[str, list[float]] = {"old": [], "new": []}
         digests = {}
         for _ in range(args.repeats):
             for name, tree in trees.items():  # one at a time: never both running
-                wall, digests[name] = tree.submit(_run, method, fields, seed, T).result()
+                wall, digests[name] = tree.submit(_run, method, fields, seed, T,
+                                                        end_to_end).result()
                 walls[name].append(wall)
         old, new = min(walls["old"]), min(walls["new"])
         total["old"] += old

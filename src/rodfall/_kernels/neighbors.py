@@ -30,55 +30,56 @@ def build_cell_grid(xy, box, n_cells):
     Returns ``(cell_start, order, sorted_xy)``: ``order`` lists obstacle indices cell by
     cell (by index within a cell), ``sorted_xy`` their positions in that order.
 
-    A stable counting sort in two passes: into bands of rows (a few dozen sequential
-    streams), then by cell within each band (a band's cells and obstacles fit in cache).
+    A stable counting sort in two passes: into bands of rows (each band a sequential
+    stream), then by cell within each band (a band's cells and obstacles fit in cache).
     One pass straight into the ``n_cells^2`` cells of a five-million-obstacle field
     misses the cache at every write: 1.4 s instead of 0.5 s for five million (measured
-    side by side on the loaded 2-core machine; identical output).
+    side by side on the loaded 2-core machine; identical output). The bands are written
+    into the output arrays themselves, each band then sorted in place through a scratch
+    copy of its own size: no array of N temporaries (0.55-0.63x the time of sorting
+    through full-size band arrays, same output; ``benchmarks/results/cell_grid_build.txt``).
     """
     n = xy.shape[0]
     cell = box / n_cells
     rows_per_band = max(1, BAND_CELLS // n_cells)
     n_bands = (n_cells + rows_per_band - 1) // rows_per_band
-    # each obstacle's row once, and each row's band from a table rather than by an
-    # integer division (int32 holds rows and band-local cells: n_cells <= 2^15)
-    band_of_row = np.arange(n_cells) // rows_per_band
-    row = np.empty(n, dtype=np.int32)
     band_start = np.zeros(n_bands + 1, dtype=np.int64)
     for i in range(n):
-        r = min(int(xy[i, 1] / cell), n_cells - 1)
-        row[i] = r
-        band_start[band_of_row[r] + 1] += 1
+        band_start[_row(xy[i, 1], cell, n_cells) // rows_per_band + 1] += 1
     band_start = np.cumsum(band_start)
-    # pass 1: index, position and row, band by band (by index within a band)
-    fill = band_start[:-1].copy()
-    b_id = np.empty(n, dtype=np.int64)
-    b_xy = np.empty((n, 2))
-    b_row = np.empty(n, dtype=np.int32)
-    for i in range(n):
-        band = band_of_row[row[i]]
-        slot = fill[band]
-        fill[band] = slot + 1
-        b_id[slot] = i
-        b_xy[slot, 0] = xy[i, 0]
-        b_xy[slot, 1] = xy[i, 1]
-        b_row[slot] = row[i]
-    # pass 2: by cell within each band
-    cell_start = np.empty(n_cells * n_cells + 1, dtype=np.int64)
+    # pass 1: index and position, band by band (by index within a band)
     order = np.empty(n, dtype=np.int64)
     sorted_xy = np.empty((n, 2))
+    fill = band_start[:-1].copy()
+    for i in range(n):
+        band = _row(xy[i, 1], cell, n_cells) // rows_per_band
+        slot = fill[band]
+        fill[band] = slot + 1
+        order[slot] = i
+        sorted_xy[slot, 0] = xy[i, 0]
+        sorted_xy[slot, 1] = xy[i, 1]
+    # pass 2: by cell within each band, in place through a copy of the band
+    cell_start = np.empty(n_cells * n_cells + 1, dtype=np.int64)
     band_cells = rows_per_band * n_cells
     next_slot = np.empty(band_cells, dtype=np.int64)
-    local = np.empty(n, dtype=np.int32)
+    largest = 0
+    for band in range(n_bands):
+        largest = max(largest, band_start[band + 1] - band_start[band])
+    band_id = np.empty(largest, dtype=np.int64)
+    band_xy = np.empty((largest, 2))
+    band_cell = np.empty(largest, dtype=np.int32)  # band-local: below BAND_CELLS
     for band in range(n_bands):
         lo, hi = band_start[band], band_start[band + 1]
         first = band * band_cells
         n_here = min(band_cells, n_cells * n_cells - first)
         next_slot[:n_here] = 0
-        for j in range(lo, hi):
-            ix = min(int(b_xy[j, 0] / cell), n_cells - 1)
-            c = b_row[j] * n_cells + ix - first
-            local[j] = c
+        for j in range(hi - lo):
+            px, py = sorted_xy[lo + j, 0], sorted_xy[lo + j, 1]
+            band_id[j] = order[lo + j]
+            band_xy[j, 0] = px
+            band_xy[j, 1] = py
+            c = _row(py, cell, n_cells) * n_cells + _row(px, cell, n_cells) - first
+            band_cell[j] = c
             next_slot[c] += 1
         offset = lo
         for c in range(n_here):
@@ -86,14 +87,20 @@ def build_cell_grid(xy, box, n_cells):
             cell_start[first + c] = offset
             next_slot[c] = offset
             offset += count
-        for j in range(lo, hi):
-            slot = next_slot[local[j]]
-            next_slot[local[j]] = slot + 1
-            order[slot] = b_id[j]
-            sorted_xy[slot, 0] = b_xy[j, 0]
-            sorted_xy[slot, 1] = b_xy[j, 1]
+        for j in range(hi - lo):
+            slot = next_slot[band_cell[j]]
+            next_slot[band_cell[j]] = slot + 1
+            order[slot] = band_id[j]
+            sorted_xy[slot, 0] = band_xy[j, 0]
+            sorted_xy[slot, 1] = band_xy[j, 1]
     cell_start[n_cells * n_cells] = n
     return cell_start, order, sorted_xy
+
+
+@jit(inline="always")
+def _row(coordinate, cell, n_cells):
+    """The grid row (or column) of a coordinate in ``[0, box)``."""
+    return min(int(coordinate / cell), n_cells - 1)
 
 
 @jit
