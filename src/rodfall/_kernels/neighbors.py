@@ -36,7 +36,7 @@ def build_cell_grid(xy, box, n_cells):
     misses the cache at every write: 1.4 s instead of 0.5 s for five million (measured
     side by side on the loaded 2-core machine; identical output). The bands are written
     into the output arrays themselves, each band then sorted in place through a scratch
-    copy of its own size: no array of N temporaries (0.55-0.63x the time of sorting
+    copy of its own size: no array of N temporaries (0.59-0.70x the time of sorting
     through full-size band arrays, same output; ``benchmarks/results/cell_grid_build.txt``).
     """
     n = xy.shape[0]
