@@ -95,3 +95,19 @@ def test_fig6_has_one_panel_per_friction_coefficient(campaign):
             np.testing.assert_allclose(x, ex, rtol=1e-12)
             np.testing.assert_allclose(y, ey, rtol=1e-12)
     assert axes[0].get_ylabel() == r"$-\langle\bar v_y\rangle/\sqrt{gd}$"
+
+
+def _line_or_none(ax, gid):
+    return next((line for line in ax.get_lines() if line.get_gid() == gid), None)
+
+
+def test_fig6_legend_names_a_length_drawn_at_one_mu_only(campaign):
+    # a campaign still running: the longest rod done at mu = 0.3 only
+    table = campaign.summary()
+    longest = max(LS)
+    keep = (table["l"] != longest) | np.isclose(table["mu"], 0.3)
+    _, axes = fig6_friction.draw(table[keep])
+    assert [bool(_line_or_none(ax, f"speed l={longest:g}")) for ax in axes] == [
+        False, True, False]
+    legend = axes[0].get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == [rf"$l/d={l:g}$" for l in sorted(LS)]

@@ -32,20 +32,25 @@ def draw(summary: pd.DataFrame, axes: Sequence[Axes] | None = None,
          ) -> tuple[Figure | SubFigure, Sequence[Axes]]:
     """Fig. 6 from summary rows with a ``mu`` column; returns ``(figure, axes)``.
 
-    A panel whose ``mu`` has no rows says so on the axes.
+    A panel whose ``mu`` has no rows says so on the axes. The legend, in the first
+    panel, names every ``l/d`` drawn in any panel.
     """
     if axes is None:
         fig = style.new_figure((3.4, 2.3 * len(mus)))
         axes = list(np.atleast_1d(fig.subplots(len(mus), 1, sharex=True, sharey=True)))
     mu_col = summary["mu"].to_numpy(dtype=float)
+    drawn: set[float] = set()
     for i, (ax, mu) in enumerate(zip(axes, mus, strict=True)):
         rows = summary[np.isclose(mu_col, mu, rtol=data.REL_TOL, atol=1e-12)]
-        fig3_speed.draw_panel(ax, rows, scaling_name, guides=False, legend=(i == 0))
+        fig3_speed.draw_panel(ax, rows, scaling_name, guides=False, legend=False)
+        drawn.update(float(l) for l in rows["l"].unique())
         ax.text(0.03, 0.06, rf"({'abc'[i]}) $\mu={mu:g}$", transform=ax.transAxes)
         if rows.empty:
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", color="0.5")
         if i < len(mus) - 1:
             ax.set_xlabel("")
+    # one legend for every panel: a length drawn at one mu only is named too
+    style.l_legend(axes[0], sorted(drawn), loc="upper right")
     return axes[0].figure, axes
 
 
