@@ -238,7 +238,8 @@ def draw_figures(steps: Sequence[Step], folder: str | Path, fmt: str = "pdf",
             for note in notes:
                 log(f"note: {note}")
             path = Path(folder) / f"fig{n}.{fmt}"
-            figures.save_figure(fig, path, provenance=step.campaign.provenance())
+            figures.save_figure(fig, path, provenance=step.campaign.provenance(),
+                                notes=notes)
             written.append(path)
             log(f"wrote {path}")
     return written

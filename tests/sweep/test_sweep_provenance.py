@@ -63,3 +63,22 @@ def test_pdf_and_svg_figures_carry_the_same_metadata(campaign_dir, tmp_path):
     assert f"rodfall campaign tiny (spec {c.spec_hash})" in text
     blob = re.search(r"<dc:description>(.*?)</dc:description>", text, re.S).group(1)
     _check(json.loads(blob.replace("&quot;", '"')), c)
+
+
+def test_a_figure_drawn_from_part_of_its_campaign_says_so_in_its_metadata(campaign_dir,
+                                                                          tmp_path):
+    out = tmp_path / "f3.png"
+    result = CliRunner().invoke(main, ["figure", "3", str(campaign_dir), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    printed = [s.removeprefix("note: ") for s in result.output.splitlines()
+               if s.startswith("note: ")]
+    assert printed and "missing" in printed[0]  # the tiny campaign is not the paper grid
+    assert json.loads(Image.open(out).text["rodfall"])["notes"] == printed
+
+
+def test_a_whole_campaign_figure_has_no_notes(campaign_dir, tmp_path):
+    out = tmp_path / "f1.png"
+    result = CliRunner().invoke(main, ["figure", "1", str(campaign_dir), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "note:" not in result.output
+    assert "notes" not in json.loads(Image.open(out).text["rodfall"])

@@ -108,7 +108,7 @@ def figure(number: int | str, directory: str, out: str | None, where: tuple[str,
         raise click.ClickException(str(exc)) from None
     _echo_notes(notes)
     prov = campaign.provenance()
-    figures.save_figure(fig, path, provenance=prov)
+    figures.save_figure(fig, path, provenance=prov, notes=notes)
     click.echo(f"wrote {path}")
     click.echo(f"provenance: {_provenance_line(prov)}")
 
@@ -181,14 +181,15 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     figdir = Path(out) / "figures"
     written = []
     try:
+        unfinished = figures.data.unfinished_note(campaign)
         fig, notes = fig2_dynamics.from_campaign(campaign)
-        _echo_notes(notes + figures.data.unfinished_note(campaign))
+        _echo_notes(notes + unfinished)
         prov = campaign.provenance()
         written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[0]}.{fmt}",
-                                           provenance=prov))
+                                           provenance=prov, notes=notes + unfinished))
         fig, notes = fig3_speed.from_campaign(campaign, panels=("l",))
         written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[1]}.{fmt}",
-                                           provenance=prov))
+                                           provenance=prov, notes=notes + unfinished))
     except figures.MissingDataError as exc:
         raise click.ClickException(str(exc)) from None
     wall = time.perf_counter() - start

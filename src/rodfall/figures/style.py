@@ -347,11 +347,16 @@ def figure_metadata(fmt: str, provenance: dict[str, Any] | None) -> dict[str, st
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: float | None = None,
-                provenance: dict[str, Any] | None = None) -> Path:
+                provenance: dict[str, Any] | None = None,
+                notes: Sequence[str] = ()) -> Path:
     """Write ``fig`` to ``path``; the format follows the suffix (pdf, png, svg).
 
     ``dpi`` sets the resolution of a PNG (default ``RC["savefig.dpi"]``, 200);
-    ``provenance`` goes into the file's metadata (:func:`figure_metadata`)."""
+    ``provenance`` goes into the file's metadata (:func:`figure_metadata`), with the
+    figure's ``notes`` (what it was drawn without, e.g. the conditions a campaign still
+    running lacks) under ``"notes"`` when there are any."""
+    if notes:
+        provenance = {**(provenance or {}), "notes": list(notes)}
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in FORMATS:
