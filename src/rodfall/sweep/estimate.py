@@ -22,7 +22,7 @@ clipped to ``[-1, 0]`` (:data:`EXACT_FRICTION_COEFFS`), fitted by
 ``benchmarks/fit_exact_friction_cost.py`` to the kernel totals of the exact ``friction``
 parts run here (``benchmarks/results/friction_exact_costs.json``): rods that stick
 integrate fewer steps, while each frictional step costs more; the factor is 0.6 at ``mu =
-1`` for every length and 2.1-0.75 at ``mu = 0.1`` (``l/d = 10`` to 10000).
+1`` for every length and 2.1-0.71 at ``mu = 0.1`` (``l/d = 10`` to 10000).
 
 Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``y =
 log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
@@ -61,7 +61,7 @@ EXACT_FRACTION_COEFFS = (-2.3542, 0.7293, -0.3604, 0.0444, 0.1958, -0.0379, 0.02
 FAST_KERNEL_COEFFS = (-4.4567, -0.0902, -0.0055, -0.2681, 0.1183, 0.0325)
 #: The exact method's kernel factor with friction: ``10**(c0 + c1 m + c2 m y)``, ``m =
 #: log10(mu)`` clipped to ``[-1, 0]``, ``y = log10(l/d)`` (module docstring).
-EXACT_FRICTION_COEFFS = (-0.2203, -0.6832, 0.1468)
+EXACT_FRICTION_COEFFS = (-0.2240, -0.7091, 0.1586)
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
 RECORD_POINT_BYTES = 10.0
