@@ -46,7 +46,7 @@ print(json.dumps({"seconds": seconds, "rise_mib": rise / 1024, "digest": digest,
 def _build(src: str, l: float, rho_l2: float) -> dict[str, float | str]:
     out = subprocess.run([sys.executable, "-c", _CHILD, src, str(l), str(rho_l2)],
                          check=True, capture_output=True, text=True).stdout
-    return json.loads(out.strip().splitlines()[-1])  # type: ignore[no-any-return]
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def main() -> None:

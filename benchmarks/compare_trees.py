@@ -108,7 +108,10 @@ def paper_row(l: float, realizations: int) -> list[tuple[str, dict[str, float], 
     every condition, with the preset's seeds and durations."""
     from rodfall.sweep import load_spec, plan_tasks
 
-    tasks = plan_tasks(load_spec("paper-fast"), tempfile.mkdtemp())
+    spec = load_spec("paper-fast")
+    assert not spec.physics, "paper_row passes only l and rho_l2 to Params"
+    with tempfile.TemporaryDirectory() as out:  # planning writes nothing there
+        tasks = plan_tasks(spec, out)
     return [("fast", {"l": t.point.l, "rho_l2": t.point.rho_l2}, t.seed, t.T)
             for t in tasks if t.point.l == l and t.point.realization < realizations]
 
@@ -129,6 +132,13 @@ def main() -> None:
     ap.add_argument("--end-to-end", action="store_true",
                     help="time the whole simulate call (field and start included)")
     args = ap.parse_args()
+    if args.realizations != 1 and args.paper_row is None:
+        ap.error("--realizations goes with --paper-row")
+    chosen = (paper_row(args.paper_row, args.realizations) if args.paper_row is not None
+              else LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES)
+    if not chosen:
+        ap.error(f"paper-fast has no runs at l/d = {args.paper_row:g}")
+    end_to_end = args.end_to_end or args.paper_row is not None
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(args.old_src / "rodfall", tmp / "rodfall_old")
     spawn = multiprocessing.get_context("spawn")
@@ -136,9 +146,6 @@ def main() -> None:
                                        initargs=(copy,))
              for name, copy in (("old", str(tmp)), ("new", None))}
     total = {"old": 0.0, "new": 0.0}
-    chosen = (paper_row(args.paper_row, args.realizations) if args.paper_row
-              else LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES)
-    end_to_end = args.end_to_end or args.paper_row is not None
     for method, fields, seed, T in chosen:
         walls: dict[str, list[float]] = {"old": [], "new": []}
         digests = {}
@@ -157,6 +164,7 @@ def main() -> None:
           f"new/old {total['new'] / total['old']:.3f}")
     for tree in trees.values():
         tree.shutdown()
+    shutil.rmtree(tmp)
 
 
 if __name__ == "__main__":

@@ -67,7 +67,7 @@ def build_cell_grid(xy, box, n_cells):
         largest = max(largest, band_start[band + 1] - band_start[band])
     band_id = np.empty(largest, dtype=np.int64)
     band_xy = np.empty((largest, 2))
-    band_cell = np.empty(largest, dtype=np.int32)  # band-local: below BAND_CELLS
+    band_cell = np.empty(largest, dtype=np.int32)  # band-local: < max(BAND_CELLS, n_cells)
     for band in range(n_bands):
         lo, hi = band_start[band], band_start[band + 1]
         first = band * band_cells

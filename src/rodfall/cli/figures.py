@@ -188,6 +188,7 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
         written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[0]}.{fmt}",
                                            provenance=prov, notes=notes + unfinished))
         fig, notes = fig3_speed.from_campaign(campaign, panels=("l",))
+        _echo_notes(notes)
         written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[1]}.{fmt}",
                                            provenance=prov, notes=notes + unfinished))
     except figures.MissingDataError as exc:

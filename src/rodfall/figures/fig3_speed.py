@@ -46,6 +46,11 @@ def _finite(table: pd.DataFrame, column: str) -> pd.DataFrame:
     return table[np.isfinite(values) & (values > 0)].sort_values(["l", "rho_l2"])
 
 
+def drawn_lengths(summary: pd.DataFrame) -> list[float]:
+    """The ``l/d`` a panel of these rows draws: those with a finite, positive speed."""
+    return sorted(float(l) for l in _finite(summary, "plateau_speed")["l"].unique())
+
+
 @style.styled
 def draw_panel(
     ax: Axes,
