@@ -184,3 +184,16 @@ def test_friction_speed_ups_ignore_conditions_where_most_rods_trap():
     assert every.ratio == pytest.approx(4.0)  # 20 -> 80: the survivors' peak
     robust = speed_upturns(table, 1.0, FRICTION_MIN_UNTRAPPED)[1000.0]["upturn"]
     assert robust.ratio == pytest.approx(24.0 / 20.0)
+
+
+def test_friction_weakening_is_not_measured_on_part_of_the_mu_1_conditions():
+    # a campaign still running: mu = 1 at the longest rod holds one condition, whose
+    # "upturn" of one point would read as x1.00 +- 0
+    table = paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0), a_by_mu={1.0: 0.1})
+    longest = table["l"].max()
+    assert friction_claims(table)[1].measured.endswith(f"(l/d={longest:g})")
+    mu1 = np.isclose(table["mu"], 1.0) & (table["l"] == longest)
+    keep = ~mu1 | np.isclose(table["rho_l2"], 34.0646034529)
+    strong = friction_claims(table[keep])[1]
+    assert strong.verdict == "not measured"
+    assert "lacks the conditions of the mu=0.3 upturn" in strong.measured
