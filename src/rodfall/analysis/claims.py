@@ -346,13 +346,16 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
                    "smaller speed-up at mu = 1", "the l/d with the largest speed-up at "
                    "mu = 0.3, compared with mu = 1 (same conditions as above)", "no data",
                    math.nan, math.nan, math.nan, 0, "not measured", crit)
-    if best[0.3] and best[0.3][0] in ups[1.0] and not _covers(ups, best[0.3]):
+    if best[0.3] and best[0.3][0] in ups[1.0]:
         l, at3 = best[0.3]
-        rows3 = ups[0.3][l]["rows"]["rho_l2"]
-        strong.measured = (f"l/d={l:g} at mu=1 lacks the conditions of the mu=0.3 upturn "
-                           f"(rho l^2 = {rows3[at3.i_dip]:.3g} to {rows3[at3.i_peak]:.3g})")
-    elif best[0.3] and best[0.3][0] in ups[1.0]:
-        l, at3 = best[0.3]
+        rho3 = ups[0.3][l]["rows"]["rho_l2"].to_numpy(dtype=float)
+        rho1 = ups[1.0][l]["rows"]["rho_l2"].to_numpy(dtype=float)
+        ends = (rho3[at3.i_dip], rho3[at3.i_peak])
+        if not all(np.isclose(rho1, rho, rtol=1e-9).any() for rho in ends):
+            # a campaign still running: mu = 1 lacks the dip or the peak compared with
+            strong.measured = (f"l/d={l:g} at mu=1 lacks the conditions of the mu=0.3 "
+                               f"upturn (rho l^2 = {ends[0]:.3g} to {ends[1]:.3g})")
+            return [moderate, strong]
         at1 = ups[1.0][l]["upturn"]
         diff = at1.ratio - at3.ratio
         se1 = at1.ratio_se if math.isfinite(at1.ratio_se) else 0.0
@@ -363,13 +366,3 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
         strong.value, strong.se, strong.n_points = diff, se, 2
         strong.verdict = "agrees" if diff < -Z_AGREE * se else "differs"
     return [moderate, strong]
-
-
-def _covers(ups: dict[float, dict[float, dict[str, Any]]],
-            best: tuple[float, Any]) -> bool:
-    """Whether mu = 1 has usable conditions at both ends (dip and peak ``rho l^2``) of the
-    mu = 0.3 upturn of length ``best[0]``: a campaign still running may hold a few."""
-    l, at3 = best
-    rho3 = ups[0.3][l]["rows"]["rho_l2"].to_numpy(dtype=float)
-    rho1 = ups[1.0][l]["rows"]["rho_l2"].to_numpy(dtype=float)
-    return all(np.isclose(rho1, rho3[i], rtol=1e-9).any() for i in (at3.i_dip, at3.i_peak))

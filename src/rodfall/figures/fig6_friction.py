@@ -43,7 +43,7 @@ def draw(summary: pd.DataFrame, axes: Sequence[Axes] | None = None,
     for i, (ax, mu) in enumerate(zip(axes, mus, strict=True)):
         rows = summary[np.isclose(mu_col, mu, rtol=data.REL_TOL, atol=1e-12)]
         fig3_speed.draw_panel(ax, rows, scaling_name, guides=False, legend=False)
-        drawn.update(float(l) for l in fig3_speed.drawn_lengths(rows))
+        drawn.update(fig3_speed.drawn_lengths(rows))
         ax.text(0.03, 0.06, rf"({'abc'[i]}) $\mu={mu:g}$", transform=ax.transAxes)
         if rows.empty:
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", color="0.5")
