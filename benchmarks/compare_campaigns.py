@@ -5,7 +5,8 @@ Run: ``.venv/bin/python benchmarks/compare_campaigns.py A [A ...] B [--names exa
 with ``A`` and ``B`` campaign directories or exports (``rodfall sweep export``); several
 ``A`` are parts of one grid (e.g. the exact friction grid, run length by length), whose
 summaries are combined (a condition in two parts is an error). Prints
-per observable (plateau speed, ``tau_rot``, trapped fraction, mean trapping distance)
+per observable (plateau speed, ``tau_rot``, trapped fraction, mean trapping distance, and the
+plateau speeds of both at the earlier of their two plateau times: ``plateau_common``)
 the distribution of ``z`` (the difference in combined standard errors: mean and spread,
 which are 0 and 1 for two samples of one distribution), the conditions with ``|z| > 3``,
 and the same per ``l``; then the trapping paired by seed (campaigns sharing seeds share
@@ -25,10 +26,11 @@ import numpy as np
 import pandas as pd
 
 from rodfall.analysis.agreement import (
-    OBSERVABLES,
     PAIRED_COLUMNS,
     combine_parts,
+    common_time_plateau,
     compare_summaries,
+    compared_observables,
     paired_test,
     paired_trapping,
     pooled_paired,
@@ -51,9 +53,10 @@ def _where(worst: dict, with_mu: bool) -> str:
     return f"{worst['l']:g}, {worst['rho_l2']:.3g}" + (f", mu {worst['mu']:g}" if with_mu else "")
 
 
-def _add_paired(table: pd.DataFrame, parts: list, other) -> pd.DataFrame:
-    """``table`` with :data:`PAIRED_COLUMNS` and ``trapped_paired_z, _p`` per condition,
-    from the runs' seeds and trapping outcomes."""
+def _add_from_records(table: pd.DataFrame, parts: list, other) -> pd.DataFrame:
+    """``table`` with, per condition, :data:`PAIRED_COLUMNS` and ``trapped_paired_z, _p``
+    (from the runs' seeds and trapping outcomes) and the ``plateau_common_*`` columns of
+    :func:`common_time_plateau` (from their ``vbar_y``)."""
     def by_key(campaign) -> dict:
         return {(c.l, c.rho_l2, c.mu): (campaign, c) for c in campaign.conditions()}
 
@@ -67,10 +70,12 @@ def _add_paired(table: pd.DataFrame, parts: list, other) -> pd.DataFrame:
         counts = paired_trapping([x["seed"] for x in rec_a], [x["trapped"] for x in rec_a],
                                  [x["seed"] for x in rec_b], [x["trapped"] for x in rec_b])
         z, p = paired_test(counts["trapped_a_only"], counts["trapped_b_only"])
-        rows.append({**counts, "trapped_paired_z": z, "trapped_paired_p": p})
-    return pd.concat([table, pd.DataFrame(rows, columns=[*PAIRED_COLUMNS, "trapped_paired_z",
-                                                         "trapped_paired_p"],
-                                          index=table.index)], axis=1)
+        common = common_time_plateau(rec_a, float(r["t_plateau_a"]), rec_b,
+                                     float(r["t_plateau_b"]))
+        rows.append({**counts, "trapped_paired_z": z, "trapped_paired_p": p, **common})
+    columns = [*PAIRED_COLUMNS, "trapped_paired_z", "trapped_paired_p",
+               *common_time_plateau([], math.nan, [], math.nan)]
+    return pd.concat([table, pd.DataFrame(rows, columns=columns, index=table.index)], axis=1)
 
 
 def _paired_cell(g: dict) -> str:
@@ -84,7 +89,7 @@ def _markdown(dist: dict, paired: dict | None = None,
     """The z distribution per observable by ``l`` and over all: ``mean ± spread (n)``,
     and the largest ``|z|``; with ``paired``, the seeds trapped in a only / b only and
     McNemar's p."""
-    observables = [name for name, _, _ in OBSERVABLES]
+    observables = [name for name in dist if name != "trapped_paired"]
     lengths = sorted({float(v) for name in observables for v in dist[name]["by_l"]})
 
     def cell(g: dict) -> str:
@@ -121,9 +126,13 @@ def main() -> None:
     parts = [load_campaign(p) for p in args.a]
     other = load_campaign(args.b)
     camps = [*parts, other]
-    table = compare_summaries(combine_parts([c.summary() for c in parts]), other.summary())
+    summary_a = combine_parts([c.summary() for c in parts])
+    table = compare_summaries(summary_a, other.summary())
+    times = ["l", "rho_l2", *(["mu"] if "mu" in table.columns else [])]
+    table = table.merge(summary_a[[*times, "t_plateau"]], on=times).merge(
+        other.summary()[[*times, "t_plateau"]], on=times, suffixes=("_a", "_b"))
+    table = _add_from_records(table, parts, other)
     dist = z_distribution(table)
-    table = _add_paired(table, parts, other)
     paired = {"by_l": pooled_paired(table, "l")}
     if "mu" in table.columns and table["mu"].nunique() > 1:
         paired["by_mu"] = pooled_paired(table, "mu")
@@ -131,7 +140,7 @@ def main() -> None:
     paired.get("by_mu", {}).pop("all", None)
     dist["trapped_paired"] = paired
     print(f"{args.names[1]} vs {args.names[0]}: {len(table)} common conditions")
-    for name, _, _ in OBSERVABLES:
+    for name in compared_observables(table):
         d = dist[name]
         print(f"{name:17s} n = {d['n']:3d}  z = {d['mean']:+.2f} +- {d['std']:.2f}  "
               f"|z|>2: {d['n_above_2']:2d}  |z|>3: {d['n_above_3']:2d}  worst: "

@@ -8,12 +8,16 @@ import pytest
 
 from rodfall.analysis.agreement import (
     combine_parts,
+    common_time_plateau,
     compare_summaries,
     paired_test,
     paired_trapping,
     pooled_paired,
+    untrapped_speed_at,
     z_distribution,
 )
+from rodfall.analysis.records import summarize_condition
+from rodfall.sweep.export_read import thin_indices
 
 
 def _table(rows):
@@ -147,3 +151,61 @@ def test_the_paired_test_is_calibrated_and_finds_a_bias_the_unpaired_z_misses():
         unpaired.append((fb - fa) / math.sqrt(pooled * (1 - pooled) * 2 / 960))
     assert np.mean(paired) > 2.2 and np.mean(unpaired) < 1.6
     assert np.mean(paired) > 1.8 * np.mean(unpaired)
+
+
+def _accelerating_runs(rng, n_runs, t_traps, v=200.0, tau=500.0):
+    """Records of rods whose ``vbar_y`` grows towards ``-v`` over ``tau`` (the pre-trapping
+    rise of Fig. 3), each with its own speed (10% spread); ``t_traps[i]`` stops run ``i``
+    (NaN: never)."""
+    t = np.arange(1.0, 5001.0)
+    records = []
+    for i in range(n_runs):
+        t_trap = t_traps[i] if i < len(t_traps) else math.nan
+        fall = v * (1 + 0.1 * rng.standard_normal()) * (t - tau * (1 - np.exp(-t / tau)))
+        end = t.size if math.isnan(t_trap) else int(t_trap)
+        records.append({"l": 10000.0, "rho_l2": 34.0, "t_coarse": t[:end],
+                        "vbar_y": -fall[:end] / t[:end], "t_trap": t_trap,
+                        "y_trap": -fall[end - 1] if end < t.size else math.nan,
+                        "trapped": not math.isnan(t_trap), "fall": fall[end - 1],
+                        "max_lag": 5000.0, "lags": np.array([1.0]), "C": np.array([1.0])})
+    return records
+
+
+def test_the_common_time_plateau_separates_the_speed_from_the_trapping():
+    # the same fall, but 6 more runs of b trap: b's 70% time comes ~20x earlier, where
+    # vbar_y has not risen yet, and its plateau speed is far below a's; at the earlier of
+    # the two times both fall alike
+    rng = np.random.default_rng(5)
+    a = _accelerating_runs(rng, 32, [120.0, 150.0, 190.0, 230.0, 260.0, 330.0, 1000.0, 2700.0])
+    b = _accelerating_runs(rng, 32, [90.0, 90.0, 120.0, 150.0, 190.0, 230.0, 240.0, 260.0,
+                                     260.0, 265.0, 330.0, 1000.0, 2600.0, 2800.0])
+    sa, sb = summarize_condition(a), summarize_condition(b)
+    assert sa["t_plateau"] > 10 * sb["t_plateau"]
+    plateau_z = (sb["plateau_speed"] - sa["plateau_speed"]) / math.hypot(
+        sa["plateau_speed_se"], sb["plateau_speed_se"])
+    assert plateau_z < -5
+    common = common_time_plateau(a, sa["t_plateau"], b, sb["t_plateau"])
+    assert common["plateau_common_t"] == sb["t_plateau"]
+    assert common["plateau_common_b"] == pytest.approx(sb["plateau_speed"], rel=1e-12)
+    assert abs(common["plateau_common_z"]) < 2
+    # a real difference in speed still shows at the common time
+    slow = _accelerating_runs(rng, 32, [], v=150.0)
+    common = common_time_plateau(a, sa["t_plateau"], slow, summarize_condition(slow)["t_plateau"])
+    assert common["plateau_common_z"] < -5
+
+
+def test_a_runs_speed_at_a_time_is_exact_on_its_points_and_interpolated_between():
+    rng = np.random.default_rng(6)
+    (run,) = _accelerating_runs(rng, 1, [3000.0])
+    assert untrapped_speed_at(run, 1234.0) == pytest.approx(-run["vbar_y"][1233], rel=1e-12)
+    assert math.isnan(untrapped_speed_at(run, 3000.0))  # trapped from t_trap on
+    assert math.isnan(untrapped_speed_at(run, 0.5))  # before the first point
+    thinned = dict(run)
+    keep = thin_indices(run["t_coarse"].size)  # an export's 48 log-spaced points
+    thinned["t_coarse"], thinned["vbar_y"] = run["t_coarse"][keep], run["vbar_y"][keep]
+    assert keep.size < 50
+    for t in (263.0, 1234.0, 2734.0):
+        assert untrapped_speed_at(thinned, t) == pytest.approx(untrapped_speed_at(run, t),
+                                                               rel=0.01)
+    empty = common_time_plateau([run], math.nan, [run], 100.0)
+    assert all(math.isnan(v) for v in empty.values())

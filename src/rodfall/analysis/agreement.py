@@ -12,16 +12,25 @@ outcomes are correlated seed by seed, and the unpaired z of the trapped fraction
 conservative there. :func:`paired_trapping`, :func:`paired_test` and
 :func:`pooled_paired` (McNemar's test: of the seeds that trap in one campaign only, how
 many in each) use the pairing.
+
+The plateau rule takes each ensemble's speed at its own time (the latest at which 70% of
+its runs are untrapped), and ``vbar_y(t)`` still grows there (Fig. 3): two ensembles whose
+untrapped rods fall alike, but whose trapping differs by a few runs, can take their
+plateaus at times ten times apart and differ in plateau speed by several ``z``.
+:func:`common_time_plateau` compares both at the earlier of the two times (the
+``plateau_common`` observable), which separates the speed from the trapping.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from ._stats import mean_se
 
 #: The compared observables: (name, value column, standard-error column).
 OBSERVABLES = (
@@ -30,6 +39,9 @@ OBSERVABLES = (
     ("trapped_fraction", None, None),
     ("trap_distance", "y_trap_mean", "y_trap_se"),
 )
+#: Observables computed from the runs' records rather than the summaries
+#: (:func:`common_time_plateau`); compared like the others where a table has them.
+RECORD_OBSERVABLES = ("plateau_common",)
 KEYS = ("l", "rho_l2")
 #: Axes that also identify a condition when both tables have them.
 OPTIONAL_KEYS = ("mu",)
@@ -88,6 +100,62 @@ def compare_summaries(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values([*keys[len(KEYS):], *KEYS], ignore_index=True)
 
 
+def common_time_plateau(records_a: Sequence[Mapping[str, Any]], t_a: float,
+                        records_b: Sequence[Mapping[str, Any]], t_b: float) -> dict[str, float]:
+    """Both ensembles' ``-<vbar_y>_untrap`` at the earlier of their plateau times.
+
+    Parameters
+    ----------
+    records_a, records_b : sequences of run records
+        The runs of one condition in each campaign (:func:`~.records.run_record`, with
+        ``t_coarse``, ``vbar_y`` and ``t_trap``; full or thinned, see
+        :func:`untrapped_speed_at`).
+    t_a, t_b : float
+        Their plateau times (``t_plateau`` of the summaries), grid times.
+
+    Returns
+    -------
+    dict
+        ``plateau_common_t`` (``min(t_a, t_b)``; at least 70% of both sides are untrapped
+        there), ``plateau_common_a, _a_se, _b, _b_se`` (speeds in ``sqrt(g d)``) and
+        ``plateau_common_z``; all NaN where either time is.
+    """
+    name = RECORD_OBSERVABLES[0]
+    out = {f"{name}_t": math.nan, f"{name}_a": math.nan, f"{name}_a_se": math.nan,
+           f"{name}_b": math.nan, f"{name}_b_se": math.nan, f"{name}_z": math.nan}
+    if not (math.isfinite(t_a) and math.isfinite(t_b)) or not records_a or not records_b:
+        return out
+    t = min(t_a, t_b)
+    out[f"{name}_t"] = t
+    for side, records in (("a", records_a), ("b", records_b)):
+        speeds = np.array([untrapped_speed_at(r, t) for r in records])
+        mean, se, _ = mean_se(speeds[:, None])
+        out[f"{name}_{side}"], out[f"{name}_{side}_se"] = float(mean[0]), float(se[0])
+    out[f"{name}_z"] = _z(out[f"{name}_a"], out[f"{name}_a_se"], out[f"{name}_b"],
+                          out[f"{name}_b_se"])
+    return out
+
+
+def untrapped_speed_at(record: Mapping[str, Any], t: float) -> float:
+    """``-vbar_y(t)`` of one run, NaN once it is trapped (``t >= t_trap``) or past its end.
+
+    Between the points of a thinned record (an export's log-spaced ``vbar_y``) the
+    displacement ``t vbar_y`` is interpolated linearly in ``t``; at a point it is exact.
+    """
+    times = np.asarray(record["t_coarse"], dtype=float)
+    if t >= float(record["t_trap"]) or times.size == 0 or not times[0] <= t <= times[-1]:
+        return math.nan
+    fall = -np.asarray(record["vbar_y"], dtype=float) * times
+    return float(np.interp(t, times, fall)) / t
+
+
+def compared_observables(table: pd.DataFrame) -> list[str]:
+    """The observables ``table`` compares: :data:`OBSERVABLES`, then those of
+    :data:`RECORD_OBSERVABLES` it has a ``<name>_z`` column for."""
+    return [*(name for name, _, _ in OBSERVABLES),
+            *(name for name in RECORD_OBSERVABLES if f"{name}_z" in table.columns)]
+
+
 def combine_parts(tables: list[pd.DataFrame]) -> pd.DataFrame:
     """The summary tables of the parts of one grid (e.g. an exact campaign run length by
     length) as one table, sorted like :func:`compare_summaries` sorts.
@@ -119,7 +187,7 @@ def z_distribution(table: pd.DataFrame, worst: int = 5) -> dict[str, Any]:
     and the same per ``l`` (over all ``mu``) and, with several ``mu``, per ``mu``."""
     out: dict[str, Any] = {}
     extra = [k for k in OPTIONAL_KEYS if k in table.columns]
-    for name, _, _ in OBSERVABLES:
+    for name in compared_observables(table):
         col = f"{name}_z"
         if col not in table.columns:  # an empty comparison
             out[name] = {"n": 0, "mean": math.nan, "std": math.nan, "n_above_2": 0,
