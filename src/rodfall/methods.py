@@ -17,13 +17,15 @@ Method = Literal["exact", "verlet", "fast"]
 METHODS: tuple[Method, ...] = ("exact", "verlet", "fast")
 #: Current algorithm version of each method.
 ALGORITHM_VERSIONS: dict[str, int] = {
-    "exact": 1,   # free-flight jumps + velocity Verlet at dt (exact = verlet to rounding)
-    "verlet": 1,  # velocity Verlet at dt, LAMMPS order
-    "fast": 8,    # 1: explicit coarse steps, 2: signed flight bound, 3: backward Euler,
+    "exact": 2,   # free-flight jumps + velocity Verlet at dt (exact = verlet to rounding);
+                  # 2: the axis rotated from a reference (no lag at rest)
+    "verlet": 2,  # velocity Verlet at dt, LAMMPS order; 2: as exact 2
+    "fast": 9,    # 1: explicit coarse steps, 2: signed flight bound, 3: backward Euler,
                   # 4: backward Euler with friction, 5: steps bounded by the contacts'
                   # geometry (not a fixed move), 6: straight-path check, 4096 dt, wider
                   # far list, 7: step bounds fixed (cap normal, side end, non-pushing
-                  # contacts, shortened paths rechecked), 8: 7's bounds in every case
+                  # contacts, shortened paths rechecked), 8: 7's bounds in every case,
+                  # 9: 8 with exact 2's axis
 }
 
 

@@ -22,6 +22,7 @@ CASES = [
     ("exact", {"l": 30.0, "rho_l2": 5.0}, 3, 20.0),
     ("exact", {"l": 300.0, "rho_l2": 30.0}, 1, 20.0),
     ("exact", {"l": 30.0, "rho_l2": 30.0}, 1, 300.0),          # traps
+    ("exact", {"l": 30.0, "rho_l2": 30.0}, 2, 300.0),          # traps (from exact 2 on)
     ("exact", {"l": 30.0, "rho_l2": 30.0, "mu": 0.3}, 5, 20.0),
     ("verlet", {"l": 30.0, "rho_l2": 5.0}, 3, 5.0),
     ("fast", {"l": 100.0, "rho_l2": 100.0}, 2, 50.0),
@@ -34,6 +35,10 @@ PINNED = {
     ("exact", 1): ["614fab3a13cc1840", "2739baad6d0ab00c", "44e02dab94e62302",
                    "1ad944bfbf30e626"],
     ("verlet", 1): ["6528e48a44234c1f"],
+    # exact 2, verlet 2, fast 9: the axis rotated from a reference (the seed-2 case added)
+    ("exact", 2): ["6a9d2afcf93fe0ef", "8de9c26a125a857e", "98c9a33f44c3ff50",
+                   "5c72abf884dee5cb", "112bdeb0a902a8be"],
+    ("verlet", 2): ["4709b823d99509e9"],
     ("fast", 3): ["d3dc42fecd06f2b7", "7eaa1f78927c2930", "0cf976ef007d8888"],
     ("fast", 4): ["d3dc42fecd06f2b7", "7eaa1f78927c2930", "cea3cf400ef2ae8b"],  # mu = 0 same
     ("fast", 5): ["d634fe85ab00adf0", "61d10d1b064e989c", "bafb1d1e42a2f6e2"],
@@ -41,6 +46,8 @@ PINNED = {
     ("fast", 7): ["1a39125c7626594b", "e99b240cc4698712", "05a10da56c2d80b5"],
     ("fast", 8): ["1a39125c7626594b", "e99b240cc4698712", "05a10da56c2d80b5",
                   "b64f4c2c6c907757"],  # the first three as fast 7; fast 7 gave c809f8ababcf65bc
+    ("fast", 9): ["521a9365122462b8", "55797786b922edab", "10d116c1e1e4fe4f",
+                  "1076391e4e95d106"],
 }
 
 
@@ -101,7 +108,7 @@ def test_a_run_resumed_in_the_middle_of_stepping_is_the_run_with_long_buffers(me
     the rod steps clear of every obstacle (where a fresh call would plan a jump): the
     run must resume in the mode it stopped in, so samples and counters stay those of a
     run whose buffers were long enough."""
-    fields, seed, T = {"l": 100.0, "rho_l2": 100.0}, 11, 20.0
+    fields, seed, T = {"l": 100.0, "rho_l2": 100.0}, 87, 20.0  # seed 11 to exact 1, fast 8
     reference = rodfall.simulate(rodfall.Params(**fields), seed=seed, T=T, method=method)
     resumed_stepping_clear = []
     chunk = engine.run_chunk

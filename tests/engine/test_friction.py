@@ -10,12 +10,13 @@ import rodfall
 from .scenes import assert_same_samples, center, kinetic_energy, obstacles, rod_point
 
 
-def _on_slope(alpha, mu, T=1.0, method="exact"):
-    """Rod resting across two obstacles below it, its axis tilted by alpha."""
-    p = rodfall.Params(l=30.0, rho_l2=0.01, mu=mu)
+def _on_slope(alpha, mu, T=1.0, method="exact", l=30.0):
+    """Rod resting across two obstacles below it (at a quarter length from its center),
+    its axis tilted by alpha."""
+    p = rodfall.Params(l=l, rho_l2=0.01, mu=mu)
     x, y = center(p)
     below = -(0.5 * p.d + 1e-7)
-    xy = obstacles(rod_point(x, y, alpha, -7.5, below), rod_point(x, y, alpha, 7.5, below))
+    xy = obstacles(rod_point(x, y, alpha, -l / 4, below), rod_point(x, y, alpha, l / 4, below))
     traj = rodfall.simulate(p, obstacles=xy, state=rodfall.State(x, y, alpha, 0, 0, 0),
                             T=T, sample_dt=1e-3, method=method)
     along = -(traj.vx * math.cos(alpha) + traj.vy * math.sin(alpha))
@@ -36,6 +37,21 @@ def test_rod_on_a_slope_sticks_when_mu_exceeds_tan_alpha(method):
     assert creep < 1e-9
     if method == "fast":  # in sustained implicit steps, not at dt
         assert traj.stats["steps_coarse_covered"] > 0.5 * traj.t_trap / 1e-6
+
+
+@pytest.mark.parametrize("method", ["exact", "fast"])
+def test_a_long_rod_at_rest_on_a_slope_stays_at_rest_and_is_trapped(method):
+    # l/d = 10000: a lag of the axis behind theta by 1e-14 rad moves the contact points by
+    # a twentieth of the ~1e-9 d overlaps; exact 1 let the axis lag (rotation increments
+    # below its rounding were lost) and snapped it every 4096 steps, kicking the rod to
+    # 1.2-1.5x the trapping speed ~1% of the time, so that it was never trapped
+    alpha = math.radians(27)
+    p, traj, _ = _on_slope(alpha, mu=1.0, T=1.0, method=method, l=10000.0)
+    assert traj.trapped
+    assert traj.t_trap == pytest.approx(0.5, abs=0.02)
+    arm = 0.5 * (p.l + p.d)
+    speed = np.sqrt(traj.vx ** 2 + traj.vy ** 2 + (arm * traj.omega) ** 2)
+    assert np.max(speed[traj.t > 0.05]) < 1e-7  # a hundredth of the threshold
 
 
 @pytest.mark.parametrize("method", ["exact", "fast"])

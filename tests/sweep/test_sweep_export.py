@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
+from rodfall import ALGORITHM_VERSIONS
 from rodfall.cli import main
 from rodfall.sweep import load_campaign, parse_spec, run_campaign
 from rodfall.sweep.export import THIN_POINTS, ExportedCampaign, export_campaign
@@ -85,7 +86,8 @@ def test_export_reads_like_the_directory(campaigns):
     assert meta["parts"][0]["spec"] == d.spec.to_dict()
     assert meta["parts"][0]["spec_hash"] == d.spec_hash == e.spec_hash
     assert meta["counts"]["records"] == 22 and meta["rodfall_version"]
-    assert e.algorithm_versions() == d.algorithm_versions() == {"exact": 1}
+    versions = {"exact": ALGORITHM_VERSIONS["exact"]}
+    assert e.algorithm_versions() == d.algorithm_versions() == versions
 
 
 @pytest.mark.parametrize("number", [1, 2, 3, 4, 5])

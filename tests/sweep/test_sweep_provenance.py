@@ -41,7 +41,8 @@ def test_png_figure_has_source_and_rodfall_text_chunks(campaign_dir, tmp_path):
     assert text["Source"] == f"rodfall campaign tiny (spec {c.spec_hash})"
     _check(json.loads(text["rodfall"]), c)
     line = next(s for s in result.output.splitlines() if s.startswith("provenance:"))
-    assert c.spec_hash in line and "12 runs, 4 conditions" in line and "exact v1" in line
+    assert c.spec_hash in line and "12 runs, 4 conditions" in line
+    assert f"exact v{ALGORITHM_VERSIONS['exact']}" in line
 
 
 def test_pdf_and_svg_figures_carry_the_same_metadata(campaign_dir, tmp_path):

@@ -123,6 +123,7 @@ def jump(rod, n_jump, g, dt, half_length):
     rod.comp_x = rod.comp_y = rod.comp_theta = 0.0
     rod.vy -= g * tk
     rod.comp_vy = 0.0
-    rod.ux = math.cos(rod.theta)
-    rod.uy = math.sin(rod.theta)
+    rod.ux = rod.ux_ref = math.cos(rod.theta)
+    rod.uy = rod.uy_ref = math.sin(rod.theta)
+    rod.axis_turned = 0.0
     return abs(dx) + abs(dy) + half_length * abs(dth)

@@ -44,7 +44,8 @@ MODE_VERLET, MODE_EXACT, MODE_FAST = 0, 1, 2
 _F8, _I8 = np.float64, np.int64
 #: The rod's state. Positions live in a local frame whose origin, on the ORIGIN_GRID, is
 #: ``shift_x, shift_y`` in unwrapped coordinates (so contacts use small numbers);
-#: ``comp_*`` are the Kahan compensations, ``disp_*`` the displacement bounds of the
+#: ``comp_*`` are the Kahan compensations, ``u*_ref`` the axis ``u`` is rotated from, by
+#: ``axis_turned`` (:func:`~.verlet.advance_axis`), ``disp_*`` the displacement bounds of the
 #: neighbour lists, ``fx, fy, torque`` the force of the last step, ``stiffness`` a bound
 #: on ``omega_max^2`` of the contacts (fast method). Integers: the step, the trapping
 #: count, the next sample, the status, the overlapping obstacles, the friction
@@ -53,7 +54,8 @@ _F8, _I8 = np.float64, np.int64
 ROD_STATE = np.dtype([
     ("x", _F8), ("y", _F8), ("theta", _F8), ("vx", _F8), ("vy", _F8), ("omega", _F8),
     ("fx", _F8), ("fy", _F8), ("torque", _F8), ("shift_x", _F8), ("shift_y", _F8),
-    ("ux", _F8), ("uy", _F8), ("comp_x", _F8), ("comp_y", _F8), ("comp_theta", _F8),
+    ("ux", _F8), ("uy", _F8), ("ux_ref", _F8), ("uy_ref", _F8), ("axis_turned", _F8),
+    ("comp_x", _F8), ("comp_y", _F8), ("comp_theta", _F8),
     ("comp_vy", _F8), ("disp_far", _F8), ("disp_near", _F8), ("stiffness", _F8),
     ("step", _I8), ("trap_count", _I8), ("next_sample", _I8), ("status", _I8),
     ("n_overlap", _I8), ("n_hist", _I8), ("gentle", _I8), ("n_con", _I8), ("n_touch", _I8),

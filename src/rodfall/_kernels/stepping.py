@@ -66,6 +66,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
 
     x, y, th, cx, cy, cth = rod.x, rod.y, rod.theta, rod.comp_x, rod.comp_y, rod.comp_theta
     vx, vy, om, cvy, ux, uy = rod.vx, rod.vy, rod.omega, rod.comp_vy, rod.ux, rod.uy
+    ux_ref, uy_ref, turned = rod.ux_ref, rod.uy_ref, rod.axis_turned
     fx, fy, tau = rod.fx, rod.fy, rod.torque
     disp_far, disp_near, stiffness = rod.disp_far, rod.disp_near, rod.stiffness
     n, trap_count, n_overlap, n_hist = rod.step, rod.trap_count, rod.n_overlap, rod.n_hist
@@ -128,7 +129,8 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
             x, cx, y, cy, th, cth, dth = drift(x, cx, y, cy, th, cth, vx, vy, om, step)
             moved = step * (abs(vx) + abs(vy) + h * abs(om))
         n += n_sub
-        ux, uy = advance_axis(ux, uy, th, dth, n, n_sub)
+        ux, uy, ux_ref, uy_ref, turned = advance_axis(ux_ref, uy_ref, turned, dth, th, n,
+                                                      n_sub)
         disp_far += moved
         disp_near += moved
         was_overlapping = n_overlap > 0
@@ -231,6 +233,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     rod.x, rod.y, rod.theta, rod.comp_x, rod.comp_y, rod.comp_theta = x, y, th, cx, cy, cth
     rod.vx, rod.vy, rod.omega, rod.comp_vy = vx, vy, om, cvy
     rod.fx, rod.fy, rod.torque, rod.ux, rod.uy = fx, fy, tau, ux, uy
+    rod.ux_ref, rod.uy_ref, rod.axis_turned = ux_ref, uy_ref, turned
     rod.disp_far, rod.disp_near, rod.stiffness = disp_far, disp_near, stiffness
     rod.step, rod.trap_count, rod.n_overlap, rod.n_hist = n, trap_count, n_overlap, n_hist
     rod.status, rod.gentle, rod.n_con, rod.n_touch = status, gentle, n_con, n_touch

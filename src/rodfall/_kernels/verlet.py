@@ -3,9 +3,15 @@
 Positions, ``theta`` and ``v_y`` (which gravity changes every step) are summed with Kahan
 compensation: the increments per step are ~1e-6 of the values, and plain summation
 would drift from the exact free-flight solution by ~1e-10 per time unit, which contacts
-amplify. The axis ``u`` is rotated incrementally each dt step and recomputed from
-``theta`` after every multi-dt step and every ``AXIS_RESYNC`` steps, so the exact and
-step-every-dt methods resynchronise at the same steps.
+amplify. The axis ``u`` is a reference axis rotated by the angle turned since it was set
+(the sum of the steps' ``omega dt``, a small number that keeps their low-order bits); the
+reference is set from ``theta`` after every multi-dt step, every ``AXIS_RESYNC`` steps and
+every ``AXIS_TURN`` rad, so the exact and step-every-dt methods resynchronise at the same
+steps. Rotating ``u`` itself by each step's ``omega dt`` (exact 1) loses increments below
+its rounding (``omega`` under ~1e-10 at dt = 1e-6): the axis of a rod at rest lagged
+``theta`` and snapped to it at each resync, which at ``l/d = 10000`` moved the contact
+points by a tenth of their ~1e-9 d overlap and kicked resting rods above the trapping
+speed.
 """
 
 import math
@@ -14,6 +20,8 @@ from . import jit
 
 #: A power of two, so ``n & (AXIS_RESYNC - 1)`` tests it.
 AXIS_RESYNC = 4096
+#: Largest angle (rad) the reference axis is rotated by (the Taylor rotation's range).
+AXIS_TURN = 1e-3
 
 
 @jit(inline="always")
@@ -57,8 +65,13 @@ def drift(x, comp_x, y, comp_y, theta, comp_theta, vx, vy, om, step):
 
 
 @jit(inline="always")
-def advance_axis(ux, uy, theta, d_theta, n, n_sub):
-    """The axis after a step of ``n_sub`` dt that ended at step ``n``."""
-    if n_sub > 1 or n & (AXIS_RESYNC - 1) == 0:
-        return math.cos(theta), math.sin(theta)
-    return rotate_axis(ux, uy, d_theta)
+def advance_axis(ux_ref, uy_ref, turned, d_theta, theta, n, n_sub):
+    """The axis after a step of ``n_sub`` dt (turning it by ``d_theta``) that ended at step
+    ``n``, the reference it was rotated from and the angle since: ``(ux, uy, ux_ref,
+    uy_ref, turned)``."""
+    turned += d_theta
+    if n_sub > 1 or n & (AXIS_RESYNC - 1) == 0 or abs(turned) > AXIS_TURN:
+        ux, uy = math.cos(theta), math.sin(theta)
+        return ux, uy, ux, uy, 0.0
+    ux, uy = rotate_axis(ux_ref, uy_ref, turned)
+    return ux, uy, ux_ref, uy_ref, turned

@@ -98,6 +98,7 @@ class Workspace:
         (rod["x"], rod["y"], rod["theta"], rod["vx"], rod["vy"],
          rod["omega"]) = self.start.as_tuple()
         rod["ux"], rod["uy"] = math.cos(self.start.theta), math.sin(self.start.theta)
+        rod["ux_ref"], rod["uy_ref"], rod["axis_turned"] = rod["ux"], rod["uy"], 0.0
         self.counters = np.zeros(1, dtype=COUNTERS)
         self._allocate_lists(LIST_CAPACITY)
         self.hist_id = np.full(HISTORY_CAPACITY, -1, dtype=np.int64)
