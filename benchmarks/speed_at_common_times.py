@@ -4,7 +4,9 @@ The plateau speed's 70% rule reads each ensemble at the latest time its own surv
 at least 70% of it, so two ensembles of one condition may be read at different times;
 where the speed still grows with time, their plateau speeds then differ though the
 dynamics agree. This compares ``-<vbar_y(t)>`` over the runs not trapped by ``t`` (from
-each record's stored, possibly thinned, ``vbar_y``, interpolated) at the times given.
+each record's stored, possibly thinned, ``vbar_y``: its displacement interpolated) at the
+times given; ``compare_campaigns.py``'s ``plateau_common`` does this at the earlier of the
+two plateau times for every condition.
 
 Run: ``.venv/bin/python benchmarks/speed_at_common_times.py A B --l 1000 --rho-l2 158.113883008
 --mu 0.3 --times 403 1094 1643`` (``A``, ``B``: campaign directories or exports).
@@ -17,13 +19,15 @@ import math
 
 import numpy as np
 
+from rodfall.analysis.agreement import untrapped_speed_at
 from rodfall.sweep import load_campaign
 
 
 def speed_at(records: list[dict], t: float) -> tuple[float, float, int]:
-    """Mean of ``-vbar_y(t)`` over the runs untrapped at ``t``, its standard error, count."""
-    v = np.array([-np.interp(t, r["t_coarse"], r["vbar_y"]) for r in records
-                  if not (r["trapped"] and r["t_trap"] <= t)])
+    """Mean of ``-vbar_y(t)`` over the runs untrapped at ``t``, its standard error, count
+    (:func:`rodfall.analysis.agreement.untrapped_speed_at` per run)."""
+    v = np.array([untrapped_speed_at(r, t) for r in records])
+    v = v[np.isfinite(v)]
     if v.size < 2:
         return math.nan, math.nan, int(v.size)
     return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size)), int(v.size)
