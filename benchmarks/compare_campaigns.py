@@ -126,11 +126,11 @@ def main() -> None:
     parts = [load_campaign(p) for p in args.a]
     other = load_campaign(args.b)
     camps = [*parts, other]
-    summary_a = combine_parts([c.summary() for c in parts])
-    table = compare_summaries(summary_a, other.summary())
-    times = ["l", "rho_l2", *(["mu"] if "mu" in table.columns else [])]
-    table = table.merge(summary_a[[*times, "t_plateau"]], on=times).merge(
-        other.summary()[[*times, "t_plateau"]], on=times, suffixes=("_a", "_b"))
+    summary_a, summary_b = combine_parts([c.summary() for c in parts]), other.summary()
+    table = compare_summaries(summary_a, summary_b)
+    keys = ["l", "rho_l2", *(["mu"] if "mu" in table.columns else [])]
+    table = table.merge(summary_a[[*keys, "t_plateau"]], on=keys).merge(
+        summary_b[[*keys, "t_plateau"]], on=keys, suffixes=("_a", "_b"))
     table = _add_from_records(table, parts, other)
     dist = z_distribution(table)
     paired = {"by_l": pooled_paired(table, "l")}
