@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import resource
 import time
+from types import ModuleType
 
 import numpy as np
 
@@ -73,19 +74,19 @@ def bench_condition(l: float, rho_l2: float, T: float, seeds: list[int],
     }
 
 
-def step_costs() -> tuple[float, float]:
+def step_costs(tree: ModuleType = rodfall) -> tuple[float, float]:
     """ns per velocity-Verlet step in free flight and in a sustained two-point contact.
 
     Free: a rod falling through an empty box. Contact: a horizontal rod resting on two
-    supports (every step sums two contact forces), short enough not to trap.
+    supports (every step sums two contact forces), short enough not to trap. ``tree``:
+    the ``rodfall`` package to time (``compare_trees.py`` passes another checkout's).
     """
-    free = rodfall.simulate(rodfall.Params(l=100.0, rho_l2=1e-4), seed=1, T=2.0,
-                            method="verlet")
-    p = rodfall.Params(l=100.0, rho_l2=1e-4)
+    free = tree.simulate(tree.Params(l=100.0, rho_l2=1e-4), seed=1, T=2.0, method="verlet")
+    p = tree.Params(l=100.0, rho_l2=1e-4)
     x = y = 0.5 * p.box
     xy = np.array([[x - 30.0, y - 0.5 - 1e-9], [x + 30.0, y - 0.5 - 1e-9]])
-    rest = rodfall.simulate(p, obstacles=xy, state=rodfall.State(x, y, 0.0, 0.0, 0.0, 0.0),
-                            T=0.4, method="verlet")
+    rest = tree.simulate(p, obstacles=xy, state=tree.State(x, y, 0.0, 0.0, 0.0, 0.0),
+                         T=0.4, method="verlet")
     assert rest.stats["contact_steps"] > 0.99 * rest.stats["steps_integrated"]
     return (1e9 * free.stats["wall_seconds"] / free.stats["steps_integrated"],
             1e9 * rest.stats["wall_seconds"] / rest.stats["steps_integrated"])

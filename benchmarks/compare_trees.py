@@ -1,16 +1,18 @@
 """Wall time of two source trees of rodfall side by side, alternating run by run.
 
 Run: ``.venv/bin/python benchmarks/compare_trees.py OLD_SRC [--repeats 5] [--long |
---friction | --paper-row L [--realizations N]] [--end-to-end]`` where ``OLD_SRC`` is the
-``src`` directory of another checkout (``git worktree add /tmp/old REV``); ``--long``
-times the paper's long rods, ``--friction`` frictional runs, ``--paper-row L`` the
-``paper-fast`` preset's runs at ``l/d = L`` (its first ``N`` realizations of every
-condition, its seeds and T), instead of the default cases. ``--end-to-end`` (implied by
-``--paper-row``) times the whole ``simulate`` call, the field's draw and the start
-included, not only the integration (``stats["wall_seconds"]``). Each tree lives in its own
-worker process (the old one imported as ``rodfall_old``: its imports are relative),
-compiled once; then every case runs alternately old, new, old, new ... and the best of the
-repeats is compared, so a load that drifts during the run affects both alike. (One process
+--friction | --paper-row L [--realizations N] | --step-costs] [--end-to-end]`` where
+``OLD_SRC`` is the ``src`` directory of another checkout (``git worktree add /tmp/old
+REV``); ``--long`` times the paper's long rods, ``--friction`` frictional runs,
+``--paper-row L`` the ``paper-fast`` preset's runs at ``l/d = L`` (its first ``N``
+realizations of every condition, its seeds and T), ``--step-costs`` the ns per
+velocity-Verlet step of ``bench_engine.py`` (free flight and a two-point rest), instead of
+the default cases. ``--end-to-end`` (implied by ``--paper-row``) times the whole
+``simulate`` call, the field's draw and the start included, not only the integration
+(``stats["wall_seconds"]``). Each tree lives in its own worker process (the old one
+imported as ``rodfall_old``: its imports are relative), compiled once; then every case
+runs alternately old, new, old, new ... and the best of the repeats is compared, so a load
+that drifts during the run affects both alike. (One process
 holding both trees would not do: numba's dispatcher re-types a structured array whose
 dtype differs from the last one it saw, ~1 ms a kernel call, as soon as the two trees'
 state records differ.) Prints new/old per case and in total; the samples of each case are
@@ -95,6 +97,30 @@ def _load(old_copy: str | None) -> None:
                            method=method)
 
 
+def _step_costs() -> tuple[float, float]:
+    """``bench_engine.step_costs`` in this worker's tree."""
+    from bench_engine import step_costs  # a sibling script: benchmarks/ is on sys.path
+
+    return step_costs(_TREE)
+
+
+def compare_step_costs(trees: dict[str, ProcessPoolExecutor], repeats: int) -> None:
+    """Print the best of ``repeats`` alternating step-cost measurements of each tree."""
+    costs: dict[str, list[tuple[float, float]]] = {"old": [], "new": []}
+    for _ in range(repeats):
+        for name, tree in trees.items():  # one at a time: never both running
+            costs[name].append(tree.submit(_step_costs).result())
+    for i, scene in enumerate(("free flight", "two-point rest")):
+        old = min(c[i] for c in costs["old"])
+        new = min(c[i] for c in costs["new"])
+        spread = {name: np.percentile([c[i] for c in costs[name]], [25, 75])
+                  for name in costs}
+        print(f"verlet step, {scene:14s}: old {old:6.2f} ns  new {new:6.2f} ns  "
+              f"new/old {new / old:5.3f}  (quartiles old {spread['old'][0]:.2f}-"
+              f"{spread['old'][1]:.2f}, new {spread['new'][0]:.2f}-{spread['new'][1]:.2f})",
+              flush=True)
+
+
 def _run(method: str, fields: dict[str, float], seed: int, T: float,
          end_to_end: bool = False) -> tuple[float, str]:
     start = time.perf_counter()
@@ -127,6 +153,8 @@ def main() -> None:
                        help="frictional runs (mu = 0.1-1) instead of the default cases")
     cases.add_argument("--paper-row", type=float, metavar="L",
                        help="the paper-fast preset's runs at l/d = L (implies --end-to-end)")
+    cases.add_argument("--step-costs", action="store_true",
+                       help="ns per verlet step (free flight, two-point rest) instead")
     ap.add_argument("--realizations", type=int, default=1,
                     help="with --paper-row: realizations per condition (default 1)")
     ap.add_argument("--end-to-end", action="store_true",
@@ -134,9 +162,10 @@ def main() -> None:
     args = ap.parse_args()
     if args.realizations != 1 and args.paper_row is None:
         ap.error("--realizations goes with --paper-row")
-    chosen = (paper_row(args.paper_row, args.realizations) if args.paper_row is not None
+    chosen = ([] if args.step_costs
+              else paper_row(args.paper_row, args.realizations) if args.paper_row is not None
               else LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES)
-    if not chosen:
+    if not chosen and args.paper_row is not None:
         ap.error(f"paper-fast has no runs at l/d = {args.paper_row:g}")
     end_to_end = args.end_to_end or args.paper_row is not None
     tmp = Path(tempfile.mkdtemp())
@@ -145,6 +174,8 @@ def main() -> None:
     trees = {name: ProcessPoolExecutor(1, mp_context=spawn, initializer=_load,
                                        initargs=(copy,))
              for name, copy in (("old", str(tmp)), ("new", None))}
+    if args.step_costs:
+        compare_step_costs(trees, args.repeats)
     total = {"old": 0.0, "new": 0.0}
     for method, fields, seed, T in chosen:
         walls: dict[str, list[float]] = {"old": [], "new": []}
@@ -160,8 +191,9 @@ def main() -> None:
         same = "same samples" if digests["old"] == digests["new"] else "samples differ"
         print(f"{method:6s} {fields!s:42s} old {old:8.4f} s  new {new:8.4f} s  "
               f"new/old {new / old:5.2f}  ({same})", flush=True)
-    print(f"total: old {total['old']:.3f} s, new {total['new']:.3f} s, "
-          f"new/old {total['new'] / total['old']:.3f}")
+    if chosen:
+        print(f"total: old {total['old']:.3f} s, new {total['new']:.3f} s, "
+              f"new/old {total['new'] / total['old']:.3f}")
     for tree in trees.values():
         tree.shutdown()
     shutil.rmtree(tmp)
