@@ -7,6 +7,7 @@ arrays they share are :mod:`rodfall._kernels` (see its concept -> file map).
 from __future__ import annotations
 
 import math
+import numbers
 import time
 
 import numpy as np
@@ -41,6 +42,34 @@ def _steps(duration: float, dt: float, name: str) -> int:
     if n < 1 or abs(n * dt - duration) > 1e-9 * max(duration, dt):
         raise ParameterError(f"{name} must be a positive multiple of dt = {dt:g}, got {duration!r}")
     return n
+
+
+#: Largest distance (in units of the contact radius) the rod's fastest point may move in a
+#: dt: beyond ~1 a step can jump over an obstacle unseen, and far below it the contact
+#: law's overlap (~v sqrt(m/k)) is already too deep to resolve.
+MAX_MOVE_PER_DT = 0.1
+
+
+def _real(value: object, name: str, minimum: float = 0.0) -> float:
+    """``value`` as a finite float ``>= minimum``, or a ParameterError naming ``name``."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value) or value < minimum:
+        raise ParameterError(f"{name} must be a finite real number >= {minimum:g}, "
+                             f"got {value!r}")
+    return float(value)
+
+
+def _check_speed(params: Params, state: State, duration: float) -> None:
+    """Refuse a start so fast that the rod would move past obstacles between steps."""
+    h = 0.5 * params.l
+    fastest = math.hypot(state.vx, state.vy) + h * abs(state.omega) + params.g * duration
+    move = fastest * params.dt / params.contact_radius
+    if move > MAX_MOVE_PER_DT:
+        raise ParameterError(
+            f"the rod would move up to {move:.3g} contact radii per dt (|v| + (l/2)|omega| + "
+            f"g T = {fastest:.3g} d per time unit, dt = {params.dt:g}); at most "
+            f"{MAX_MOVE_PER_DT:g} resolves its contacts: start it slower (vx_std, "
+            f"omega_std, state) or lower dt")
 
 
 def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray | None = None,
@@ -90,9 +119,20 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         ``cpu_seconds`` of the integration (the thread's CPU time: a paused or
         oversubscribed worker inflates the wall time only).
     """
+    if not isinstance(params, Params):
+        raise ParameterError(f"params must be a rodfall.Params, got {type(params).__name__}")
+    if state is not None and not isinstance(state, State):
+        raise ParameterError(f"state must be a rodfall.State, got {type(state).__name__}")
     if method not in METHODS:
         raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
-    duration = params.run_time if T is None else float(T)
+    duration = params.run_time if T is None else _real(T, "T")
+    sample_dt = _real(sample_dt, "sample_dt")
+    if sample_dt > duration:
+        raise ParameterError(f"sample_dt must be <= T = {duration:g} (at least two samples), "
+                             f"got {sample_dt!r}")
+    vx_std = _real(vx_std, "vx_std")
+    if omega_std is not None:
+        omega_std = _real(omega_std, "omega_std")
     check_run_size(params, duration, sample_dt)
     n_end = _steps(duration, params.dt, "T")
     sample_every = _steps(sample_dt, params.dt, "sample_dt")
@@ -113,6 +153,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             params, field, np.random.default_rng(seed_sequences(seed)[1]), vx_std, omega_std)
     elif overlapping(field, params, state.x, state.y, state.theta):
         raise ParameterError("state overlaps an obstacle; start the rod in free space")
+    _check_speed(params, state, duration)
 
     ws = Workspace(state, n_end // sample_every + 1)
     p = kernel_params(params, len(field), method, sample_every)

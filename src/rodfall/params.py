@@ -7,8 +7,11 @@ Units follow the paper: mass ``m``, diameter ``d`` and gravity ``g`` set the sca
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, fields
 from typing import Any
+
+import numpy as np
 
 #: Largest time step accepted without ``force_dt``, in units of ``sqrt(m/k)``.
 DT_LIMIT = 0.05
@@ -82,7 +85,7 @@ class Params:
         for name in ("l", "rho_l2", "d", "m", "g", "k", "eps", "dt", "mu", "box_factor",
                      "obstacle_radius"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
+            if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
                 raise ParameterError(f"{name} must be a real number, got {value!r}")
             if not math.isfinite(value):
                 raise ParameterError(f"{name} must be finite, got {value!r}")
@@ -122,7 +125,7 @@ class Params:
                 f"got L = {self.box_factor * self.l:g}"
             )
         if self.T is not None:
-            if isinstance(self.T, bool) or not isinstance(self.T, int | float):
+            if isinstance(self.T, bool | np.bool_) or not isinstance(self.T, numbers.Real):
                 raise ParameterError(f"T must be a number or None, got {self.T!r}")
             if not (math.isfinite(self.T) and self.T > 0):
                 raise ParameterError(f"T must be > 0 and finite, got {self.T!r}")

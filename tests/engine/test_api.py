@@ -66,11 +66,45 @@ def test_bad_obstacles_and_states_are_refused():
 
 
 def test_a_blown_up_run_stops_with_an_error_not_nan_samples():
+    # dt far above the contact's stability limit: the rod rattling between two obstacles
+    # gains energy every bounce until an overlap passes d/4
     p = rodfall.Params(l=10.0, rho_l2=0.1, g=0.0, dt=2e-4, force_dt=True)
     x, y = center(p)
     with pytest.raises(rodfall.SimulationError, match="overlap exceeded"):
-        rodfall.simulate(p, obstacles=obstacles((x, y - 0.6)),
-                         state=rodfall.State(x, y, 0, 0, -2000.0, 0), T=0.1, sample_dt=2e-4)
+        rodfall.simulate(p, obstacles=obstacles((x, y - 0.6), (x, y + 0.6)),
+                         state=rodfall.State(x, y, 0, 0, -20.0, 0), T=0.4, sample_dt=2e-4)
+
+
+def test_simulate_refuses_bad_arguments_naming_them():
+    p = rodfall.Params(l=10.0, rho_l2=1.0)
+    for kwargs, name in [({"vx_std": -1.0}, "vx_std"), ({"vx_std": math.nan}, "vx_std"),
+                         ({"omega_std": -1.0}, "omega_std"), ({"T": "1"}, "T"),
+                         ({"sample_dt": 2.0}, "sample_dt")]:
+        with pytest.raises(rodfall.ParameterError, match=rf"^{name} "):
+            rodfall.simulate(p, seed=1, **({"T": 1.0} | kwargs))
+    with pytest.raises(rodfall.ParameterError, match=r"rodfall\.Params"):
+        rodfall.simulate({"l": 10.0, "rho_l2": 1.0}, seed=1, T=1.0)  # type: ignore[arg-type]
+    with pytest.raises(rodfall.ParameterError, match=r"rodfall\.State"):
+        rodfall.simulate(p, seed=1, T=1.0, state=(1.0, 2.0, 0, 0, 0, 0))  # type: ignore[arg-type]
+    # numpy scalars are numbers like any other
+    assert rodfall.Params(l=np.float32(10.0), rho_l2=np.int64(1)) == p
+
+
+def test_a_start_too_fast_to_resolve_contacts_is_refused():
+    """Moving a contact radius or more per dt, a rod steps over obstacles unseen (a
+    vx_std of 1e7 once ran a whole field without one contact)."""
+    p = rodfall.Params(l=10.0, rho_l2=5.0)
+    with pytest.raises(rodfall.ParameterError, match="contact radii per dt"):
+        rodfall.simulate(p, seed=2, T=0.2, vx_std=1e7)
+    x, y = center(p)
+    free = rodfall.Params(l=10.0, rho_l2=1e-3)
+    with pytest.raises(rodfall.ParameterError, match="contact radii per dt"):
+        rodfall.simulate(free, obstacles=np.empty((0, 2)), T=0.1,
+                         state=rodfall.State(x, y, 0, 0, 0, 2e4))  # its tips at 1e5 d per t
+    # gravity counts: a long enough fall would reach that speed too
+    with pytest.raises(rodfall.ParameterError, match="g T"):
+        rodfall.simulate(rodfall.Params(l=10.0, rho_l2=1.0, g=1e3), seed=1, T=100.0)
+    assert rodfall.simulate(p, seed=2, T=0.2, vx_std=1e3).stats["contact_steps"] > 0
 
 
 def test_trajectory_round_trips_through_hdf5(tmp_path):
