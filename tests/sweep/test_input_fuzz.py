@@ -90,6 +90,16 @@ def test_reported_cli_tracebacks_are_now_messages(no_simulation, args):
         assert "PiB of memory" in result.output and "raise sample_dt" in result.output
 
 
+def test_run_keeps_an_existing_out_file_unless_forced(no_simulation, tmp_path):
+    kept = tmp_path / "kept.h5"
+    kept.write_bytes(b"an export")
+    result = _run("--l", "30", "--rho-l2", "5", "--T", "1", "--out", kept)
+    assert result.exit_code == 1 and "--force" in result.output
+    assert kept.read_bytes() == b"an export"
+    forced = _run("--l", "30", "--rho-l2", "5", "--T", "1", "--out", kept, "--force")
+    assert isinstance(forced.exception, WouldSimulate)
+
+
 KEYS = ["l", "rho_l2", "mu", "realizations", "seed", "T", "sample_dt", "store_dt", "method",
         "vx_std", "omega_std", "coarse_dt", "max_lag", "allow_dense", "d", "m", "g", "k",
         "eps", "dt", "box_factor", "obstacle_radius"]

@@ -212,6 +212,31 @@ def test_extending_a_campaign_reuses_its_runs(serial_dir, tiny_spec, tmp_path):
     campaign = load_campaign(out)
     assert campaign.spec == more and len(campaign.summary()) == 6
     assert [r["realization"] for r in campaign.records(10, 2.0)] == [0, 1, 2, 3]
+    # the spec it replaced is kept in the manifest
+    assert [h["spec"]["realizations"] for h in campaign.manifest["spec_history"]] == [
+        tiny_spec.realizations]
+
+
+def test_a_campaign_of_another_name_is_refused_unless_replaced(serial_dir, tiny_spec,
+                                                              tmp_path):
+    """A mistyped --out must not re-point a campaign directory at another campaign."""
+    import shutil
+
+    from rodfall.sweep import CampaignMismatchError
+
+    out = tmp_path / "c"
+    shutil.copytree(serial_dir, out)
+    first = replace(tiny_spec, name="first")
+    assert run_campaign(first, out, workers=1).n_skipped == 12  # named now: same runs
+    before = (out / "manifest.json").read_bytes()
+    other = replace(tiny_spec, name="other", seed=tiny_spec.seed + 1)
+    with pytest.raises(CampaignMismatchError, match="replace-spec"):
+        run_campaign(other, out, workers=1)
+    assert (out / "manifest.json").read_bytes() == before  # nothing written
+    report = run_campaign(other, out, workers=1, replace_spec=True)
+    assert report.spec_changed and report.complete and report.n_skipped == 0
+    history = load_campaign(out).manifest["spec_history"]
+    assert [h["spec"]["name"] for h in history] == ["", "first"]
 
 
 def test_campaign_with_the_fast_method_runs_it(tmp_path):
@@ -223,3 +248,10 @@ def test_campaign_with_the_fast_method_runs_it(tmp_path):
     trajectories = load_campaign(out).trajectories(30, 8.0)
     assert len(trajectories) == 2
     assert all(t.stats["method"] == "fast" for t in trajectories)
+
+
+@pytest.mark.parametrize("workers", [0, -3, 1.5, "2", True])
+def test_a_bad_worker_count_is_refused_before_anything_is_written(tiny_spec, tmp_path, workers):
+    with pytest.raises(ValueError, match="workers"):
+        run_campaign(tiny_spec, tmp_path / "c", workers=workers)
+    assert not (tmp_path / "c").exists()

@@ -166,6 +166,13 @@ def test_export_cli_refuses_bad_arguments(tmp_path):
     assert r.exit_code == 2
     r = runner.invoke(main, ["sweep", "export", str(tmp_path), str(tmp_path / "o.txt")])
     assert r.exit_code == 2 and ".h5" in r.output
+    r = runner.invoke(main, ["sweep", "export", str(tmp_path), str(tmp_path),
+                             str(tmp_path / "o.h5")])
+    assert r.exit_code == 2 and "twice" in r.output
+    (tmp_path / "kept.h5").write_bytes(b"someone's file")
+    r = runner.invoke(main, ["sweep", "export", str(tmp_path), str(tmp_path / "kept.h5")])
+    assert r.exit_code == 1 and "--force" in r.output
+    assert (tmp_path / "kept.h5").read_bytes() == b"someone's file"
     (tmp_path / "x.h5").write_bytes(b"not hdf5")
     r = runner.invoke(main, ["figure", "3", str(tmp_path / "x.h5")])
     assert r.exit_code == 1 and "not a readable HDF5" in r.output

@@ -34,8 +34,8 @@ def _open_campaign(directory: str) -> Any:  # what load_campaign returns
         return load_campaign(directory)
     except FileNotFoundError as exc:
         raise click.ClickException(
-            f"{directory} is not a campaign directory (no manifest.json): {exc}. "
-            f"Run a campaign into it first, e.g. `rodfall demo --out {directory}`.") from None
+            f"{exc}. Run a campaign into it first (`rodfall sweep run SPEC --out "
+            f"{directory}`; `rodfall figure --help` names each figure's preset).") from None
     except ValueError as exc:
         raise click.ClickException(str(exc)) from None
 
@@ -145,7 +145,7 @@ def _demo_spec(realizations: int | None, T: float | None) -> CampaignSpec:
 @click.command("demo", short_help="Run the demo campaign; draw Figure 2 and a speed panel.")
 @click.option("--out", "-o", type=click.Path(file_okay=False), default="rodfall-demo",
               show_default=True, help="Campaign directory (reused: finished runs are kept).")
-@click.option("--workers", "-j", type=int, default=None,
+@click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
               help="Local worker processes [default: the CPUs available].")
 @click.option("--format", "fmt", type=click.Choice(["png", "pdf", "svg"]), default="png",
               show_default=True)
@@ -163,7 +163,7 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     _agg()
     from .. import figures
     from ..figures import fig2_dynamics, fig3_speed
-    from ..sweep import load_campaign, run_campaign
+    from ..sweep import CampaignMismatchError, load_campaign, run_campaign
 
     spec = _demo_spec(realizations, T)
     length = "the paper's T" if spec.T is None else f"T = {spec.T:g}"
@@ -171,7 +171,10 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
                f"{spec.realizations} realizations, {length}) into {out}")
     start = time.perf_counter()
     # the demo redoes runs of an older algorithm version instead of refusing them
-    report = run_campaign(spec, out, workers=workers, progress=not quiet, stale="rerun")
+    try:
+        report = run_campaign(spec, out, workers=workers, progress=not quiet, stale="rerun")
+    except CampaignMismatchError as exc:
+        raise click.ClickException(f"{exc} (or another --out for the demo)") from None
     if report.n_stale_rerun:
         click.echo(f"note: {report.n_stale_rerun} run(s) of an older algorithm version "
                    f"redone", err=True)

@@ -55,8 +55,9 @@ __all__ = ["run"]
               show_default=True)
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="Write the trajectory to this HDF5 file.")
+@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def run(seed, sample_dt, method, out, quiet, **fields) -> None:
+def run(seed, sample_dt, method, out, force, quiet, **fields) -> None:
     """Simulate one rod and print a summary."""
     from ..engine import SimulationError, simulate
 
@@ -64,9 +65,12 @@ def run(seed, sample_dt, method, out, quiet, **fields) -> None:
     try:
         params = Params(**given)
         check_run_size(params, params.run_time, sample_dt)
-    except ParameterError as err:
-        raise click.ClickException(str(err)) from None
+    except ParameterError as err:  # name the flags, not the Params fields
+        raise click.ClickException(str(err).replace("force_dt=True", "--force-dt").replace(
+            "allow_dense=True", "--allow-dense")) from None
     if out:
+        if Path(out).exists() and not force:
+            raise click.ClickException(f"--out {out} exists; give --force to overwrite it")
         _check_writable(out)
     try:
         traj = simulate(params, seed=seed, sample_dt=sample_dt, method=method,

@@ -94,9 +94,12 @@ def _terminate(signum: int, frame: Any) -> None:
               help="Start no run after this wall time (5400, 90m, 2h30m; a batch job's "
                    "limit less its longest run): the runs in flight finish, nothing is "
                    "lost, rerun to resume. SIGUSR1 does the same at once.")
+@click.option("--replace-spec", is_flag=True,
+              help="Run SPEC in an --out that holds a campaign of another name (refused "
+                   "otherwise); the runs it shares are reused, the replaced spec recorded.")
 def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
         redo_failed: bool, rerun_stale: bool, keep_stale: bool,
-        time_limit: str | None) -> None:
+        time_limit: str | None, replace_spec: bool) -> None:
     """Run the missing runs of SPEC into --out; finished runs are skipped.
 
     Exits 0 when every run of the campaign is finished, 1 when some failed, 2 when
@@ -107,7 +110,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     Ctrl-C or SIGTERM stop at once: the runs in flight are discarded.
     """
     from ..sweep import CampaignBusyError, StaleRunsError, run_campaign
-    from ..sweep.execute import CampaignInterrupted, parse_duration
+    from ..sweep.execute import CampaignInterrupted, SchedulerError, parse_duration
 
     if rerun_stale and keep_stale:
         raise click.UsageError("give --rerun-stale or --keep-stale, not both")
@@ -125,11 +128,12 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     try:
         report = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
                               progress=progress, redo_failed=redo_failed, stale=stale,
-                              time_limit=limit, stop_starting=stop_starting)
+                              time_limit=limit, stop_starting=stop_starting,
+                              replace_spec=replace_spec)
     except StaleRunsError as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(2)
-    except (CampaignBusyError, ValueError) as exc:
+    except (CampaignBusyError, SchedulerError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
     except CampaignInterrupted as exc:
         r = exc.report
@@ -148,8 +152,9 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
         click.echo(f"note: stale runs: {report.n_stale_rerun} redone, {report.n_stale_kept} "
                    f"kept", err=True)
     if report.spec_changed:
-        click.echo(f"note: {report.out} held another campaign spec; its finished runs that "
-                   f"this spec shares were reused, the others are kept and ignored", err=True)
+        click.echo(f"note: {report.out} held another campaign spec (kept in the manifest's "
+                   f"spec_history); its finished runs that this spec shares were reused, the "
+                   f"others are kept and ignored", err=True)
     if report.manifest_error:
         click.echo(f"manifest not updated ({report.manifest_error})", err=True)
     if report.stopped:
@@ -188,8 +193,9 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
 @click.option("--complete-only", is_flag=True,
               help="Only the conditions whose every run is done (a campaign still "
                    "running); the others' runs are listed as not done.")
+@click.option("--force", is_flag=True, help="Overwrite OUT.h5 if it exists.")
 def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
-           name: str | None, complete_only: bool) -> None:
+           name: str | None, complete_only: bool, force: bool) -> None:
     """Write campaign directories (or exports) SOURCE... into one compact file OUT.h5.
 
     The file holds the manifests with provenance, the summary table, every run's record
@@ -212,6 +218,10 @@ def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
                                      param_hint="SOURCE")
         if Path(src).resolve() == Path(out).resolve():
             raise click.BadParameter(f"{out} is also a source", param_hint="OUT.h5")
+    if len({Path(src).resolve() for src in inputs}) < len(inputs):
+        raise click.BadParameter("a source is given twice", param_hint="SOURCE")
+    if Path(out).exists() and not force:
+        raise click.ClickException(f"{out} exists; give --force to overwrite it")
     try:
         report = export_campaign(inputs, out, trajectories=trajectories,
                                  complete_only=complete_only,

@@ -17,6 +17,7 @@ from .campaign import SUMMARY_COLUMNS, Campaign, load_campaign, write_summary
 from .estimate import CampaignEstimate, estimate
 from .execute import (
     CampaignInterrupted,
+    CampaignMismatchError,
     CampaignReport,
     StaleRunsError,
     default_workers,
@@ -37,6 +38,7 @@ __all__ = [
     "CampaignBusyError",
     "CampaignEstimate",
     "CampaignInterrupted",
+    "CampaignMismatchError",
     "CampaignReport",
     "CampaignSpec",
     "Condition",

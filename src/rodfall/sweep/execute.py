@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import numbers
 import os
 import signal
 import socket
@@ -50,6 +51,15 @@ __all__ = ["STALE_CHOICES", "CampaignInterrupted", "CampaignReport", "StaleRunsE
 
 #: What :func:`run_campaign` does with stale runs (made with another algorithm version).
 STALE_CHOICES = ("refuse", "rerun", "keep")
+
+
+class CampaignMismatchError(ValueError):
+    """The campaign directory holds a campaign of another name (a mistyped ``--out``, or
+    ``replace_spec`` not given). Nothing was run or written."""
+
+
+class SchedulerError(RuntimeError):
+    """The Dask scheduler given could not be reached; no run was started."""
 
 
 class StaleRunsError(RuntimeError):
@@ -215,6 +225,7 @@ def _manifest(spec: CampaignSpec, plan: Sequence[RunTask], previous: dict[str, A
         "kept_stale": {k: v for k, v in previous.get("kept_stale", {}).items()
                        if k in planned},
         "sessions": list(previous.get("sessions", [])),
+        "spec_history": list(previous.get("spec_history", [])),
     }
 
 
@@ -229,7 +240,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                  tasks: Sequence[RunTask] | None = None, summarize: bool = True,
                  on_outcome: Callable[[RunOutcome], None] | None = None,
                  stale: str = "refuse", time_limit: float | None = None,
-                 stop_starting: threading.Event | None = None) -> CampaignReport:
+                 stop_starting: threading.Event | None = None,
+                 replace_spec: bool = False) -> CampaignReport:
     """Run the missing runs of ``spec`` into the campaign directory ``out``.
 
     Parameters
@@ -260,6 +272,12 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         set; the next call resumes.
     stop_starting : threading.Event, optional
         The same on demand: once set, no run is started (the CLI sets it on SIGUSR1).
+    replace_spec : bool
+        Run ``spec`` in a directory that holds a campaign of another name
+        (:class:`CampaignMismatchError` otherwise). A spec of the same name (more
+        realizations, another grid) is always taken. Either way the finished runs it
+        shares are reused, the others kept and ignored, and the replaced spec is appended
+        to the manifest's ``spec_history``.
 
     Returns a :class:`CampaignReport`. A run that raises is recorded as failed and the
     others go on; a run file that cannot be written because the disk (or quota) is full
@@ -271,6 +289,9 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
     """
     if stale not in STALE_CHOICES:
         raise ValueError(f"stale must be one of {STALE_CHOICES}, got {stale!r}")
+    if workers is not None and (isinstance(workers, bool)
+                                or not isinstance(workers, numbers.Integral) or workers < 1):
+        raise ValueError(f"workers must be a positive integer or None, got {workers!r}")
     if time_limit is not None and not time_limit > 0:
         raise ValueError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
     start = time.perf_counter()
@@ -287,6 +308,11 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             previous = read_manifest(out)
         except FileNotFoundError:
             previous = {}
+        held = previous.get("spec", {}).get("name")
+        if held and held != spec.name and not replace_spec:  # "": an unnamed campaign
+            raise CampaignMismatchError(
+                f"{out} holds the campaign {held!r}, not {spec.name!r}: give another "
+                f"directory, or --replace-spec (replace_spec=True) to run {spec.name!r} there")
         found = cached_run_infos(out, [t.run_id for t in todo_all])
         infos = {t.run_id: found.get(t.run_id) for t in todo_all}
         done = {rid for rid, info in infos.items() if info and info["run_id"] == rid}
@@ -311,7 +337,11 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         report.n_stale_rerun = len(stale_runs) if stale == "rerun" else 0
         report.n_stale_kept = len(unresolved) if stale == "keep" else 0
         report.spec_changed = bool(previous) and previous.get("spec") != spec.to_dict()
-        manifest = _manifest(spec, plan, {**previous, "kept_stale": kept}, out)
+        history = list(previous.get("spec_history", []))
+        if report.spec_changed:
+            history.append({"replaced": _now(), "spec": previous.get("spec")})
+        manifest = _manifest(spec, plan, {**previous, "kept_stale": kept,
+                                          "spec_history": history}, out)
         n_workers = min(workers or default_workers(), max(1, len(todo)))
         backend = "dask" if scheduler is not None else ("serial" if n_workers <= 1 else "pool")
         session = {"started": _now(), "host": socket.gethostname(), "backend": backend,
@@ -599,10 +629,13 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
     from distributed import as_completed as dask_completed
 
     own = not isinstance(scheduler, Client)
-    if own and Path(str(scheduler)).is_file():
-        client = Client(scheduler_file=str(scheduler))
-    else:
-        client = Client(scheduler) if own else scheduler
+    try:
+        if own and Path(str(scheduler)).is_file():
+            client = Client(scheduler_file=str(scheduler))
+        else:
+            client = Client(scheduler) if own else scheduler
+    except OSError as exc:  # distributed raises OSError (TimeoutError) when unreachable
+        raise SchedulerError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
     futures: list[Any] = []
     try:
         if not todo or not gate.open():

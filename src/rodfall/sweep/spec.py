@@ -327,7 +327,7 @@ def _parse(data: dict[str, Any]) -> CampaignSpec:
     kw["physics"] = {k: number(sweep[k], f"sweep.{k}") for k in PHYSICS_KEYS
                      if k in sweep and k not in axes}
     spec = CampaignSpec(**kw)
-    _check_runs(spec)
+    _check_runs(spec, frozenset(sweep))
     return spec
 
 
@@ -373,8 +373,14 @@ def _points(sweep: dict[str, Any]) -> tuple[dict[str, Any], ...]:
     return tuple(points)
 
 
-def _check_runs(spec: CampaignSpec) -> None:
-    """Refuse what would fail at run time: Params checks, time grid, empty grid."""
+def _unset(key: str, given: frozenset[str]) -> str:
+    """A note for an error about a key the file did not set."""
+    return "" if key in given else f" (the default; set {key} in [sweep])"
+
+
+def _check_runs(spec: CampaignSpec, given: frozenset[str] = frozenset()) -> None:
+    """Refuse what would fail at run time: Params checks, time grid, empty grid.
+    ``given``: the keys the file set, so that an error about a default says so."""
     if spec.seed >= 2**63:
         raise SpecError(f"sweep.seed: must be < 2**63, got {spec.seed}")
     if not spec.conditions():
@@ -387,7 +393,10 @@ def _check_runs(spec: CampaignSpec) -> None:
         except ParameterError as exc:
             field_name = str(exc).split(" ", 1)[0]
             key = field_name if field_name in _SWEEP_KEYS else "parameters"
-            raise SpecError(f"sweep.{key}: {exc} (condition {c.label()})") from None
+            text = str(exc).replace("(pass force_dt=True to override)",
+                                    "(a campaign keeps dt within it)").replace(
+                "(pass allow_dense=True to override)", "(allow_dense = true overrides)")
+            raise SpecError(f"sweep.{key}: {text} (condition {c.label()})") from None
         multiple(spec.sample_dt, p.dt, "sweep.sample_dt", "dt")
         multiple(p.run_time, p.dt, "sweep.T", "dt")
         if p.run_time < 2 * spec.sample_dt:
@@ -395,8 +404,12 @@ def _check_runs(spec: CampaignSpec) -> None:
         for key in ("coarse_dt", "max_lag"):
             value = getattr(spec, key)
             if value is not None and value > p.run_time:
-                raise SpecError(f"sweep.{key}: must be <= T = {p.run_time:g}, got {value!r}")
-    multiple(spec.store_dt, spec.sample_dt, "sweep.store_dt", "sample_dt")
+                raise SpecError(f"sweep.{key}: must be <= T = {p.run_time:g}, got "
+                                f"{value!r}{_unset(key, given)}")
+    try:
+        multiple(spec.store_dt, spec.sample_dt, "sweep.store_dt", "sample_dt")
+    except SpecError as exc:
+        raise SpecError(f"{exc}{_unset('store_dt', given)}") from None
 
 
 def load_spec(source: str | Path) -> CampaignSpec:
