@@ -43,6 +43,9 @@ def validate_obstacles(xy: np.ndarray, box: float) -> np.ndarray:
     Positions outside ``[0, L)`` are wrapped into the box (the field is periodic); an
     array already inside it is returned as it is (no copy when it is C-contiguous).
     """
+    if np.iscomplexobj(xy) or not np.issubdtype(np.asarray(xy).dtype, np.number):
+        raise ParameterError(f"obstacles must be real numbers, got dtype "
+                             f"{np.asarray(xy).dtype}")
     arr = np.asarray(xy, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise ParameterError(f"obstacles must have shape (N, 2), got {arr.shape}")

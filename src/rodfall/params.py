@@ -280,9 +280,17 @@ class State:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = float(getattr(self, f.name))
+            raw = getattr(self, f.name)
+            if isinstance(raw, np.ndarray) and raw.ndim == 0:  # e.g. np.asarray(x)
+                raw = raw[()]
+            if isinstance(raw, bool | np.bool_) or not isinstance(raw, numbers.Real):
+                raise ParameterError(f"State.{f.name} must be a real number, got {raw!r}")
+            value = float(raw)
             if not math.isfinite(value):
                 raise ParameterError(f"State.{f.name} must be finite, got {value!r}")
+            if f.name in ("x", "y") and abs(value) > MAX_BOX:
+                raise ParameterError(f"State.{f.name} must lie within 2^40 = {MAX_BOX:.3g} d "
+                                     f"of the origin (double precision), got {value!r}")
             object.__setattr__(self, f.name, value)
 
     def as_tuple(self) -> tuple[float, float, float, float, float, float]:

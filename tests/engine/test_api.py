@@ -57,6 +57,14 @@ def test_bad_obstacles_and_states_are_refused():
                          state=rodfall.State(x, y, 0, 0, 0, 0), T=1.0)
     with pytest.raises(rodfall.ParameterError, match=r"State\.vx"):
         rodfall.State(x, y, 0, np.inf, 0, 0)
+    with pytest.raises(rodfall.ParameterError, match=r"State\.x .*2\^40"):
+        rodfall.State(1e300, y, 0, 0, 0, 0)
+    with pytest.raises(rodfall.ParameterError, match=r"State\.theta .*real"):
+        rodfall.State(x, y, "0", 0, 0, 0)
+    assert rodfall.State(np.asarray(x), np.float32(y), 0, 0, 0, 0).x == x
+    with pytest.raises(rodfall.ParameterError, match="real numbers"):
+        rodfall.simulate(p, obstacles=np.array([[1.0 + 1j, 2.0]]), T=1.0,
+                         state=rodfall.State(x, y, 0, 0, 0, 0))
     with pytest.raises(rodfall.ParameterError, match="method"):
         rodfall.simulate(p, seed=1, T=1.0, method="rk4")
     with pytest.raises(rodfall.ParameterError, match="sample_dt"):
