@@ -2,7 +2,7 @@
 restitution the engine gives at each time step.
 
     rodfall sweep run convergence --out DIR -j 1
-    rodfall sweep export DIR benchmarks/results/convergence.h5
+    rodfall sweep export DIR benchmarks/results/convergence.h5 --force
     python benchmarks/convergence.py benchmarks/results/convergence.h5 \
         --json benchmarks/results/convergence.json --figure docs/images/convergence.png
 

@@ -19,7 +19,7 @@ from ._kernels.workspace import HISTORY_CAPACITY, Workspace, kernel_params
 from ._version import __version__
 from .methods import METHODS, Method, algorithm_version
 from .obstacles import ObstacleField, random_obstacles
-from .params import ParameterError, Params, State, check_run_size
+from .params import MAX_MOVE_PER_DT, ParameterError, Params, State, check_run_size, start_speed
 from .start import SimulationError, draw_start, initial_state, overlapping, seed_sequences
 from .trajectory import Trajectory
 
@@ -44,30 +44,26 @@ def _steps(duration: float, dt: float, name: str) -> int:
     return n
 
 
-#: Largest distance (in units of the contact radius) the rod's fastest point may move in a
-#: dt: beyond ~1 a step can jump over an obstacle unseen, and far below it the contact
-#: law's overlap (~v sqrt(m/k)) is already too deep to resolve.
-MAX_MOVE_PER_DT = 0.1
-
-
-def _real(value: object, name: str, minimum: float = 0.0) -> float:
-    """``value`` as a finite float ``>= minimum``, or a ParameterError naming ``name``."""
+def _real(value: object, name: str, positive: bool = False) -> float:
+    """``value`` as a finite float, ``> 0`` if ``positive`` else ``>= 0``, or a
+    ParameterError naming ``name``."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real) \
-            or not math.isfinite(value) or value < minimum:
-        raise ParameterError(f"{name} must be a finite real number >= {minimum:g}, "
-                             f"got {value!r}")
+            or not math.isfinite(value) or value < 0 or (positive and value == 0):
+        raise ParameterError(f"{name} must be a finite real number {'>' if positive else '>='}"
+                             f" 0, got {value!r}")
     return float(value)
 
 
-def _check_speed(params: Params, state: State, duration: float) -> None:
-    """Refuse a start so fast that the rod would move past obstacles between steps."""
-    h = 0.5 * params.l
-    fastest = math.hypot(state.vx, state.vy) + h * abs(state.omega) + params.g * duration
+def _check_speed(params: Params, state: State) -> None:
+    """Refuse a start so fast that the rod would step past obstacles unseen
+    (:data:`~rodfall.params.MAX_MOVE_PER_DT`). Later speeds are the contact law's to
+    bound: an overlap past d/4 stops the run with a SimulationError."""
+    fastest = start_speed(params, state.vx, state.vy, state.omega)
     move = fastest * params.dt / params.contact_radius
     if move > MAX_MOVE_PER_DT:
         raise ParameterError(
-            f"the rod would move up to {move:.3g} contact radii per dt (|v| + (l/2)|omega| + "
-            f"g T = {fastest:.3g} d per time unit, dt = {params.dt:g}); at most "
+            f"the rod would move {move:.3g} contact radii in its first dt (|v| + (l/2)|omega| "
+            f"= {fastest:.3g} d per time unit, dt = {params.dt:g}); at most "
             f"{MAX_MOVE_PER_DT:g} resolves its contacts: start it slower (vx_std, "
             f"omega_std, state) or lower dt")
 
@@ -125,8 +121,8 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         raise ParameterError(f"state must be a rodfall.State, got {type(state).__name__}")
     if method not in METHODS:
         raise ParameterError(f"method must be one of {METHODS}, got {method!r}")
-    duration = params.run_time if T is None else _real(T, "T")
-    sample_dt = _real(sample_dt, "sample_dt")
+    duration = params.run_time if T is None else _real(T, "T", positive=True)
+    sample_dt = _real(sample_dt, "sample_dt", positive=True)
     if sample_dt > duration:
         raise ParameterError(f"sample_dt must be <= T = {duration:g} (at least two samples), "
                              f"got {sample_dt!r}")
@@ -153,7 +149,7 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             params, field, np.random.default_rng(seed_sequences(seed)[1]), vx_std, omega_std)
     elif overlapping(field, params, state.x, state.y, state.theta):
         raise ParameterError("state overlaps an obstacle; start the rod in free space")
-    _check_speed(params, state, duration)
+    _check_speed(params, state)
 
     ws = Workspace(state, n_end // sample_every + 1)
     p = kernel_params(params, len(field), method, sample_every)

@@ -21,6 +21,11 @@ TRAP_TIME = 0.5
 #: Largest box side ``L = box_factor l`` (in ``d``): positions keep a resolution of
 #: ~1e-4 d in float64 (and ``l**2`` cannot overflow).
 MAX_BOX = 2.0**40
+#: Largest distance, in contact radii, the rod's fastest point may move in its first
+#: ``dt``: near one a step can pass an obstacle unseen, and the contact law's overlap
+#: (~ v sqrt(m/k)) is too deep to resolve long before (:func:`rodfall.simulate` refuses
+#: faster starts, campaign files a spread that could draw one).
+MAX_MOVE_PER_DT = 0.1
 #: Most obstacles in a field (``N = rho_l2 box_factor^2``); 1e8 take ~5 GB with the grid.
 MAX_OBSTACLES = 10**8
 #: Bytes of memory one sample of a run takes (the trajectory's 8 columns and the
@@ -89,7 +94,7 @@ class Params:
                 raise ParameterError(f"{name} must be a real number, got {value!r}")
             if not math.isfinite(value):
                 raise ParameterError(f"{name} must be finite, got {value!r}")
-            object.__setattr__(self, name, float(value))
+            object.__setattr__(self, name, _as_float(value))
         for name in ("l", "rho_l2", "d", "m", "k", "dt", "box_factor"):
             if getattr(self, name) <= 0:
                 raise ParameterError(f"{name} must be > 0, got {getattr(self, name)!r}")
@@ -285,7 +290,7 @@ class State:
                 raw = raw[()]
             if isinstance(raw, bool | np.bool_) or not isinstance(raw, numbers.Real):
                 raise ParameterError(f"State.{f.name} must be a real number, got {raw!r}")
-            value = float(raw)
+            value = _as_float(raw)
             if not math.isfinite(value):
                 raise ParameterError(f"State.{f.name} must be finite, got {value!r}")
             if f.name in ("x", "y") and abs(value) > MAX_BOX:
@@ -295,6 +300,19 @@ class State:
 
     def as_tuple(self) -> tuple[float, float, float, float, float, float]:
         return (self.x, self.y, self.theta, self.vx, self.vy, self.omega)
+
+
+def _as_float(value: numbers.Real) -> float:
+    """A float; a float32 through its shortest decimal (``np.float32(1e-6)`` is
+    ``1e-06``, not ``9.99999997e-07``, so that durations stay multiples of ``dt``)."""
+    if isinstance(value, np.floating) and value.dtype.itemsize < 8:
+        return float(str(value))
+    return float(value)
+
+
+def start_speed(params: Params, vx: float, vy: float, omega: float) -> float:
+    """Speed ``|v| + (l/2)|omega|`` (d per time unit) of the rod's fastest point."""
+    return math.hypot(vx, vy) + 0.5 * params.l * abs(omega)
 
 
 def moment_of_inertia(l: float, d: float, m: float) -> float:

@@ -94,25 +94,29 @@ def test_simulate_refuses_bad_arguments_naming_them():
         rodfall.simulate({"l": 10.0, "rho_l2": 1.0}, seed=1, T=1.0)  # type: ignore[arg-type]
     with pytest.raises(rodfall.ParameterError, match=r"rodfall\.State"):
         rodfall.simulate(p, seed=1, T=1.0, state=(1.0, 2.0, 0, 0, 0, 0))  # type: ignore[arg-type]
-    # numpy scalars are numbers like any other
+    # numpy scalars are numbers like any other; a float32 dt stays a divisor of T
     assert rodfall.Params(l=np.float32(10.0), rho_l2=np.int64(1)) == p
+    assert rodfall.Params(l=10.0, rho_l2=1.0, dt=np.float32(1e-6)).dt == 1e-6
+    with pytest.raises(rodfall.ParameterError, match=r"^T .*> 0"):
+        rodfall.simulate(p, seed=1, T=0.0)
 
 
 def test_a_start_too_fast_to_resolve_contacts_is_refused():
     """Moving a contact radius or more per dt, a rod steps over obstacles unseen (a
     vx_std of 1e7 once ran a whole field without one contact)."""
     p = rodfall.Params(l=10.0, rho_l2=5.0)
-    with pytest.raises(rodfall.ParameterError, match="contact radii per dt"):
+    with pytest.raises(rodfall.ParameterError, match="contact radii in its first dt"):
         rodfall.simulate(p, seed=2, T=0.2, vx_std=1e7)
     x, y = center(p)
     free = rodfall.Params(l=10.0, rho_l2=1e-3)
-    with pytest.raises(rodfall.ParameterError, match="contact radii per dt"):
+    with pytest.raises(rodfall.ParameterError, match=r"move 0\.2 contact radii"):
         rodfall.simulate(free, obstacles=np.empty((0, 2)), T=0.1,
                          state=rodfall.State(x, y, 0, 0, 0, 2e4))  # its tips at 1e5 d per t
-    # gravity counts: a long enough fall would reach that speed too
-    with pytest.raises(rodfall.ParameterError, match="g T"):
-        rodfall.simulate(rodfall.Params(l=10.0, rho_l2=1.0, g=1e3), seed=1, T=100.0)
     assert rodfall.simulate(p, seed=2, T=0.2, vx_std=1e3).stats["contact_steps"] > 0
+    # the limit is the start's: gravity may take a free fall past it (1e5 d per t at T)
+    fall = rodfall.simulate(rodfall.Params(l=10.0, rho_l2=1e-3, g=1e6), T=0.1,
+                            obstacles=np.empty((0, 2)), state=rodfall.State(x, y, 0, 0, 0, 0))
+    assert fall.vy[-1] == pytest.approx(-1e5)
 
 
 def test_trajectory_round_trips_through_hdf5(tmp_path):

@@ -230,7 +230,7 @@ def test_a_campaign_of_another_name_is_refused_unless_replaced(serial_dir, tiny_
     assert run_campaign(first, out, workers=1).n_skipped == 12  # named now: same runs
     before = (out / "manifest.json").read_bytes()
     other = replace(tiny_spec, name="other", seed=tiny_spec.seed + 1)
-    with pytest.raises(CampaignMismatchError, match="replace-spec"):
+    with pytest.raises(CampaignMismatchError, match="replace_spec=True"):
         run_campaign(other, out, workers=1)
     assert (out / "manifest.json").read_bytes() == before  # nothing written
     report = run_campaign(other, out, workers=1, replace_spec=True)

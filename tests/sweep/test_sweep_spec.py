@@ -247,3 +247,12 @@ def test_every_part_of_an_exact_grid_runs_its_presets_runs_and_the_fast_presets_
             assert tasks, f.name
             outside = [t.run_id for t in tasks if t.run_id not in runs]
             assert not outside, (f.name, len(outside))
+
+
+def test_a_start_spread_too_fast_to_resolve_contacts_is_refused_at_load():
+    """simulate refuses a start that moves 0.1 contact radii in a dt; a campaign whose
+    spread would draw such starts is refused when it is read, not run by run."""
+    for key, value in (("vx_std", 1e5), ("omega_std", 1e4), ("vx_std", [1.0, 1e5])):
+        with pytest.raises(SpecError, match=rf"sweep\.{key}: a start six spreads"):
+            parse_spec({"sweep": {**TINY, key: value}})
+    assert parse_spec({"sweep": {**TINY, "vx_std": 100.0}}).vx_std == 100.0

@@ -109,7 +109,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     too: rerunning redoes them unless --skip-failed).
     Ctrl-C or SIGTERM stop at once: the runs in flight are discarded.
     """
-    from ..sweep import CampaignBusyError, StaleRunsError, run_campaign
+    from ..sweep import CampaignBusyError, CampaignMismatchError, StaleRunsError, run_campaign
     from ..sweep.execute import CampaignInterrupted, SchedulerError, parse_duration
 
     if rerun_stale and keep_stale:
@@ -133,6 +133,9 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     except StaleRunsError as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(2)
+    except CampaignMismatchError as exc:
+        raise click.ClickException(str(exc).replace("replace_spec=True",
+                                                    "--replace-spec")) from None
     except (CampaignBusyError, SchedulerError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
     except CampaignInterrupted as exc:

@@ -312,7 +312,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         if held and held != spec.name and not replace_spec:  # "": an unnamed campaign
             raise CampaignMismatchError(
                 f"{out} holds the campaign {held!r}, not {spec.name!r}: give another "
-                f"directory, or --replace-spec (replace_spec=True) to run {spec.name!r} there")
+                f"directory, or replace_spec=True to run {spec.name!r} there")
         found = cached_run_infos(out, [t.run_id for t in todo_all])
         infos = {t.run_id: found.get(t.run_id) for t in todo_all}
         done = {rid for rid, info in infos.items() if info and info["run_id"] == rid}

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from ..methods import METHODS
-from ..params import MAX_BOX, ParameterError, Params, check_run_size
+from ..params import MAX_BOX, MAX_MOVE_PER_DT, ParameterError, Params, check_run_size, start_speed
 from ._checks import (
     SpecError,
     axis,
@@ -397,6 +397,16 @@ def _check_runs(spec: CampaignSpec, given: frozenset[str] = frozenset()) -> None
                                     "(a campaign keeps dt within it)").replace(
                 "(pass allow_dense=True to override)", "(allow_dense = true overrides)")
             raise SpecError(f"sweep.{key}: {text} (condition {c.label()})") from None
+        # a start drawn six spreads out must still resolve its first contacts
+        vx_std, omega_std = spec.setting(c, "vx_std"), spec.setting(c, "omega_std")
+        omega_std = 1.0 / c.l if omega_std is None else omega_std
+        fastest = start_speed(p, 6.0 * vx_std, 0.0, 6.0 * omega_std)
+        if fastest * p.dt / p.contact_radius > MAX_MOVE_PER_DT:
+            key = "vx_std" if vx_std >= 0.5 * c.l * omega_std else "omega_std"
+            raise SpecError(f"sweep.{key}: a start six spreads out would move "
+                            f"{fastest * p.dt / p.contact_radius:.3g} contact radii in its "
+                            f"first dt, more than the {MAX_MOVE_PER_DT:g} that resolves a "
+                            f"contact (condition {c.label()})")
         multiple(spec.sample_dt, p.dt, "sweep.sample_dt", "dt")
         multiple(p.run_time, p.dt, "sweep.T", "dt")
         if p.run_time < 2 * spec.sample_dt:
