@@ -98,6 +98,8 @@ def test_run_keeps_an_existing_out_file_unless_forced(no_simulation, tmp_path):
     assert kept.read_bytes() == b"an export"
     forced = _run("--l", "30", "--rho-l2", "5", "--T", "1", "--out", kept, "--force")
     assert isinstance(forced.exception, WouldSimulate)
+    text = _run("--l", "30", "--rho-l2", "5", "--T", "1", "--out", tmp_path / "run.txt")
+    assert text.exit_code == 2 and ".h5" in text.output
 
 
 KEYS = ["l", "rho_l2", "mu", "realizations", "seed", "T", "sample_dt", "store_dt", "method",

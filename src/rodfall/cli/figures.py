@@ -213,7 +213,8 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
 @click.option("--fps", type=click.IntRange(1, 120), default=25, show_default=True)
 @click.option("--frames", "max_frames", type=click.IntRange(1), default=300,
               show_default=True, help="Most frames, evenly spaced in time.")
-@click.option("--t-max", type=float, default=None, help="Last time shown [default: the end].")
+@click.option("--t-max", type=click.FloatRange(min=0.0, min_open=True), default=None,
+              help="Last time shown [default: the end].")
 def animate(run: str, out: str, fps: int, max_frames: int, t_max: float | None) -> None:
     """Animate one run file: the rod and the obstacles around it, with the time shown.
 

@@ -18,6 +18,9 @@ def _check_writable(out: str) -> None:
     path = Path(out)
     if path.is_dir():
         raise click.BadParameter(f"{out} is a directory", param_hint="--out")
+    if path.suffix not in (".h5", ".hdf5"):
+        raise click.BadParameter(f"{out}: the trajectory is HDF5, give an .h5 file",
+                                 param_hint="--out")
     probe = path.with_name(f".{path.name}.probe{os.getpid()}")
     try:
         probe.open("w").close()
