@@ -7,7 +7,6 @@ arrays they share are :mod:`rodfall._kernels` (see its concept -> file map).
 from __future__ import annotations
 
 import math
-import numbers
 import time
 
 import numpy as np
@@ -19,7 +18,15 @@ from ._kernels.workspace import HISTORY_CAPACITY, Workspace, kernel_params
 from ._version import __version__
 from .methods import METHODS, Method, algorithm_version
 from .obstacles import ObstacleField, random_obstacles
-from .params import MAX_MOVE_PER_DT, ParameterError, Params, State, check_run_size, start_speed
+from .params import (
+    MAX_MOVE_PER_DT,
+    ParameterError,
+    Params,
+    State,
+    check_run_size,
+    is_real,
+    start_speed,
+)
 from .start import SimulationError, draw_start, initial_state, overlapping, seed_sequences
 from .trajectory import Trajectory
 
@@ -47,8 +54,8 @@ def _steps(duration: float, dt: float, name: str) -> int:
 def _real(value: object, name: str, positive: bool = False) -> float:
     """``value`` as a finite float, ``> 0`` if ``positive`` else ``>= 0``, or a
     ParameterError naming ``name``."""
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real) \
-            or not math.isfinite(value) or value < 0 or (positive and value == 0):
+    if not is_real(value) or not math.isfinite(value) or value < 0 \
+            or (positive and value == 0):
         raise ParameterError(f"{name} must be a finite real number {'>' if positive else '>='}"
                              f" 0, got {value!r}")
     return float(value)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import asdict, dataclass, fields
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 
@@ -90,7 +90,7 @@ class Params:
         for name in ("l", "rho_l2", "d", "m", "g", "k", "eps", "dt", "mu", "box_factor",
                      "obstacle_radius"):
             value = getattr(self, name)
-            if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+            if not is_real(value):
                 raise ParameterError(f"{name} must be a real number, got {value!r}")
             if not math.isfinite(value):
                 raise ParameterError(f"{name} must be finite, got {value!r}")
@@ -130,7 +130,7 @@ class Params:
                 f"got L = {self.box_factor * self.l:g}"
             )
         if self.T is not None:
-            if isinstance(self.T, bool | np.bool_) or not isinstance(self.T, numbers.Real):
+            if not is_real(self.T):
                 raise ParameterError(f"T must be a number or None, got {self.T!r}")
             if not (math.isfinite(self.T) and self.T > 0):
                 raise ParameterError(f"T must be > 0 and finite, got {self.T!r}")
@@ -288,7 +288,7 @@ class State:
             raw = getattr(self, f.name)
             if isinstance(raw, np.ndarray) and raw.ndim == 0:  # e.g. np.asarray(x)
                 raw = raw[()]
-            if isinstance(raw, bool | np.bool_) or not isinstance(raw, numbers.Real):
+            if not is_real(raw):
                 raise ParameterError(f"State.{f.name} must be a real number, got {raw!r}")
             value = _as_float(raw)
             if not math.isfinite(value):
@@ -302,7 +302,12 @@ class State:
         return (self.x, self.y, self.theta, self.vx, self.vy, self.omega)
 
 
-def _as_float(value: numbers.Real) -> float:
+def is_real(value: object) -> TypeGuard[float]:  # numbers.Real: mypy cannot compare it
+    """A real number (numpy scalars included), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _as_float(value: float) -> float:
     """A float; a float32 through its shortest decimal (``np.float32(1e-6)`` is
     ``1e-06``, not ``9.99999997e-07``, so that durations stay multiples of ``dt``)."""
     if isinstance(value, np.floating) and value.dtype.itemsize < 8:

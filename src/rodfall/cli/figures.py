@@ -174,8 +174,8 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     try:
         report = run_campaign(spec, out, workers=workers, progress=not quiet, stale="rerun")
     except CampaignMismatchError as exc:
-        raise click.ClickException(str(exc).split(": give")[0] + ": give the demo another "
-                                   "--out") from None
+        raise click.ClickException(f"{exc.out} holds the campaign {exc.held!r}, not the "
+                                   f"demo: give the demo another --out") from None
     if report.n_stale_rerun:
         click.echo(f"note: {report.n_stale_rerun} run(s) of an older algorithm version "
                    f"redone", err=True)

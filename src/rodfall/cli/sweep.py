@@ -134,8 +134,8 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
         click.echo(f"Error: {exc}", err=True)
         sys.exit(2)
     except CampaignMismatchError as exc:
-        raise click.ClickException(str(exc).replace("replace_spec=True",
-                                                    "--replace-spec")) from None
+        raise click.ClickException(str(CampaignMismatchError(
+            exc.out, exc.held, exc.wanted, remedy="--replace-spec"))) from None
     except (CampaignBusyError, SchedulerError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
     except CampaignInterrupted as exc:

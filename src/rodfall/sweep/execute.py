@@ -54,8 +54,15 @@ STALE_CHOICES = ("refuse", "rerun", "keep")
 
 
 class CampaignMismatchError(ValueError):
-    """The campaign directory holds a campaign of another name (a mistyped ``--out``, or
-    ``replace_spec`` not given). Nothing was run or written."""
+    """The campaign directory ``out`` holds the campaign ``held``, not ``wanted`` (a
+    mistyped ``--out``, or ``replace_spec`` not given). Nothing was run or written.
+    ``remedy`` words the way out; the command line passes its own flag."""
+
+    def __init__(self, out: Path, held: str, wanted: str,
+                 remedy: str = "replace_spec=True") -> None:
+        super().__init__(f"{out} holds the campaign {held!r}, not {wanted!r}: give another "
+                         f"directory, or {remedy} to run {wanted!r} there")
+        self.out, self.held, self.wanted = out, held, wanted
 
 
 class SchedulerError(RuntimeError):
@@ -310,9 +317,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             previous = {}
         held = previous.get("spec", {}).get("name")
         if held and held != spec.name and not replace_spec:  # "": an unnamed campaign
-            raise CampaignMismatchError(
-                f"{out} holds the campaign {held!r}, not {spec.name!r}: give another "
-                f"directory, or replace_spec=True to run {spec.name!r} there")
+            raise CampaignMismatchError(out, held, spec.name)
         found = cached_run_infos(out, [t.run_id for t in todo_all])
         infos = {t.run_id: found.get(t.run_id) for t in todo_all}
         done = {rid for rid, info in infos.items() if info and info["run_id"] == rid}
