@@ -44,8 +44,10 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"what": f"mu = {args.mu}, T = {args.T:g}, seeds 1-{args.seeds}, exact "
-                       "and fast alternately in one process", "results": results}, f,
-                      indent=1)
+                       "and fast alternately in one process",
+                       "algorithm_versions": {m: rodfall.ALGORITHM_VERSIONS[m]
+                                              for m in ("exact", "fast")},
+                       "results": results}, f, indent=1)
 
 
 if __name__ == "__main__":
