@@ -21,9 +21,9 @@ from rodfall.sweep import (
 from rodfall.sweep.estimate import (
     STEP_SECONDS,
     exact_fraction,
-    exact_friction_factor,
     exact_kernel_seconds,
     fast_kernel_rate,
+    friction_factor,
 )
 from rodfall.sweep.estimate import run_seconds as estimate_run_seconds
 
@@ -189,16 +189,38 @@ def test_the_exact_friction_estimate_is_within_1_5x_of_each_measured_part():
     setup = estimate_run_seconds(spec, c) - exact_kernel_seconds(c.rho_l2, c.l, p.run_time,
                                                                  p.dt, c.mu)
     assert 0 < setup < 1
-    assert exact_friction_factor(0.0, 1000) == 1.0
-    assert exact_friction_factor(0.01, 1000) == exact_friction_factor(0.1, 1000)
-    assert exact_friction_factor(1.0, 30) == pytest.approx(exact_friction_factor(1.0, 3000))
+    for method in ("exact", "fast"):
+        assert friction_factor(0.0, 1000, method) == 1.0
+        assert friction_factor(0.01, 1000, method) == friction_factor(0.1, 1000, method)
+        assert friction_factor(1.0, 30, method) == pytest.approx(
+            friction_factor(1.0, 3000, method))
+
+
+def test_the_fast_friction_estimate_is_within_1_5x_of_the_measured_friction_fast_campaign():
+    """friction-fast (fast 9, 14304 runs) run fresh on 2 workers in 851 s; its per-condition
+    kernel costs in benchmarks/results/friction_fast_costs.json: each (l, mu) part's kernel
+    estimate within 1.5x of measured and the whole campaign's wall within 1.5x. Without
+    the friction factor the estimate is 1.6x too high overall and 3.7x at mu = 1."""
+    costs = json.loads((RESULTS / "friction_fast_costs.json").read_text())
+    parts: dict[tuple[float, float], list[float]] = {}
+    for r in costs["conditions"]:
+        t = parts.setdefault((r["l"], r["mu"]), [0.0, 0.0])
+        t[0] += r["n"] * r["T"] * fast_kernel_rate(r["rho_l2"], r["l"]) * friction_factor(
+            r["mu"], r["l"], "fast")
+        t[1] += r["n"] * r["kernel_seconds"]
+    assert len(parts) == 21 and sum(r["n"] for r in costs["conditions"]) == 14304
+    for key, (est, got) in parts.items():
+        assert 1 / 1.5 < est / got < 1.5, (key, est / got)
+    assert friction_factor(1.0, 1000, "fast") < 0.5  # sticking rods trap: runs end early
+    wall = estimate(load_spec("friction-fast")).wall_seconds(2)
+    assert 851 / 1.5 < wall < 851 * 1.5, wall
 
 
 @pytest.mark.parametrize("method", ["exact", "fast"])
 def test_the_estimate_is_within_1_5x_of_a_one_realization_sample_of_the_paper_grid(method):
     """Issue 13's check: realization 0 of every paper condition (149 runs), run fresh with
     2 workers and nothing else running; its wall time from start to end
-    (benchmarks/results/paper_sample_*_costs.json; 932 s exact, 23.5 s fast)."""
+    (benchmarks/results/paper_sample_*_costs.json; 932 s exact, 13.6 s fast)."""
     measured = json.loads((RESULTS / f"paper_sample_{method}_costs.json").read_text())
     assert len(measured["conditions"]) == 149
     spec = load_spec(str(ROOT / "campaigns" / f"paper-sample-{method}.toml"))
@@ -207,7 +229,7 @@ def test_the_estimate_is_within_1_5x_of_a_one_realization_sample_of_the_paper_gr
 
 
 def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
-    """The whole paper-fast campaign (fast 8, current kernels) run fresh on 2 workers, its
+    """The whole paper-fast campaign (fast 9) run fresh on 2 workers, its
     wall time and per-condition costs in benchmarks/results/paper_fast_costs.json."""
     fast = load_spec("paper-fast")
     costs = json.loads((RESULTS / "paper_fast_costs.json").read_text())

@@ -1,9 +1,13 @@
 """CPU-time and disk estimates of a campaign (for ``rodfall sweep show``).
 
 CPU per run: ``seconds ~ SETUP + N_obstacles * PER_OBSTACLE + (T / sample_dt) *
-PER_SAMPLE + kernel``. The fixed costs (the field and its grid; the run record, whose
-orientation correlation, summed at its log-spaced lags, and the file) were measured on the
-paper grid with fast 6: 28 s of the 60 CPU-s one realization of ``paper-fast`` costs.
+PER_SAMPLE + kernel``. The fixed terms (the rest of ``simulate``: field, cell grid,
+initial state, buffers; the run record, whose orientation correlation is summed at its
+log-spaced lags; the file) were measured run by run by
+``benchmarks/measure_fixed_costs.py`` on realization 0 of every paper condition and the
+demo's 128 short runs (``benchmarks/results/fixed_costs.json``): 10.7 CPU-s for those 277
+runs, beside 66 s of kernels. The worker processes' start (imports, compiled kernels
+loaded: a few seconds a campaign) is not in the estimate.
 
 Kernel, exact method: free flight costs little; the steps it integrates one by one
 (contacts) dominate: ``(T / dt) * f * STEP_SECONDS``, where ``f`` is the number of
@@ -16,23 +20,25 @@ integrating under 1e-5 of their steps, which cost milliseconds, left out): scatt
 log10 (factor 1.6), each length's kernel total within 0.81-1.15 of measured. ``STEP_SECONDS`` is
 the median CPU time of an integrated step, 67 ns, measured with 2-3 processes on the
 2-core machine (as a campaign runs). ``method = "verlet"`` integrates every step
-(``f = 1``). With friction (``mu > 0``) the exact kernel is that times
-:func:`exact_friction_factor`, ``10**(c0 + c1 m + c2 m y)`` with ``m = log10(mu)``
-clipped to ``[-1, 0]`` (:data:`EXACT_FRICTION_COEFFS`), fitted by
-``benchmarks/fit_exact_friction_cost.py`` to the kernel totals of the exact ``friction``
-parts run here (``benchmarks/results/friction_exact_costs.json``): rods that stick
-integrate fewer steps, while each frictional step costs more; the factor is 0.6 at ``mu =
-1`` for every length and 2.1-0.71 at ``mu = 0.1`` (``l/d = 10`` to 10000).
+(``f = 1``).
 
 Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``y =
 log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
 ``benchmarks/fit_fast_cost.py`` to the kernel CPU time of all 149 conditions of
-``paper-fast`` run fresh on the current kernels (fast 8, 4768 runs; 2-core VM, 2 workers;
+``paper-fast`` run fresh with fast 9 (4768 runs; 2-core VM, 2 workers;
 ``benchmarks/results/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
-1.30, each length's kernel total within 0.80-1.09 of measured): 632 s wall measured for
-the campaign, 12.6 min estimated (with friction, ``friction-fast`` ran 1.2x its
-estimate). Outside the paper grid (other ``T``, ``eps``) the same functions apply; runs
-much shorter than the paper's ``T`` contact more (up to ~3x).
+1.30, each length's kernel total within 0.82-1.07 of measured). Outside the paper grid
+(other ``T``, ``eps``) the same functions apply; runs much shorter than the paper's ``T``
+contact more (up to ~3x).
+
+Friction (``mu > 0``): either method's kernel is its frictionless estimate times
+:func:`friction_factor`, ``10**(c0 + c1 m + c2 m y)`` with ``m = log10(mu)`` clipped to
+``[-1, 0]`` (:data:`FRICTION_COEFFS`), fitted by ``benchmarks/fit_friction_cost.py`` to
+the kernel totals of each ``(l, mu)`` part of the ``friction`` grid run here
+(``benchmarks/results/friction_{exact,fast}_costs.json``): rods that stick integrate
+fewer steps and trapped runs end early, while each frictional step costs more. Exact: 0.6
+at ``mu = 1`` for every length and 2.1-0.71 at ``mu = 0.1`` (``l/d = 10`` to 10000). Fast:
+0.33 at ``mu = 1`` and 0.69-1.07 at ``mu = 0.1`` (``l/d = 10`` to 10000).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
 compressed, plus a fixed HDF5 overhead per file.
@@ -48,9 +54,9 @@ from .spec import CampaignSpec, Condition
 __all__ = ["CampaignEstimate", "estimate", "run_seconds"]
 
 STEP_SECONDS = 67e-9
-SETUP_SECONDS = 0.05
-PER_OBSTACLE_SECONDS = 1.2e-7
-PER_SAMPLE_SECONDS = 1.6e-7
+SETUP_SECONDS = 0.0093
+PER_OBSTACLE_SECONDS = 5.3e-8
+PER_SAMPLE_SECONDS = 5.0e-8
 F_MAX = 0.9
 #: The exact method's integrated steps per step of ``T``: ``min(F_MAX, 10**P)`` with ``P``
 #: the sum of these coefficients times :func:`exact_terms` (module docstring).
@@ -58,10 +64,13 @@ EXACT_FRACTION_TERMS = ("1", "x", "x^2", "x^3", "y", "y^2", "x y", "x^2 y")
 EXACT_FRACTION_COEFFS = (-2.3542, 0.7293, -0.3604, 0.0444, 0.1958, -0.0379, 0.0249, 0.0335)
 #: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
 #: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
-FAST_KERNEL_COEFFS = (-4.4567, -0.0902, -0.0055, -0.2681, 0.1183, 0.0325)
-#: The exact method's kernel factor with friction: ``10**(c0 + c1 m + c2 m y)``, ``m =
+FAST_KERNEL_COEFFS = (-4.411, -0.0099, -0.018, -0.4793, 0.1134, 0.0703)
+#: Each method's kernel factor with friction: ``10**(c0 + c1 m + c2 m y)``, ``m =
 #: log10(mu)`` clipped to ``[-1, 0]``, ``y = log10(l/d)`` (module docstring).
-EXACT_FRICTION_COEFFS = (-0.2240, -0.7091, 0.1586)
+FRICTION_COEFFS: dict[str, tuple[float, float, float]] = {
+    "exact": (-0.2240, -0.7091, 0.1586),
+    "fast": (-0.4792, -0.2558, -0.0632),
+}
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
 RECORD_POINT_BYTES = 10.0
@@ -83,7 +92,8 @@ def run_seconds(spec: CampaignSpec, c: Condition) -> float:
     p = spec.params(c)
     method = spec.setting(c, "method")  # a campaign may have the method as an axis
     if method == "fast":
-        kernel = p.run_time * fast_kernel_rate(c.rho_l2, p.l)
+        kernel = p.run_time * fast_kernel_rate(c.rho_l2, p.l) * friction_factor(p.mu, p.l,
+                                                                                "fast")
     elif method == "verlet":
         kernel = p.run_time / p.dt * STEP_SECONDS
     else:
@@ -105,13 +115,13 @@ def exact_fraction(rho_l2: float, l: float) -> float:
                                                                strict=True))))
 
 
-def exact_friction_factor(mu: float, l: float) -> float:
-    """The exact method's kernel with friction ``mu`` over the frictionless estimate
-    (module docstring); 1 for ``mu = 0``."""
+def friction_factor(mu: float, l: float, method: str) -> float:
+    """A method's (``"exact"`` or ``"fast"``) kernel with friction ``mu`` over its
+    frictionless estimate (module docstring); 1 for ``mu = 0``."""
     if mu <= 0:
         return 1.0
     m = min(0.0, max(-1.0, math.log10(mu)))
-    c0, c1, c2 = EXACT_FRICTION_COEFFS
+    c0, c1, c2 = FRICTION_COEFFS[method]
     return float(10.0 ** (c0 + c1 * m + c2 * m * math.log10(l)))
 
 
@@ -119,7 +129,7 @@ def exact_kernel_seconds(rho_l2: float, l: float, run_time: float, dt: float,
                          mu: float = 0.0) -> float:
     """Estimated kernel CPU seconds of one exact run (module docstring)."""
     return (run_time / dt * exact_fraction(rho_l2, l) * STEP_SECONDS
-            * exact_friction_factor(mu, l))
+            * friction_factor(mu, l, "exact"))
 
 
 def fast_kernel_rate(rho_l2: float, l: float) -> float:

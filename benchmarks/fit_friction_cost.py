@@ -1,11 +1,13 @@
-"""Fit the exact method's friction cost factor of ``rodfall sweep show`` to measured parts.
+"""Fit a method's friction cost factor of ``rodfall sweep show`` to measured parts.
 
-Run: ``.venv/bin/python benchmarks/fit_exact_friction_cost.py EXPORT.h5 ... [--write
-OUT.json]``, each export an exact part of the ``friction`` grid (or a costs JSON written
-by ``benchmarks/calibrate_estimate.py --json``). With friction the exact method
-integrates a different number of steps than the frictionless fit says (rods stick, slide
-and trap differently) and each costs more (the tangential spring), both by ``mu`` and
-``l``. The model (:mod:`rodfall.sweep.estimate`): the frictionless kernel estimate
+Run: ``.venv/bin/python benchmarks/fit_friction_cost.py EXPORT.h5 ... [--method
+exact|fast] [--write OUT.json]``, each export a part of the ``friction`` grid run with
+that method (``friction`` or ``friction-fast``), or a costs JSON written by
+``benchmarks/calibrate_estimate.py --json``. With friction a method integrates a
+different number of steps than the frictionless fit says (rods stick, slide and trap
+differently, and trapped runs end early) and each costs more (the tangential spring),
+both by ``mu`` and ``l``. The model (:mod:`rodfall.sweep.estimate`,
+:data:`~rodfall.sweep.estimate.FRICTION_COEFFS`): the frictionless kernel estimate
 times ``10**(c0 + c1 m + c2 m y)``, ``m = log10(mu)`` clipped to the fitted range ``[-1,
 0]``, ``y = log10(l/d)``, fitted by least squares in ``log10(measured / frictionless
 estimate)`` of each ``(l, mu)`` part's kernel total (a part's total is what one plans
@@ -33,7 +35,10 @@ from rodfall.sweep.spec import load_spec
 est = importlib.import_module("rodfall.sweep.estimate")  # the package exports a function
 
 
-def frictionless_kernel(l: float, rho_l2: float, T: float, dt: float) -> float:
+def frictionless_kernel(method: str, l: float, rho_l2: float, T: float, dt: float) -> float:
+    """The method's kernel estimate without friction, seconds of one run."""
+    if method == "fast":
+        return T * est.fast_kernel_rate(rho_l2, l)
     return est.exact_kernel_seconds(rho_l2, l, T, dt, mu=0.0)
 
 
@@ -55,26 +60,27 @@ def condition_rows(paths: list[Path], run_time: dict[float, float]) -> list[dict
     return rows
 
 
-def totals(rows: list[dict]) -> dict[tuple[float, float], list[float]]:
+def totals(rows: list[dict], method: str) -> dict[tuple[float, float], list[float]]:
     """``{(l, mu): [measured kernel s, frictionless estimate s]}`` summed over runs."""
     out: dict[tuple[float, float], list[float]] = collections.defaultdict(lambda: [0.0, 0.0])
     for r in rows:
         t = out[(r["l"], r["mu"])]
         t[0] += r["n"] * r["kernel_seconds"]
-        t[1] += r["n"] * frictionless_kernel(r["l"], r["rho_l2"], r["T"], r["dt"])
+        t[1] += r["n"] * frictionless_kernel(method, r["l"], r["rho_l2"], r["T"], r["dt"])
     return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("sources", type=Path, nargs="+")
+    ap.add_argument("--method", choices=("exact", "fast"), default="exact")
     ap.add_argument("--write", type=Path,
                     help="write the fit, the per-part totals and the conditions as JSON")
     args = ap.parse_args()
     spec = load_spec("friction")
     rows = condition_rows(args.sources, {c.l: spec.params(c).run_time
                                          for c in spec.conditions()})
-    parts = totals(rows)
+    parts = totals(rows, args.method)
     keys = sorted(parts)
     y = np.log10([k[0] for k in keys])
     m = np.clip(np.log10([k[1] for k in keys]), -1.0, 0.0)
@@ -98,6 +104,7 @@ def main() -> None:
           f"{after / meas:.2f} after")
     if args.write:
         args.write.write_text(json.dumps({
+            "method": args.method,
             "model": "10**(c0 + c1 m + c2 m y), m = log10(mu) clipped to [-1, 0], y = log10(l)",
             "coefficients": [float(c) for c in coef], "scatter": float(resid.std()),
             "parts": [{"l": k[0], "mu": k[1], "measured_kernel_seconds": parts[k][0],
