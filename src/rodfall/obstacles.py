@@ -9,11 +9,13 @@ import numpy as np
 
 from ._kernels.geometry import closest_point
 from ._kernels.neighbors import build_cell_grid, query_capsule
-from .params import ParameterError, Params
+from .params import ParameterError, Params, check_random_field
 
 
 def random_obstacles(params: Params, rng: np.random.Generator) -> np.ndarray:
-    """``N = round(rho L^2)`` independent uniform points in ``[0, L)^2``, shape (N, 2)."""
+    """``N = round(rho L^2)`` independent uniform points in ``[0, L)^2``, shape (N, 2);
+    refuses ``N = 0`` (:func:`~rodfall.params.check_random_field`)."""
+    check_random_field(params)
     xy = rng.uniform(0.0, params.box, size=(params.n_obstacles, 2))
     # uniform() may return the upper bound after rounding; keep the half-open box.
     np.copyto(xy, 0.0, where=xy >= params.box)

@@ -252,6 +252,18 @@ def check_run_size(params: Params, T: float | None = None, sample_dt: float = 0.
     return int(need)
 
 
+def check_random_field(params: Params) -> None:
+    """Refuse a random field that would hold no obstacle (``N = round(rho L^2) = 0``):
+    the rod would fall freely, not through the density asked for. A field given
+    explicitly may be empty."""
+    if params.n_obstacles == 0:
+        n = params.rho * params.box**2
+        raise ParameterError(
+            f"rho_l2 = {params.rho_l2:g} with box_factor = {params.box_factor:g} gives "
+            f"N = round(rho_l2 box_factor^2) = round({n:.3g}) = 0 obstacles: raise rho_l2 "
+            f"above {0.5 / params.box_factor**2:.3g} or box_factor, or pass the obstacles")
+
+
 def _physical_memory() -> int:
     import os
 

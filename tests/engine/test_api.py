@@ -119,6 +119,23 @@ def test_a_start_too_fast_to_resolve_contacts_is_refused():
     assert fall.vy[-1] == pytest.approx(-1e5)
 
 
+def test_a_random_field_of_no_obstacle_is_refused_and_a_given_empty_one_runs():
+    """N = round(rho_l2 box_factor^2): rho_l2 = 1e-6 drew 0 obstacles, and the rod fell
+    freely for a density that asked for some."""
+    sparse = rodfall.Params(l=30.0, rho_l2=1e-6)
+    with pytest.raises(rodfall.ParameterError, match=r"= 0 obstacles: raise rho_l2 above 5e-05"):
+        rodfall.simulate(sparse, seed=1, T=0.1)
+    x, y = center(sparse)
+    with pytest.raises(rodfall.ParameterError, match="0 obstacles"):
+        rodfall.simulate(sparse, seed=1, T=0.1, state=rodfall.State(x, y, 0, 0, 0, 0))
+    one = rodfall.Params(l=30.0, rho_l2=6e-5)  # N = round(0.6) = 1
+    assert one.n_obstacles == 1
+    assert rodfall.simulate(one, seed=1, T=0.1).t_end == pytest.approx(0.1)
+    free = rodfall.simulate(sparse, obstacles=np.empty((0, 2)), T=0.1,
+                            state=rodfall.State(x, y, 0, 0, 0, 0))
+    assert free.vy[-1] == pytest.approx(-0.1)
+
+
 def test_trajectory_round_trips_through_hdf5(tmp_path):
     p = rodfall.Params(l=30.0, rho_l2=5.0, T=3.0)
     traj = rodfall.simulate(p, seed=5)

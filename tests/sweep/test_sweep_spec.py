@@ -271,6 +271,12 @@ def test_every_part_of_an_exact_grid_runs_its_presets_runs_and_the_fast_presets_
             assert not outside, (f.name, len(outside))
 
 
+def test_a_condition_whose_field_holds_no_obstacle_is_refused_at_load():
+    with pytest.raises(SpecError, match=r"sweep\.rho_l2: .* = 0 obstacles: raise rho_l2 "
+                       r"above 5e-05 or box_factor \(condition"):
+        parse_spec({"sweep": {**TINY, "rho_l2": [1.0, 1e-6]}})
+
+
 def test_a_start_spread_too_fast_to_resolve_contacts_is_refused_at_load():
     """simulate refuses a start that moves 0.1 contact radii in a dt; a campaign whose
     spread would draw such starts is refused when it is read, not run by run."""

@@ -34,7 +34,15 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from ..methods import METHODS
-from ..params import MAX_BOX, MAX_MOVE_PER_DT, ParameterError, Params, check_run_size, start_speed
+from ..params import (
+    MAX_BOX,
+    MAX_MOVE_PER_DT,
+    ParameterError,
+    Params,
+    check_random_field,
+    check_run_size,
+    start_speed,
+)
 from ._checks import (
     SpecError,
     axis,
@@ -390,12 +398,14 @@ def _check_runs(spec: CampaignSpec, given: frozenset[str] = frozenset()) -> None
         try:
             p = spec.params(c)
             check_run_size(p, p.run_time, spec.sample_dt)
+            check_random_field(p)
         except ParameterError as exc:
             field_name = str(exc).split(" ", 1)[0]
             key = field_name if field_name in _SWEEP_KEYS else "parameters"
             text = str(exc).replace("(pass force_dt=True to override)",
                                     "(a campaign keeps dt within it)").replace(
-                "(pass allow_dense=True to override)", "(allow_dense = true overrides)")
+                "(pass allow_dense=True to override)", "(allow_dense = true overrides)").replace(
+                ", or pass the obstacles", "")
             raise SpecError(f"sweep.{key}: {text} (condition {c.label()})") from None
         # a start drawn six spreads out must still resolve its first contacts
         vx_std, omega_std = spec.setting(c, "vx_std"), spec.setting(c, "omega_std")
