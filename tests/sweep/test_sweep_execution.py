@@ -255,3 +255,17 @@ def test_a_bad_worker_count_is_refused_before_anything_is_written(tiny_spec, tmp
     with pytest.raises(ValueError, match="workers"):
         run_campaign(tiny_spec, tmp_path / "c", workers=workers)
     assert not (tmp_path / "c").exists()
+
+
+def test_an_unreachable_scheduler_is_reported_and_the_session_says_so(tiny_spec, tmp_path):
+    """Nothing runs; the manifest's session is marked "scheduler unreachable" (it said
+    "interrupted", as if a run had been cut short)."""
+    dask = pytest.importorskip("dask")
+    from rodfall.sweep.execute import SchedulerError
+
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}), pytest.raises(
+            SchedulerError, match=r"cannot reach the Dask scheduler tcp://127\.0\.0\.1:9"):
+        run_campaign(tiny_spec, tmp_path / "c", scheduler="tcp://127.0.0.1:9")
+    campaign = load_campaign(tmp_path / "c")
+    assert campaign.manifest["sessions"][-1]["status"] == "scheduler unreachable"
+    assert campaign.status()["done"] == 0

@@ -403,6 +403,9 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             status = "complete" if report.complete else "incomplete"
         except _StopCampaign:
             status = "stopped"
+        except SchedulerError:  # nothing ran: the session says why, not "interrupted"
+            status = "scheduler unreachable"
+            raise
         except KeyboardInterrupt as exc:
             interrupted = exc
         finally:
