@@ -157,8 +157,9 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     """Run the 'demo' campaign and draw Fig. 2 and a speed-vs-density panel from it.
 
     The demo is Fig. 2's conditions (l/d = 30, 300 at rho l^2 = 0.1, 0.7, 5, 30) with
-    16 realizations of T = 200 (128 runs): a few minutes on 2 cores. DIR is an ordinary campaign
-    directory: `rodfall figure 2 DIR` and `rodfall figure 3 DIR` redraw from it.
+    16 realizations of T = 200 (128 runs): about a minute of runs on 2 cores. DIR is an
+    ordinary campaign directory: `rodfall figure 2 DIR` and `rodfall figure 3 DIR` redraw
+    from it.
     """
     _agg()
     from .. import figures
