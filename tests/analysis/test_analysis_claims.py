@@ -197,3 +197,21 @@ def test_friction_weakening_is_not_measured_on_part_of_the_mu_1_conditions():
     strong = friction_claims(table[keep])[1]
     assert strong.verdict == "not measured"
     assert "lacks the conditions of the mu=0.3 upturn" in strong.measured
+
+
+def test_friction_weakening_where_most_mu_1_rods_trap_is_read_as_the_paper_reads_it():
+    """At l/d = 10000, mu = 1 more than half the rods trap over the mu = 0.3 upturn's
+    range, so the strict reading has no dip or peak there; the paper reads every condition
+    by the 70% rule, and so does the claim then, over that range only, saying so."""
+    for a_mu1, verdict in (({1.0: 0.1}, "agrees"), ({}, "differs")):
+        table = paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0), a_by_mu=a_mu1)
+        longest = table["l"].max()
+        mu1 = np.isclose(table["mu"], 1.0) & (table["l"] == longest)
+        table.loc[mu1, "n_trapped"] = (0.75 * table.loc[mu1, "n_runs"]).round()
+        strong = friction_claims(table)[1]
+        assert strong.verdict == verdict, strong.measured
+        assert "the paper's reading, the 70% rule at every condition" in strong.measured
+        assert strong.measured.split("(l/d=")[1].startswith(f"{longest:g};")
+        strict = friction_claims(paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0),
+                                                    a_by_mu=a_mu1))[1]
+        assert strict.verdict == verdict and "paper's reading" not in strict.measured

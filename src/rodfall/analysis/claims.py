@@ -320,7 +320,10 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
     over the conditions where at least half the runs never trap
     (:data:`FRICTION_MIN_UNTRAPPED`): where most rods trap, the 70% rule reads the speed
     early, before it settles, and one such condition made a dip or a peak of its own
-    (x12 +- 4 at mu = 1 with 8 realizations).
+    (x12 +- 4 at mu = 1 with 8 realizations). Where at mu = 1 most rods trap at the
+    dip or the peak of the mu = 0.3 upturn compared with, the weakening is read as the
+    paper reads its Fig. 6 (the 70% rule at every condition), over that upturn's range of
+    ``rho l^2`` only, and the claim's ``measured`` says so.
     """
     ups = {mu: speed_upturns(summary, mu, FRICTION_MIN_UNTRAPPED) for mu in (0.1, 0.3, 1.0)}
     best = {}
@@ -344,25 +347,45 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
     crit = f"speed-up at mu = 1 below that at mu = 0.3 by more than {Z_AGREE:g} SE, same l/d"
     strong = Claim("friction_strong", "6", "strong friction (mu = 1) weakens the speed-up",
                    "smaller speed-up at mu = 1", "the l/d with the largest speed-up at "
-                   "mu = 0.3, compared with mu = 1 (same conditions as above)", "no data",
+                   "mu = 0.3, compared with mu = 1 (same conditions as above; where most "
+                   "mu = 1 rods trap there, every condition of that upturn's range, as the "
+                   "paper reads it)", "no data",
                    math.nan, math.nan, math.nan, 0, "not measured", crit)
-    if best[0.3] and best[0.3][0] in ups[1.0]:
+    if best[0.3] and _rows(summary, 1.0).size:
         l, at3 = best[0.3]
         rho3 = ups[0.3][l]["rows"]["rho_l2"].to_numpy(dtype=float)
-        rho1 = ups[1.0][l]["rows"]["rho_l2"].to_numpy(dtype=float)
+        strict = ups[1.0].get(l)
+        rho1 = (strict["rows"]["rho_l2"].to_numpy(dtype=float) if strict
+                else np.empty(0))
         ends = (rho3[at3.i_dip], rho3[at3.i_peak])
-        if not all(np.isclose(rho1, rho, rtol=1e-9).any() for rho in ends):
-            # a campaign still running: mu = 1 lacks the dip or the peak compared with
-            strong.measured = (f"l/d={l:g} at mu=1 lacks the conditions of the mu=0.3 "
-                               f"upturn (rho l^2 = {ends[0]:.3g} to {ends[1]:.3g})")
-            return [moderate, strong]
-        at1 = ups[1.0][l]["upturn"]
+        reading = ""
+        if strict and all(np.isclose(rho1, rho, rtol=1e-9).any() for rho in ends):
+            at1 = strict["upturn"]
+        else:
+            # most mu = 1 rods trap there (or the campaign lacks those conditions): read
+            # them as the paper does, the 70% rule at every condition, over the range of
+            # the mu = 0.3 upturn only (beyond it a few survivors' speed makes peaks)
+            every = speed_upturns(summary, 1.0).get(l)
+            rows = every["rows"] if every else None
+            rho = rows["rho_l2"].to_numpy(dtype=float) if rows is not None else np.empty(0)
+            if not all(np.isclose(rho, end, rtol=1e-9).any() for end in ends):
+                # a campaign still running: mu = 1 lacks the dip or the peak compared with
+                strong.measured = (f"l/d={l:g} at mu=1 lacks the conditions of the mu=0.3 "
+                                   f"upturn (rho l^2 = {ends[0]:.3g} to {ends[1]:.3g})")
+                return [moderate, strong]
+            inside = (rho >= ends[0] * (1 - 1e-9)) & (rho <= ends[1] * (1 + 1e-9))
+            window = rows[inside]
+            at1 = upturn(window["plateau_speed"], window["plateau_speed_se"])
+            mostly = int((window["n_trapped"] > 0.5 * window["n_runs"]).sum())
+            reading = (f"; the paper's reading, the 70% rule at every condition: at mu=1 "
+                       f"most rods trap at {mostly} of its {len(window)} conditions, whose "
+                       f"speed is read before it settles")
         diff = at1.ratio - at3.ratio
         se1 = at1.ratio_se if math.isfinite(at1.ratio_se) else 0.0
         se = math.hypot(at3.ratio_se, se1)
         strong.measured = (f"×{at1.ratio:.2f}±{se1:.2f} "
                            f"at mu=1 vs ×{at3.ratio:.2f}±{at3.ratio_se:.2f} at mu=0.3 "
-                           f"(l/d={l:g})")
+                           f"(l/d={l:g}{reading})")
         strong.value, strong.se, strong.n_points = diff, se, 2
         strong.verdict = "agrees" if diff < -Z_AGREE * se else "differs"
     return [moderate, strong]
