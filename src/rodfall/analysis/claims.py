@@ -368,7 +368,7 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
             every = speed_upturns(summary, 1.0).get(l)
             rows = every["rows"] if every else None
             rho = rows["rho_l2"].to_numpy(dtype=float) if rows is not None else np.empty(0)
-            if not all(np.isclose(rho, end, rtol=1e-9).any() for end in ends):
+            if rows is None or not all(np.isclose(rho, end, rtol=1e-9).any() for end in ends):
                 # a campaign still running: mu = 1 lacks the dip or the peak compared with
                 strong.measured = (f"l/d={l:g} at mu=1 lacks the conditions of the mu=0.3 "
                                    f"upturn (rho l^2 = {ends[0]:.3g} to {ends[1]:.3g})")
