@@ -30,6 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from calibrate_estimate import read_runs
 
+from rodfall.sweep import load_campaign
 from rodfall.sweep.spec import load_spec
 
 est = importlib.import_module("rodfall.sweep.estimate")  # the package exports a function
@@ -40,6 +41,18 @@ def frictionless_kernel(method: str, l: float, rho_l2: float, T: float, dt: floa
     if method == "fast":
         return T * est.fast_kernel_rate(rho_l2, l)
     return est.exact_kernel_seconds(rho_l2, l, T, dt, mu=0.0)
+
+
+def source_method(path: Path) -> str | None:
+    """The method a source's runs used: an export's or a campaign directory's spec, a
+    costs JSON's ``"method"`` key (None when it has none)."""
+    if path.suffix == ".json":
+        return json.loads(path.read_text()).get("method")
+    spec = load_campaign(path).spec
+    methods = {spec.setting(c, "method") for c in spec.conditions()}
+    if len(methods) != 1:
+        raise SystemExit(f"{path}: runs of several methods ({sorted(methods)})")
+    return methods.pop()
 
 
 def condition_rows(paths: list[Path], run_time: dict[float, float]) -> list[dict]:
@@ -77,6 +90,11 @@ def main() -> None:
     ap.add_argument("--write", type=Path,
                     help="write the fit, the per-part totals and the conditions as JSON")
     args = ap.parse_args()
+    for source in args.sources:
+        method = source_method(source)
+        if method is not None and method != args.method:
+            raise SystemExit(f"{source}: runs of method {method!r}, fitted as "
+                             f"{args.method!r} (pass --method {method})")
     spec = load_spec("friction")
     rows = condition_rows(args.sources, {c.l: spec.params(c).run_time
                                          for c in spec.conditions()})

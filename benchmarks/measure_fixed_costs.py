@@ -71,7 +71,7 @@ def main() -> None:
     fixed = np.array([r["simulate_rest"] + r["record"] + r["file"] for r in rows])
     a = np.c_[np.ones(len(rows)), [r["n_obstacles"] for r in rows],
               [r["samples"] for r in rows]]
-    coef, _ = nnls(a, fixed)  # non-negative: the intercept is near 0 and may fit below it
+    coef, _ = nnls(a, fixed)  # non-negative: a per-run constant of ~10 ms may fit below 0
     model = (est.SETUP_SECONDS, est.PER_OBSTACLE_SECONDS, est.PER_SAMPLE_SECONDS)
     total = {k: float(sum(r[k] for r in rows)) for k in ("kernel", "simulate_rest", "record",
                                                          "file")}

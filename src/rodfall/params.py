@@ -261,7 +261,8 @@ def check_random_field(params: Params) -> None:
         raise ParameterError(
             f"rho_l2 = {params.rho_l2:g} with box_factor = {params.box_factor:g} gives "
             f"N = round(rho_l2 box_factor^2) = round({n:.3g}) = 0 obstacles: raise rho_l2 "
-            f"above {0.5 / params.box_factor**2:.3g} or box_factor, or pass the obstacles")
+            f"above 0.5 / box_factor^2 = {0.5 / params.box_factor**2:.4g} or box_factor, or "
+            f"pass the obstacles")
 
 
 def _physical_memory() -> int:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from paper_like import LS, RHOS, paper_like_summary
 
-from rodfall.analysis.claims import Z_AGREE, friction_claims, paper_claims
+from rodfall.analysis.claims import Z_AGREE, friction_claims, paper_claims, speed_upturns
 from rodfall.analysis.fits import loglog_fit, power_law_exponents, upturn, usable
 
 EXPECTED = {"speed_dilute": -0.5, "speed_intermediate": 1.0, "speed_dense": -0.5,
@@ -208,10 +208,24 @@ def test_friction_weakening_where_most_mu_1_rods_trap_is_read_as_the_paper_reads
         longest = table["l"].max()
         mu1 = np.isclose(table["mu"], 1.0) & (table["l"] == longest)
         table.loc[mu1, "n_trapped"] = (0.75 * table.loc[mu1, "n_runs"]).round()
+        # the mu = 0.3 upturn compared with, and the mu = 1 rows in its range
+        at3 = speed_upturns(table, 0.3)[longest]
+        rho3 = at3["rows"]["rho_l2"].to_numpy()
+        lo, hi = rho3[at3["upturn"].i_dip], rho3[at3["upturn"].i_peak]
+        window = mu1 & (table["rho_l2"] >= lo * (1 - 1e-9)) & (table["rho_l2"] <= hi * (1 + 1e-9))
+        # a few survivors' early speed beyond the range must not make the peak
+        beyond = table.index[mu1 & (table["rho_l2"] > 2 * hi)][0]
+        table.loc[beyond, "plateau_speed"] = 50 * table.loc[mu1, "plateau_speed"].max()
+        rows = table[window].sort_values("rho_l2")
+        expected = upturn(rows["plateau_speed"], rows["plateau_speed_se"])
+        # one condition of the range where most rods do not trap: counted apart
+        table.loc[rows.index[0], "n_trapped"] = 0
         strong = friction_claims(table)[1]
         assert strong.verdict == verdict, strong.measured
         assert "the paper's reading, the 70% rule at every condition" in strong.measured
         assert strong.measured.split("(l/d=")[1].startswith(f"{longest:g};")
+        assert strong.measured.startswith(f"×{expected.ratio:.2f}±{expected.ratio_se:.2f} ")
+        assert f"at {len(rows) - 1} of its {len(rows)} conditions" in strong.measured
         strict = friction_claims(paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0),
                                                     a_by_mu=a_mu1))[1]
         assert strict.verdict == verdict and "paper's reading" not in strict.measured

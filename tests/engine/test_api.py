@@ -123,7 +123,8 @@ def test_a_random_field_of_no_obstacle_is_refused_and_a_given_empty_one_runs():
     """N = round(rho_l2 box_factor^2): rho_l2 = 1e-6 drew 0 obstacles, and the rod fell
     freely for a density that asked for some."""
     sparse = rodfall.Params(l=30.0, rho_l2=1e-6)
-    with pytest.raises(rodfall.ParameterError, match=r"= 0 obstacles: raise rho_l2 above 5e-05"):
+    with pytest.raises(rodfall.ParameterError,
+                       match=r"= 0 obstacles: raise rho_l2 above 0.5 / box_factor\^2 = 5e-05"):
         rodfall.simulate(sparse, seed=1, T=0.1)
     x, y = center(sparse)
     with pytest.raises(rodfall.ParameterError, match="0 obstacles"):

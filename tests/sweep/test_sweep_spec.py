@@ -19,6 +19,9 @@ from rodfall.sweep import (
     run_seed,
 )
 from rodfall.sweep.estimate import (
+    PER_OBSTACLE_SECONDS,
+    PER_SAMPLE_SECONDS,
+    SETUP_SECONDS,
     STEP_SECONDS,
     exact_fraction,
     exact_kernel_seconds,
@@ -182,7 +185,7 @@ def test_the_exact_friction_estimate_is_within_1_5x_of_each_measured_part():
         assert 1 / bound < est / got < bound, (key, est / got)
     total = [sum(v[i] for v in parts.values()) for i in (0, 1)]
     assert 1 / 1.15 < total[0] / total[1] < 1.15
-    # the factor is what run_seconds applies, and only to friction with the exact method
+    # the factor is what run_seconds applies to friction with the exact method
     spec = load_spec("friction")
     c = next(c for c in spec.conditions() if c.l == 1000 and c.mu == 1.0)
     p = spec.params(c)
@@ -212,8 +215,38 @@ def test_the_fast_friction_estimate_is_within_1_5x_of_the_measured_friction_fast
     for key, (est, got) in parts.items():
         assert 1 / 1.5 < est / got < 1.5, (key, est / got)
     assert friction_factor(1.0, 1000, "fast") < 0.5  # sticking rods trap: runs end early
-    wall = estimate(load_spec("friction-fast")).wall_seconds(2)
-    assert 851 / 1.5 < wall < 851 * 1.5, wall
+    spec = load_spec("friction-fast")
+    wall = estimate(spec).wall_seconds(2)
+    assert 851 / 1.25 < wall < 851 * 1.25, wall
+    # run_seconds applies the fast factor: a fast run at mu = 1 is its fixed terms plus
+    # the frictionless kernel rate times the factor
+    c = next(c for c in spec.conditions() if c.l == 1000 and c.mu == 1.0)
+    p = spec.params(c)
+    fixed = (SETUP_SECONDS + p.n_obstacles * PER_OBSTACLE_SECONDS
+             + p.run_time / spec.sample_dt * PER_SAMPLE_SECONDS)
+    kernel = p.run_time * fast_kernel_rate(c.rho_l2, c.l) * friction_factor(1.0, c.l, "fast")
+    assert estimate_run_seconds(spec, c) == pytest.approx(fixed + kernel, rel=1e-12)
+
+
+def test_the_fixed_per_run_terms_are_those_measured_run_by_run():
+    """benchmarks/measure_fixed_costs.py on the paper sample and the demo (277 runs, CPU
+    seconds outside the kernel: the rest of simulate, the record, the file): the
+    constants are its fit, and over those runs they give the measured total within 10%,
+    the paper-T runs and the demo's short ones alike."""
+    from scipy.optimize import nnls
+
+    runs = json.loads((RESULTS / "fixed_costs.json").read_text())["runs"]
+    assert len(runs) == 277
+    fixed = np.array([r["simulate_rest"] + r["record"] + r["file"] for r in runs])
+    a = np.c_[np.ones(len(runs)), [r["n_obstacles"] for r in runs],
+              [r["samples"] for r in runs]]
+    fit, _ = nnls(a, fixed)
+    model = np.array([SETUP_SECONDS, PER_OBSTACLE_SECONDS, PER_SAMPLE_SECONDS])
+    np.testing.assert_allclose(model, fit, rtol=0.1)
+    short = np.array([r["T"] < 1000 for r in runs])
+    assert 100 < short.sum() < len(runs) - 100
+    for part in (short, ~short):
+        assert (a[part] @ model).sum() == pytest.approx(fixed[part].sum(), rel=0.1)
 
 
 @pytest.mark.parametrize("method", ["exact", "fast"])
@@ -273,7 +306,7 @@ def test_every_part_of_an_exact_grid_runs_its_presets_runs_and_the_fast_presets_
 
 def test_a_condition_whose_field_holds_no_obstacle_is_refused_at_load():
     with pytest.raises(SpecError, match=r"sweep\.rho_l2: .* = 0 obstacles: raise rho_l2 "
-                       r"above 5e-05 or box_factor \(condition"):
+                       r"above 0.5 / box_factor\^2 = 5e-05 or box_factor \(condition"):
         parse_spec({"sweep": {**TINY, "rho_l2": [1.0, 1e-6]}})
 
 

@@ -636,6 +636,8 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
     from distributed import Client
     from distributed import as_completed as dask_completed
 
+    if not todo or not gate.open():
+        return  # nothing to run needs no scheduler
     own = not isinstance(scheduler, Client)
     try:
         if own and Path(str(scheduler)).is_file():
@@ -646,8 +648,6 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
         raise SchedulerError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
     futures: list[Any] = []
     try:
-        if not todo or not gate.open():
-            return
         futures = client.map(execute_task, list(todo),
                              key=[f"rodfall-run-{t.run_id}" for t in todo], pure=False)
         by_key = {f.key: t for f, t in zip(futures, todo, strict=True)}
