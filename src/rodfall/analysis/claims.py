@@ -313,6 +313,11 @@ def paper_claims(summary: pd.DataFrame, mu: float = 0.0) -> list[Claim]:
     return claims
 
 
+def _holds(rho: np.ndarray, ends: Sequence[float]) -> bool:
+    """Whether the densities ``rho`` include every one of ``ends`` (to rounding)."""
+    return all(np.isclose(rho, end, rtol=1e-9).any() for end in ends)
+
+
 def friction_claims(summary: pd.DataFrame) -> list[Claim]:
     """Fig. 6's statement: the upturn stays at mu = 0.1, 0.3 and weakens at mu = 1.
 
@@ -359,7 +364,7 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
                 else np.empty(0))
         ends = (rho3[at3.i_dip], rho3[at3.i_peak])
         reading = ""
-        if strict and all(np.isclose(rho1, rho, rtol=1e-9).any() for rho in ends):
+        if strict and _holds(rho1, ends):
             at1 = strict["upturn"]
         else:
             # most mu = 1 rods trap there (or the campaign lacks those conditions): read
@@ -368,7 +373,7 @@ def friction_claims(summary: pd.DataFrame) -> list[Claim]:
             every = speed_upturns(summary, 1.0).get(l)
             rows = every["rows"] if every else None
             rho = rows["rho_l2"].to_numpy(dtype=float) if rows is not None else np.empty(0)
-            if rows is None or not all(np.isclose(rho, end, rtol=1e-9).any() for end in ends):
+            if rows is None or not _holds(rho, ends):
                 # a campaign still running: mu = 1 lacks the dip or the peak compared with
                 strong.measured = (f"l/d={l:g} at mu=1 lacks the conditions of the mu=0.3 "
                                    f"upturn (rho l^2 = {ends[0]:.3g} to {ends[1]:.3g})")
