@@ -11,11 +11,11 @@ import sys
 import time
 
 import pytest
-from sweep_helpers import assert_same_runs, toml_text
+from sweep_helpers import TINY, assert_same_runs, toml_text
 from test_sweep_faults import SLOW as FAULTS_SLOW
 from test_sweep_faults import _group_alive
 
-from rodfall.sweep import load_campaign, parse_spec, run_campaign
+from rodfall.sweep import CampaignInterrupted, load_campaign, parse_spec, run_campaign
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="POSIX signals")
 #: Runs long enough (~0.5 s each on an idle 2-core machine) that the interrupt lands
@@ -81,3 +81,29 @@ def test_ctrl_c_stops_cleanly_says_what_is_done_and_the_rerun_completes(
     assert rerun.returncode == 0, rerun.stdout + rerun.stderr
     assert f"{12 - done} run, {done} already done, 0 failed, of 12" in rerun.stdout
     assert assert_same_runs(slow_reference, out) == 12
+
+
+def test_a_ctrl_c_while_a_finished_run_is_booked_still_counts_it(tmp_path, monkeypatch):
+    """The interrupt can land while the driver books a run whose file is already in place
+    (here: while it clears the run's old failure record, the first I/O after the outcome
+    arrives). The report and the manifest must count that run as done, as the rerun will:
+    under load the suite's Ctrl-C test once saw 3 files on disk and a report of 2."""
+    import rodfall.sweep.execute as execute
+
+    calls = []
+
+    def clear_then_interrupt(out, run_id):
+        calls.append(run_id)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(execute, "clear_failure", clear_then_interrupt)
+    out = tmp_path / "out"
+    with pytest.raises(CampaignInterrupted) as info:
+        run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1)
+    report = info.value.report
+    on_disk = load_campaign(out).status()["done"]
+    assert on_disk == 2 and report.n_done == 2 and report.n_in_flight == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["sessions"][-1]["status"] == "interrupted"
+    assert manifest["sessions"][-1]["n_done"] == 2

@@ -357,13 +357,17 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
 
         bar = tqdm(total=len(todo), unit="run", disable=not progress, dynamic_ncols=True)
         last_write = time.monotonic()
+        done_before = report.n_done
+        done_here: set[str] = set()  # the runs this session finished, as their outcomes came
 
         def handle(outcome: RunOutcome) -> None:
             nonlocal last_write
-            handled.add(outcome.run_id)
             if outcome.ok:
+                # counted in one step, before any I/O: a Ctrl-C landing in this function
+                # leaves the run either counted here or found on disk below, never neither
+                done_here.add(outcome.run_id)
+                report.n_done = done_before + len(done_here)
                 clear_failure(out, outcome.run_id)
-                report.n_done += 1
             else:
                 _record_failure(out, by_id[outcome.run_id], outcome, report)
             fresh.add(by_id[outcome.run_id], outcome)
@@ -383,7 +387,6 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
 
         by_id = {t.run_id: t for t in todo}
         fresh = _FreshRows(plan, todo, spec.realizations)
-        handled: set[str] = set()
         status = "interrupted"
         flight = _Flight()
         interrupted: KeyboardInterrupt | None = None
@@ -412,9 +415,9 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             with _no_sigint():  # a second Ctrl-C does not cut the clean-up short
                 bar.close()
                 # runs whose file was renamed into place before their outcome arrived
-                late = [t for t in todo if t.run_id not in handled
+                late = [t for t in todo if t.run_id not in done_here
                         and status != "complete" and is_finished(t.path, t.run_id)]
-                report.n_done += len(late)
+                report.n_done = done_before + len(done_here) + len(late)
                 report.n_in_flight = max(0, flight.n - len(late))
                 if status in ("complete", "incomplete"):  # the backend returned
                     report.paused = gate.reason if report.n_left else ""
