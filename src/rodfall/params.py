@@ -199,10 +199,10 @@ class Params:
 
     @property
     def run_time(self) -> float:
-        """Run length: ``T`` if given, else 5000 for ``l <= 3000`` and 10000 above."""
+        """Run length: ``T`` if given, else :func:`paper_run_time`."""
         if self.T is not None:
             return self.T
-        return 5000.0 if self.l <= 3000.0 else 10000.0
+        return paper_run_time(self.l)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict of the fields (JSON/HDF5 friendly).
@@ -223,6 +223,12 @@ class Params:
         if unknown:
             raise ParameterError(f"unknown Params field(s): {sorted(unknown)}")
         return cls(**data)
+
+
+def paper_run_time(l: float) -> float:
+    """The paper's run length for rods of length ``l`` (units of d): 5000 for ``l <= 3000``,
+    10000 above."""
+    return 5000.0 if l <= 3000.0 else 10000.0
 
 
 def check_run_size(params: Params, T: float | None = None, sample_dt: float = 0.01,

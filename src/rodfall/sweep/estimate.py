@@ -10,34 +10,53 @@ runs, beside 66 s of kernels. The worker processes' start (imports, compiled ker
 loaded: a few seconds a campaign) is not in the estimate.
 
 Kernel, exact method: free flight costs little; the steps it integrates one by one
-(contacts) dominate: ``(T / dt) * f * STEP_SECONDS``, where ``f`` is the number of
-integrated steps per step of ``T`` (so trapping, which ends runs early, is in it), ``f =
-min(F_MAX, 10**P(x, y))`` with ``x = log10(rho l^2)``, ``y = log10(l/d)`` and ``P`` cubic in
-``x`` with linear and quadratic terms in ``y`` (:data:`EXACT_FRACTION_COEFFS`), fitted by
-``benchmarks/fit_exact_cost.py`` to 145 measured conditions of the paper grid (2
-realizations at l <= 300, all 32 at l = 1000 and 3000, one at l = 10000; those
-integrating under 1e-5 of their steps, which cost milliseconds, left out): scatter 0.21 in
-log10 (factor 1.6), each length's kernel total within 0.81-1.15 of measured. ``STEP_SECONDS`` is
+(contacts) dominate. A run integrates ``f (E[min(T, t_trap)] + t0) / dt`` steps (at most
+``F_MAX T / dt``), each at ``STEP_SECONDS``, fitted by ``benchmarks/fit_exact_cost.py``
+(``benchmarks/results/exact_cost_fit.json``):
+
+* ``f``, the integrated steps per step run, is ``10**P(x, y)`` with ``x = log10(rho
+  l^2)``, ``y = log10(l/d)`` and ``P`` cubic in ``x`` with linear and quadratic terms in
+  ``y`` (:data:`EXACT_FRACTION_COEFFS`), fitted to 145 measured conditions of the paper
+  grid (2 realizations at l <= 300, all 32 at l = 1000 and 3000, one at l = 10000; those
+  integrating under 1e-5 of their steps, which cost milliseconds, left out): scatter
+  0.16 in log10 (factor 1.5);
+* trapping ends runs: a frictionless rod traps at the rate ``10**(c0 + c1 x + c2 y)`` per
+  unit time (:data:`TRAP_RATE_COEFFS`, fitted to the maximum-likelihood rates of the 31
+  conditions of the exact paper campaign where runs trapped, scatter 0.31 in log10), so
+  a run lasts ``E[min(T, t_trap)] = (1 - exp(-lambda T)) / lambda`` on average;
+* the first contacts cost more than the long-run rate (a rod starting at rest meets
+  obstacles before it aligns and speeds up): ``t0 = a (l/d)^b`` (:data:`TRANSIENT_COEFFS`,
+  6 at l/d = 10, 250 at 10000) of extra time, fitted to exact campaigns of the paper grid
+  at ``T = 200`` and 1000 and the demo (``cost_T*_exact_costs.json``,
+  ``demo_exact_costs.json``).
+
+Estimated over measured kernel: the paper grid 0.87 (each length 0.86-1.00), the grid at
+``T = 200`` 1.02 and at 1000 1.10 (each length 0.83-1.82, the worst where a length cost
+a few CPU-s), the demo 0.76, ``fig2`` (``T = 600``, not in the fit) 1.09. (The model
+before scaled a fit of the steps per step of the paper's ``T``, trapping included, by
+``T``: 0.61 at ``T = 200``, 0.51 for the demo, 0.89 for ``fig2``.) ``STEP_SECONDS`` is
 the median CPU time of an integrated step, 67 ns, measured with 2-3 processes on the
-2-core machine (as a campaign runs). ``method = "verlet"`` integrates every step
-(``f = 1``).
+2-core machine (as a campaign runs).
+``method = "verlet"`` integrates every step.
 
 Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``y =
 log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
 ``benchmarks/fit_fast_cost.py`` to the kernel CPU time of all 149 conditions of
 ``paper-fast`` run fresh with fast 9 (4768 runs; 2-core VM, 2 workers;
 ``benchmarks/results/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
-1.30, each length's kernel total within 0.82-1.07 of measured). Outside the paper grid
-(other ``T``, ``eps``) the same functions apply; runs much shorter than the paper's ``T``
-contact more (up to ~3x).
+1.30, each length's kernel total within 0.82-1.07 of measured). The rate is per unit of
+``T``: the fast grid at ``T = 200`` and 1000 (8 realizations, ``cost_T*_fast_costs.json``)
+costs 0.99x and 1.02x its estimate, kernels and set-up together.
 
 Friction (``mu > 0``): either method's kernel is its frictionless estimate times
 :func:`friction_factor`, ``10**(c0 + c1 m + c2 m y)`` with ``m = log10(mu)`` clipped to
 ``[-1, 0]`` (:data:`FRICTION_COEFFS`), fitted by ``benchmarks/fit_friction_cost.py`` to
 the kernel totals of each ``(l, mu)`` part of the ``friction`` grid run here
 (``benchmarks/results/friction_{exact,fast}_costs.json``): rods that stick integrate
-fewer steps and trapped runs end early, while each frictional step costs more. Exact: 0.6
-at ``mu = 1`` for every length and 2.1-0.71 at ``mu = 0.1`` (``l/d = 10`` to 10000). Fast:
+fewer steps and trapped runs end early, while each frictional step costs more. Exact
+(over the frictionless model with its trapping; all 21 parts): 0.59 at ``mu = 1`` for every
+length and 2.2-0.71 at ``mu = 0.1`` (``l/d = 10`` to 10000); each part 0.54-1.45 of
+measured, the grid 0.99. Fast:
 0.33 at ``mu = 1`` and 0.69-1.07 at ``mu = 0.1`` (``l/d = 10`` to 10000).
 
 Disk: stored samples ``T / store_dt + 1`` of 8 columns plus the record's coarse grid,
@@ -58,17 +77,21 @@ SETUP_SECONDS = 0.0093
 PER_OBSTACLE_SECONDS = 5.3e-8
 PER_SAMPLE_SECONDS = 5.0e-8
 F_MAX = 0.9
-#: The exact method's integrated steps per step of ``T``: ``min(F_MAX, 10**P)`` with ``P``
-#: the sum of these coefficients times :func:`exact_terms` (module docstring).
+#: The exact method's integrated steps per step run: ``10**P`` with ``P`` the sum of these
+#: coefficients times :func:`exact_terms` (module docstring).
 EXACT_FRACTION_TERMS = ("1", "x", "x^2", "x^3", "y", "y^2", "x y", "x^2 y")
-EXACT_FRACTION_COEFFS = (-2.3542, 0.7293, -0.3604, 0.0444, 0.1958, -0.0379, 0.0249, 0.0335)
+EXACT_FRACTION_COEFFS = (-1.8680, 0.9586, -0.3023, 0.0499, -0.1644, 0.0255, -0.0488, 0.0153)
 #: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
 #: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
+#: Frictionless trapping rate per unit time, ``10**(c0 + c1 x + c2 y)`` (module docstring).
+TRAP_RATE_COEFFS = (-1.9027, 2.3924, -2.7829)
+#: The exact method's first contacts as time at its long-run rate, ``a (l/d)^b``.
+TRANSIENT_COEFFS = (1.585, 0.55)
 FAST_KERNEL_COEFFS = (-4.411, -0.0099, -0.018, -0.4793, 0.1134, 0.0703)
 #: Each method's kernel factor with friction: ``10**(c0 + c1 m + c2 m y)``, ``m =
 #: log10(mu)`` clipped to ``[-1, 0]``, ``y = log10(l/d)`` (module docstring).
 FRICTION_COEFFS: dict[str, tuple[float, float, float]] = {
-    "exact": (-0.2240, -0.7091, 0.1586),
+    "exact": (-0.2324, -0.7357, 0.1631),
     "fast": (-0.4792, -0.2558, -0.0632),
 }
 FILE_OVERHEAD_BYTES = 20_000
@@ -109,10 +132,9 @@ def exact_terms(x: float, y: float) -> tuple[float, ...]:
 
 
 def exact_fraction(rho_l2: float, l: float) -> float:
-    """Integrated steps per step of ``T`` of the exact method (module docstring)."""
+    """Integrated steps per step run of the exact method, uncapped (module docstring)."""
     terms = exact_terms(math.log10(rho_l2), math.log10(l))
-    return min(F_MAX, float(10.0 ** sum(c * t for c, t in zip(EXACT_FRACTION_COEFFS, terms,
-                                                               strict=True))))
+    return float(10.0 ** sum(c * t for c, t in zip(EXACT_FRACTION_COEFFS, terms, strict=True)))
 
 
 def friction_factor(mu: float, l: float, method: str) -> float:
@@ -128,8 +150,29 @@ def friction_factor(mu: float, l: float, method: str) -> float:
 def exact_kernel_seconds(rho_l2: float, l: float, run_time: float, dt: float,
                          mu: float = 0.0) -> float:
     """Estimated kernel CPU seconds of one exact run (module docstring)."""
-    return (run_time / dt * exact_fraction(rho_l2, l) * STEP_SECONDS
-            * friction_factor(mu, l, "exact"))
+    run = mean_run_time(trap_rate(rho_l2, l), run_time) + transient_time(l)
+    steps = min(exact_fraction(rho_l2, l) * run, F_MAX * run_time) / dt
+    return steps * STEP_SECONDS * friction_factor(mu, l, "exact")
+
+
+def trap_rate(rho_l2: float, l: float) -> float:
+    """Frictionless trapping rate per unit time (module docstring)."""
+    c0, c1, c2 = TRAP_RATE_COEFFS
+    return float(10.0 ** (c0 + c1 * math.log10(rho_l2) + c2 * math.log10(l)))
+
+
+def mean_run_time(rate: float, run_time: float) -> float:
+    """``E[min(T, t_trap)]`` for trapping at ``rate`` per unit time: ``(1 - exp(-rate T))
+    / rate``."""
+    u = rate * run_time
+    return run_time if u < 1e-12 else run_time * -math.expm1(-u) / u
+
+
+def transient_time(l: float) -> float:
+    """The exact method's first contacts of a run, as time at its long-run contact rate
+    (module docstring)."""
+    a, b = TRANSIENT_COEFFS
+    return float(a * l ** b)
 
 
 def fast_kernel_rate(rho_l2: float, l: float) -> float:
