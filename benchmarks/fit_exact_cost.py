@@ -20,9 +20,10 @@ t0) / dt`` steps (at most ``F_MAX T / dt``), with
   trapped runs; ``E[min(T, t_trap)] = (1 - exp(-lambda T)) / lambda``;
 * ``t0 = a (l/d)^b`` the first contacts (a rod starting at rest meets obstacles before
   it aligns and speeds up) as time at the long-run rate: the ``(a, b)`` of a grid that
-  best fits the per-length kernel totals of the ``--other-T`` campaigns and the paper
-  ones (least squares in the log of estimated over measured, one point per length and
-  campaign).
+  best fits the per-length totals of integrated steps of the ``--other-T`` campaigns and
+  the paper ones (least squares in the log of estimated over measured, one point per
+  length and campaign; steps, because the machine's speed per step varies between days
+  by up to 1.5x and they do not).
 
 A run costs ``STEP_SECONDS`` per integrated step, the median CPU seconds per integrated
 step of the paper-``T`` conditions with CPU times that integrate at least 1% of their
@@ -103,13 +104,14 @@ class Model:
         run = mean_run_time(lam, row["T"]) + self.t0(row["l"])
         return min(f * run, F_MAX * row["T"]) / row["dt"]
 
-    def totals(self, rows: list[dict], per_step: float) -> dict[float, tuple[float, float]]:
-        """``{l: (estimated, measured)}`` kernel seconds over a campaign's runs."""
+    def totals(self, rows: list[dict]) -> dict[float, tuple[float, float]]:
+        """``{l: (estimated, measured)}`` integrated steps over a campaign's runs (steps,
+        not seconds: the machine's speed varies between days, its steps do not)."""
         out: dict[float, list[float]] = {}
         for r in rows:
             t = out.setdefault(r["l"], [0.0, 0.0])
-            t[0] += r["n"] * self.steps(r) * per_step
-            t[1] += r["n"] * r["kernel_seconds"]
+            t[0] += r["n"] * self.steps(r)
+            t[1] += r["n"] * r["steps_integrated"]
         return {l: (e, m) for l, (e, m) in out.items()}
 
 
@@ -143,7 +145,7 @@ def main() -> None:
 
     def misfit(model: Model) -> float:
         return sum(math.log(e / m) ** 2 for c in campaigns.values()
-                   for e, m in model.totals(c, step_seconds).values())
+                   for e, m in model.totals(c).values())
 
     grid = itertools.product([0.0, *np.geomspace(1.0, 1000.0, 31)], np.linspace(0, 0.6, 13))
     best = min((Model(rows, rate, a, b) for a, b in grid), key=misfit)
@@ -159,17 +161,19 @@ def main() -> None:
           f"CPU times): {step_seconds:.3g}")
     report = {}
     for name, c in campaigns.items():
-        tot = best.totals(c, step_seconds)
-        print(f"{name}: estimated / measured kernel per length")
+        tot = best.totals(c)
+        print(f"{name}: estimated / measured integrated steps per length")
         print("  " + "  ".join(f"{l:g}: {e / m:.2f}" for l, (e, m) in sorted(tot.items())))
         e, m = (sum(v[i] for v in tot.values()) for i in (0, 1))
-        print(f"  all: {e / m:.2f} of {m:.0f} CPU-s measured")
+        seconds = sum(r["n"] * r["kernel_seconds"] for r in c)
+        print(f"  all: {e / m:.2f} of {m:.3g} steps measured; {1e9 * seconds / m:.1f} ns "
+              f"per step (CPU where recorded)")
         report[name] = {"by_l": {str(l): list(v) for l, v in sorted(tot.items())},
-                        "total": [e, m]}
+                        "total": [e, m], "ns_per_step": 1e9 * seconds / m}
     if args.write:
         args.write.write_text(json.dumps({
             "description": "the exact cost model fitted by benchmarks/fit_exact_cost.py; "
-                           "campaigns: per length [estimated, measured] kernel CPU seconds",
+                           "campaigns: per length [estimated, measured] integrated steps",
             "terms": list(EXACT_FRACTION_TERMS), "coefficients": list(best.coef),
             "scatter": best.scatter, "step_seconds": step_seconds,
             "trap_rate_coefficients": list(rate), "trap_rate_scatter": rate_scatter,

@@ -23,6 +23,7 @@ from rodfall.sweep.estimate import (
     PER_SAMPLE_SECONDS,
     SETUP_SECONDS,
     exact_kernel_seconds,
+    exact_steps,
     fast_kernel_rate,
     friction_factor,
     mean_run_time,
@@ -170,26 +171,32 @@ def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_l
 
 
 def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_first_contacts():
-    """Exact campaigns of the whole paper grid at T = 200 and 1000 (2 realizations), the
-    demo (T = 200, 16) and fig2 (T = 600, 32; not in the fit), run here
-    (benchmarks/results/{cost_T*,demo,fig2}_exact_costs.json): each campaign's kernel
-    estimate within 1.5x of measured, each length's within 2x where it took a minute or
-    more. Scaling the paper-T estimate by T / T_paper instead (the model before) missed
-    the demo 2x and the long rods at T = 200 1.8x."""
-    for name in ("cost_T200_exact_costs", "cost_T1000_exact_costs", "demo_exact_costs",
-                 "fig2_exact_costs"):
+    """Exact campaigns of the whole paper grid at T = 200 and 1000 (2 realizations) and
+    the demo (T = 200, 16), in the fit, and out of it fig2 (T = 600, 32) and the exact-2
+    reruns of the 31 frictionless paper conditions where rods trap (32 each), all run
+    here (benchmarks/results/*_costs.json): each campaign's estimated integrated steps
+    within 1.25x of measured, each length's within 1.6x where it integrated 1e9 steps or
+    more. Steps, not seconds: the machine's time per step varies between days (67 ns in
+    the fits' data, 45 ns on the day these ran). Scaling the paper-T steps by T / T_paper
+    instead (the model before) gave 0.41 of the steps at T = 200 and 0.37 of the demo's."""
+    names = ("cost_T200_exact_costs", "cost_T1000_exact_costs", "demo_exact_costs",
+             "fig2_exact_costs", "paper_exact2_trapping_l10-30_costs",
+             "paper_exact2_trapping_l100-3000_costs")
+    for name in names:
         rows = json.loads((RESULTS / f"{name}.json").read_text())["conditions"]
-        assert {r["T"] for r in rows} <= {200.0, 600.0, 1000.0}
+        assert {r["mu"] for r in rows} == {0.0}
         by_l: dict[float, list[float]] = {}
         for r in rows:
             t = by_l.setdefault(r["l"], [0.0, 0.0])
-            t[0] += r["n"] * exact_kernel_seconds(r["rho_l2"], r["l"], r["T"], r["dt"])
-            t[1] += r["n"] * r["kernel_seconds"]
+            t[0] += r["n"] * exact_steps(r["rho_l2"], r["l"], r["T"], r["dt"])
+            t[1] += r["n"] * r["steps_integrated"]
         est, got = (sum(v[i] for v in by_l.values()) for i in (0, 1))
-        assert 1 / 1.5 < est / got < 1.5, (name, est / got)
+        assert 1 / 1.25 < est / got < 1.25, (name, est / got)
         for l, (e, m) in by_l.items():
-            if m >= 60:
-                assert 1 / 2 < e / m < 2, (name, l, e / m)
+            if m >= 1e9:
+                assert 1 / 1.6 < e / m < 1.6, (name, l, e / m)
+    assert {json.loads((RESULTS / f"{n}.json").read_text())["conditions"][0]["T"]
+            for n in names[:4]} == {200.0, 600.0, 1000.0}
     # where most rods trap early a longer run costs hardly more; where none trap, T-fold
     dense, dilute = (23.2079441681, 30.0), (5.0, 300.0)
     assert exact_kernel_seconds(*dense, 10000.0, 1e-6) < 1.1 * exact_kernel_seconds(
@@ -205,7 +212,7 @@ def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_firs
 def test_the_exact_friction_estimate_is_within_1_6x_of_each_measured_part():
     """The exact friction parts run here (benchmarks/results/friction_exact_costs.json,
     per condition: realizations and mean kernel CPU seconds): each (l, mu) part's kernel
-    estimate within 1.6x of measured where it took an hour or more ((3000, 1): 0.66),
+    estimate within 1.6x of measured where it took an hour or more ((3000, 1): 0.67),
     within 2x where less ((10, 0.3): 0.54), and the whole within 1.15x."""
     rows = json.loads((RESULTS / "friction_exact_costs.json").read_text())["conditions"]
     parts: dict[tuple[float, float], list[float]] = {}

@@ -26,27 +26,20 @@ Kernel, exact method: free flight costs little; the steps it integrates one by o
   a run lasts ``E[min(T, t_trap)] = (1 - exp(-lambda T)) / lambda`` on average;
 * the first contacts cost more than the long-run rate (a rod starting at rest meets
   obstacles before it aligns and speeds up): ``t0 = a (l/d)^b`` (:data:`TRANSIENT_COEFFS`,
-  6 at l/d = 10, 250 at 10000) of extra time, fitted to exact campaigns of the paper grid
-  at ``T = 200`` and 1000 and the demo (``cost_T*_exact_costs.json``,
-  ``demo_exact_costs.json``).
+  63 at l/d = 10, 500 at 10000) of extra time, fitted to the integrated steps of exact
+  campaigns of the paper grid at ``T = 200`` and 1000 and of the demo
+  (``cost_T*_exact_costs.json``, ``demo_exact_costs.json``).
 
-Estimated over measured kernel: the paper grid 0.87 (each length 0.86-1.00), the grid at
-``T = 200`` 1.02 and at 1000 1.10 (each length 0.83-1.82, the worst where a length cost
-a few CPU-s), the demo 0.76, ``fig2`` (``T = 600``, not in the fit) 1.09. (The model
-before scaled a fit of the steps per step of the paper's ``T``, trapping included, by
-``T``: 0.61 at ``T = 200``, 0.51 for the demo, 0.89 for ``fig2``.) ``STEP_SECONDS`` is
-the median CPU time of an integrated step, 67 ns, measured with 2-3 processes on the
-2-core machine (as a campaign runs).
+Estimated over measured integrated steps: the paper grid 0.99 (each length 0.86-1.10), the
+grid at ``T = 200`` 1.05 and at 1000 0.83 (each length 0.64-1.54), the demo 0.80; not in
+the fit, ``fig2`` (``T = 600``) 0.83 and exact-2 reruns of the 31 frictionless paper
+conditions where rods trap 0.81-0.89. (The model before scaled a fit of the steps per
+step of the paper's ``T``, trapping included, by ``T``: 0.41 at ``T = 200``, 0.63 at
+1000, 0.37 for the demo, 0.58 for ``fig2``.) ``STEP_SECONDS`` is the median CPU time
+of an integrated step, 67 ns, measured with 2-3 processes on the 2-core machine (as a
+campaign runs) in December 2026; the machine's speed varies between days (45 ns per step
+in the campaigns of 2026-12-24), so estimates of CPU time carry that factor of 1.5.
 ``method = "verlet"`` integrates every step.
-
-Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``y =
-log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
-``benchmarks/fit_fast_cost.py`` to the kernel CPU time of all 149 conditions of
-``paper-fast`` run fresh with fast 9 (4768 runs; 2-core VM, 2 workers;
-``benchmarks/results/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
-1.30, each length's kernel total within 0.82-1.07 of measured). The rate is per unit of
-``T``: the fast grid at ``T = 200`` and 1000 (8 realizations, ``cost_T*_fast_costs.json``)
-costs 0.99x and 1.02x its estimate, kernels and set-up together.
 
 Friction (``mu > 0``): either method's kernel is its frictionless estimate times
 :func:`friction_factor`, ``10**(c0 + c1 m + c2 m y)`` with ``m = log10(mu)`` clipped to
@@ -55,7 +48,7 @@ the kernel totals of each ``(l, mu)`` part of the ``friction`` grid run here
 (``benchmarks/results/friction_{exact,fast}_costs.json``): rods that stick integrate
 fewer steps and trapped runs end early, while each frictional step costs more. Exact
 (over the frictionless model with its trapping; all 21 parts): 0.59 at ``mu = 1`` for every
-length and 2.2-0.71 at ``mu = 0.1`` (``l/d = 10`` to 10000); each part 0.54-1.45 of
+length and 2.2-0.71 at ``mu = 0.1`` (``l/d = 10`` to 10000); each part 0.54-1.44 of
 measured, the grid 0.99. Fast:
 0.33 at ``mu = 1`` and 0.69-1.07 at ``mu = 0.1`` (``l/d = 10`` to 10000).
 
@@ -80,18 +73,18 @@ F_MAX = 0.9
 #: The exact method's integrated steps per step run: ``10**P`` with ``P`` the sum of these
 #: coefficients times :func:`exact_terms` (module docstring).
 EXACT_FRACTION_TERMS = ("1", "x", "x^2", "x^3", "y", "y^2", "x y", "x^2 y")
-EXACT_FRACTION_COEFFS = (-1.8680, 0.9586, -0.3023, 0.0499, -0.1644, 0.0255, -0.0488, 0.0153)
+EXACT_FRACTION_COEFFS = (-1.8891, 0.9461, -0.3068, 0.0497, -0.1530, 0.0225, -0.0448, 0.0167)
 #: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
 #: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
 #: Frictionless trapping rate per unit time, ``10**(c0 + c1 x + c2 y)`` (module docstring).
 TRAP_RATE_COEFFS = (-1.9027, 2.3924, -2.7829)
 #: The exact method's first contacts as time at its long-run rate, ``a (l/d)^b``.
-TRANSIENT_COEFFS = (1.585, 0.55)
+TRANSIENT_COEFFS = (31.6, 0.30)
 FAST_KERNEL_COEFFS = (-4.411, -0.0099, -0.018, -0.4793, 0.1134, 0.0703)
 #: Each method's kernel factor with friction: ``10**(c0 + c1 m + c2 m y)``, ``m =
 #: log10(mu)`` clipped to ``[-1, 0]``, ``y = log10(l/d)`` (module docstring).
 FRICTION_COEFFS: dict[str, tuple[float, float, float]] = {
-    "exact": (-0.2324, -0.7357, 0.1631),
+    "exact": (-0.2295, -0.7404, 0.1650),
     "fast": (-0.4792, -0.2558, -0.0632),
 }
 FILE_OVERHEAD_BYTES = 20_000
@@ -150,9 +143,14 @@ def friction_factor(mu: float, l: float, method: str) -> float:
 def exact_kernel_seconds(rho_l2: float, l: float, run_time: float, dt: float,
                          mu: float = 0.0) -> float:
     """Estimated kernel CPU seconds of one exact run (module docstring)."""
+    return (exact_steps(rho_l2, l, run_time, dt) * STEP_SECONDS
+            * friction_factor(mu, l, "exact"))
+
+
+def exact_steps(rho_l2: float, l: float, run_time: float, dt: float) -> float:
+    """Estimated integrated steps of one frictionless exact run (module docstring)."""
     run = mean_run_time(trap_rate(rho_l2, l), run_time) + transient_time(l)
-    steps = min(exact_fraction(rho_l2, l) * run, F_MAX * run_time) / dt
-    return steps * STEP_SECONDS * friction_factor(mu, l, "exact")
+    return min(exact_fraction(rho_l2, l) * run, F_MAX * run_time) / dt
 
 
 def trap_rate(rho_l2: float, l: float) -> float:
