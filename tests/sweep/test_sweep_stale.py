@@ -150,3 +150,40 @@ def test_run_infos_are_cached_by_file_size_and_time_and_a_changed_file_is_read_a
     assert old[1] not in rest and len(rest) == len(ids) - 1 and len(opened) == len(ids) - 1
     assert old[1] not in json.loads((out / storage.INFO_CACHE).read_text())
     assert "stale" not in _invoke("sweep", "status", out).output  # status agrees: none left
+
+
+def test_a_failed_rerun_of_a_stale_run_is_not_also_counted_done(campaign_with_stale,
+                                                                  monkeypatch):
+    """The stale file stays in place while its rerun fails: the report counts the run
+    failed only (the runs found on disk after the loop must be current ones)."""
+    import rodfall.sweep.execute as execute
+
+    _, out, old = campaign_with_stale
+    real = execute.execute_task
+
+    def fail_first_stale(task):
+        if task.run_id == old[0]:
+            return execute.RunOutcome(task.run_id, False, 0.0, error="RuntimeError: test")
+        return real(task)
+
+    monkeypatch.setattr(execute, "execute_task", fail_first_stale)
+    report = run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1, stale="rerun")
+    assert (report.n_skipped, report.n_done, report.n_failed, report.n_left) == (10, 1, 1, 0)
+    assert not report.complete
+    assert json.loads((out / "manifest.json").read_text())["sessions"][-1]["status"] == \
+        "incomplete"
+
+
+def test_stale_runs_not_yet_rerun_are_not_counted_done_when_a_session_stops(
+        campaign_with_stale):
+    """A --rerun-stale session stopped after its first run: the other stale run's old file
+    is still on disk but is not done."""
+    import threading
+
+    _, out, _ = campaign_with_stale
+    stop = threading.Event()
+    report = run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1, stale="rerun",
+                          stop_starting=stop, on_outcome=lambda _: stop.set())
+    assert (report.n_skipped, report.n_done, report.n_left) == (10, 1, 1)
+    assert not report.complete
+    assert len(load_campaign(out).stale()) == 1

@@ -37,10 +37,10 @@ from .storage import (
     cached_run_infos,
     campaign_lock,
     clear_failure,
-    is_finished,
     read_failures,
     read_manifest,
     remove_stale_temp,
+    run_info,
     write_failure,
     write_manifest,
 )
@@ -358,17 +358,20 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         bar = tqdm(total=len(todo), unit="run", disable=not progress, dynamic_ncols=True)
         last_write = time.monotonic()
         done_before = report.n_done
-        done_here: set[str] = set()  # the runs this session finished, as their outcomes came
+        # the runs whose outcome came, each added in one step before any I/O: a Ctrl-C
+        # landing in `handle` leaves a finished run either in `done_here` or on disk
+        # (counted after the loop), never neither
+        done_here: set[str] = set()
+        failed_here: set[str] = set()
 
         def handle(outcome: RunOutcome) -> None:
             nonlocal last_write
             if outcome.ok:
-                # counted in one step, before any I/O: a Ctrl-C landing in this function
-                # leaves the run either counted here or found on disk below, never neither
                 done_here.add(outcome.run_id)
                 report.n_done = done_before + len(done_here)
                 clear_failure(out, outcome.run_id)
             else:
+                failed_here.add(outcome.run_id)
                 _record_failure(out, by_id[outcome.run_id], outcome, report)
             fresh.add(by_id[outcome.run_id], outcome)
             bar.update(1)
@@ -415,8 +418,9 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             with _no_sigint():  # a second Ctrl-C does not cut the clean-up short
                 bar.close()
                 # runs whose file was renamed into place before their outcome arrived
-                late = [t for t in todo if t.run_id not in done_here
-                        and status != "complete" and is_finished(t.path, t.run_id)]
+                # (not a stale file awaiting its rerun, nor a run whose outcome failed)
+                late = [t for t in todo if status != "complete" and t.run_id not in done_here
+                        and t.run_id not in failed_here and _finished_current(t)]
                 report.n_done = done_before + len(done_here) + len(late)
                 report.n_in_flight = max(0, flight.n - len(late))
                 if status in ("complete", "incomplete"):  # the backend returned
@@ -442,6 +446,14 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             except Exception as exc:  # the runs are safe; `rodfall analyze` can retry
                 report.summary_error = f"{type(exc).__name__}: {exc}"
         return report
+
+
+def _finished_current(task: RunTask) -> bool:
+    """Whether ``task``'s file is finished and made by the installed version of its method."""
+    info = run_info(task.path)
+    return (info is not None and info["run_id"] == task.run_id
+            and (info["method"], info["algorithm_version"])
+            == (task.method, algorithm_version(task.method)))
 
 
 def _stale_runs(tasks: Sequence[RunTask], infos: dict[str, dict[str, Any] | None],
