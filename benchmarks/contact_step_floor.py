@@ -1,7 +1,8 @@
 """The floor of a velocity-Verlet step at dt in contact: how cheap can it be made?
 
 Issue 13 asks for the exact paper grid in 2.5 h wall on 2 cores, which needs about
-22 ns per integrated step in campaign conditions (15 ns on an idle core). A step in
+22 ns per integrated step at the speed of the cost model's data (67 ns a step), 15 ns
+at the speed of the day this was measured (2026-12-24: campaign steps averaged 45 ns). A step in
 contact is a serial chain: position -> closest point -> ``sqrt`` -> ``1/q`` -> force
 -> kick -> velocity -> next position; the next step cannot start before this one
 ends, so its latency, not the number of operations, sets the cost.
@@ -307,8 +308,8 @@ def main() -> None:
           f"best of {args.repeats}:")
     for name, ns in rows:
         print(f"  {name:<18} {ns:6.1f} ns per step   {ns / rows[0][1]:5.2f}x bare")
-    print("issue 13's 2.5 h target needs ~22 ns per integrated step in campaign conditions "
-          "(~15 ns idle)")
+    print("issue 13's 2.5 h target needs ~22 ns per integrated step at 67 ns-a-step speed "
+          "(~15 ns at the speed of 2026-12-24)")
 
 
 if __name__ == "__main__":

@@ -6,8 +6,8 @@ by ``benchmarks/calibrate_estimate.py --json`` (the first for exact campaigns of
 paper grid at the paper's ``T``; ``--other-T`` for frictionless exact campaigns at other
 ``T``), ``EXPORT.h5`` an exact paper campaign's export (its runs' end times).
 
-The model (:mod:`rodfall.sweep.estimate`): a run integrates ``f (E[min(T, t_trap)] +
-t0) / dt`` steps (at most ``F_MAX T / dt``), with
+The model (:mod:`rodfall.sweep.estimate`): a run integrates ``f (E + t0) / dt`` steps (at
+most ``F_MAX E / dt``), ``E = E[min(T, t_trap)]`` the time it lasts on average, with
 
 * ``f = 10**P(x, y)`` the integrated steps per step run, ``x = log10(rho l^2)``, ``y =
   log10(l/d)``, ``P`` cubic in ``x`` with ``y`` terms (:data:`EXACT_FRACTION_TERMS`):
@@ -27,10 +27,17 @@ t0) / dt`` steps (at most ``F_MAX T / dt``), with
 
 A run costs ``STEP_SECONDS`` per integrated step, the median CPU seconds per integrated
 step of the paper-``T`` conditions with CPU times that integrate at least 1% of their
-steps. Fitted to ``benchmarks/results/paper_exact_costs.json``, ``paper-exact.h5`` and
-``cost_T{200,1000}_exact_costs.json`` (``benchmarks/results/exact_cost_fit.json``).
+steps. The constants of :mod:`rodfall.sweep.estimate` (and
+``benchmarks/results/exact_cost_fit.json``) come from::
+
+    .venv/bin/python benchmarks/fit_exact_cost.py benchmarks/results/paper_exact_costs.json \
+        --trapping benchmarks/results/paper-exact.h5 \
+        --other-T benchmarks/results/cost_T200_exact_costs.json \
+        benchmarks/results/cost_T1000_exact_costs.json \
+        benchmarks/results/demo_exact_costs.json --write benchmarks/results/exact_cost_fit.json
+
 Prints the coefficients, the scatter and, per campaign and length, estimated over
-measured kernel.
+measured integrated steps.
 """
 
 from __future__ import annotations
@@ -44,7 +51,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from rodfall.params import paper_run_time
 from rodfall.sweep.estimate import EXACT_FRACTION_TERMS, F_MAX, exact_terms, mean_run_time
 
 
@@ -55,13 +61,14 @@ def trap_rates(export: Path) -> list[tuple[float, float, int, float]]:
         runs, rec = h["runs"], h["records"]
         row = rec["run"][()]
         t_end = rec["t_end"][()]
+        trapped_run = rec["trapped"][()].astype(bool)
         l = runs["l"][()][row]
         rho = runs["rho_l2"][()][row]
         mu = runs["mu"][()][row]
     out = []
     for key in sorted(set(zip(l[mu == 0], np.round(rho[mu == 0], 6), strict=True))):
         sel = (l == key[0]) & (np.round(rho, 6) == key[1]) & (mu == 0)
-        trapped = int(np.sum(t_end[sel] < paper_run_time(key[0]) - 1e-6))
+        trapped = int(np.sum(trapped_run[sel]))
         if trapped:
             out.append((float(key[0]), float(key[1]), trapped, trapped / t_end[sel].sum()))
     return out
@@ -101,8 +108,8 @@ class Model:
         x, y = math.log10(row["rho_l2"]), math.log10(row["l"])
         lam = 10.0 ** (self.rate[0] + self.rate[1] * x + self.rate[2] * y)
         f = 10.0 ** float(np.dot(self.coef, exact_terms(x, y)))
-        run = mean_run_time(lam, row["T"]) + self.t0(row["l"])
-        return min(f * run, F_MAX * row["T"]) / row["dt"]
+        lasts = mean_run_time(lam, row["T"])
+        return min(f * (lasts + self.t0(row["l"])), F_MAX * lasts) / row["dt"]
 
     def totals(self, rows: list[dict]) -> dict[float, tuple[float, float]]:
         """``{l: (estimated, measured)}`` integrated steps over a campaign's runs (steps,

@@ -175,9 +175,10 @@ def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_firs
     the demo (T = 200, 16), in the fit, and out of it fig2 (T = 600, 32) and the exact-2
     reruns of the 31 frictionless paper conditions where rods trap (32 each), all run
     here (benchmarks/results/*_costs.json): each campaign's estimated integrated steps
-    within 1.25x of measured, each length's within 1.6x where it integrated 1e9 steps or
-    more. Steps, not seconds: the machine's time per step varies between days (67 ns in
-    the fits' data, 45 ns on the day these ran). Scaling the paper-T steps by T / T_paper
+    within 1.25x of measured, each length's within 1.6x (0.64-1.54 measured; 2
+    realizations make the short campaigns' lengths noisy). Steps, not seconds: the
+    machine's time per step varies between days (67 ns in the fits' data, 45 ns on the
+    day these ran). Scaling the paper-T steps by T / T_paper
     instead (the model before) gave 0.41 of the steps at T = 200 and 0.37 of the demo's."""
     names = ("cost_T200_exact_costs", "cost_T1000_exact_costs", "demo_exact_costs",
              "fig2_exact_costs", "paper_exact2_trapping_l10-30_costs",
@@ -193,8 +194,7 @@ def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_firs
         est, got = (sum(v[i] for v in by_l.values()) for i in (0, 1))
         assert 1 / 1.25 < est / got < 1.25, (name, est / got)
         for l, (e, m) in by_l.items():
-            if m >= 1e9:
-                assert 1 / 1.6 < e / m < 1.6, (name, l, e / m)
+            assert 1 / 1.6 < e / m < 1.6, (name, l, e / m)
     assert {json.loads((RESULTS / f"{n}.json").read_text())["conditions"][0]["T"]
             for n in names[:4]} == {200.0, 600.0, 1000.0}
     # where most rods trap early a longer run costs hardly more; where none trap, T-fold
@@ -203,6 +203,13 @@ def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_firs
         *dense, 5000.0, 1e-6)
     assert exact_kernel_seconds(*dilute, 10000.0, 1e-6) == pytest.approx(
         2 * exact_kernel_seconds(*dilute, 5000.0, 1e-6), rel=0.05)
+    # a run never integrates more steps than it lasts, however dense (beyond the grid the
+    # fitted trapping rate ends runs within time units), and longer runs never cost less
+    for rho_l2, l in ((500.0, 10.0), (500.0, 30.0), (100.0, 10.0), (0.05, 10000.0)):
+        lasts = mean_run_time(trap_rate(rho_l2, l), 5000.0)
+        assert exact_steps(rho_l2, l, 5000.0, 1e-6) <= 0.9 * lasts / 1e-6 * (1 + 1e-12)
+        costs = [exact_steps(rho_l2, l, T, 1e-6) for T in (10.0, 200.0, 5000.0, 1e5)]
+        assert costs == sorted(costs)
     assert mean_run_time(0.0, 500.0) == 500.0
     assert mean_run_time(1e-9, 500.0) == pytest.approx(500.0, rel=1e-6)
     assert mean_run_time(0.01, 1e6) == pytest.approx(100.0, rel=1e-9)

@@ -10,36 +10,52 @@ runs, beside 66 s of kernels. The worker processes' start (imports, compiled ker
 loaded: a few seconds a campaign) is not in the estimate.
 
 Kernel, exact method: free flight costs little; the steps it integrates one by one
-(contacts) dominate. A run integrates ``f (E[min(T, t_trap)] + t0) / dt`` steps (at most
-``F_MAX T / dt``), each at ``STEP_SECONDS``, fitted by ``benchmarks/fit_exact_cost.py``
-(``benchmarks/results/exact_cost_fit.json``):
+(contacts) dominate. A run of length ``T`` integrates ``min(f (E + t0), F_MAX E) / dt``
+steps, each at ``STEP_SECONDS``, fitted by ``benchmarks/fit_exact_cost.py``
+(``benchmarks/results/exact_cost_fit.json``; ``x = log10(rho l^2)``, ``y = log10(l/d)``
+with ``l`` in units of ``d``):
 
-* ``f``, the integrated steps per step run, is ``10**P(x, y)`` with ``x = log10(rho
-  l^2)``, ``y = log10(l/d)`` and ``P`` cubic in ``x`` with linear and quadratic terms in
-  ``y`` (:data:`EXACT_FRACTION_COEFFS`), fitted to 145 measured conditions of the paper
-  grid (2 realizations at l <= 300, all 32 at l = 1000 and 3000, one at l = 10000; those
+* ``f`` is the integrated steps per step of the time a run lasts (its end time, or ``T``),
+  ``10**P(x, y)`` with ``P`` cubic in ``x`` with linear and quadratic terms in ``y``
+  (:data:`EXACT_FRACTION_COEFFS`), fitted to 145 measured conditions of the paper grid (2
+  realizations at l <= 300, all 32 at l = 1000 and 3000, one at l = 10000; those
   integrating under 1e-5 of their steps, which cost milliseconds, left out): scatter
   0.16 in log10 (factor 1.5);
-* trapping ends runs: a frictionless rod traps at the rate ``10**(c0 + c1 x + c2 y)`` per
-  unit time (:data:`TRAP_RATE_COEFFS`, fitted to the maximum-likelihood rates of the 31
-  conditions of the exact paper campaign where runs trapped, scatter 0.31 in log10), so
-  a run lasts ``E[min(T, t_trap)] = (1 - exp(-lambda T)) / lambda`` on average;
-* the first contacts cost more than the long-run rate (a rod starting at rest meets
-  obstacles before it aligns and speeds up): ``t0 = a (l/d)^b`` (:data:`TRANSIENT_COEFFS`,
-  63 at l/d = 10, 500 at 10000) of extra time, fitted to the integrated steps of exact
-  campaigns of the paper grid at ``T = 200`` and 1000 and of the demo
-  (``cost_T*_exact_costs.json``, ``demo_exact_costs.json``).
+* ``E = E[min(T, t_trap)] = (1 - exp(-lambda T)) / lambda`` is how long a run lasts on
+  average when frictionless rods trap at the rate ``lambda = 10**(c0 + c1 x + c2 y)`` per
+  unit time (:data:`TRAP_RATE_COEFFS`), fitted to the maximum-likelihood rates of the 31
+  conditions of the exact paper campaign where runs trapped (6e-6 to 3e-3 per unit time,
+  scatter 0.31 in log10); at the other 118 conditions the fit is extrapolated to rates
+  that, over the paper's ``T``, trap almost nothing;
+* ``t0 = a (l/d)^b`` (:data:`TRANSIENT_COEFFS`, 63 at l/d = 10, 500 at 10000) is extra
+  time for a run's first contacts, which come faster than the long-run rate (a rod
+  starting at rest meets obstacles before it aligns and speeds up), fitted to the
+  integrated steps of exact campaigns of the paper grid at ``T = 200`` and 1000 and of the
+  demo (``cost_T*_exact_costs.json``, ``demo_exact_costs.json``);
+* the cap ``F_MAX E``: a run cannot integrate more steps than it lasts; it binds only
+  beyond the paper grid's densest short rods, where the fitted rate makes runs end within
+  a few time units.
 
 Estimated over measured integrated steps: the paper grid 0.99 (each length 0.86-1.10), the
 grid at ``T = 200`` 1.05 and at 1000 0.83 (each length 0.64-1.54), the demo 0.80; not in
 the fit, ``fig2`` (``T = 600``) 0.83 and exact-2 reruns of the 31 frictionless paper
-conditions where rods trap 0.81-0.89. (The model before scaled a fit of the steps per
-step of the paper's ``T``, trapping included, by ``T``: 0.41 at ``T = 200``, 0.63 at
-1000, 0.37 for the demo, 0.58 for ``fig2``.) ``STEP_SECONDS`` is the median CPU time
+conditions where rods trap 0.81-0.89 (the same conditions and seeds as the trapping
+fit's, run again with exact 2; the model before this one: docs/campaigns.md).
+``STEP_SECONDS`` is the median CPU time
 of an integrated step, 67 ns, measured with 2-3 processes on the 2-core machine (as a
 campaign runs) in December 2026; the machine's speed varies between days (45 ns per step
 in the campaigns of 2026-12-24), so estimates of CPU time carry that factor of 1.5.
 ``method = "verlet"`` integrates every step.
+
+Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``y =
+log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
+``benchmarks/fit_fast_cost.py`` to the kernel CPU time of all 149 conditions of
+``paper-fast`` run fresh with fast 9 (4768 runs; 2-core VM, 2 workers;
+``benchmarks/results/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
+1.30, each length's kernel total within 0.82-1.07 of measured). The rate is per unit of
+``T``, so short runs' first contacts are missing: the fast grid at ``T = 200`` and 1000 (8
+realizations, ``cost_T*_fast_costs.json``) took 1.5x and 1.3x its kernel estimate, a few
+CPU-s a realization, which the fixed per-run terms outweigh (with them: 0.99x and 1.02x).
 
 Friction (``mu > 0``): either method's kernel is its frictionless estimate times
 :func:`friction_factor`, ``10**(c0 + c1 m + c2 m y)`` with ``m = log10(mu)`` clipped to
@@ -74,12 +90,12 @@ F_MAX = 0.9
 #: coefficients times :func:`exact_terms` (module docstring).
 EXACT_FRACTION_TERMS = ("1", "x", "x^2", "x^3", "y", "y^2", "x y", "x^2 y")
 EXACT_FRACTION_COEFFS = (-1.8891, 0.9461, -0.3068, 0.0497, -0.1530, 0.0225, -0.0448, 0.0167)
-#: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
-#: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
 #: Frictionless trapping rate per unit time, ``10**(c0 + c1 x + c2 y)`` (module docstring).
 TRAP_RATE_COEFFS = (-1.9027, 2.3924, -2.7829)
 #: The exact method's first contacts as time at its long-run rate, ``a (l/d)^b``.
 TRANSIENT_COEFFS = (31.6, 0.30)
+#: The fast method's kernel seconds per unit of ``T``: ``10**(c0 + c1 x + c2 x^2 + c3 y +
+#: c4 x y + c5 y^2)``, ``x = log10(rho l^2)``, ``y = log10(l/d)`` (module docstring).
 FAST_KERNEL_COEFFS = (-4.411, -0.0099, -0.018, -0.4793, 0.1134, 0.0703)
 #: Each method's kernel factor with friction: ``10**(c0 + c1 m + c2 m y)``, ``m =
 #: log10(mu)`` clipped to ``[-1, 0]``, ``y = log10(l/d)`` (module docstring).
@@ -103,8 +119,8 @@ class CampaignEstimate:
 
 
 def run_seconds(spec: CampaignSpec, c: Condition) -> float:
-    """Estimated CPU seconds of one run of condition ``c`` (trapping as the fits saw it:
-    the exact fraction includes it; the fast rate is per unit of ``T`` run)."""
+    """Estimated CPU seconds of one run of condition ``c`` (exact: trapping through
+    :func:`trap_rate`; fast: a rate per unit of ``T``, trapping as the fit saw it)."""
     p = spec.params(c)
     method = spec.setting(c, "method")  # a campaign may have the method as an axis
     if method == "fast":
@@ -149,8 +165,8 @@ def exact_kernel_seconds(rho_l2: float, l: float, run_time: float, dt: float,
 
 def exact_steps(rho_l2: float, l: float, run_time: float, dt: float) -> float:
     """Estimated integrated steps of one frictionless exact run (module docstring)."""
-    run = mean_run_time(trap_rate(rho_l2, l), run_time) + transient_time(l)
-    return min(exact_fraction(rho_l2, l) * run, F_MAX * run_time) / dt
+    lasts = mean_run_time(trap_rate(rho_l2, l), run_time)
+    return min(exact_fraction(rho_l2, l) * (lasts + transient_time(l)), F_MAX * lasts) / dt
 
 
 def trap_rate(rho_l2: float, l: float) -> float:
