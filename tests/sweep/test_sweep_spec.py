@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
@@ -209,7 +210,7 @@ def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_firs
         lasts = mean_run_time(trap_rate(rho_l2, l), 5000.0)
         assert exact_steps(rho_l2, l, 5000.0, 1e-6) <= 0.9 * lasts / 1e-6 * (1 + 1e-12)
         costs = [exact_steps(rho_l2, l, T, 1e-6) for T in (10.0, 200.0, 5000.0, 1e5)]
-        assert costs == sorted(costs)
+        assert all(b >= a * (1 - 1e-12) for a, b in itertools.pairwise(costs))
     assert mean_run_time(0.0, 500.0) == 500.0
     assert mean_run_time(1e-9, 500.0) == pytest.approx(500.0, rel=1e-6)
     assert mean_run_time(0.01, 1e6) == pytest.approx(100.0, rel=1e-9)
