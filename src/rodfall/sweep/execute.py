@@ -357,7 +357,6 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
 
         bar = tqdm(total=len(todo), unit="run", disable=not progress, dynamic_ncols=True)
         last_write = time.monotonic()
-        done_before = report.n_done
         # the runs whose outcome came, each added in one step before any I/O: a Ctrl-C
         # landing in `handle` leaves a finished run either in `done_here` or on disk
         # (counted after the loop), never neither
@@ -368,7 +367,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             nonlocal last_write
             if outcome.ok:
                 done_here.add(outcome.run_id)
-                report.n_done = done_before + len(done_here)
+                report.n_done = len(done_here)  # this session's; n_skipped the earlier
                 clear_failure(out, outcome.run_id)
             else:
                 failed_here.add(outcome.run_id)
@@ -421,7 +420,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                 # (not a stale file awaiting its rerun, nor a run whose outcome failed)
                 late = [t for t in todo if status != "complete" and t.run_id not in done_here
                         and t.run_id not in failed_here and _finished_current(t)]
-                report.n_done = done_before + len(done_here) + len(late)
+                report.n_done = len(done_here) + len(late)
                 report.n_in_flight = max(0, flight.n - len(late))
                 if status in ("complete", "incomplete"):  # the backend returned
                     report.paused = gate.reason if report.n_left else ""
