@@ -3,6 +3,7 @@
 from types import ModuleType as _ModuleType  # private: dir(rodfall) lists globals
 
 from ._version import __version__
+from .batch import simulate_batch, simulate_many
 from .engine import SimulationError, simulate
 from .methods import ALGORITHM_VERSIONS, METHODS
 from .obstacles import ObstacleField, random_obstacles
@@ -25,6 +26,8 @@ __all__ = [
     "__version__",
     "random_obstacles",
     "simulate",
+    "simulate_batch",
+    "simulate_many",
 ]
 
 

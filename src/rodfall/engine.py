@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from tqdm.auto import tqdm
 
 from ._kernels import records as _records
 from ._kernels.driver import run_chunk
+from ._kernels.records import KernelParams
 from ._kernels.workspace import HISTORY_CAPACITY, Workspace, kernel_params
 from ._version import __version__
 from .methods import METHODS, Method, algorithm_version
@@ -122,6 +124,57 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         ``cpu_seconds`` of the integration (the thread's CPU time: a paused or
         oversubscribed worker inflates the wall time only).
     """
+    run = _prepare(params, seed, obstacles, state, T, sample_dt, method, vx_std, omega_std)
+    ws, p, duration = run.ws, run.kernel, run.duration
+    n_end = run.n_end
+    field = run.field
+    bar = (tqdm(total=duration, unit="t", leave=False,
+                bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]")
+           if progress else None)  # tqdm costs ~0.1 ms even disabled: more than a run
+    start, start_cpu = time.perf_counter(), time.thread_time()
+    while ws.count("step") < n_end and ws.count("status") == _records.STATUS_RUNNING:
+        before = ws.count("step")
+        n_stop = min(n_end, before + CHUNK_STEPS)
+        while True:
+            n_far = run_chunk(
+                ws.state, ws.counters, p, n_stop, field.sorted_xy, field.sorted_ids,
+                field.cell_start, field.n_cells, ws.far_x, ws.far_y, ws.far_id, ws.near_x,
+                ws.near_y, ws.near_id, ws.hist_id, ws.hist_xi, ws.hist_seen, ws.contacts,
+                ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc)
+            if n_far == 0:  # reached n_stop, trapped or stopped
+                break
+            ws.grow_lists(n_far)  # the far list outgrew the buffers: resume with longer ones
+        if bar is not None:
+            bar.update((ws.count("step") - before) * params.dt)
+    wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu
+    if bar is not None:
+        bar.close()
+    return _trajectory(run, wall, cpu)
+
+
+@dataclass
+class _Run:
+    """A run set up for the kernels: its workspace, constants, field and start."""
+
+    params: Params
+    seed: int
+    method: Method
+    ws: Workspace
+    kernel: KernelParams
+    field: ObstacleField
+    state: State
+    counts: dict[str, int]
+    duration: float
+    n_end: int
+    sample_every: int
+    vx_std: float
+    omega_std: float | None
+
+
+def _prepare(params: Params, seed: int | None, obstacles: np.ndarray | None,
+             state: State | None, T: float | None, sample_dt: float, method: Method,
+             vx_std: float, omega_std: float | None) -> _Run:
+    """Check the arguments of :func:`simulate` and set the run up (field, start, buffers)."""
     if not isinstance(params, Params):
         raise ParameterError(f"params must be a rodfall.Params, got {type(params).__name__}")
     if state is not None and not isinstance(state, State):
@@ -160,28 +213,15 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
 
     ws = Workspace(state, n_end // sample_every + 1)
     p = kernel_params(params, len(field), method, sample_every)
-    bar = (tqdm(total=duration, unit="t", leave=False,
-                bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]")
-           if progress else None)  # tqdm costs ~0.1 ms even disabled: more than a run
-    start, start_cpu = time.perf_counter(), time.thread_time()
-    while ws.count("step") < n_end and ws.count("status") == _records.STATUS_RUNNING:
-        before = ws.count("step")
-        n_stop = min(n_end, before + CHUNK_STEPS)
-        while True:
-            n_far = run_chunk(
-                ws.state, ws.counters, p, n_stop, field.sorted_xy, field.sorted_ids,
-                field.cell_start, field.n_cells, ws.far_x, ws.far_y, ws.far_id, ws.near_x,
-                ws.near_y, ws.near_id, ws.hist_id, ws.hist_xi, ws.hist_seen, ws.contacts,
-                ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc)
-            if n_far == 0:  # reached n_stop, trapped or stopped
-                break
-            ws.grow_lists(n_far)  # the far list outgrew the buffers: resume with longer ones
-        if bar is not None:
-            bar.update((ws.count("step") - before) * params.dt)
-    wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu
-    if bar is not None:
-        bar.close()
+    return _Run(params, seed, method, ws, p, field, state, counts, duration, n_end,
+                sample_every, vx_std, omega_std)
 
+
+def _trajectory(run: _Run, wall: float, cpu: float) -> Trajectory:
+    """The :class:`Trajectory` of a finished run (a SimulationError if it broke)."""
+    params, ws, field, state, method = run.params, run.ws, run.field, run.state, run.method
+    seed, counts, sample_every = run.seed, run.counts, run.sample_every
+    vx_std, omega_std = run.vx_std, run.omega_std
     status = ws.count("status")
     t_end = float(ws.count("step") * params.dt)
     if status not in (_records.STATUS_RUNNING, _records.STATUS_TRAPPED):

@@ -9,8 +9,11 @@ from numba.core.registry import CPUDispatcher
 
 from rodfall import _kernels
 
-#: Kernels that allocate arrays, so need numba's runtime.
-ALLOCATING = {"rodfall._kernels.neighbors.build_cell_grid"}
+#: Kernels that allocate arrays or take typed lists, so need numba's runtime: the cell
+#: grid's sort, and the batch driver around the lanes (its counts come once a run
+#: enters or leaves the lanes, not per step: ``lanes_step`` is compiled without them).
+ALLOCATING = {"rodfall._kernels.neighbors.build_cell_grid",
+              "rodfall._kernels.batch.run_lanes", "rodfall._kernels.batch._drive"}
 
 
 def _kernels_by_name() -> dict[str, CPUDispatcher]:

@@ -22,7 +22,10 @@ from .flight import K_MIN, free_flight_steps, jump
 from .neighbors import filter_near, query_capsule
 from .records import (
     MODE_VERLET,
+    R_CONTACT,
     R_FREE,
+    RESUME_KEEP_PLANNING,
+    RESUME_KEEP_STEPPING,
     RESUME_NONE,
     RESUME_PLANNING,
     RESUME_STEPPING,
@@ -31,6 +34,9 @@ from .records import (
 )
 from .sampling import is_finite, record_flight_samples, record_sample
 from .stepping import integrate_steps
+
+#: What ``run_chunk(..., batched=True)`` returns when the lanes are to take the next step.
+IN_CONTACT = -1
 
 #: Spacing of the local origins (a power of two, so moving the origin is exact).
 ORIGIN_GRID = 2.0**-20
@@ -60,7 +66,7 @@ def _next_sample(i_sample, n_samples, sample_every):
 @jit
 def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_cells,
               far_x, far_y, far_id, near_x, near_y, near_id, hist_id, hist_xi, hist_seen,
-              con, con_id, con_before, out, out_nc):
+              con, con_id, con_before, out, out_nc, batched=False):
     """Advance the run in ``state[0]`` to step ``n_stop`` (or trapping, or an error).
 
     ``xy_sorted, ids_sorted, cell_start, n_cells`` are the obstacle field's cell grid;
@@ -73,19 +79,32 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
     stopped just before that list (the state says how to resume), and the caller grows
     the buffers and calls again with the same ``n_stop``, which continues the run
     exactly as if they had been long enough.
+
+    ``batched`` (exact and velocity-Verlet methods without friction): return
+    ``IN_CONTACT`` before a velocity-Verlet step in contact instead of taking it, with the
+    lists' lengths and the step limit in the state (``n_far, n_near, n_limit``); the lanes
+    (:mod:`.lanes`) take the contact steps and hand the run back with ``resume`` set to
+    ``RESUME_KEEP_*``, and a call with the same ``n_stop`` goes on with the same lists, as
+    if it had taken those steps itself.
     """
     rod = state[0]
     ctr = counters[0]
     h = p.half_length
     n_samples = out.shape[0]
     n_far = n_near = 0
-    rod.disp_far = math.inf
-    rod.disp_near = math.inf
-    if rod.resume != RESUME_NONE:  # after the lists outgrew their buffers
-        planning = rod.resume == RESUME_PLANNING
+    if rod.resume == RESUME_KEEP_PLANNING or rod.resume == RESUME_KEEP_STEPPING:
+        # back from the lanes: the lists are as they were
+        planning = rod.resume == RESUME_KEEP_PLANNING
+        n_far, n_near = rod.n_far, rod.n_near
         rod.resume = RESUME_NONE
     else:
-        planning = p.mode != MODE_VERLET and rod.n_overlap == 0
+        rod.disp_far = math.inf
+        rod.disp_near = math.inf
+        if rod.resume != RESUME_NONE:  # after the lists outgrew their buffers
+            planning = rod.resume == RESUME_PLANNING
+            rod.resume = RESUME_NONE
+        else:
+            planning = p.mode != MODE_VERLET and rod.n_overlap == 0
 
     while rod.step < n_stop and rod.status == STATUS_RUNNING:
         n = rod.step
@@ -153,9 +172,12 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
         n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
         reason = integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id,
                                  n_near, hist_id, hist_xi, hist_seen, con, con_id,
-                                 con_before)
+                                 con_before, batched)
         if reason == R_FREE:
             planning = True
+        elif reason == R_CONTACT:
+            rod.n_far, rod.n_near, rod.n_limit = n_far, n_near, n_limit
+            return IN_CONTACT
 
     # the final state after the last step is a sample if it falls on the grid
     i_sample = rod.next_sample

@@ -50,7 +50,8 @@ _F8, _I8 = np.float64, np.int64
 #: on ``omega_max^2`` of the contacts (fast method). Integers: the step, the trapping
 #: count, the next sample, the status, the overlapping obstacles, the friction
 #: histories, the steps the contact has been gentle, the pushing and touching contacts,
-#: and how the driver resumes after its list buffers had to grow (``RESUME_*``).
+#: how the driver resumes (``RESUME_*``), and, while the lanes step the run
+#: (:mod:`.lanes`), the lengths of its neighbour lists and the step it stops at.
 ROD_STATE = np.dtype([
     ("x", _F8), ("y", _F8), ("theta", _F8), ("vx", _F8), ("vy", _F8), ("omega", _F8),
     ("fx", _F8), ("fy", _F8), ("torque", _F8), ("shift_x", _F8), ("shift_y", _F8),
@@ -59,7 +60,7 @@ ROD_STATE = np.dtype([
     ("comp_vy", _F8), ("disp_far", _F8), ("disp_near", _F8), ("stiffness", _F8),
     ("step", _I8), ("trap_count", _I8), ("next_sample", _I8), ("status", _I8),
     ("n_overlap", _I8), ("n_hist", _I8), ("gentle", _I8), ("n_con", _I8), ("n_touch", _I8),
-    ("resume", _I8),
+    ("resume", _I8), ("n_far", _I8), ("n_near", _I8), ("n_limit", _I8),
 ], align=True)
 
 #: Counters of one run (``Trajectory.stats`` under the same names).
@@ -75,6 +76,7 @@ COUNTERS = np.dtype([(name, _I8) for name in (
     "steps_coarse_covered",   # ... and the dt they cover
     "contact_steps_at_dt",    # velocity-Verlet steps at dt in contact
     "sustained_steps_at_dt",  # sustained steps no longer than dt
+    "lane_steps",             # contact steps at dt taken in lanes (simulate_many)
 )])
 
 #: One pushing contact of the fast method's implicit step. What the contact sum measured:
@@ -96,9 +98,13 @@ STATUS_PENETRATED = 3
 STATUS_HISTORY_FULL = 4
 
 #: How the driver resumes a run: afresh (a new chunk), or in the middle of a chunk that
-#: stopped because the neighbour lists outgrew their buffers, planning a jump or stepping.
-RESUME_NONE, RESUME_PLANNING, RESUME_STEPPING = range(3)
+#: stopped because the neighbour lists outgrew their buffers, planning a jump or stepping
+#: (the lists are rebuilt), or, keeping the lists (``n_far, n_near`` in the state), after
+#: contact steps taken by the lanes (:mod:`.lanes`), planning or stepping.
+RESUME_NONE, RESUME_PLANNING, RESUME_STEPPING, RESUME_KEEP_PLANNING, RESUME_KEEP_STEPPING = \
+    range(5)
 
 #: Why a stretch of stepping returned: the step limit, the near list expired, free
-#: flight is safe, the run stopped (trapped or broken).
-R_LIMIT, R_NEAR_LIST, R_FREE, R_STOP = range(4)
+#: flight is safe, the run stopped (trapped or broken), or (when asked to) the next step
+#: is a contact step at dt, which the lanes take (:mod:`.lanes`).
+R_LIMIT, R_NEAR_LIST, R_FREE, R_STOP, R_CONTACT = range(5)

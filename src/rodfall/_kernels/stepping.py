@@ -13,6 +13,7 @@ from .geometry import closest_point
 from .records import (
     MODE_FAST,
     MODE_VERLET,
+    R_CONTACT,
     R_FREE,
     R_LIMIT,
     R_NEAR_LIST,
@@ -35,7 +36,7 @@ from .verlet import advance_axis, compensated_add, drift, half_kick
 
 @jit
 def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near,
-                    hist_id, hist_xi, hist_seen, con, con_id, before):
+                    hist_id, hist_xi, hist_seen, con, con_id, before, stop_at_contact=False):
     """Advance ``state[0]`` step by step until ``n_limit``, an event, or the list expires.
 
     Each step is chosen first: a force-free step near obstacles may span many dt (exact
@@ -49,7 +50,9 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     (as long as ``con_id``) is scratch space for the ids touching before each step.
 
     Returns one of ``R_LIMIT, R_NEAR_LIST, R_FREE`` (exact and fast methods: free flight
-    is safe for ``K_EXIT`` steps) or ``R_STOP`` (``state[0].status``: trapped or broken).
+    is safe for ``K_EXIT`` steps) or ``R_STOP`` (``state[0].status``: trapped or broken);
+    with ``stop_at_contact``, ``R_CONTACT`` before a velocity-Verlet step in contact (the
+    state as it was: the lanes of :mod:`.lanes` take such steps, several runs at once).
     """
     rod = state[0]
     jumps_free = p.mode != MODE_VERLET  # exact and fast: force-free steps may span many dt
@@ -113,6 +116,9 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
             else:
                 sustained_at_dt += 1
         else:
+            if stop_at_contact:
+                reason = R_CONTACT
+                break
             contact_at_dt += 1
         step = dt if n_sub == 1 else n_sub * dt
         hstep = hdt if n_sub == 1 else 0.5 * step

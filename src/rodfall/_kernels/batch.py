@@ -1,0 +1,161 @@
+"""The batch driver: up to ``LANES`` runs advanced together, their contact steps in lanes.
+
+Each run is driven as :func:`.driver.run_chunk` drives it alone, chunk by chunk; only
+its velocity-Verlet steps in contact are taken by :func:`.lanes.lanes_step`, all lanes
+at once. A run hands its next step to the lanes when ``run_chunk(..., batched=True)``
+returns ``IN_CONTACT`` and comes back when a lane leaves; in between the driver's free
+flight, list rebuilds and samples of the other runs go on one run at a time. Every run
+follows the trajectory ``simulate`` gives it to the last bit (``tests/engine/
+test_batch.py``).
+"""
+
+import numpy as np
+
+from . import jit
+from .driver import IN_CONTACT, run_chunk
+from .flight import flight_is_safe
+from .lanes import (
+    LANES,
+    LEAVE,
+    MIN_Q2,
+    N_CONST,
+    N_ROWS,
+    N_SCRATCH,
+    PENETRATED,
+    lanes_step,
+    load_lane,
+    store_lane,
+)
+from .records import (
+    MODE_VERLET,
+    RESUME_KEEP_PLANNING,
+    RESUME_KEEP_STEPPING,
+    STATUS_PENETRATED,
+    STATUS_RUNNING,
+    STATUS_TRAPPED,
+)
+
+
+@jit
+def _leave_lane(S, i, step, state, counters, p):
+    """Hand lane ``i``'s run back to the driver after its last lane step: the state, the
+    counts, and what comes next (stopped, free flight, or more stepping)."""
+    rod = state[i]
+    taken = step[i] - rod.step
+    contact = store_lane(S, i, rod)
+    ctr = counters[i]
+    ctr.steps_integrated += taken
+    ctr.contact_steps_at_dt += taken
+    ctr.contact_steps += contact
+    ctr.lane_steps += taken
+    rod.step = step[i]
+    penetrated = S[PENETRATED * LANES + i] > 0.0
+    touching = rod.n_overlap > 0 and not penetrated
+    rod.resume = RESUME_KEEP_STEPPING
+    if penetrated:
+        rod.status = STATUS_PENETRATED
+    elif touching:
+        if rod.trap_count >= p.trap_steps:
+            rod.status = STATUS_TRAPPED
+    elif p.mode != MODE_VERLET and flight_is_safe(
+            rod.vx, rod.vy, rod.omega, p.half_length, p.radius, p.g, p.dt,
+            p.margin_near - rod.disp_near, S[MIN_Q2 * LANES + i]):
+        rod.resume = RESUME_KEEP_PLANNING
+
+
+@jit(nrt=True)  # the typed lists' items are reference counted
+def _drive(i, state, counters, p, n_stop, n_end, chunk_steps, batched, xy_sorted,
+           ids_sorted, cell_start, n_cells, far_x, far_y, far_id, near_x, near_y, near_id,
+           hist_id, hist_xi, hist_seen, con, con_id, con_before, out, out_nc):
+    """Drive lane ``i``'s run chunk after chunk (as ``simulate`` does) until its next step
+    is the lanes' (``IN_CONTACT``), it needs longer lists (the far list's length), or it
+    ended (0)."""
+    while True:
+        code = run_chunk(state[i:i + 1], counters[i:i + 1], p, n_stop[i], xy_sorted[i],
+                         ids_sorted[i], cell_start[i], n_cells[i], far_x[i], far_y[i],
+                         far_id[i], near_x[i], near_y[i], near_id[i], hist_id[i], hist_xi[i],
+                         hist_seen[i], con[i], con_id[i], con_before[i], out[i], out_nc[i],
+                         batched)
+        if code != 0:
+            return code
+        rod = state[i]
+        if rod.step >= n_end[i] or rod.status != STATUS_RUNNING:
+            return 0
+        n_stop[i] = min(n_end[i], rod.step + chunk_steps)
+
+
+@jit(nrt=True)
+def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched, tally,
+              xy_sorted, ids_sorted, cell_start, n_cells, far_x, far_y, far_id, near_x, near_y,
+              near_id, hist_id, hist_xi, hist_seen, con, con_id, con_before, out, out_nc):
+    """Advance the runs of the ``busy`` lanes until one of them ends or outgrows its lists.
+
+    ``state, counters`` (LANES,): each lane's ``ROD_STATE`` and ``COUNTERS`` record;
+    ``n_stop, n_end, busy`` (LANES,): the end of each run's current chunk (advanced
+    here) and of the run, and which lanes hold a run; ``params``: a typed list of each
+    lane's ``KernelParams`` (any conditions); ``n_cells`` (LANES,) and the rest: typed
+    lists of each lane's arrays, as :func:`.driver.run_chunk` takes them. ``batched``:
+    contact steps in lanes (else each run is driven alone, as ``simulate`` does).
+    ``tally`` (4,) int64 is added to: lane steps taken (all lanes), steps of lanes in
+    use, lanes leaving, runs entering the lanes.
+
+    Returns ``(lane, code)``: that lane's run ended (``code`` 0: trapped, stopped or at
+    ``n_end``) or its far list needs ``code`` slots (grow its buffers and call again);
+    ``(-1, 0)`` when no lane is busy. The other runs are left where they can go on.
+    """
+    K = LANES
+    S = np.zeros(N_ROWS * K)
+    C = np.zeros(N_CONST * K)
+    W = np.zeros(N_SCRATCH * K)
+    capacity = 1
+    for i in range(K):
+        if busy[i]:
+            capacity = max(capacity, near_x[i].shape[0])
+    NX = np.zeros(capacity * K)
+    NY = np.zeros(capacity * K)
+    step = np.zeros(K, np.int64)
+    n_limit = np.zeros(K, np.int64)
+    n_near = np.zeros(K, np.int64)
+    in_lanes = np.zeros(K, np.bool_)
+    pending = busy.copy()
+    while True:
+        # the driver's part of each run that is not in a lane
+        for i in range(K):
+            if not pending[i]:
+                continue
+            code = _drive(i, state, counters, params[i], n_stop, n_end, chunk_steps, batched,
+                          xy_sorted, ids_sorted, cell_start, n_cells, far_x, far_y, far_id,
+                          near_x, near_y, near_id, hist_id, hist_xi, hist_seen, con, con_id,
+                          con_before, out, out_nc)
+            if code != IN_CONTACT:
+                for other in range(K):  # the others go on from their records next call
+                    if in_lanes[other]:
+                        _leave_lane(S, other, step, state, counters, params[other])
+                return i, code
+            pending[i] = False
+            in_lanes[i] = True
+            tally[3] += 1
+            rod = state[i]
+            load_lane(S, C, i, rod, params[i], near_x[i], near_y[i], NX, NY)
+            step[i], n_limit[i], n_near[i] = rod.step, rod.n_limit, rod.n_near
+        if not in_lanes.any():
+            return -1, 0
+        n_slots = 0
+        for i in range(K):
+            n_slots = max(n_slots, n_near[i])
+        # the lanes' part: contact steps until a lane leaves
+        n_in = 0
+        for i in range(K):
+            n_in += 1 if in_lanes[i] else 0
+        ticks = 1
+        while lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY) == 0:
+            ticks += 1
+        tally[0] += ticks * K
+        tally[1] += ticks * n_in
+        for i in range(K):
+            if S[LEAVE * K + i] > 0.0:
+                tally[2] += 1
+                _leave_lane(S, i, step, state, counters, params[i])
+                in_lanes[i] = False
+                pending[i] = True
+                n_near[i] = 0
