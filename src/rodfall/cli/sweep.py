@@ -97,9 +97,14 @@ def _terminate(signum: int, frame: Any) -> None:
 @click.option("--replace-spec", is_flag=True,
               help="Run SPEC in an --out that holds a campaign of another name (refused "
                    "otherwise); the runs it shares are reused, the replaced spec recorded.")
+@click.option("--lanes", is_flag=True,
+              help="Run in batches whose contact steps 16 runs take at once (SIMD lanes): "
+                   "the same run files in about half the CPU time where contacts dominate "
+                   "(exact and verlet without friction; ignored otherwise). Progress "
+                   "comes per batch.")
 def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
         redo_failed: bool, rerun_stale: bool, keep_stale: bool,
-        time_limit: str | None, replace_spec: bool) -> None:
+        time_limit: str | None, replace_spec: bool, lanes: bool) -> None:
     """Run the missing runs of SPEC into --out; finished runs are skipped.
 
     Exits 0 when every run of the campaign is finished, 1 when some failed, 2 when
@@ -129,7 +134,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
         report = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
                               progress=progress, redo_failed=redo_failed, stale=stale,
                               time_limit=limit, stop_starting=stop_starting,
-                              replace_spec=replace_spec)
+                              replace_spec=replace_spec, lanes=lanes)
     except StaleRunsError as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(2)

@@ -18,7 +18,7 @@ import socket
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -28,6 +28,7 @@ from typing import Any
 from tqdm import tqdm
 
 from .._version import __version__
+from ..batch import LANES
 from ..methods import ALGORITHM_VERSIONS, algorithm_version
 from .estimate import run_seconds
 from .plan import RunTask, plan_tasks
@@ -44,7 +45,7 @@ from .storage import (
     write_failure,
     write_manifest,
 )
-from .worker import RunOutcome, execute_task, init_pool_worker
+from .worker import RunOutcome, execute_batch, execute_task, init_pool_worker
 
 __all__ = ["STALE_CHOICES", "CampaignInterrupted", "CampaignReport", "StaleRunsError",
            "default_workers", "run_campaign"]
@@ -248,7 +249,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                  on_outcome: Callable[[RunOutcome], None] | None = None,
                  stale: str = "refuse", time_limit: float | None = None,
                  stop_starting: threading.Event | None = None,
-                 replace_spec: bool = False) -> CampaignReport:
+                 replace_spec: bool = False, lanes: bool = False) -> CampaignReport:
     """Run the missing runs of ``spec`` into the campaign directory ``out``.
 
     Parameters
@@ -285,6 +286,14 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         realizations, another grid) is always taken. Either way the finished runs it
         shares are reused, the others kept and ignored, and the replaced spec is appended
         to the manifest's ``spec_history``.
+    lanes : bool
+        Execute the runs in batches through :func:`rodfall.simulate_many`, whose lanes
+        take the contact steps of up to ``LANES`` runs at once: the same run files, in
+        about half the CPU time where contacts dominate (exact and velocity-Verlet
+        methods without friction; otherwise ignored). A batch is one task of the pool or
+        of Dask; each run's file is written as the run ends, so an interrupted batch
+        loses only its runs in hand, and its workers start no run once ``time_limit``
+        has passed (or, in a local pool, ``stop_starting`` is set).
 
     Returns a :class:`CampaignReport`. A run that raises is recorded as failed and the
     others go on; a run file that cannot be written because the disk (or quota) is full
@@ -349,9 +358,14 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                                           "spec_history": history}, out)
         n_workers = min(workers or default_workers(), max(1, len(todo)))
         backend = "dask" if scheduler is not None else ("serial" if n_workers <= 1 else "pool")
+        batching = None
+        if lanes and todo and all(_batchable(t) for t in todo):
+            batching = _lanes_for(todo, n_workers if backend == "pool" else 1, out,
+                                  time_limit, start)
         session = {"started": _now(), "host": socket.gethostname(), "backend": backend,
                    "workers": None if backend == "dask" else n_workers, "n_todo": len(todo),
-                   "status": "running", "time_limit": time_limit}
+                   "status": "running", "time_limit": time_limit,
+                   "lanes": batching is not None}
         manifest["sessions"].append(session)
         write_manifest(out, manifest)
 
@@ -394,7 +408,16 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         interrupted: KeyboardInterrupt | None = None
         try:
             if backend == "dask":
-                _run_dask(todo, scheduler, handle, flight, gate)
+                _run_dask(todo, scheduler, handle, flight, gate, batching)
+            elif backend == "serial" and batching is not None:
+                for unit in batching.units(todo):
+                    if not gate.open():
+                        break
+                    flight.n = min(len(unit), LANES)
+                    outcomes = execute_batch(unit, batching.deadline, batching.stop_file)
+                    flight.n = 0
+                    for outcome in outcomes:
+                        handle(outcome)
             elif backend == "serial":
                 for task in todo:
                     if not gate.open():
@@ -404,7 +427,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                     flight.n = 0
                     handle(outcome)
             else:
-                _run_pool(todo, n_workers, handle, flight, gate)
+                _run_pool(todo, n_workers, handle, flight, gate, batching)
             status = "complete" if report.complete else "incomplete"
         except _StopCampaign:
             status = "stopped"
@@ -430,6 +453,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                         session["paused"] = report.paused
                 # a worker killed mid-write leaves its temporary file (its pid is dead)
                 remove_stale_temp(out)
+                if batching is not None:
+                    Path(batching.stop_file).unlink(missing_ok=True)
                 report.wall_seconds = time.perf_counter() - start
                 try:
                     _refresh(out, manifest, session, report, status)
@@ -445,6 +470,32 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
             except Exception as exc:  # the runs are safe; `rodfall analyze` can retry
                 report.summary_error = f"{type(exc).__name__}: {exc}"
         return report
+
+
+#: The file a lanes session touches to tell its workers to start no more runs.
+STOP_FILE = ".stop-starting"
+#: Runs per batch of a lanes session, at most: 4 fills of the lanes, so that a batch
+#: spends little of its time with lanes running dry at its end.
+BATCH_RUNS = 4 * LANES
+
+
+def _batchable(task: RunTask) -> bool:
+    from ..batch import batchable
+    from ..params import Params
+
+    return batchable(Params.from_dict(task.params), task.method)  # type: ignore[arg-type]
+
+
+def _lanes_for(todo: Sequence[RunTask], workers: int, out: Path, time_limit: float | None,
+               start: float) -> _Lanes:
+    """Batches for ``workers``: a multiple of them, of at most ``BATCH_RUNS`` runs."""
+    per_worker = -(-len(todo) // workers)
+    size = -(-per_worker // -(-per_worker // BATCH_RUNS))
+    deadline = (None if time_limit is None
+                else time.time() + time_limit - (time.perf_counter() - start))
+    stop_file = out / STOP_FILE
+    stop_file.unlink(missing_ok=True)
+    return _Lanes(size, deadline, str(stop_file))
 
 
 def _finished_current(task: RunTask) -> bool:
@@ -578,27 +629,57 @@ def _refresh(out: Path, manifest: dict[str, Any], session: dict[str, Any],
     write_manifest(out, manifest)
 
 
-def _feed(pool: ProcessPoolExecutor, queue: Iterator[RunTask],
-          running: dict[Future[RunOutcome], RunTask], workers: int, gate: _Gate) -> bool:
-    """Submit runs from ``queue`` until ``workers`` are in flight, the queue is empty or
-    ``gate`` closes; returns True if the pool turned out broken (a worker died since the
-    last wait): the task it refused stays pending for the rebuilt pool."""
+@dataclass(frozen=True)
+class _Lanes:
+    """How a lanes session batches its runs (see :func:`run_campaign`'s ``lanes``)."""
+
+    size: int
+    deadline: float | None
+    stop_file: str
+
+    def units(self, todo: Sequence[RunTask]) -> list[list[RunTask]]:
+        """The runs (costliest first) dealt into batches of at most ``size``, each a
+        slice of every cost: batches of equal work, the long runs of each started first
+        so that the short ones fill the lanes around them."""
+        n = -(-len(todo) // self.size)
+        return [list(todo[k::n]) for k in range(n)]
+
+    def close(self) -> None:
+        """Tell the workers to start no more runs (the gate closed)."""
+        Path(self.stop_file).touch()
+
+
+def _submit(pool: ProcessPoolExecutor, unit: list[RunTask],
+            lanes: _Lanes | None) -> Future[Any]:
+    if lanes is None:
+        return pool.submit(execute_task, unit[0])
+    return pool.submit(execute_batch, unit, lanes.deadline, lanes.stop_file)
+
+
+def _feed(pool: ProcessPoolExecutor, queue: Iterator[list[RunTask]],
+          running: dict[Future[Any], list[RunTask]], workers: int, gate: _Gate,
+          lanes: _Lanes | None = None) -> bool:
+    """Submit units (a run, or a batch of runs in lanes) from ``queue`` until ``workers``
+    are in flight, the queue is empty or ``gate`` closes; returns True if the pool turned
+    out broken (a worker died since the last wait): the unit it refused stays pending
+    for the rebuilt pool."""
     while len(running) < workers and gate.open():
-        task = next(queue, None)
-        if task is None:
+        unit = next(queue, None)
+        if unit is None:
             return False
         with _no_sigint(), _usr1_blocked():  # the workers start during a submission
             try:
-                running[pool.submit(execute_task, task)] = task
+                running[_submit(pool, unit, lanes)] = unit
             except BrokenProcessPool:
                 return True
     return False
 
 
-def _run_pool(todo: Iterable[RunTask], workers: int, handle: Callable[[RunOutcome], None],
-              flight: _Flight, gate: _Gate) -> None:
-    """Local process pool (spawn), fed one run per free worker while ``gate`` is open (so
-    that a closed gate starts nothing more); a pool broken by a dying worker is rebuilt."""
+def _run_pool(todo: Sequence[RunTask], workers: int, handle: Callable[[RunOutcome], None],
+              flight: _Flight, gate: _Gate, lanes: _Lanes | None = None) -> None:
+    """Local process pool (spawn), fed one unit (a run, or with ``lanes`` a batch of
+    runs) per free worker while ``gate`` is open (so that a closed gate starts nothing
+    more); a pool broken by a dying worker is rebuilt, and reruns what has no file."""
     pending = {t.run_id: t for t in todo}
     context = multiprocessing.get_context("spawn")
     for _attempt in range(MAX_POOL_RESTARTS + 1):
@@ -606,27 +687,38 @@ def _run_pool(todo: Iterable[RunTask], workers: int, handle: Callable[[RunOutcom
             pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                        initializer=init_pool_worker, initargs=(os.getpid(),))
         clean = broken = False
-        running: dict[Future[RunOutcome], RunTask] = {}
-        queue = iter(list(pending.values()))
+        running: dict[Future[Any], list[RunTask]] = {}
+        left = [t for t in pending.values() if lanes is None or not _finished_current(t)]
+        queue = iter(lanes.units(left) if lanes is not None else [[t] for t in left])
         try:
-            broken = _feed(pool, queue, running, workers, gate)
+            broken = _feed(pool, queue, running, workers, gate, lanes)
             while running:
-                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                finished, _ = wait(running, timeout=None if lanes is None else 1.0,
+                                   return_when=FIRST_COMPLETED)
+                if lanes is not None and not gate.open():
+                    lanes.close()
                 for fut in finished:
-                    task = running.pop(fut)
+                    unit = running.pop(fut)
                     exc = fut.exception()
                     if isinstance(exc, BrokenProcessPool):
                         broken = True
                         continue
-                    outcome = fut.result() if exc is None else _failure(task, exc)
-                    del pending[outcome.run_id]
-                    handle(outcome)
+                    if exc is not None:
+                        outcomes = [_failure(task, exc) for task in unit]
+                    else:
+                        result = fut.result()
+                        outcomes = result if isinstance(result, list) else [result]
+                    for outcome in outcomes:
+                        del pending[outcome.run_id]
+                        handle(outcome)
                 if not broken:
-                    broken = _feed(pool, queue, running, workers, gate)
+                    broken = _feed(pool, queue, running, workers, gate, lanes)
             clean = True
         finally:
             if not clean:  # interrupted: do not wait for the runs in flight
-                flight.n = min(workers, sum(f.running() for f in running))
+                in_flight = [len(u) for f, u in running.items() if f.running()]
+                flight.n = min(workers, len(in_flight)) if lanes is None else sum(
+                    min(n, LANES) for n in in_flight)
                 processes = list(getattr(pool, "_processes", {}).values())
                 for process in processes:
                     process.terminate()
@@ -642,11 +734,12 @@ def _run_pool(todo: Iterable[RunTask], workers: int, handle: Callable[[RunOutcom
 
 
 def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutcome], None],
-              flight: _Flight, gate: _Gate) -> None:
+              flight: _Flight, gate: _Gate, lanes: _Lanes | None = None) -> None:
     """Dask distributed: tasks keyed by run id; a task whose worker died is rescheduled
     by the scheduler (up to ``distributed.scheduler.allowed-failures`` times). Once
     ``gate`` closes (seen at the next run's end), the runs no worker is processing yet
-    are cancelled and the others finish."""
+    are cancelled and the others finish. With ``lanes``, a task is a batch of runs; its
+    workers see the time limit themselves, a closed gate at the next batch's end."""
     from distributed import Client
     from distributed import as_completed as dask_completed
 
@@ -662,22 +755,34 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
         raise SchedulerError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
     futures: list[Any] = []
     try:
-        futures = client.map(execute_task, list(todo),
-                             key=[f"rodfall-run-{t.run_id}" for t in todo], pure=False)
-        by_key = {f.key: t for f, t in zip(futures, todo, strict=True)}
+        if lanes is None:
+            units = [[t] for t in todo]
+            futures = client.map(execute_task, list(todo),
+                                 key=[f"rodfall-run-{t.run_id}" for t in todo], pure=False)
+        else:
+            units = lanes.units(todo)
+            futures = client.map(execute_batch, units,
+                                 key=[f"rodfall-batch-{u[0].run_id}" for u in units],
+                                 pure=False, deadline=lanes.deadline,
+                                 stop_file=lanes.stop_file)
+        by_key = {f.key: u for f, u in zip(futures, units, strict=True)}
         closed = False
         cancelled: set[Any] = set()  # keys cancelled by the closed gate (others fail)
         for fut in dask_completed(futures):
             if fut.key in cancelled and fut.cancelled():
                 continue
             try:
-                outcome = fut.result()
+                result = fut.result()
+                outcomes = result if isinstance(result, list) else [result]
             except Exception as exc:
-                outcome = _failure(by_key[fut.key], exc)
+                outcomes = [_failure(task, exc) for task in by_key[fut.key]]
             fut.release()
-            handle(outcome)
+            for outcome in outcomes:
+                handle(outcome)
             if not closed and not gate.open():
                 closed = True
+                if lanes is not None:
+                    lanes.close()
                 processing = {k for keys in client.processing().values() for k in keys}
                 queued = [f for f in futures if not f.done() and f.key not in processing]
                 cancelled.update(f.key for f in queued)

@@ -1,4 +1,5 @@
-"""What a worker does with one task: simulate, reduce, decimate, write atomically.
+"""What a worker does with one task (or a batch of them): simulate, reduce, decimate,
+write atomically.
 
 Runs in the worker process (local pool or Dask worker); returns a small
 :class:`RunOutcome`, never raises for a failed run (the error and its traceback travel
@@ -14,6 +15,7 @@ import socket
 import threading
 import time
 import traceback
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -24,7 +26,8 @@ from ..trajectory import Trajectory
 from .plan import RunTask
 from .storage import STORAGE_ERRNOS, storage_errno, stored_record, write_run
 
-__all__ = ["RunOutcome", "decimate", "execute_task", "init_pool_worker", "watch_parent"]
+__all__ = ["RunOutcome", "decimate", "execute_batch", "execute_task", "init_pool_worker",
+           "watch_parent"]
 
 
 @dataclass(frozen=True)
@@ -61,12 +64,59 @@ def decimate(trajectory: Trajectory, store_dt: float) -> Trajectory:
 def execute_task(task: RunTask) -> RunOutcome:
     """Run one task and write its file; failures come back as an outcome."""
     start = time.perf_counter()
-    host, pid = socket.gethostname(), os.getpid()
     try:
         params = Params.from_dict(task.params)
         traj = simulate(params, seed=task.seed, T=task.T, sample_dt=task.sample_dt,
                         method=task.method,  # type: ignore[arg-type]
                         vx_std=task.vx_std, omega_std=task.omega_std, progress=False)
+    except Exception as exc:
+        return _failed(task, start, exc)
+    return _write(task, traj, start)
+
+
+def execute_batch(tasks: list[RunTask], deadline: float | None = None,
+                  stop_file: str | None = None) -> list[RunOutcome]:
+    """Run ``tasks`` through :func:`rodfall.simulate_many` (their contact steps in lanes,
+    the same trajectories as :func:`execute_task`), each file written as its run ends.
+
+    No run is started once ``time.time()`` passes ``deadline`` or ``stop_file`` exists
+    (the driver's time limit and SIGUSR1); those runs are left out of the outcomes, to
+    run another time. A run's ``wall_seconds`` is its share of the batch's time.
+    """
+    from ..batch import simulate_many
+
+    outcomes: list[RunOutcome] = []
+
+    def runs() -> Iterator[dict[str, Any]]:
+        for task in tasks:
+            if ((deadline is not None and time.time() >= deadline)
+                    or (stop_file is not None and os.path.exists(stop_file))):
+                return
+            yield {"params": Params.from_dict(task.params), "seed": task.seed, "T": task.T,
+                   "sample_dt": task.sample_dt, "method": task.method,
+                   "vx_std": task.vx_std, "omega_std": task.omega_std}
+
+    start = time.perf_counter()
+    try:
+        for index, result in simulate_many(runs()):
+            task = tasks[index]
+            if isinstance(result, Exception):
+                outcomes.append(_failed(task, start, result))
+                continue
+            outcome = _write(task, result, time.perf_counter() - result.stats["wall_seconds"])
+            outcomes.append(outcome)
+            if outcome.storage_errno:
+                break
+    except Exception as exc:  # a bad task: the others of the batch have not run
+        done = {o.run_id for o in outcomes}
+        outcomes += [_failed(t, start, exc) for t in tasks if t.run_id not in done]
+    return outcomes
+
+
+def _write(task: RunTask, traj: Trajectory, start: float) -> RunOutcome:
+    """Reduce and write a finished run; the outcome (failed if the file cannot be written)."""
+    host, pid = socket.gethostname(), os.getpid()
+    try:
         record = run_record(traj, max_lag=task.max_lag, coarse_dt=task.coarse_dt)
     except Exception as exc:
         return _failed(task, start, exc)

@@ -1,0 +1,84 @@
+"""Campaigns in lanes (``run_campaign(..., lanes=True)``, ``sweep run --lanes``): batches of
+runs through ``simulate_many`` write the run files the one-run-per-task path writes."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+
+import h5py
+import pytest
+from sweep_helpers import assert_same_runs
+
+from rodfall.sweep import parse_spec, plan_tasks, run_campaign
+from rodfall.sweep.worker import execute_batch
+
+#: Contact-dominated tiny runs (3 conditions: rho d l <= 1 cuts l = 10 at 30), so that
+#: the lanes take steps.
+DENSE = {"l": [10, 30], "rho_l2": [8.0, 30.0], "realizations": 8, "T": 4.0,
+         "sample_dt": 0.01, "store_dt": 0.1, "seed": 5}
+
+
+def _lane_steps(out) -> int:
+    total = 0
+    for path in (out / "runs").glob("*.h5"):
+        with h5py.File(path, "r") as f:
+            stats = json.loads(f.attrs["stats"])
+            assert stats["batch"] is True
+            total += stats["lane_steps"]
+    return total
+
+
+@pytest.fixture(scope="module")
+def one_by_one(tmp_path_factory):
+    out = tmp_path_factory.mktemp("alone")
+    report = run_campaign(parse_spec({"sweep": dict(DENSE)}), out, workers=1)
+    assert report.complete and report.n_done == 24
+    return out
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_campaign_in_lanes_writes_the_same_run_files(one_by_one, tmp_path, workers):
+    out = tmp_path / "lanes"
+    report = run_campaign(parse_spec({"sweep": dict(DENSE)}), out, workers=workers,
+                          lanes=True)
+    assert report.complete and report.n_done == 24
+    assert assert_same_runs(one_by_one, out) == 24
+    assert _lane_steps(out) > 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["sessions"][-1]["lanes"] is True
+    assert not (out / ".stop-starting").exists()
+
+
+def test_a_campaign_in_lanes_on_a_dask_cluster(one_by_one, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None,
+                                  silence_logs=logging.CRITICAL) as cluster:
+        report = run_campaign(parse_spec({"sweep": dict(DENSE)}), tmp_path / "dask",
+                              scheduler=cluster.scheduler_address, lanes=True)
+    assert report.complete and report.n_done == 24
+    assert assert_same_runs(one_by_one, tmp_path / "dask") == 24
+
+
+def test_the_fast_method_ignores_lanes(tmp_path):
+    spec = parse_spec({"sweep": {**DENSE, "method": "fast", "realizations": 1}})
+    report = run_campaign(spec, tmp_path, workers=1, lanes=True)
+    assert report.complete
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["sessions"][-1]["lanes"] is False
+
+
+def test_a_batch_starts_no_run_past_its_deadline_or_once_told_to_stop(tmp_path):
+    tasks = plan_tasks(parse_spec({"sweep": {**DENSE, "realizations": 1}}), tmp_path)
+    (tmp_path / "runs").mkdir()
+    assert execute_batch(tasks, deadline=0.0) == []
+    stop = tmp_path / "stop"
+    stop.touch()
+    assert execute_batch(tasks, stop_file=str(stop)) == []
+    stop.unlink()
+    outcomes = execute_batch(tasks, stop_file=str(stop))
+    assert sorted(o.run_id for o in outcomes) == sorted(t.run_id for t in tasks)
+    assert all(o.ok and o.record is not None for o in outcomes)
+    assert all(os.path.exists(t.path) for t in tasks)
