@@ -2,7 +2,7 @@
 
 A run's velocity-Verlet step in contact is a serial chain of ~45 ns that no rewrite of
 one run shortens much. Sixteen runs stepped as the lanes of vector instructions take
-~14 ns each (:mod:`rodfall._kernels.lanes`, ``benchmarks/lane_steps.py``). The exact
+~19 ns each (:mod:`rodfall._kernels.lanes`, ``benchmarks/lane_steps.py``). The exact
 method spends nearly all its time in such steps wherever contacts dominate, so these
 functions keep up to ``LANES`` runs in hand: each is driven as ``simulate`` drives it
 (free flight, lists, samples), and whenever several are in contact their steps are
@@ -32,9 +32,12 @@ from .trajectory import Trajectory
 
 __all__ = ["LANES", "batchable", "simulate_batch", "simulate_many"]
 
-#: Below this many runs in hand the lanes cost more than they save (a step of the lanes
-#: costs ~16 x 14 ns whatever number of them is in use); the rest run one by one.
-MIN_BUSY = 6
+#: Below this many runs in hand the lanes cost more than they save: a step of the lanes
+#: costs the same whatever number of them is in use, and with 8 in contact it equals 8
+#: engine steps (``benchmarks/lane_steps.py``: 18.7 ns per run-step with 16 in use,
+#: 37.6 with 8, the engine 38.3); runs in hand are not all in contact. The rest run
+#: one by one.
+MIN_BUSY = 10
 
 #: The keyword arguments of ``simulate`` a run of ``simulate_many`` may give.
 RUN_KEYS = ("params", "seed", "T", "sample_dt", "method", "vx_std", "omega_std")

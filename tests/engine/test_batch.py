@@ -48,7 +48,8 @@ def test_runs_of_mixed_conditions_and_methods_are_simulates_runs():
         assert_same_run(got[i], rodfall.simulate(**spec))
         lane_steps += got[i].stats["lane_steps"]
         contact_steps += got[i].stats["contact_steps"]
-    assert lane_steps > 0.5 * contact_steps  # most contact steps were the lanes'
+    # the lanes took a good part (the last runs, fewer than MIN_BUSY, go one by one)
+    assert lane_steps > 0.3 * contact_steps
 
 
 @pytest.mark.parametrize("method", ["exact", "verlet"])

@@ -5,7 +5,7 @@ One run's step in contact is a serial chain (position, closest point, ``sqrt``,
 (``benchmarks/contact_step_floor.py``). Independent runs have independent chains: held
 side by side, one *lane* per run, in rows of ``LANES`` numbers (``S[row * LANES + i]``),
 every operation of the step becomes a loop over the lanes that the compiler turns into
-vector instructions (``benchmarks/lane_steps.py``: 0.36x the engine's cost per step).
+vector instructions (``benchmarks/lane_steps.py``: 0.49x the engine's cost per step).
 
 The arithmetic is the engine's, operation for operation (:mod:`.verlet`, :mod:`.geometry`,
 :mod:`.contact`, :mod:`.trapping`), so a run stepped in a lane follows the same
@@ -28,7 +28,7 @@ from . import jit
 from .contact import PENETRATION_Q2
 from .verlet import AXIS_RESYNC, AXIS_TURN
 
-#: Runs stepped at once: four 4-wide AVX2 vectors (8 lanes do not vectorise here).
+#: Runs stepped at once: four 4-wide AVX2 vectors.
 LANES = 16
 
 #: Rows of the lane state, each ``LANES`` long: the rod's state (as in ``ROD_STATE``),
