@@ -21,7 +21,7 @@ from numba.typed import List
 from tqdm.auto import tqdm
 
 from . import engine as _engine
-from ._kernels.batch import run_lanes
+from ._kernels.batch import CHUNK_END, run_lanes
 from ._kernels.lanes import LANES
 from ._kernels.records import COUNTERS, ROD_STATE
 from .engine import _prepare, _Run, _trajectory, simulate
@@ -88,9 +88,10 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
         The run's index in ``runs`` and its trajectory (equal to ``simulate``'s in
         every sample, the final state and the step counters; ``stats["wall_seconds"]``
         and ``["cpu_seconds"]`` are the batch's times shared out by the steps each run
-        integrated while it was in hand, ``stats["batch"]`` is True), or the error that
-        stopped it; in the order the runs finish. A bad argument raises
-        ``ParameterError`` when its run is set up.
+        integrated while it was in hand, ``stats["batch"]`` is True), or the
+        SimulationError that stopped it (or found no start); in the order the runs
+        finish. A bad argument raises ``ParameterError`` (or ``TypeError``) when its run
+        is set up.
     """
     source = enumerate(runs)
     state = np.zeros(LANES, dtype=ROD_STATE)
@@ -109,7 +110,11 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
         """Set the next batchable run up in lane ``i``; others are simulated here."""
         nonlocal lists, params
         for index, spec in source:
-            run = _prepare_run(spec)
+            try:
+                run = _prepare_run(spec)
+            except SimulationError as error:  # no free start in its field: its outcome
+                yield index, error
+                continue
             if not batchable(run.params, run.method):
                 yield index, _alone(spec)
                 continue
@@ -140,6 +145,8 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
         wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
         share = np.where(busy, counters["steps_integrated"] - before + 1, 0)
         times += np.outer(share / share.sum(), [wall, cpu])
+        if code == CHUNK_END:  # back in Python between chunks, as simulate (Ctrl-C)
+            continue
         entry = held[lane]
         assert entry is not None
         index, run = entry

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import rodfall
-from rodfall import engine
+from rodfall import batch, engine
 from rodfall._kernels import workspace
 from rodfall.batch import LANES, MIN_BUSY, batchable, simulate_batch, simulate_many
 from rodfall.methods import ALGORITHM_VERSIONS
@@ -84,16 +84,30 @@ def test_chunk_boundaries_and_growing_lists_inside_a_batch(monkeypatch):
     assert min(t.stats["far_list_builds"] for t in alone) >= 29  # a rebuild per chunk
 
 
-def test_trapped_runs_end_in_the_batch_and_free_their_lanes():
-    """Runs that trap (the trapping rule counted in lanes) end early; their lanes take
-    the next runs."""
+def test_trapped_runs_end_in_the_batch_and_free_their_lanes(monkeypatch):
+    """Runs that trap (the trapping rule counted in lanes: every run in hand stays in
+    them, MIN_BUSY = 1) end early; their lanes take the next runs."""
+    monkeypatch.setattr(batch, "MIN_BUSY", 1)
     p = rodfall.Params(l=30.0, rho_l2=30.0)
     seeds = [1, 2, *range(60, 60 + LANES)]  # 1 and 2 trap (the pinned cases)
     got = simulate_batch(p, seeds, T=300.0)
     assert [t.seed for t in got] == seeds
     assert got[0].trapped and got[1].trapped
     for traj in got[:4]:
+        assert traj.stats["lane_steps"] > 0.9 * traj.stats["contact_steps"]
         assert_same_run(traj, rodfall.simulate(p, traj.seed, T=300.0))
+
+
+def test_a_run_with_no_free_start_is_its_outcome_not_the_batchs():
+    """A field with no room for the rod is that run's SimulationError; the others run.
+    ``simulate_batch`` raises it, naming the seed."""
+    crowded = rodfall.Params(l=10.0, rho_l2=300.0, allow_dense=True, box_factor=10.0)
+    good = dense_runs(2)
+    got = dict(simulate_many([{"params": crowded, "seed": 1, "T": 1.0}, *good]))
+    assert isinstance(got[0], rodfall.SimulationError)
+    assert_same_run(got[1], rodfall.simulate(**good[0]))
+    with pytest.raises(rodfall.SimulationError, match="seed 1"):
+        simulate_batch(crowded, [1], T=1.0)
 
 
 def test_what_the_lanes_do_not_take_runs_alone_with_the_same_results():

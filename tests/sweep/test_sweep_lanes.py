@@ -48,7 +48,7 @@ def test_a_campaign_in_lanes_writes_the_same_run_files(one_by_one, tmp_path, wor
     assert _lane_steps(out) > 0
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["sessions"][-1]["lanes"] is True
-    assert not (out / ".stop-starting").exists()
+    assert not list(out.glob(".stop-starting*"))
 
 
 def test_a_campaign_in_lanes_on_a_dask_cluster(one_by_one, tmp_path):
@@ -60,6 +60,21 @@ def test_a_campaign_in_lanes_on_a_dask_cluster(one_by_one, tmp_path):
                               scheduler=cluster.scheduler_address, lanes=True)
     assert report.complete and report.n_done == 24
     assert assert_same_runs(one_by_one, tmp_path / "dask") == 24
+    assert _lane_steps(tmp_path / "dask") > 0
+    manifest = json.loads((tmp_path / "dask" / "manifest.json").read_text())
+    assert manifest["sessions"][-1]["lanes"] is True
+
+
+def test_a_time_limit_inside_a_batch_pauses_the_session(tmp_path):
+    """One serial batch of 24 runs, cut by a time limit of 0.3 s: the runs in hand
+    finish, no more start, and the session is paused (so ``sweep run`` exits 3)."""
+    spec = parse_spec({"sweep": dict(DENSE)})
+    report = run_campaign(spec, tmp_path, workers=1, lanes=True, time_limit=0.3)
+    assert 0 < report.n_done < 24
+    assert report.paused.startswith("time limit")
+    assert not list(tmp_path.glob(".stop-starting*"))
+    again = run_campaign(spec, tmp_path, workers=1, lanes=True)
+    assert again.complete and again.n_skipped == report.n_done
 
 
 def test_the_fast_method_ignores_lanes(tmp_path):

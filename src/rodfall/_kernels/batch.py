@@ -27,6 +27,7 @@ from .lanes import (
     store_lane,
 )
 from .records import (
+    MODE_FAST,
     MODE_VERLET,
     RESUME_KEEP_PLANNING,
     RESUME_KEEP_STEPPING,
@@ -34,6 +35,10 @@ from .records import (
     STATUS_RUNNING,
     STATUS_TRAPPED,
 )
+
+#: What ``_drive`` and ``run_lanes`` return when a run's chunk ended and the next is set
+#: up: control goes back to Python (for Ctrl-C) between chunks, as in ``simulate``.
+CHUNK_END = -2
 
 
 @jit
@@ -67,21 +72,22 @@ def _leave_lane(S, i, step, state, counters, p):
 def _drive(i, state, counters, p, n_stop, n_end, chunk_steps, batched, xy_sorted,
            ids_sorted, cell_start, n_cells, far_x, far_y, far_id, near_x, near_y, near_id,
            hist_id, hist_xi, hist_seen, con, con_id, con_before, out, out_nc):
-    """Drive lane ``i``'s run chunk after chunk (as ``simulate`` does) until its next step
-    is the lanes' (``IN_CONTACT``), it needs longer lists (the far list's length), or it
-    ended (0)."""
-    while True:
-        code = run_chunk(state[i:i + 1], counters[i:i + 1], p, n_stop[i], xy_sorted[i],
-                         ids_sorted[i], cell_start[i], n_cells[i], far_x[i], far_y[i],
-                         far_id[i], near_x[i], near_y[i], near_id[i], hist_id[i], hist_xi[i],
-                         hist_seen[i], con[i], con_id[i], con_before[i], out[i], out_nc[i],
-                         batched)
-        if code != 0:
-            return code
-        rod = state[i]
-        if rod.step >= n_end[i] or rod.status != STATUS_RUNNING:
-            return 0
-        n_stop[i] = min(n_end[i], rod.step + chunk_steps)
+    """Drive lane ``i``'s run (as ``simulate`` does, chunk by chunk) until its next step is
+    the lanes' (``IN_CONTACT``), it needs longer lists (the far list's length), its chunk
+    ended (``CHUNK_END``: the next one is set up) or the run ended (0). Only the exact
+    and velocity-Verlet methods without friction are ever batched."""
+    batched = batched and p.mode != MODE_FAST and p.mu == 0.0
+    code = run_chunk(state[i:i + 1], counters[i:i + 1], p, n_stop[i], xy_sorted[i],
+                     ids_sorted[i], cell_start[i], n_cells[i], far_x[i], far_y[i], far_id[i],
+                     near_x[i], near_y[i], near_id[i], hist_id[i], hist_xi[i], hist_seen[i],
+                     con[i], con_id[i], con_before[i], out[i], out_nc[i], batched)
+    if code != 0:
+        return code
+    rod = state[i]
+    if rod.step >= n_end[i] or rod.status != STATUS_RUNNING:
+        return 0
+    n_stop[i] = min(n_end[i], rod.step + chunk_steps)
+    return CHUNK_END
 
 
 @jit(nrt=True)
@@ -100,8 +106,9 @@ def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched
     use, lanes leaving, runs entering the lanes.
 
     Returns ``(lane, code)``: that lane's run ended (``code`` 0: trapped, stopped or at
-    ``n_end``) or its far list needs ``code`` slots (grow its buffers and call again);
-    ``(-1, 0)`` when no lane is busy. The other runs are left where they can go on.
+    ``n_end``), its far list needs ``code`` slots (grow its buffers and call again) or its
+    chunk ended (``CHUNK_END``: call again); ``(-1, 0)`` when no lane is busy. The other
+    runs are left where they can go on.
     """
     K = LANES
     S = np.zeros(N_ROWS * K)

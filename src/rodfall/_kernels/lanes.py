@@ -167,7 +167,7 @@ def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY):
             ny = dy - s * uy
             q2 = nx * nx + ny * ny
             used = j < n_near[i]
-            touching = used & (q2 < r2)
+            touching = used & (not q2 >= r2)  # as the engine's branch: NaN touches
             W[i], W[K + i], W[2 * K + i], W[3 * K + i] = s, nx, ny, q2
             W[4 * K + i] = 1.0 if touching else 0.0
             n_touching += 1 if touching else 0
@@ -179,7 +179,7 @@ def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY):
             r, k, eta = C[C_R * K + i], C[C_K * K + i], C[C_ETA * K + i]
             s, nx, ny, q2 = W[i], W[K + i], W[2 * K + i], W[3 * K + i]
             touching = W[4 * K + i] > 0.0
-            pushing = touching & (q2 >= C[C_PEN2 * K + i])
+            pushing = touching & (not q2 < C[C_PEN2 * K + i])
             ux, uy = S[UX * K + i], S[UY * K + i]
             q = math.sqrt(q2)
             unx = nx / q

@@ -100,8 +100,9 @@ def _terminate(signum: int, frame: Any) -> None:
 @click.option("--lanes", is_flag=True,
               help="Run in batches whose contact steps 16 runs take at once (SIMD lanes): "
                    "the same run files in about half the CPU time where contacts dominate "
-                   "(exact and verlet without friction; ignored otherwise). Progress "
-                   "comes per batch.")
+                   "(when every run is exact or verlet without friction). Progress comes "
+                   "per batch; at --time-limit or SIGUSR1 each worker's runs in hand (up "
+                   "to 16) finish first.")
 def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
         redo_failed: bool, rerun_stale: bool, keep_stale: bool,
         time_limit: str | None, replace_spec: bool, lanes: bool) -> None:

@@ -9,6 +9,7 @@ because every run's seed and file name follow from its state point alone.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import multiprocessing
 import numbers
@@ -18,7 +19,7 @@ import socket
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -413,11 +414,13 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                 for unit in batching.units(todo):
                     if not gate.open():
                         break
-                    flight.n = min(len(unit), LANES)
-                    outcomes = execute_batch(unit, batching.deadline, batching.stop_file)
+                    flight.n = _in_hand([unit])
+                    outcomes = execute_batch(unit, batching.deadline, batching.stop_file,
+                                             stop=lambda: not gate.open())
                     flight.n = 0
                     for outcome in outcomes:
                         handle(outcome)
+                gate.open()  # a batch the time limit cut short: the gate says so
             elif backend == "serial":
                 for task in todo:
                     if not gate.open():
@@ -454,7 +457,10 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                 # a worker killed mid-write leaves its temporary file (its pid is dead)
                 remove_stale_temp(out)
                 if batching is not None:
-                    Path(batching.stop_file).unlink(missing_ok=True)
+                    if status in ("complete", "paused", "incomplete"):
+                        Path(batching.stop_file).unlink(missing_ok=True)
+                    else:  # interrupted or stopped: a batch still running stops starting
+                        batching.close()
                 report.wall_seconds = time.perf_counter() - start
                 try:
                     _refresh(out, manifest, session, report, status)
@@ -472,11 +478,24 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         return report
 
 
-#: The file a lanes session touches to tell its workers to start no more runs.
+#: The file (one per session: ``STOP_FILE-<host>-<pid>-<ns>``) a lanes session touches to
+#: tell its workers to start no more runs; left behind by an interrupted session, so
+#: that a Dask batch still running (cancel cannot stop it) stops starting runs too.
 STOP_FILE = ".stop-starting"
 #: Runs per batch of a lanes session, at most: 4 fills of the lanes, so that a batch
 #: spends little of its time with lanes running dry at its end.
 BATCH_RUNS = 4 * LANES
+
+
+def _in_hand(units: Iterable[Sequence[RunTask]]) -> int:
+    """Runs in flight in running units, counted as the report counts them: the late
+    files found afterwards are subtracted, so the units' finished files are added here
+    (up to ``LANES`` runs are in hand per batch)."""
+    n = 0
+    for unit in units:
+        finished = sum(_finished_current(t) for t in unit) if len(unit) > 1 else 0
+        n += min(LANES, len(unit) - finished) + finished
+    return n
 
 
 def _batchable(task: RunTask) -> bool:
@@ -486,15 +505,29 @@ def _batchable(task: RunTask) -> bool:
     return batchable(Params.from_dict(task.params), task.method)  # type: ignore[arg-type]
 
 
+def _batch_size(n_runs: int, workers: int) -> int:
+    """Runs per batch: a multiple of ``workers`` batches, of at most ``BATCH_RUNS``."""
+    per_worker = max(1, -(-n_runs // workers))
+    return -(-per_worker // -(-per_worker // BATCH_RUNS))
+
+
+def _lanes_for_size(todo: Sequence[RunTask], workers: int, lanes: _Lanes) -> _Lanes:
+    """``lanes`` with batches sized for ``workers``."""
+    return dataclasses.replace(lanes, size=_batch_size(len(todo), workers))
+
+
 def _lanes_for(todo: Sequence[RunTask], workers: int, out: Path, time_limit: float | None,
                start: float) -> _Lanes:
-    """Batches for ``workers``: a multiple of them, of at most ``BATCH_RUNS`` runs."""
-    per_worker = -(-len(todo) // workers)
-    size = -(-per_worker // -(-per_worker // BATCH_RUNS))
+    """Batches for ``workers``: a multiple of them, of at most ``BATCH_RUNS`` runs (fewer
+    than ``MIN_BUSY`` runs per batch do not use the lanes: ``--lanes`` pays from a few
+    dozen runs per worker)."""
+    size = _batch_size(len(todo), workers)
     deadline = (None if time_limit is None
                 else time.time() + time_limit - (time.perf_counter() - start))
-    stop_file = out / STOP_FILE
-    stop_file.unlink(missing_ok=True)
+    for old in out.glob(f"{STOP_FILE}*"):  # a day old: no batch of theirs still runs
+        if time.time() - old.stat().st_mtime > 86400:
+            old.unlink(missing_ok=True)
+    stop_file = out / f"{STOP_FILE}-{socket.gethostname()}-{os.getpid()}-{time.time_ns()}"
     return _Lanes(size, deadline, str(stop_file))
 
 
@@ -688,7 +721,10 @@ def _run_pool(todo: Sequence[RunTask], workers: int, handle: Callable[[RunOutcom
                                        initializer=init_pool_worker, initargs=(os.getpid(),))
         clean = broken = False
         running: dict[Future[Any], list[RunTask]] = {}
-        left = [t for t in pending.values() if lanes is None or not _finished_current(t)]
+        if lanes is not None:  # a broken batch's finished runs: counted from their files
+            for task in [t for t in pending.values() if _finished_current(t)]:
+                del pending[task.run_id]
+        left = list(pending.values())
         queue = iter(lanes.units(left) if lanes is not None else [[t] for t in left])
         try:
             broken = _feed(pool, queue, running, workers, gate, lanes)
@@ -716,9 +752,9 @@ def _run_pool(todo: Sequence[RunTask], workers: int, handle: Callable[[RunOutcom
             clean = True
         finally:
             if not clean:  # interrupted: do not wait for the runs in flight
-                in_flight = [len(u) for f, u in running.items() if f.running()]
-                flight.n = min(workers, len(in_flight)) if lanes is None else sum(
-                    min(n, LANES) for n in in_flight)
+                in_flight = [u for f, u in running.items() if f.running()]
+                flight.n = (min(workers, len(in_flight)) if lanes is None
+                            else _in_hand(in_flight))
                 processes = list(getattr(pool, "_processes", {}).values())
                 for process in processes:
                     process.terminate()
@@ -755,6 +791,9 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
         raise SchedulerError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
     futures: list[Any] = []
     try:
+        if lanes is not None:  # a batch per worker thread at least
+            threads = max(1, sum(client.nthreads().values()))
+            lanes = _lanes_for_size(todo, threads, lanes)
         if lanes is None:
             units = [[t] for t in todo]
             futures = client.map(execute_task, list(todo),
@@ -792,7 +831,11 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
         if futures:
             try:
                 threads = sum(client.nthreads().values())
-                flight.n = min(threads, sum(not f.done() for f in futures))
+                if lanes is None:
+                    flight.n = min(threads, sum(not f.done() for f in futures))
+                else:
+                    units_left = [by_key[f.key] for f in futures if not f.done()]
+                    flight.n = _in_hand(units_left[:threads])
             except Exception:  # the scheduler is gone: nothing to count
                 pass
             client.cancel(futures)

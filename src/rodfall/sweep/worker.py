@@ -15,7 +15,7 @@ import socket
 import threading
 import time
 import traceback
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -75,13 +75,16 @@ def execute_task(task: RunTask) -> RunOutcome:
 
 
 def execute_batch(tasks: list[RunTask], deadline: float | None = None,
-                  stop_file: str | None = None) -> list[RunOutcome]:
+                  stop_file: str | None = None,
+                  stop: Callable[[], bool] | None = None) -> list[RunOutcome]:
     """Run ``tasks`` through :func:`rodfall.simulate_many` (their contact steps in lanes,
     the same trajectories as :func:`execute_task`), each file written as its run ends.
 
-    No run is started once ``time.time()`` passes ``deadline`` or ``stop_file`` exists
-    (the driver's time limit and SIGUSR1); those runs are left out of the outcomes, to
-    run another time. A run's ``wall_seconds`` is its share of the batch's time.
+    No run is started once ``time.time()`` passes ``deadline``, ``stop_file`` exists or
+    ``stop()`` is true (the driver's time limit and SIGUSR1; ``stop`` in the driver's
+    own process); those runs are left out of the outcomes, to run another time; the runs
+    in hand (up to 16) finish first. A run's ``wall_seconds`` is its share of the
+    batch's time.
     """
     from ..batch import simulate_many
 
@@ -90,7 +93,8 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
     def runs() -> Iterator[dict[str, Any]]:
         for task in tasks:
             if ((deadline is not None and time.time() >= deadline)
-                    or (stop_file is not None and os.path.exists(stop_file))):
+                    or (stop_file is not None and os.path.exists(stop_file))
+                    or (stop is not None and stop())):
                 return
             yield {"params": Params.from_dict(task.params), "seed": task.seed, "T": task.T,
                    "sample_dt": task.sample_dt, "method": task.method,
@@ -101,7 +105,8 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
         for index, result in simulate_many(runs()):
             task = tasks[index]
             if isinstance(result, Exception):
-                outcomes.append(_failed(task, start, result))
+                tb = "".join(traceback.format_exception(result))
+                outcomes.append(_failed(task, start, result, tb=tb))
                 continue
             outcome = _write(task, result, time.perf_counter() - result.stats["wall_seconds"])
             outcomes.append(outcome)
@@ -131,14 +136,16 @@ def _write(task: RunTask, traj: Trajectory, start: float) -> RunOutcome:
                       record=stored_record(record, task.seed, task.run_id))
 
 
-def _failed(task: RunTask, start: float, exc: Exception, code: int = 0) -> RunOutcome:
+def _failed(task: RunTask, start: float, exc: Exception, code: int = 0,
+            tb: str | None = None) -> RunOutcome:
     seen: BaseException | None = exc
     while seen is not None:  # numba reports a Ctrl-C inside a kernel as a SystemError
         if isinstance(seen, KeyboardInterrupt):
             raise KeyboardInterrupt from exc
         seen = seen.__cause__ or seen.__context__
     return RunOutcome(task.run_id, False, time.perf_counter() - start,
-                      error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(),
+                      error=f"{type(exc).__name__}: {exc}",
+                      traceback=traceback.format_exc() if tb is None else tb,
                       host=socket.gethostname(), pid=os.getpid(), storage_errno=code)
 
 
