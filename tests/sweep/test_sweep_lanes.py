@@ -97,3 +97,17 @@ def test_a_batch_starts_no_run_past_its_deadline_or_once_told_to_stop(tmp_path):
     assert sorted(o.run_id for o in outcomes) == sorted(t.run_id for t in tasks)
     assert all(o.ok and o.record is not None for o in outcomes)
     assert all(os.path.exists(t.path) for t in tasks)
+
+
+def test_sweep_show_gives_the_lanes_estimate_where_they_apply():
+    from rodfall.sweep import load_spec
+    from rodfall.sweep.estimate import LANES_FACTOR, estimate, lanes_apply
+    from rodfall.sweep.text import describe_spec, human_seconds
+
+    paper = load_spec("paper")
+    assert lanes_apply(paper)
+    assert not lanes_apply(load_spec("paper-fast")) and not lanes_apply(load_spec("friction"))
+    text = describe_spec(paper, workers=2)
+    cpu = human_seconds(LANES_FACTOR * estimate(paper).cpu_seconds)
+    assert f"with --lanes (16 runs' contact steps at once, the same files): about {cpu}" in text
+    assert "--lanes" not in describe_spec(load_spec("friction"))

@@ -79,9 +79,17 @@ from dataclasses import dataclass
 
 from .spec import CampaignSpec, Condition
 
-__all__ = ["CampaignEstimate", "estimate", "run_seconds"]
+__all__ = ["LANES_FACTOR", "CampaignEstimate", "estimate", "lanes_apply", "run_seconds"]
 
 STEP_SECONDS = 67e-9
+
+#: CPU time of a campaign in lanes (``sweep run --lanes``) over one run per task, for the
+#: exact and verlet methods without friction: measured here on 2026-12-24 in ns per
+#: integrated step, 0.44x on the ``l/d = 10000, rho l^2 >= 34`` part of the paper grid (32
+#: realizations, 98% of the steps in lanes) and 0.39-0.53x at ``l/d <= 300`` in the
+#: one-run-per-condition sample (``benchmarks/compare_lanes.py``); with few runs per
+#: worker the lanes stay emptier (0.8x at ``l/d = 10000`` in that sample).
+LANES_FACTOR = 0.45
 SETUP_SECONDS = 0.0093
 PER_OBSTACLE_SECONDS = 5.3e-8
 PER_SAMPLE_SECONDS = 5.0e-8
@@ -209,3 +217,9 @@ def estimate(spec: CampaignSpec) -> CampaignEstimate:
         cpu += spec.realizations * run_seconds(spec, c)
         disk += spec.realizations * run_bytes(spec, c)
     return CampaignEstimate(spec.n_runs, cpu, disk)
+
+
+def lanes_apply(spec: CampaignSpec) -> bool:
+    """Whether ``sweep run --lanes`` batches this campaign: exact or verlet, no friction."""
+    return (spec.method in ("exact", "verlet") and all(c.mu == 0.0 for c in spec.conditions())
+            and not spec.physics.get("mu"))

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from .campaign import Campaign, run_condition
-from .estimate import estimate, run_seconds
+from .estimate import LANES_FACTOR, estimate, lanes_apply, run_seconds
 from .spec import CampaignSpec
 
 __all__ = ["describe_runs", "describe_spec", "describe_stale", "describe_status", "describe_time",
@@ -87,6 +87,11 @@ def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
         f"{workers} worker(s): {human_seconds(est.wall_seconds(workers))}",
         f"estimated disk: {human_bytes(est.disk_bytes)}",
     ]
+    if lanes_apply(spec):
+        lines.insert(-1, f"with --lanes (16 runs' contact steps at once, the same files): "
+                         f"about {human_seconds(LANES_FACTOR * est.cpu_seconds)} CPU, "
+                         f"{human_seconds(LANES_FACTOR * est.wall_seconds(workers))} wall on "
+                         f"{workers} worker(s), given a few dozen runs per worker")
     cut = spec.cut()
     if cut:
         lines.append("cut conditions (rho d l > 1, excluded as in the paper):")
