@@ -137,3 +137,26 @@ def test_bad_options_are_refused(tmp_path):
     assert result.exit_code != 0 and "figure numbers" in result.output
     result = runner.invoke(reproduce, ["--out", str(tmp_path), "--only", "9", "--dry-run"])
     assert result.exit_code != 0 and "no figure 9" in result.output
+
+
+def test_reproduce_with_lanes_runs_the_same_exact_campaign(reproduced, tiny_specs, tmp_path):
+    """``--lanes``: the paper stand-in runs in batches (the manifest says so) and its run
+    files hold the same samples as those run one by one."""
+    import h5py
+
+    out0, first, _ = reproduced
+    assert first.exit_code == 0, first.output
+    out = tmp_path / "lanes"
+    result = CliRunner().invoke(reproduce, ["--out", str(out), *tiny_specs, "--only", "3",
+                                            "--workers", "1", "--format", "png",
+                                            "--no-progress", "--lanes"])
+    assert result.exit_code == 0, result.output
+    lanes_dir, alone_dir = out / "campaigns" / "tiny-paper", out0 / "campaigns" / "tiny-paper"
+    manifest = json.loads((lanes_dir / "manifest.json").read_text())
+    assert manifest["sessions"][-1]["lanes"] is True
+    files = sorted(p.name for p in (alone_dir / "runs").glob("*.h5"))
+    assert files == sorted(p.name for p in (lanes_dir / "runs").glob("*.h5")) and files
+    for name in files:
+        with h5py.File(alone_dir / "runs" / name) as a, h5py.File(lanes_dir / "runs" / name) as b:
+            for key in ("x", "y", "theta", "vx", "vy", "omega"):
+                assert a["samples"][key][()].tobytes() == b["samples"][key][()].tobytes()

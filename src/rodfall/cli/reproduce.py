@@ -64,9 +64,13 @@ def _terminate(signum: int, frame: Any) -> None:
 @click.option("--format", "fmt", type=click.Choice(["pdf", "png", "svg"]), default="pdf",
               show_default=True, help="Figure format.")
 @click.option("--progress/--no-progress", default=True, show_default=True)
+@click.option("--lanes", is_flag=True,
+              help="Run the exact campaigns in batches whose contact steps 16 runs take at "
+                   "once (`rodfall sweep run --lanes`): the same run files in about half "
+                   "the CPU time.")
 def reproduce(out: Path, only: str | None, fast: bool, dry_run: bool, sources: tuple[str, ...],
               specs: tuple[str, ...], compare: tuple[str, ...], workers: int | None, fmt: str,
-              progress: bool) -> None:
+              progress: bool, lanes: bool) -> None:
     """Reproduce the paper into --out: run (resume) the campaigns its figures need,
     draw Figs. 1-6 into OUT/figures/, and write OUT/claims.md and OUT/claims.json (each
     claim of the paper against the value measured, with its standard error).
@@ -103,7 +107,8 @@ def reproduce(out: Path, only: str | None, fast: bool, dry_run: bool, sources: t
         return
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        reports = rep.run_steps(steps, workers=n_workers, progress=progress, log=click.echo)
+        reports = rep.run_steps(steps, workers=n_workers, progress=progress, log=click.echo,
+                                lanes=lanes)
     except StaleRunsError as exc:
         click.echo(f"Error: {exc}\n(redo them with `rodfall sweep run SPEC --out DIR "
                    f"--rerun-stale`, or keep them with --keep-stale)", err=True)
