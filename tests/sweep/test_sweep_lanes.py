@@ -65,14 +65,28 @@ def test_a_campaign_in_lanes_on_a_dask_cluster(one_by_one, tmp_path):
     assert manifest["sessions"][-1]["lanes"] is True
 
 
-def test_a_time_limit_inside_a_batch_pauses_the_session(tmp_path):
-    """One serial batch of 24 runs, cut by a time limit of 0.3 s: the runs in hand
-    finish, no more start, and the session is paused (so ``sweep run`` exits 3)."""
+def test_a_gate_closing_inside_a_batch_pauses_the_session(tmp_path, monkeypatch):
+    """One serial batch of 24 runs whose gate closes (as at a time limit) after a few runs
+    have started: the runs in hand finish, no more start, and the session is paused (so
+    ``sweep run`` exits 3). The worker's own deadline: the next test."""
+    from rodfall.sweep import execute
+
+    calls = {"n": 0}
+    real = execute._Gate.open
+
+    def closing(self):
+        calls["n"] += 1
+        if calls["n"] > 6 and not self.reason:
+            self.reason = "time limit of 1s reached"
+        return real(self)
+
+    monkeypatch.setattr(execute._Gate, "open", closing)
     spec = parse_spec({"sweep": dict(DENSE)})
-    report = run_campaign(spec, tmp_path, workers=1, lanes=True, time_limit=0.3)
+    report = run_campaign(spec, tmp_path, workers=1, lanes=True, time_limit=3600.0)
     assert 0 < report.n_done < 24
     assert report.paused.startswith("time limit")
     assert not list(tmp_path.glob(".stop-starting*"))
+    monkeypatch.setattr(execute._Gate, "open", real)
     again = run_campaign(spec, tmp_path, workers=1, lanes=True)
     assert again.complete and again.n_skipped == report.n_done
 
