@@ -4,12 +4,12 @@ runs through ``simulate_many`` write the run files the one-run-per-task path wri
 from __future__ import annotations
 
 import json
-import logging
 import os
 
 import h5py
 import pytest
 from sweep_helpers import assert_same_runs
+from test_sweep_execution import cluster  # noqa: F401 (a fixture)
 
 from rodfall.sweep import parse_spec, plan_tasks, run_campaign
 from rodfall.sweep.worker import execute_batch
@@ -51,13 +51,9 @@ def test_a_campaign_in_lanes_writes_the_same_run_files(one_by_one, tmp_path, wor
     assert not list(out.glob(".stop-starting*"))
 
 
-def test_a_campaign_in_lanes_on_a_dask_cluster(one_by_one, tmp_path):
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None,
-                                  silence_logs=logging.CRITICAL) as cluster:
-        report = run_campaign(parse_spec({"sweep": dict(DENSE)}), tmp_path / "dask",
-                              scheduler=cluster.scheduler_address, lanes=True)
+def test_a_campaign_in_lanes_on_a_dask_cluster(one_by_one, tmp_path, cluster):  # noqa: F811
+    report = run_campaign(parse_spec({"sweep": dict(DENSE)}), tmp_path / "dask",
+                          scheduler=cluster.scheduler_address, lanes=True)
     assert report.complete and report.n_done == 24
     assert assert_same_runs(one_by_one, tmp_path / "dask") == 24
     assert _lane_steps(tmp_path / "dask") > 0

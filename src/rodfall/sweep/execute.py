@@ -29,8 +29,9 @@ from typing import Any
 from tqdm import tqdm
 
 from .._version import __version__
-from ..batch import LANES
+from ..batch import LANES, batchable
 from ..methods import ALGORITHM_VERSIONS, algorithm_version
+from ..params import Params
 from .estimate import run_seconds
 from .plan import RunTask, plan_tasks
 from .spec import CampaignSpec
@@ -290,11 +291,12 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
     lanes : bool
         Execute the runs in batches through :func:`rodfall.simulate_many`, whose lanes
         take the contact steps of up to ``LANES`` runs at once: the same run files, in
-        about half the CPU time where contacts dominate (exact and velocity-Verlet
-        methods without friction; otherwise ignored). A batch is one task of the pool or
-        of Dask; each run's file is written as the run ends, so an interrupted batch
-        loses only its runs in hand, and its workers start no run once ``time_limit``
-        has passed (or, in a local pool, ``stop_starting`` is set).
+        about half the CPU time where contacts dominate (when every run to do uses the
+        exact or velocity-Verlet method without friction; otherwise ignored). A batch is
+        one task of the pool or of Dask (or runs in this process); each run's file is
+        written as the run ends, so an interrupted batch loses only its runs in hand,
+        and no run is started once ``time_limit`` has passed or ``stop_starting`` is set
+        (on Dask, seen when the next batch ends); the runs in hand finish first.
 
     Returns a :class:`CampaignReport`. A run that raises is recorded as failed and the
     others go on; a run file that cannot be written because the disk (or quota) is full
@@ -499,9 +501,6 @@ def _in_hand(units: Iterable[Sequence[RunTask]]) -> int:
 
 
 def _batchable(task: RunTask) -> bool:
-    from ..batch import batchable
-    from ..params import Params
-
     return batchable(Params.from_dict(task.params), task.method)  # type: ignore[arg-type]
 
 
@@ -509,11 +508,6 @@ def _batch_size(n_runs: int, workers: int) -> int:
     """Runs per batch: a multiple of ``workers`` batches, of at most ``BATCH_RUNS``."""
     per_worker = max(1, -(-n_runs // workers))
     return -(-per_worker // -(-per_worker // BATCH_RUNS))
-
-
-def _lanes_for_size(todo: Sequence[RunTask], workers: int, lanes: _Lanes) -> _Lanes:
-    """``lanes`` with batches sized for ``workers``."""
-    return dataclasses.replace(lanes, size=_batch_size(len(todo), workers))
 
 
 def _lanes_for(todo: Sequence[RunTask], workers: int, out: Path, time_limit: float | None,
@@ -793,7 +787,7 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
     try:
         if lanes is not None:  # a batch per worker thread at least
             threads = max(1, sum(client.nthreads().values()))
-            lanes = _lanes_for_size(todo, threads, lanes)
+            lanes = dataclasses.replace(lanes, size=_batch_size(len(todo), threads))
         if lanes is None:
             units = [[t] for t in todo]
             futures = client.map(execute_task, list(todo),

@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from ..analysis import run_record
+from ..batch import simulate_many
 from ..engine import simulate
 from ..params import Params
 from ..trajectory import Trajectory
@@ -86,8 +87,6 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
     in hand (up to 16) finish first. A run's ``wall_seconds`` is its share of the
     batch's time.
     """
-    from ..batch import simulate_many
-
     outcomes: list[RunOutcome] = []
 
     def runs() -> Iterator[dict[str, Any]]:
