@@ -35,15 +35,17 @@ def run_arrays(path: Path) -> dict[str, np.ndarray]:
     return arrays
 
 
-def assert_same_runs(a: Path, b: Path) -> int:
-    """Same run files in two campaign dirs, with byte-identical arrays; returns the count."""
-    names_a = sorted(p.name for p in (a / "runs").glob("*.h5"))
-    names_b = sorted(p.name for p in (b / "runs").glob("*.h5"))
-    assert names_a == names_b
-    for name in names_a:
+def assert_same_runs(a: Path, b: Path, names: list[str] | None = None) -> int:
+    """Same run files in two campaign dirs, with byte-identical arrays; returns the count.
+
+    With ``names``, only those files are compared (both dirs may hold others)."""
+    if names is None:
+        names = sorted(p.name for p in (a / "runs").glob("*.h5"))
+        assert names == sorted(p.name for p in (b / "runs").glob("*.h5"))
+    for name in names:
         x, y = run_arrays(a / "runs" / name), run_arrays(b / "runs" / name)
         assert x.keys() == y.keys(), name
         for key in x:
             assert x[key].dtype == y[key].dtype and x[key].tobytes() == y[key].tobytes(), (
                 f"{name}: {key} differs")
-    return len(names_a)
+    return len(names)

@@ -3,6 +3,7 @@ runs through ``simulate_many`` write the run files the one-run-per-task path wri
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 
@@ -12,6 +13,7 @@ from sweep_helpers import assert_same_runs
 from test_sweep_execution import cluster  # noqa: F401 (a fixture)
 
 from rodfall.sweep import parse_spec, plan_tasks, run_campaign
+from rodfall.sweep.execute import _batch_size, _Lanes
 from rodfall.sweep.worker import execute_batch
 
 #: Contact-dominated tiny runs (3 conditions: rho d l <= 1 cuts l = 10 at 30), so that
@@ -121,3 +123,22 @@ def test_sweep_show_gives_the_lanes_estimate_where_they_apply():
     cpu = human_seconds(LANES_FACTOR * estimate(paper).cpu_seconds)
     assert f"with --lanes (16 runs' contact steps at once, the same files): about {cpu}" in text
     assert "--lanes" not in describe_spec(load_spec("friction"))
+
+
+@pytest.mark.parametrize(("n_runs", "workers"), [(4768, 2), (100, 3), (24, 2), (5, 4), (1, 1)])
+def test_batches_hold_runs_of_similar_cost_and_even_shares(n_runs, workers):
+    """Runs ranked costliest first (here their ranks): every run in one batch, a multiple
+    of ``workers`` batches of at most ``_batch_size`` runs, each batch consecutive runs of
+    one worker's share (ranks ``workers`` apart), and the shares' batches in turn, so
+    that the workers pulling them get the same work."""
+    size = _batch_size(n_runs, workers)
+    units = _Lanes(size, None, "", groups=workers).units(list(range(n_runs)))
+    assert sorted(r for u in units for r in u) == list(range(n_runs))
+    assert all(1 <= len(u) <= size for u in units)
+    if n_runs >= workers:
+        assert len(units) % workers == 0
+    for u in units:
+        assert all(b - a == workers for a, b in itertools.pairwise(u))
+    for j in range(0, len(units), workers):  # a round of batches: one from every share
+        firsts = [u[0] for u in units[j:j + workers]]
+        assert firsts == list(range(firsts[0], firsts[0] + len(firsts)))

@@ -522,7 +522,7 @@ def _lanes_for(todo: Sequence[RunTask], workers: int, out: Path, time_limit: flo
         if time.time() - old.stat().st_mtime > 86400:
             old.unlink(missing_ok=True)
     stop_file = out / f"{STOP_FILE}-{socket.gethostname()}-{os.getpid()}-{time.time_ns()}"
-    return _Lanes(size, deadline, str(stop_file))
+    return _Lanes(size, deadline, str(stop_file), groups=workers)
 
 
 def _finished_current(task: RunTask) -> bool:
@@ -663,13 +663,20 @@ class _Lanes:
     size: int
     deadline: float | None
     stop_file: str
+    groups: int = 1
 
     def units(self, todo: Sequence[RunTask]) -> list[list[RunTask]]:
-        """The runs (costliest first) dealt into batches of at most ``size``, each a
-        slice of every cost: batches of equal work, the long runs of each started first
-        so that the short ones fill the lanes around them."""
-        n = -(-len(todo) // self.size)
-        return [list(todo[k::n]) for k in range(n)]
+        """The runs (costliest first) dealt in turn into ``groups`` shares (one per
+        worker: each an equal slice of every cost), each share cut into consecutive
+        batches of at most ``size``, the shares' batches taken in turn.
+
+        A batch so holds runs of similar cost, and its lanes stay full until its last
+        few runs; in batches of every cost the few longest runs of each were left to end
+        alone, one by one (``benchmarks/lanes_schedule.py`` models both)."""
+        shares = [list(todo[g::self.groups]) for g in range(self.groups)]
+        n = -(-len(shares[0]) // self.size) if todo else 0
+        return [unit for j in range(n) for share in shares
+                if (unit := share[j * self.size:(j + 1) * self.size])]
 
     def close(self) -> None:
         """Tell the workers to start no more runs (the gate closed)."""
@@ -787,7 +794,8 @@ def _run_dask(todo: Sequence[RunTask], scheduler: Any, handle: Callable[[RunOutc
     try:
         if lanes is not None:  # a batch per worker thread at least
             threads = max(1, sum(client.nthreads().values()))
-            lanes = dataclasses.replace(lanes, size=_batch_size(len(todo), threads))
+            lanes = dataclasses.replace(lanes, size=_batch_size(len(todo), threads),
+                                        groups=threads)
         if lanes is None:
             units = [[t] for t in todo]
             futures = client.map(execute_task, list(todo),
