@@ -8,9 +8,10 @@ Run the campaign twice on an otherwise idle machine, then compare::
     .venv/bin/python benchmarks/compare_lanes.py /tmp/s-alone /tmp/s-lanes
 
 Checks that every run file holds the same arrays and records (to the byte), then prints,
-per rod length, the kernels' CPU seconds of each session (a lanes run's is its share of
-its batch's), ns per integrated step, and the share of the steps the lanes took; and the
-sessions' wall times from their manifests.
+per rod length, the kernels' CPU seconds of each way of running (a lanes run's is its
+share of its batch's), ns per integrated step, and the share of the steps the lanes took;
+and the campaigns' wall times from their manifests (all sessions). ``--names`` labels the
+two ways (two batchings of ``--lanes``, say).
 
 With ``--common`` the two directories may hold different campaigns (a grid run in lanes
 against parts of it run before): only the run files both hold are compared, and the
@@ -50,8 +51,9 @@ def costs(out: Path, names: list[str] | None = None) -> dict[float, collections.
 
 
 def wall(out: Path) -> float:
-    """Wall seconds of the last session."""
-    return json.loads((out / "manifest.json").read_text())["sessions"][-1]["wall_seconds"]
+    """Wall seconds of all the campaign's sessions (a paused one and its resumes)."""
+    sessions = json.loads((out / "manifest.json").read_text())["sessions"]
+    return sum(s["wall_seconds"] for s in sessions)
 
 
 def main() -> None:
@@ -60,7 +62,10 @@ def main() -> None:
     ap.add_argument("lanes", type=Path)
     ap.add_argument("--common", action="store_true",
                     help="compare only the run files both directories hold")
+    ap.add_argument("--names", nargs=2, default=["alone", "lanes"], metavar=("A", "B"),
+                    help="what to call the two ways of running (two batchings, say)")
     args = ap.parse_args()
+    na, nb = args.names
     if args.common:
         names = sorted({p.name for p in (args.alone / "runs").glob("*.h5")}
                        & {p.name for p in (args.lanes / "runs").glob("*.h5")})
@@ -71,24 +76,23 @@ def main() -> None:
         n = assert_same_runs(args.alone, args.lanes)
         a, b = costs(args.alone), costs(args.lanes)
         print(f"{n} run files identical (arrays, records, outcomes)")
-    print(f"{'l':>6} {'runs':>5} {'CPU s alone':>12} {'CPU s lanes':>12} {'ratio':>6} "
-          f"{'ns/step alone':>14} {'ns/step lanes':>14} {'in lanes':>9}")
-    total = collections.Counter()
-    for l in sorted(a):
-        x, y = a[l], b[l]
-        total.update({"cpu_a": x["cpu"], "cpu_b": y["cpu"], "steps": x["steps"],
-                      "lane": y["lane"]})
-        print(f"{l:6g} {x['runs']:5d} {x['cpu']:12.1f} {y['cpu']:12.1f} "
+    print(f"{'l':>6} {'runs':>5} {'CPU s ' + na:>12} {'CPU s ' + nb:>12} {'ratio':>6} "
+          f"{'ns/step ' + na:>14} {'ns/step ' + nb:>14} {'lanes ' + na:>9} {'lanes ' + nb:>9}")
+
+    def row(label: str, runs: int, x: collections.Counter, y: collections.Counter) -> None:
+        print(f"{label:>6} {runs:5d} {x['cpu']:12.1f} {y['cpu']:12.1f} "
               f"{y['cpu'] / x['cpu']:6.2f} {1e9 * x['cpu'] / x['steps']:14.1f} "
-              f"{1e9 * y['cpu'] / y['steps']:14.1f} {y['lane'] / y['steps']:9.2f}")
-    print(f"{'all':>6} {n:5d} {total['cpu_a']:12.1f} {total['cpu_b']:12.1f} "
-          f"{total['cpu_b'] / total['cpu_a']:6.2f} "
-          f"{1e9 * total['cpu_a'] / total['steps']:14.1f} "
-          f"{1e9 * total['cpu_b'] / total['steps']:14.1f} "
-          f"{total['lane'] / total['steps']:9.2f}")
+              f"{1e9 * y['cpu'] / y['steps']:14.1f} {x['lane'] / x['steps']:9.2f} "
+              f"{y['lane'] / y['steps']:9.2f}")
+
+    for l in sorted(a):
+        row(f"{l:g}", a[l]["runs"], a[l], b[l])
+    total_a = sum(a.values(), collections.Counter())
+    total_b = sum(b.values(), collections.Counter())
+    row("all", n, total_a, total_b)
     if not args.common:  # sessions of other campaigns: their walls do not compare
         wa, wb = wall(args.alone), wall(args.lanes)
-        print(f"wall: {wa:.1f} s one by one, {wb:.1f} s in lanes ({wb / wa:.2f}x)")
+        print(f"wall: {wa:.1f} s {na}, {wb:.1f} s {nb} ({wb / wa:.2f}x)")
 
 
 if __name__ == "__main__":
