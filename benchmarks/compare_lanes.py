@@ -79,17 +79,15 @@ def main() -> None:
     print(f"{'l':>6} {'runs':>5} {'CPU s ' + na:>12} {'CPU s ' + nb:>12} {'ratio':>6} "
           f"{'ns/step ' + na:>14} {'ns/step ' + nb:>14} {'lanes ' + na:>9} {'lanes ' + nb:>9}")
 
-    def row(label: str, runs: int, x: collections.Counter, y: collections.Counter) -> None:
-        print(f"{label:>6} {runs:5d} {x['cpu']:12.1f} {y['cpu']:12.1f} "
+    def row(label: str, x: collections.Counter, y: collections.Counter) -> None:
+        print(f"{label:>6} {x['runs']:5d} {x['cpu']:12.1f} {y['cpu']:12.1f} "
               f"{y['cpu'] / x['cpu']:6.2f} {1e9 * x['cpu'] / x['steps']:14.1f} "
               f"{1e9 * y['cpu'] / y['steps']:14.1f} {x['lane'] / x['steps']:9.2f} "
               f"{y['lane'] / y['steps']:9.2f}")
 
     for l in sorted(a):
-        row(f"{l:g}", a[l]["runs"], a[l], b[l])
-    total_a = sum(a.values(), collections.Counter())
-    total_b = sum(b.values(), collections.Counter())
-    row("all", n, total_a, total_b)
+        row(f"{l:g}", a[l], b[l])
+    row("all", sum(a.values(), collections.Counter()), sum(b.values(), collections.Counter()))
     if not args.common:  # sessions of other campaigns: their walls do not compare
         wa, wb = wall(args.alone), wall(args.lanes)
         print(f"wall: {wa:.1f} s {na}, {wb:.1f} s {nb} ({wb / wa:.2f}x)")

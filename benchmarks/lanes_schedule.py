@@ -15,8 +15,10 @@ orders them, through two ways of cutting them into batches for ``W`` workers:
 and prints the modelled wall on ``W`` workers and the share of the steps taken in lanes,
 per rod length. The costs per tick and per step alone are ``lane_steps.py``'s (18.7 ns
 per run and step with 16 lanes in use; 45 ns one by one); free flight, list rebuilds
-and the fixed costs of a run are left out, so the walls are lower bounds, to compare
-with each other, not with a campaign's wall. Example::
+and the fixed costs of a run are left out. On the exact paper grid (2 workers, idle,
+2026-12-24) it gave 2.60 h and 2.25 h where the campaigns took 2.61 h and 2.20 h, and
+each length's share in lanes to two digits (``lanes_paper_grid_similar_cost_20261224.txt``).
+Example::
 
     .venv/bin/python benchmarks/lanes_schedule.py benchmarks/results/paper-exact2.h5
 """
