@@ -9,6 +9,7 @@ from importlib.resources import files
 from pathlib import Path
 
 NAMES = ("paper", "paper-fast", "fig2", "friction", "friction-fast", "demo", "convergence",
+         "long-rods",
          "needle-gas")
 
 
