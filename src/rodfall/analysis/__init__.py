@@ -7,7 +7,8 @@ Modules, one per observable of the paper:
 - :mod:`.diffusion`: mean-square displacements, ``D_cm``, ``D_rot``, velocity
   autocorrelation and non-Gaussian parameter (the needle-gas limit, ``g = 0``);
 - :mod:`.trapping`: survival against trapping and the mean trapping distance;
-- :mod:`.scaling`: log-log slopes and the scaled variables of the collapses;
+- :mod:`.scaling`: log-log slopes (fitted and local) and the scaled variables of the
+  collapses;
 - :mod:`.records`: per-run records and the per-condition summary row;
 - :mod:`.fits`: weighted power-law fits on a summary table, the upturn of the speed;
 - :mod:`.claims`: the paper's claims measured on a summary table, with standard errors.
@@ -54,7 +55,9 @@ from .rotation import (
 )
 from .scaling import (
     PAPER_SLOPES,
+    LocalSlopes,
     SlopeFit,
+    local_slopes,
     power_law_slope,
     rho_d2,
     rho_d13_l53,
@@ -77,6 +80,7 @@ __all__ = [
     "EnsembleCorrelation",
     "EnsembleDescentSpeed",
     "EnsembleDiffusion",
+    "LocalSlopes",
     "LogLogFit",
     "PlateauSpeed",
     "SlopeFit",
@@ -95,6 +99,7 @@ __all__ = [
     "friction_claims",
     "lag_indices",
     "lag_window",
+    "local_slopes",
     "loglog_fit",
     "mean_square_displacement",
     "mean_trap_distance",

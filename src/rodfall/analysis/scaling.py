@@ -28,7 +28,9 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "PAPER_SLOPES",
+    "LocalSlopes",
     "SlopeFit",
+    "local_slopes",
     "power_law_slope",
     "rho_d2",
     "rho_d13_l53",
@@ -119,6 +121,81 @@ def power_law_slope(
     intercept = (swy - slope * swx) / sw
     rss = float(np.sum((ly - intercept - slope * lx) ** 2))
     return SlopeFit(float(slope), math.sqrt(rss / (x_fit.size - 2) * sw / det))
+
+
+class LocalSlopes(NamedTuple):
+    """Slopes of ``ln|y|`` against ``ln x`` between neighbouring points; each field has
+    shape ``(n - 1,)``."""
+
+    x_mid: Array
+    slope: Array
+    slope_se: Array
+
+
+def local_slopes(x: ArrayLike, y: ArrayLike, y_se: ArrayLike | None = None) -> LocalSlopes:
+    """Local log-log slopes between neighbours, at the geometric midpoints.
+
+    Between points ``i`` and ``j = i + 1``::
+
+        x_mid = sqrt(x_i x_j)
+        slope = (ln|y_j| - ln|y_i|) / (ln x_j - ln x_i)
+        slope_se = sqrt((se_i / y_i)^2 + (se_j / y_j)^2) / |ln x_j - ln x_i|
+
+    the first-order error of the slope for independent errors ``se`` of ``y``. For a power
+    law ``y = A x^b`` every slope is ``b``; for a smooth curve the slope is its
+    log-derivative ``d ln|y| / d ln x`` at ``x_mid`` up to second order in the log-step
+    (the secant of a curve in ``ln x`` equals its tangent at the midpoint to that order).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Abscissae, finite, positive and strictly monotonic (the order given is the order
+        of the neighbours), ``n >= 2``.
+    y : array_like, shape (n,)
+        Ordinates, non-zero (the sign is ignored); NaN marks a missing point, which makes
+        the two slopes that touch it NaN (no slope is taken across a gap).
+    y_se : array_like, shape (n,), optional
+        Standard errors of ``y``, ``>= 0`` or NaN (missing). Without them ``slope_se`` is NaN.
+
+    Returns
+    -------
+    LocalSlopes
+        ``(x_mid, slope, slope_se)``, each of shape ``(n - 1,)``; ``x_mid`` in the units
+        of ``x``, the slopes dimensionless.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: shapes that differ, fewer than two points, an ``x`` that is
+        not finite, positive and strictly monotonic, a zero or infinite ``y``, a negative
+        or infinite ``y_se``.
+    """
+    x_arr = np.asarray(x, dtype=float)
+    y_arr = np.asarray(y, dtype=float)
+    if x_arr.ndim != 1 or y_arr.shape != x_arr.shape:
+        raise ValueError(f"x and y must be 1-d of one shape, got x {x_arr.shape}, y {y_arr.shape}")
+    if x_arr.size < 2:
+        raise ValueError(f"x: need at least two points for a slope, got {x_arr.size}")
+    if not np.all(np.isfinite(x_arr)) or np.any(x_arr <= 0):
+        raise ValueError("x must be finite and > 0 (its logarithm is taken)")
+    step = np.diff(np.log(x_arr))
+    if not (np.all(step > 0) or np.all(step < 0)):
+        raise ValueError("x must be strictly monotonic (neighbours are taken in the order given)")
+    if np.any(y_arr == 0) or np.any(np.isinf(y_arr)):
+        raise ValueError("y must be non-zero and finite (NaN marks a missing point)")
+    ly = np.log(np.abs(y_arr))
+    x_mid = np.sqrt(x_arr[:-1] * x_arr[1:])
+    slope = np.diff(ly) / step
+    if y_se is None:
+        return LocalSlopes(x_mid, slope, np.full(slope.shape, np.nan))
+    se = np.asarray(y_se, dtype=float)
+    if se.shape != x_arr.shape:
+        raise ValueError(f"y_se must have the shape of y {y_arr.shape}, got {se.shape}")
+    if np.any(se < 0) or np.any(np.isinf(se)):
+        raise ValueError("y_se must be >= 0 and finite (NaN marks a missing error)")
+    rel = se / np.abs(y_arr)
+    slope_se = np.hypot(rel[:-1], rel[1:]) / np.abs(step)
+    return LocalSlopes(x_mid, slope, slope_se)
 
 
 def rho_l2(rho: ArrayLike, l: ArrayLike) -> Array:
