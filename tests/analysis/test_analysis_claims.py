@@ -6,6 +6,7 @@ import json
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 from paper_like import LS, RHOS, paper_like_summary
 
@@ -229,3 +230,82 @@ def test_friction_weakening_where_most_mu_1_rods_trap_is_read_as_the_paper_reads
         strict = friction_claims(paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0),
                                                     a_by_mu=a_mu1))[1]
         assert strict.verdict == verdict and "paper's reading" not in strict.measured
+
+
+# -- local slopes and stationarity --------------------------------------------------------
+def test_every_straight_fit_has_its_local_slopes_beside_it(claims):
+    keys = list(claims)
+    for key in ("speed_dilute", "speed_intermediate", "speed_dense", "tau_rot_dilute",
+                "tau_rot_intermediate"):
+        assert keys.index(key + "_local") == keys.index(key) + 1
+        local = claims[key + "_local"]
+        assert local.expected == claims[key].expected and "local slopes" in local.claim
+        assert "straight fit" in claims[key].fit_range
+
+
+def test_local_slopes_of_the_synthetic_rising_branch_reach_one():
+    # the model's rising branch is v = rho l^(5/2) between sharp crossovers: its local
+    # slopes are 1 in the middle of the branch and lower at the turning points
+    local = {c.key: c for c in paper_claims(paper_like_summary(seed=1))}["speed_intermediate_local"]
+    per = local.detail["per_length"]
+    assert set(per) == {"30", "100", "300", "1000", "3000", "10000"}
+    for l in ("1000", "3000", "10000"):
+        d = per[l]
+        assert abs(d["slope"] - 1.0) < 3 * d["se"] + 0.05, (l, d)
+        # the steepest sits inside the branch: between the dip (~1) and the peak
+        assert 1.0 < d["rho_l2_mid"] < 0.45 ** 1.5 * float(l) ** (1 / 2) * 1.5
+        assert d["slope"] == max(d["slopes"])
+    assert local.value == per["10000"]["slope"] and local.verdict == "agrees"
+    dense = {c.key: c for c in paper_claims(paper_like_summary(seed=1))}["speed_dense_local"]
+    for d in dense.detail["per_length"].values():
+        assert d["slope"] == min(d["slopes"])  # most negative for a negative guide
+
+
+def test_a_curved_branch_differs_in_its_fit_but_reaches_the_guide_locally():
+    # a rising branch whose log-slope grows linearly from 0.3 to 1 in ln(rho l^2)
+    from rodfall.analysis.claims import _slope_claim, local_slope_claim
+
+    rho = np.geomspace(1.0, 30.0, 10)
+    u = np.log(rho) / np.log(30.0)
+    lnv = np.log(30.0) * (0.3 * u + 0.35 * u**2)  # d lnv / d ln rho = 0.3 + 0.7 u
+    table = pd.DataFrame({"l": 1000.0, "rho_l2": rho, "plateau_speed": 10 * np.exp(lnv)})
+    table["plateau_speed_se"] = 0.01 * table["plateau_speed"]
+    table["n_plateau"] = 32
+    every = np.ones(len(table), dtype=bool)
+    fit = _slope_claim("speed_intermediate", "3(b)", "rising", 1.0, table, "plateau_speed",
+                       "plateau_speed_se", "rho_l2", every, "straight fit", "n_plateau")
+    local = local_slope_claim(fit, table, "plateau_speed", "plateau_speed_se", every,
+                              "n_plateau")
+    assert fit.verdict == "differs" and fit.value == pytest.approx(0.65, abs=0.02)
+    # the last pair's secant is the log-derivative at its midpoint, u = 17/18
+    assert local.value == pytest.approx(0.3 + 0.7 * 17 / 18, abs=1e-9)
+    assert local.verdict == "agrees" and local.detail["per_length"]["1000"]["rho_l2_mid"] \
+        == pytest.approx(math.sqrt(rho[-1] * rho[-2]))
+
+
+def _stationarity(table, rising=()):
+    rows = table[["l", "rho_l2", "mu"]].copy()
+    rows["rise"], rows["rise_se"], rows["rise_z"] = 0.0, 0.02, 0.0
+    rows["stationary"] = "yes"
+    for l, rho in rising:
+        hit = np.isclose(rows["l"], l) & np.isclose(rows["rho_l2"], rho)
+        assert hit.sum() == 1
+        rows.loc[hit, ["rise", "rise_z", "stationary"]] = [0.2, 10.0, "rising"]
+    return rows
+
+
+def test_non_stationary_conditions_are_counted_and_named_in_the_speed_rows():
+    table = paper_like_summary(seed=1)
+    dense_rho = float(table.loc[table["l"] == 10000.0, "rho_l2"].max())
+    out = {c.key: c for c in paper_claims(table, stationarity=_stationarity(
+        table, [(10000.0, dense_rho)]))}
+    st = out["speed_stationary"]
+    assert st.verdict == "differs" and st.value == 1.0
+    assert f"10000/{dense_rho:.3g}: +20%" in st.measured
+    for key in ("speed_dense", "speed_dense_local"):
+        assert any(n.startswith("not stationary at T") and f"10000/{dense_rho:.3g}" in n
+                   for n in out[key].notes)
+    assert not any("not stationary" in n for n in out["speed_dilute"].notes)
+    steady = {c.key: c for c in paper_claims(table, stationarity=_stationarity(table))}
+    assert steady["speed_stationary"].verdict == "agrees"
+    assert "speed_stationary" not in {c.key for c in paper_claims(table)}

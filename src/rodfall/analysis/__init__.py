@@ -11,6 +11,8 @@ Modules, one per observable of the paper:
   collapses;
 - :mod:`.records`: per-run records and the per-condition summary row;
 - :mod:`.fits`: weighted power-law fits on a summary table, the upturn of the speed;
+- :mod:`.slopes`: local slopes of a summary column per ``l/d``;
+- :mod:`.stationarity`: whether a condition's speed still changes from ``T/2`` to ``T``;
 - :mod:`.claims`: the paper's claims measured on a summary table, with standard errors.
 """
 
@@ -69,12 +71,22 @@ from .scaling import (
     scaled_tau_rot_d,
     scaled_trap_distance,
 )
+from .slopes import LOCAL_SLOPE_COLUMNS, local_slope_table
+from .stationarity import (
+    STATIONARY_Z,
+    Stationarity,
+    condition_stationarity,
+    speed_stationarity,
+    stationarity_table,
+)
 from .trapping import MIN_TRAPS, SurvivalCurve, TrapMean, mean_trap_distance, trap_survival
 
 __all__ = [
+    "LOCAL_SLOPE_COLUMNS",
     "MIN_TRAPS",
     "PAPER_SLOPES",
     "RECORD_KEYS",
+    "STATIONARY_Z",
     "SUMMARY_KEYS",
     "Claim",
     "EnsembleCorrelation",
@@ -84,12 +96,14 @@ __all__ = [
     "LogLogFit",
     "PlateauSpeed",
     "SlopeFit",
+    "Stationarity",
     "SurvivalCurve",
     "TauRot",
     "TrapMean",
     "Upturn",
     "coarse_indices",
     "condition_descent_speed",
+    "condition_stationarity",
     "cumulative_descent_speed",
     "diffusion_coefficient",
     "ensemble_descent_speed",
@@ -99,6 +113,7 @@ __all__ = [
     "friction_claims",
     "lag_indices",
     "lag_window",
+    "local_slope_table",
     "local_slopes",
     "loglog_fit",
     "mean_square_displacement",
@@ -121,6 +136,8 @@ __all__ = [
     "scaled_tau_rot",
     "scaled_tau_rot_d",
     "scaled_trap_distance",
+    "speed_stationarity",
+    "stationarity_table",
     "summarize_condition",
     "tau_rot",
     "thermal_speed",

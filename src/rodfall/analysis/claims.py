@@ -13,7 +13,17 @@ points used and why, and a verdict. Conventions (all stated in each row):
   each ``l/d``'s speed along ``rho l^2`` that exceeds ``UPTURN_Z`` combined standard
   errors); a crossover "near 1" *agrees* within a factor :data:`CROSSOVER_FACTOR`;
 - conditions without a value, a standard error or :data:`~.fits.MIN_RUNS` untrapped
-  runs are left out and counted in the row's notes.
+  runs are left out and counted in the row's notes;
+- beside each straight fit (row ``key``), its local slopes (row ``key_local``,
+  :func:`~.scaling.local_slopes` between neighbouring densities of each ``l/d`` inside the
+  same range): per ``l/d`` the steepest in the direction of the paper's guide (the largest
+  for a positive guide, the most negative for a negative one), with its standard error and
+  its ``rho l^2`` midpoint; the row's value is that of the longest rod. The steepest of
+  several noisy slopes is biased away from zero (by about one SE for eight slopes);
+- with a ``stationarity`` table (:func:`~.stationarity.stationarity_table`), the
+  conditions whose cumulative speed still rises (or falls) from ``T/2`` to ``T`` beyond
+  :data:`~.stationarity.STATIONARY_Z` SE are named in the notes of every speed row whose
+  range holds them, and row ``speed_stationary`` counts them.
 
 Units ``d = g = 1`` (the campaigns'); the table's ``rho = rho_l2 / l^2``.
 """
@@ -30,9 +40,11 @@ import pandas as pd
 
 from . import scaling
 from .fits import MIN_RUNS, UPTURN_Z, loglog_fit, power_law_exponents, upturn, usable
+from .stationarity import STATIONARY_Z
 
 __all__ = ["CROSSOVER_FACTOR", "DENSE_MIN", "DILUTE_MAX", "Z_AGREE", "Claim",
-           "friction_claims", "paper_claims", "speed_upturns", "trap_length_claim"]
+           "friction_claims", "local_slope_claim", "paper_claims", "speed_upturns",
+           "stationarity_claim", "trap_length_claim"]
 
 #: A slope agrees with the paper's when within this many standard errors of it.
 Z_AGREE = 2.0
@@ -117,13 +129,17 @@ def _rows(summary: pd.DataFrame, mu: float = 0.0) -> pd.DataFrame:
     return table
 
 
+def _fit_rows(table: pd.DataFrame, value: str, se: str, window: np.ndarray,
+              count: str | None) -> tuple[pd.DataFrame, list[str]]:
+    rows = table[np.asarray(window, dtype=bool)]
+    ok, notes = usable(rows, value, se, MIN_RUNS, count)
+    return rows[ok], [f"left out in range: {note}" for note in notes]
+
+
 def _slope_claim(key: str, figure: str, claim: str, expected: float, table: pd.DataFrame,
                  value: str, se: str, x: str, window: np.ndarray, fit_range: str,
                  count: str | None = None) -> Claim:
-    rows = table[np.asarray(window, dtype=bool)]
-    ok, notes = usable(rows, value, se, MIN_RUNS, count)
-    left = [f"left out in range: {note}" for note in notes]
-    rows = rows[ok]
+    rows, left = _fit_rows(table, value, se, window, count)
     sizes = rows.groupby("l")["l"].transform("size")
     single = rows[sizes < 2]
     rows = rows[sizes >= 2]
@@ -147,6 +163,94 @@ def _slope_claim(key: str, figure: str, claim: str, expected: float, table: pd.D
                  expected, fit.n, verdict, criterion, left,
                  {"per_length": per_l, "chi2_dof": fit.chi2_dof, "se_stat": fit.se_stat,
                   "x_range": [fit.x_min, fit.x_max]})
+
+
+def local_slope_claim(straight: Claim, table: pd.DataFrame, value: str, se: str,
+                      window: np.ndarray, count: str | None = None) -> Claim:
+    """The local-slope companion (key ``straight.key + "_local"``) of a straight-fit row.
+
+    Within each ``l/d``, :func:`~.scaling.local_slopes` of ``value`` against ``rho l^2``
+    between neighbouring usable conditions inside ``window`` (the straight fit's points);
+    the steepest in the direction of the paper's exponent, its SE and ``rho l^2``
+    midpoint per ``l/d``; the value and verdict are those of the longest rod with a slope
+    (within :data:`Z_AGREE` SE of the paper's). At fixed ``l`` a slope against
+    ``rho l^2`` equals one against ``rho d^(1/3) l^(5/3)``: both are ``d ln y / d ln rho``.
+    """
+    rows, left = _fit_rows(table, value, se, window, count)
+    expected = straight.expected
+    sign = 1.0 if expected >= 0 else -1.0
+    per_l: dict[str, dict[str, Any]] = {}
+    for l, part in rows.groupby("l"):
+        part = part.sort_values("rho_l2")
+        if len(part) < 2:
+            continue
+        x_mid, slope, slope_se = scaling.local_slopes(part["rho_l2"], part[value], part[se])
+        i = int(np.argmax(sign * slope))
+        per_l[f"{l:g}"] = {"slope": float(slope[i]), "se": float(slope_se[i]),
+                           "rho_l2_mid": float(x_mid[i]), "n_slopes": int(slope.size),
+                           "slopes": [float(v) for v in slope],
+                           "rho_l2_mids": [float(v) for v in x_mid]}
+    which = "largest" if sign > 0 else "most negative"
+    fit_range = (f"the {which} slope between neighbouring densities of each l/d, over the "
+                 f"points of {straight.key}; value: the longest rod's")
+    crit = f"longest rod: |measured - paper| <= {Z_AGREE:g} SE"
+    name = straight.claim + " (local slopes)"
+    if not per_l:
+        return Claim(straight.key + "_local", straight.figure, name, straight.paper,
+                     fit_range, "no points", math.nan, math.nan, expected, 0,
+                     "not measured", crit, left)
+    longest = max(per_l, key=float)
+    best = per_l[longest]
+    measured = "; ".join(f"{l}: {d['slope']:.2f} ± {d['se']:.2f} at rho l^2 = "
+                         f"{d['rho_l2_mid']:.3g}" for l, d in per_l.items())
+    agrees = abs(best["slope"] - expected) <= Z_AGREE * best["se"]
+    return Claim(straight.key + "_local", straight.figure, name, straight.paper, fit_range,
+                 f"l/d {measured}", best["slope"], best["se"], expected,
+                 sum(d["n_slopes"] for d in per_l.values()),
+                 "agrees" if agrees else "differs", crit, left,
+                 {"per_length": per_l, "longest": float(longest)})
+
+
+def _flag_unsteady(claim: Claim, table: pd.DataFrame, window: np.ndarray,
+                   unsteady: pd.DataFrame) -> None:
+    """Name in ``claim``'s notes the conditions of ``window`` in ``unsteady``."""
+    rows = table[np.asarray(window, dtype=bool)]
+    hits = [f"{r.l:g}/{r.rho_l2:.3g}" for r in rows.itertuples()
+            if ((np.isclose(unsteady["l"], r.l, rtol=1e-9))
+                & np.isclose(unsteady["rho_l2"], r.rho_l2, rtol=1e-9)).any()]
+    if hits:
+        claim.notes.append(f"not stationary at T (l/d / rho l^2): {', '.join(hits)}")
+        claim.detail["not_stationary"] = hits
+
+
+def stationarity_claim(stationarity: pd.DataFrame, min_l: float = 0.0) -> Claim:
+    """Row ``speed_stationary``: how many conditions' cumulative speed still changes
+    from ``T/2`` to ``T`` beyond :data:`~.stationarity.STATIONARY_Z` paired SE.
+
+    ``stationarity`` is a :func:`~.stationarity.stationarity_table` (``l``, ``rho_l2``,
+    ``rise``, ``rise_z``, ``stationary``); ``min_l``: count lengths from this one up.
+    """
+    rows = stationarity[stationarity["l"] >= min_l]
+    measured = rows[rows["stationary"] != "not measured"]
+    bad = measured[measured["stationary"] != "yes"]
+    crit = f"no condition's speed changes by more than {STATIONARY_Z:g} paired SE"
+    fit_range = ("every condition: runs untrapped through T, cumulative speed at T/2 "
+                 "against T" + (f"; l/d >= {min_l:g}" if min_l else ""))
+    if measured.empty:
+        return Claim("speed_stationary", "3", "the plateau speed is a terminal speed",
+                     "assumed", fit_range, "no conditions", math.nan, math.nan, math.nan,
+                     0, "not measured", crit)
+    top = measured.loc[measured["rise_z"].idxmax()]
+    text = (f"{len(bad)} of {len(measured)} conditions not stationary"
+            + (" (" + ", ".join(f"{r.l:g}/{r.rho_l2:.3g}: {r.rise:+.0%}"
+                                for r in bad.itertuples()) + ")" if len(bad) else "")
+            + f"; most significant rise {top['rise']:+.1%} ± {top['rise_se']:.1%} "
+              f"({top['rise_z']:.1f} SE) at l/d = {top['l']:g}, rho l^2 = {top['rho_l2']:.3g}")
+    return Claim("speed_stationary", "3", "the plateau speed is a terminal speed", "assumed",
+                 fit_range, text, float(len(bad)), math.nan, 0.0, len(measured),
+                 "agrees" if bad.empty else "differs", crit, [],
+                 {"not_stationary": [[float(r.l), float(r.rho_l2), r.stationary]
+                                     for r in bad.itertuples()]})
 
 
 def speed_upturns(summary: pd.DataFrame, mu: float = 0.0, min_untrapped: float = 0.0
@@ -233,11 +337,16 @@ def _upturn_claims(table: pd.DataFrame, ups: dict[float, dict[str, Any]]) -> lis
     return claims
 
 
-def _intermediate_speed(table: pd.DataFrame, ups: dict[float, dict[str, Any]]) -> Claim:
-    parts, left = [], []
+def _intermediate_speed(table: pd.DataFrame, ups: dict[float, dict[str, Any]]
+                        ) -> tuple[Claim, Claim, pd.DataFrame]:
+    """The straight fit of the rising branch, its local slopes (over the whole branch,
+    dip to peak: the local slopes need no margin from the turning points) and the rows."""
+    parts, branch, left = [], [], []
     for l, u in ups.items():
         up = u["upturn"]
         inner = u["rows"].iloc[up.i_dip + 1: up.i_peak] if up.significant else u["rows"][:0]
+        if up.significant:
+            branch.append(u["rows"].iloc[up.i_dip: up.i_peak + 1])
         if up.significant and len(inner) < 2:
             left.append(f"l/d = {l:g}: fewer than 2 points between dip and peak")
         elif len(inner):
@@ -246,10 +355,16 @@ def _intermediate_speed(table: pd.DataFrame, ups: dict[float, dict[str, Any]]) -
     claim = _slope_claim(
         "speed_intermediate", "3(b)", "intermediate upturn -<v> ~ sqrt(g) rho l^(5/2)", 1.0,
         rows, "plateau_speed", "plateau_speed_se", "rho_l2", np.ones(len(rows), dtype=bool),
-        "points strictly between each l/d's dip and peak (its rising branch, clear of the "
-        "curved turning points); lengths with an upturn only", "n_plateau")
+        "straight fit to the points strictly between each l/d's dip and peak (its rising "
+        "branch, clear of the curved turning points); lengths with an upturn only",
+        "n_plateau")
     claim.notes = left + claim.notes
-    return claim
+    whole = pd.concat(branch) if branch else table.iloc[:0]
+    local = local_slope_claim(claim, whole, "plateau_speed", "plateau_speed_se",
+                              np.ones(len(whole), dtype=bool), "n_plateau")
+    local.fit_range = local.fit_range.replace(
+        "over the points of speed_intermediate", "from each l/d's dip to its peak")
+    return claim, local, whole
 
 
 def trap_length_claim(table: pd.DataFrame) -> Claim:
@@ -273,37 +388,65 @@ def trap_length_claim(table: pd.DataFrame) -> Claim:
                   "chi2_dof": chi2})
 
 
-def paper_claims(summary: pd.DataFrame, mu: float = 0.0) -> list[Claim]:
+def paper_claims(summary: pd.DataFrame, mu: float = 0.0,
+                 stationarity: pd.DataFrame | None = None) -> list[Claim]:
     """The claims of Figs. 3-5 measured on a summary table (rows of friction ``mu``).
 
     ``summary`` has the columns of :data:`rodfall.sweep.SUMMARY_COLUMNS` (a campaign's
-    ``summary()``, ``summary.csv`` or an export's).
+    ``summary()``, ``summary.csv`` or an export's). Each straight-fit row ``key`` of a
+    slope is followed by ``key_local`` (:func:`local_slope_claim`). ``stationarity``, a
+    :func:`~.stationarity.stationarity_table` of the same campaign, adds the row
+    ``speed_stationary`` and names the conditions that are not stationary in the notes
+    of the speed rows.
     """
     table = _rows(summary, mu)
     ups = speed_upturns(summary, mu)
     rl2, xd = table["rho_l2"].to_numpy(), table["x_dense"].to_numpy()
-    claims = [_slope_claim(
+    speed = ("plateau_speed", "plateau_speed_se")
+    dilute = _slope_claim(
         "speed_dilute", "3(b)", "dilute: -<v> ~ sqrt(g/(rho l))", -0.5, table,
-        "plateau_speed", "plateau_speed_se", "rho_l2", rl2 <= DILUTE_MAX,
-        f"rho l^2 <= {DILUTE_MAX:g}, half the onset of the upturn (~1); all l/d",
-        "n_plateau")]
+        *speed, "rho_l2", rl2 <= DILUTE_MAX,
+        f"straight fit, rho l^2 <= {DILUTE_MAX:g}, half the onset of the upturn (~1); all l/d",
+        "n_plateau")
+    dilute_local = local_slope_claim(dilute, table, *speed, rl2 <= DILUTE_MAX, "n_plateau")
+    claims = [dilute, dilute_local]
     upturn_rows = _upturn_claims(table, ups)
-    claims += [upturn_rows[0], upturn_rows[1], _intermediate_speed(table, ups)]
-    claims.append(_slope_claim(
+    inter, inter_local, branch = _intermediate_speed(table, ups)
+    claims += [upturn_rows[0], upturn_rows[1], inter, inter_local]
+    dense = _slope_claim(
         "speed_dense", "3(c)", "dense: -<v> ~ sqrt(g/(rho d))", -0.5, table,
-        "plateau_speed", "plateau_speed_se", "x_dense", xd >= DENSE_MIN,
-        f"rho d^(1/3) l^(5/3) >= {DENSE_MIN:g}, a factor 3 past the crossover (~1); all l/d",
-        "n_plateau"))
+        *speed, "x_dense", xd >= DENSE_MIN,
+        f"straight fit, rho d^(1/3) l^(5/3) >= {DENSE_MIN:g}, a factor 3 past the crossover "
+        "(~1); all l/d", "n_plateau")
+    dense_local = local_slope_claim(dense, table, *speed, xd >= DENSE_MIN, "n_plateau")
+    claims += [dense, dense_local]
     claims.append(upturn_rows[2])
-    claims.append(_slope_claim(
+    tau = ("tau_rot", "tau_rot_err")
+    tau_dilute = _slope_claim(
         "tau_rot_dilute", "4", "tau_rot sqrt(g/l) ~ (rho l^2)^(1/2) for rho l^2 < 1", 0.5,
-        table, "tau_rot", "tau_rot_err", "rho_l2", rl2 <= DILUTE_MAX,
-        f"rho l^2 <= {DILUTE_MAX:g}, below the crossover at ~1; all l/d"))
-    claims.append(_slope_claim(
+        table, *tau, "rho_l2", rl2 <= DILUTE_MAX,
+        f"straight fit, rho l^2 <= {DILUTE_MAX:g}, below the crossover at ~1; all l/d")
+    claims += [tau_dilute, local_slope_claim(tau_dilute, table, *tau, rl2 <= DILUTE_MAX)]
+    inter_tau = (rl2 >= INTERMEDIATE_MIN) & (xd <= 1.0)
+    tau_inter = _slope_claim(
         "tau_rot_intermediate", "4", "tau_rot sqrt(g/l) ~ rho l^2 for rho l^2 > 1", 1.0,
-        table, "tau_rot", "tau_rot_err", "rho_l2", (rl2 >= INTERMEDIATE_MIN) & (xd <= 1.0),
-        f"rho l^2 >= {INTERMEDIATE_MIN:g} (twice the crossover) up to rho d^(1/3) l^(5/3) = 1,"
-        " where the shorter rods leave the collapse"))
+        table, *tau, "rho_l2", inter_tau,
+        f"straight fit, rho l^2 >= {INTERMEDIATE_MIN:g} (twice the crossover) up to "
+        "rho d^(1/3) l^(5/3) = 1, where the shorter rods leave the collapse")
+    claims += [tau_inter, local_slope_claim(tau_inter, table, *tau, inter_tau)]
+    if stationarity is not None:
+        st = stationarity
+        if "mu" in st.columns:
+            st = st[np.isclose(st["mu"].to_numpy(dtype=float), mu, atol=1e-12)]
+        unsteady = st[~st["stationary"].isin(["yes", "not measured"])]
+        whole = np.ones(len(branch), dtype=bool)
+        for claim, rows, window in ((dilute, table, rl2 <= DILUTE_MAX),
+                                    (dilute_local, table, rl2 <= DILUTE_MAX),
+                                    (inter, branch, whole), (inter_local, branch, whole),
+                                    (dense, table, xd >= DENSE_MIN),
+                                    (dense_local, table, xd >= DENSE_MIN)):
+            _flag_unsteady(claim, rows, window, unsteady)
+        claims.append(stationarity_claim(st))
     table["y_trap_mean_pos"] = -table["y_trap_mean"]
     claims.append(_slope_claim(
         "trap_distance", "5(b)", "-<y_trap> l^2/d^3 ~ (rho d^2)^-3", -3.0, table,
