@@ -309,3 +309,21 @@ def test_non_stationary_conditions_are_counted_and_named_in_the_speed_rows():
     steady = {c.key: c for c in paper_claims(table, stationarity=_stationarity(table))}
     assert steady["speed_stationary"].verdict == "agrees"
     assert "speed_stationary" not in {c.key for c in paper_claims(table)}
+
+
+def test_a_straight_fit_that_differs_where_the_local_slopes_agree_says_so():
+    table = paper_like_summary(seed=1)
+    ups = speed_upturns(table)
+    for l, u in ups.items():  # lower half of every rising branch at slope 0.3, not 1
+        rows, up = u["rows"], u["upturn"]
+        lo, hi = rows["rho_l2"].iloc[up.i_dip], rows["rho_l2"].iloc[up.i_peak]
+        mid = math.sqrt(lo * hi)
+        sel = (table["l"] == l) & (table["rho_l2"] > lo)
+        factor = (np.minimum(table.loc[sel, "rho_l2"], mid) / lo) ** -0.7  # continuous
+        table.loc[sel, ["plateau_speed", "plateau_speed_se"]] = \
+            table.loc[sel, ["plateau_speed", "plateau_speed_se"]].mul(factor, axis=0)
+    out = {c.key: c for c in paper_claims(table)}
+    assert out["speed_intermediate"].verdict == "differs"
+    assert out["speed_intermediate_local"].verdict == "agrees"
+    assert any("asymptotically" in n for n in out["speed_intermediate"].notes)
+    assert not any("asymptotically" in n for n in out["speed_dilute"].notes)

@@ -426,14 +426,23 @@ def paper_claims(summary: pd.DataFrame, mu: float = 0.0,
         "tau_rot_dilute", "4", "tau_rot sqrt(g/l) ~ (rho l^2)^(1/2) for rho l^2 < 1", 0.5,
         table, *tau, "rho_l2", rl2 <= DILUTE_MAX,
         f"straight fit, rho l^2 <= {DILUTE_MAX:g}, below the crossover at ~1; all l/d")
-    claims += [tau_dilute, local_slope_claim(tau_dilute, table, *tau, rl2 <= DILUTE_MAX)]
+    tau_dilute_local = local_slope_claim(tau_dilute, table, *tau, rl2 <= DILUTE_MAX)
+    claims += [tau_dilute, tau_dilute_local]
     inter_tau = (rl2 >= INTERMEDIATE_MIN) & (xd <= 1.0)
     tau_inter = _slope_claim(
         "tau_rot_intermediate", "4", "tau_rot sqrt(g/l) ~ rho l^2 for rho l^2 > 1", 1.0,
         table, *tau, "rho_l2", inter_tau,
         f"straight fit, rho l^2 >= {INTERMEDIATE_MIN:g} (twice the crossover) up to "
         "rho d^(1/3) l^(5/3) = 1, where the shorter rods leave the collapse")
-    claims += [tau_inter, local_slope_claim(tau_inter, table, *tau, inter_tau)]
+    tau_inter_local = local_slope_claim(tau_inter, table, *tau, inter_tau)
+    claims += [tau_inter, tau_inter_local]
+    for straight, local in ((dilute, dilute_local), (inter, inter_local), (dense, dense_local),
+                            (tau_dilute, tau_dilute_local), (tau_inter, tau_inter_local)):
+        if straight.verdict == "differs" and local.verdict == "agrees":
+            straight.notes.append(
+                f"the longest rod's local slope reaches the paper's {straight.paper} "
+                f"({local.key}): the straight fit averages a curved branch; the claim holds "
+                "where the branch is long enough, i.e. asymptotically in l/d")
     if stationarity is not None:
         st = stationarity
         if "mu" in st.columns:
