@@ -256,6 +256,7 @@ def measure_claims(steps: Sequence[Step], compare: Mapping[str, Any] | None = No
     friction rows).
     """
     from .analysis.claims import friction_claims, paper_claims
+    from .analysis.stationarity import stationarity_table
 
     open_campaigns(steps)
     by_role = {s.role: s for s in steps}
@@ -275,7 +276,9 @@ def measure_claims(steps: Sequence[Step], compare: Mapping[str, Any] | None = No
         claims, prov = [], {}
         if campaign is not None:
             table = campaign.summary()
-            claims = paper_claims(table)
+            stat = stationarity_table(({"l": c.l, "rho_l2": c.rho_l2, "mu": c.mu},
+                                       campaign.records(c)) for c in campaign.conditions())
+            claims = paper_claims(table, stationarity=stat)
             prov = campaign.provenance()
             own = friction_claims(table)
             if any(c.verdict != "not measured" for c in own):
