@@ -27,9 +27,12 @@ def test_show_prints_runs_cpu_disk_and_cut_conditions():
 def test_presets_are_listed():
     result = _invoke(sweep, "presets")
     assert result.exit_code == 0
-    assert [line.split()[0] for line in result.output.splitlines()] == [
-        "paper", "paper-fast", "fig2", "friction", "friction-fast", "demo", "convergence",
-        "needle-gas"]
+    from rodfall.sweep import presets
+
+    listed = [line.split()[0] for line in result.output.splitlines()]
+    assert listed == list(presets.NAMES)  # every preset, in order (more get added)
+    assert listed[:7] == ["paper", "paper-fast", "fig2", "friction", "friction-fast", "demo",
+                          "convergence"]
 
 
 @pytest.mark.parametrize(("text", "message"), [

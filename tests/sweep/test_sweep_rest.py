@@ -82,11 +82,12 @@ def test_rest_runs_exactly_the_missing_conditions_and_closes_the_campaign(whole,
         assert json.loads(f.attrs["manifest"])["complete_only"] is None
         made_by = dict(zip(f["runs/run_id"].asstr()[()], f["runs/part"][()], strict=True))
     assert {rid for rid, k in made_by.items() if k == 1} == ids
-    # the partial directory itself with the rest: (30, 2) has finished runs in both, and
-    # the export would hold one source's records of it only: refused
-    with pytest.raises(ValueError, match=r"finished runs in two sources, 1 of them only"):
-        export_campaign([partial, fresh], tmp_path / "mixed.h5")
-    assert not (tmp_path / "mixed.h5").exists()
+    # the partial directory itself with the rest: (30, 2) has finished runs in both, the
+    # same files; gathered by run id, the export is the whole campaign's
+    mixed = load_campaign(export_campaign([partial, fresh], tmp_path / "mixed.h5").path)
+    pd.testing.assert_frame_equal(
+        mixed.summary().sort_values(key).reset_index(drop=True),
+        ref.summary().sort_values(key).reset_index(drop=True))
     # the export and the rest's directory together leave nothing
     again = CliRunner().invoke(main, ["sweep", "rest", str(_toml(spec, tmp_path)), str(part),
                                       str(fresh), str(tmp_path / "none.toml")])

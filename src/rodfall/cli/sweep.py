@@ -9,8 +9,9 @@ from __future__ import annotations
 import signal
 import sys
 import threading
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import click
 
@@ -35,6 +36,35 @@ def _campaign(directory: str) -> Any:  # what load_campaign returns
         raise click.ClickException(str(exc)) from None
 
 
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _select_options(func: F) -> F:
+    """``--where`` (repeatable) and ``--shard``: part of a campaign (rodfall.sweep.select)."""
+    func = click.option(
+        "--shard", default=None, metavar="I/N",
+        help="Only the I-th (1-based) of N interleaved parts of the selected runs, in the "
+             "campaign's order (run k of the selection is in part k mod N + 1).")(func)
+    return click.option(
+        "--where", "where", multiple=True, metavar="EXPR",
+        help="Only the runs whose condition has KEY=V[,V...], KEY>=V, KEY<=V, KEY>V or "
+             "KEY<V (KEY: l, rho_l2, mu, T or another axis; numbers to a 1e-9 relative "
+             "tolerance); repeatable, all must hold. Run ids and seeds do not change.")(func)
+
+
+def _selection(where: tuple[str, ...], shard: str | None) -> Any:  # a Selection
+    from ..sweep.select import Selection, SelectionError, parse_shard, parse_where
+
+    try:
+        clauses = tuple(parse_where(w) for w in where)
+    except SelectionError as exc:
+        raise click.BadParameter(str(exc), param_hint="--where") from None
+    try:
+        return Selection(clauses, None if shard is None else parse_shard(shard))
+    except SelectionError as exc:
+        raise click.BadParameter(str(exc), param_hint="--shard") from None
+
+
 @click.group("sweep")
 def sweep() -> None:
     """Parameter campaigns: a grid of (l, rho l^2, mu) x realizations, resumable.
@@ -55,12 +85,19 @@ def list_presets() -> None:
 @click.argument("spec")
 @click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
               help="Workers for the wall-time estimate (default: CPUs here).")
-def show(spec: str, workers: int | None) -> None:
-    """Print the run count, the grid, the cut conditions and CPU / disk estimates."""
+@_select_options
+def show(spec: str, workers: int | None, where: tuple[str, ...], shard: str | None) -> None:
+    """Print the run count, the grid, the cut conditions and CPU / disk estimates (of
+    the selected part with --where / --shard)."""
     from ..sweep import default_workers
+    from ..sweep.select import SelectionError
     from ..sweep.text import describe_spec
 
-    click.echo(describe_spec(_spec(spec), workers or default_workers()))
+    try:
+        click.echo(describe_spec(_spec(spec), workers or default_workers(),
+                                 _selection(where, shard)))
+    except SelectionError as exc:
+        raise click.ClickException(str(exc)) from None
 
 
 class _Terminated(KeyboardInterrupt):
@@ -103,9 +140,11 @@ def _terminate(signum: int, frame: Any) -> None:
                    "(when every run is exact or verlet without friction). Progress comes "
                    "per batch; at --time-limit or SIGUSR1 each worker's runs in hand (up "
                    "to 16) finish first.")
+@_select_options
 def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
         redo_failed: bool, rerun_stale: bool, keep_stale: bool,
-        time_limit: str | None, replace_spec: bool, lanes: bool) -> None:
+        time_limit: str | None, replace_spec: bool, lanes: bool,
+        where: tuple[str, ...], shard: str | None) -> None:
     """Run the missing runs of SPEC into --out; finished runs are skipped.
 
     Exits 0 when every run of the campaign is finished, 1 when some failed, 2 when
@@ -114,6 +153,8 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     when it stopped starting runs (--time-limit or SIGUSR1) with runs left (failed ones
     too: rerunning redoes them unless --skip-failed).
     Ctrl-C or SIGTERM stop at once: the runs in flight are discarded.
+    With --where / --shard only that part is run (and counted for the exit status);
+    parts run into the same --out, one after the other, make up the campaign.
     """
     from ..sweep import CampaignBusyError, CampaignMismatchError, StaleRunsError, run_campaign
     from ..sweep.execute import CampaignInterrupted, SchedulerError, parse_duration
@@ -125,6 +166,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--time-limit") from None
     campaign = _spec(spec)
+    select = _selection(where, shard)
     stale = "rerun" if rerun_stale else ("keep" if keep_stale else "refuse")
     stop_starting = threading.Event()
     previous = signal.signal(signal.SIGTERM, _terminate)
@@ -135,7 +177,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
         report = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
                               progress=progress, redo_failed=redo_failed, stale=stale,
                               time_limit=limit, stop_starting=stop_starting,
-                              replace_spec=replace_spec, lanes=lanes)
+                              replace_spec=replace_spec, lanes=lanes, select=select)
     except StaleRunsError as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(2)
@@ -203,14 +245,19 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
               help="Only the conditions whose every run is done (a campaign still "
                    "running); the others' runs are listed as not done.")
 @click.option("--force", is_flag=True, help="Overwrite OUT.h5 if it exists.")
+@_select_options
 def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
-           name: str | None, complete_only: bool, force: bool) -> None:
+           name: str | None, complete_only: bool, force: bool,
+           where: tuple[str, ...], shard: str | None) -> None:
     """Write campaign directories (or exports) SOURCE... into one compact file OUT.h5.
 
     The file holds the manifests with provenance, the summary table, every run's record
     and the trajectories the figures draw; `rodfall figure N OUT.h5` and
     `load_campaign("OUT.h5")` read it as they read the directory. Several sources (the
-    parts of one grid, e.g. campaigns/paper-exact-*.toml) are combined into one file.
+    parts of one grid, e.g. campaigns/paper-exact-*.toml, or the directories that parts
+    of one campaign run with --where / --shard went into) are combined into one file;
+    a source holding part of its campaign is named, with the part it holds. With
+    --where / --shard only that part of each source is exported.
     """
     from ..sweep.export import export_campaign
     from ..sweep.text import human_bytes
@@ -234,9 +281,12 @@ def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
     try:
         report = export_campaign(inputs, out, trajectories=trajectories,
                                  complete_only=complete_only,
-                                 full_records=full_records, name=name)
+                                 full_records=full_records, name=name,
+                                 select=_selection(where, shard))
     except (FileNotFoundError, ValueError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
+    for note in report.notes:
+        click.echo(f"note: {note}", err=True)
     click.echo(f"wrote {report.path}: {human_bytes(report.bytes)}, {report.parts} part(s), "
                f"{report.records} records of {report.runs} planned runs in "
                f"{report.conditions} conditions, {report.trajectories} trajectories"
@@ -296,13 +346,21 @@ def rest(spec: str, sources: tuple[str, ...], name: str | None, force: bool) -> 
 @click.option("--missing", "list_missing", is_flag=True, help="List the missing runs.")
 @click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
               help="Workers for the wall time left (default: CPUs here).")
-def status(directory: str, verbose: bool, list_missing: bool, workers: int | None) -> None:
+@_select_options
+def status(directory: str, verbose: bool, list_missing: bool, workers: int | None,
+           where: tuple[str, ...], shard: str | None) -> None:
     """List done / failed / missing / stale runs of a campaign directory (or export), and
-    the time the done runs took and the missing ones should take."""
+    the time the done runs took and the missing ones should take (of the selected part
+    with --where / --shard)."""
     from ..sweep import default_workers
+    from ..sweep.select import SelectionError
     from ..sweep.text import describe_status
 
-    click.echo(describe_status(_campaign(directory), verbose=verbose,
+    try:
+        campaign = _campaign(directory).select(_selection(where, shard))
+    except SelectionError as exc:
+        raise click.ClickException(str(exc)) from None
+    click.echo(describe_status(campaign, verbose=verbose,
                                list_missing=list_missing, workers=workers or default_workers()))
 
 

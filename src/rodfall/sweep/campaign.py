@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -12,6 +13,7 @@ from ..methods import ALGORITHM_VERSIONS
 from ..trajectory import Trajectory
 from .condition import CORE_AXES, Condition, as_condition, same_value
 from .plan import spec_hash
+from .select import Selection, known_keys, spec_keys
 from .spec import CampaignSpec
 from .storage import (
     SUMMARY_CSV,
@@ -28,8 +30,8 @@ from .storage import (
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SUMMARY_COLUMNS", "Campaign", "load_campaign", "select_runs", "summary_columns",
-           "write_summary"]
+__all__ = ["SUMMARY_COLUMNS", "Campaign", "load_campaign", "select_runs", "select_view",
+           "summary_columns", "write_summary"]
 
 #: Columns of ``summary.csv`` of a campaign over ``l, rho_l2, mu``: the condition, then
 #: :data:`rodfall.analysis.SUMMARY_KEYS`; other axes come after ``mu``
@@ -91,6 +93,32 @@ def missing_runs(runs: list[dict[str, Any]], failed: dict[str, dict[str, Any]],
             for r in runs if not r["done"]]
 
 
+def held_conditions(campaign: Any, conditions: list[Condition]) -> list[Condition]:
+    """``conditions``, or of a selected view those its runs hold."""
+    if not campaign.selection:
+        return conditions
+    held = {run_condition(r, campaign.axes) for r in campaign._runs}
+    return [c for c in conditions if c in held]
+
+
+def select_view(campaign: Any, selection: Selection) -> Any:
+    """A view of a campaign (a directory or an export) holding only the runs
+    ``selection`` picks, in plan order (:mod:`.select`): its ``runs``, ``status``,
+    ``conditions``, ``records`` and ``summary`` are the selected part's;
+    :class:`~.select.SelectionError` for an unknown key or a selection of no run."""
+    if not selection:
+        return campaign
+    keys = spec_keys(campaign.spec)
+    ordered = sorted(campaign._runs, key=lambda r: campaign._order[r["run_id"]])
+    view = copy.copy(campaign)
+    view._runs = selection.apply(ordered, lambda r: keys(run_condition(r, campaign.axes)),
+                                 known_keys(campaign.axes), str(campaign.out))
+    view.selection = selection
+    if hasattr(view, "_infos"):
+        view._infos = None
+    return view
+
+
 class Campaign:
     """A campaign directory as written by :func:`~rodfall.sweep.run_campaign`.
 
@@ -106,6 +134,7 @@ class Campaign:
 
     def __init__(self, out: str | Path) -> None:
         self.out = Path(out)
+        self.selection = Selection()
         self.manifest = read_manifest(self.out)
         self.spec = CampaignSpec.from_dict(self.manifest["spec"])
         self._runs: list[dict[str, Any]] = [dict(r) for r in self.manifest["runs"]]
@@ -151,8 +180,13 @@ class Campaign:
                 for r in sorted(sel, key=lambda r: self._order[r["run_id"]])]
 
     def planned_conditions(self) -> list[Condition]:
-        """Conditions of the spec (cut ones excluded), finished or not."""
-        return self.spec.conditions()
+        """Conditions of the spec (cut ones excluded), finished or not (those of the
+        selection of a :func:`select_view`)."""
+        return held_conditions(self, self.spec.conditions())
+
+    def select(self, selection: Selection) -> Campaign:
+        """The part of this campaign ``selection`` picks (:func:`select_view`)."""
+        return select_view(self, selection)
 
     def conditions(self) -> list[Condition]:
         """Conditions with at least one finished run, in the spec's order."""

@@ -75,9 +75,11 @@ compressed, plus a fixed HDF5 overhead per file.
 from __future__ import annotations
 
 import math
+from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .spec import CampaignSpec, Condition
+from .spec import CampaignSpec, Condition, RunPoint
 
 __all__ = ["LANES_FACTOR", "CampaignEstimate", "estimate", "lanes_apply", "run_seconds"]
 
@@ -210,13 +212,19 @@ def run_bytes(spec: CampaignSpec, c: Condition) -> float:
             + (run_time / spec.coarse_dt + 40) * RECORD_POINT_BYTES)
 
 
-def estimate(spec: CampaignSpec) -> CampaignEstimate:
-    """Totals over the campaign's runs (cut conditions excluded)."""
+def estimate(spec: CampaignSpec, points: Sequence[RunPoint] | None = None
+             ) -> CampaignEstimate:
+    """Totals over the campaign's runs (cut conditions excluded), or over ``points`` (a
+    selection of them, :func:`~.select.select_points`)."""
+    if points is None:
+        counts = dict.fromkeys(spec.conditions(), spec.realizations)
+    else:
+        counts = Counter(p.condition for p in points)
     cpu = disk = 0.0
-    for c in spec.conditions():
-        cpu += spec.realizations * run_seconds(spec, c)
-        disk += spec.realizations * run_bytes(spec, c)
-    return CampaignEstimate(spec.n_runs, cpu, disk)
+    for c, n in counts.items():
+        cpu += n * run_seconds(spec, c)
+        disk += n * run_bytes(spec, c)
+    return CampaignEstimate(sum(counts.values()), cpu, disk)
 
 
 def lanes_apply(spec: CampaignSpec) -> bool:

@@ -34,6 +34,7 @@ from ..methods import ALGORITHM_VERSIONS, algorithm_version
 from ..params import Params
 from .estimate import run_seconds
 from .plan import RunTask, plan_tasks
+from .select import Selection, select_points, select_tasks
 from .spec import CampaignSpec
 from .storage import (
     FORMAT_VERSION,
@@ -251,7 +252,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                  on_outcome: Callable[[RunOutcome], None] | None = None,
                  stale: str = "refuse", time_limit: float | None = None,
                  stop_starting: threading.Event | None = None,
-                 replace_spec: bool = False, lanes: bool = False) -> CampaignReport:
+                 replace_spec: bool = False, lanes: bool = False,
+                 select: Selection | None = None) -> CampaignReport:
     """Run the missing runs of ``spec`` into the campaign directory ``out``.
 
     Parameters
@@ -288,6 +290,12 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         realizations, another grid) is always taken. Either way the finished runs it
         shares are reused, the others kept and ignored, and the replaced spec is appended
         to the manifest's ``spec_history``.
+    select : Selection, optional
+        Run only part of the campaign (``--where``, ``--shard``; :mod:`.select`): the
+        report counts that part (``complete`` when all of it is done), the manifest
+        still plans the whole campaign, and the session records the selection. Run ids
+        and seeds do not depend on it. :class:`~.select.SelectionError` (a ValueError)
+        before anything runs for an unknown key or a selection of no run.
     lanes : bool
         Execute the runs in batches through :func:`rodfall.simulate_many`, whose lanes
         take the contact steps of up to ``LANES`` runs at once: the same run files, in
@@ -313,6 +321,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         raise ValueError(f"workers must be a positive integer or None, got {workers!r}")
     if time_limit is not None and not time_limit > 0:
         raise ValueError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+    if select and tasks is None:
+        select_points(spec, select)  # a bad selection is refused before anything is made
     start = time.perf_counter()
     gate = _Gate(start, time_limit, stop_starting)
     out = Path(out).resolve()
@@ -322,6 +332,8 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         remove_stale_temp(out)
         plan = plan_tasks(spec, out)
         todo_all = list(plan if tasks is None else tasks)
+        if select:
+            todo_all = select_tasks(spec, select, todo_all)
         failed_before = read_failures(out)
         try:
             previous = read_manifest(out)
@@ -365,10 +377,12 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         if lanes and todo and all(_batchable(t) for t in todo):
             batching = _lanes_for(todo, n_workers if backend == "pool" else 1, out,
                                   time_limit, start)
-        session = {"started": _now(), "host": socket.gethostname(), "backend": backend,
-                   "workers": None if backend == "dask" else n_workers, "n_todo": len(todo),
-                   "status": "running", "time_limit": time_limit,
-                   "lanes": batching is not None}
+        session: dict[str, Any] = {
+            "started": _now(), "host": socket.gethostname(), "backend": backend,
+            "workers": None if backend == "dask" else n_workers, "n_todo": len(todo),
+            "status": "running", "time_limit": time_limit, "lanes": batching is not None}
+        if select:
+            session["select"] = select.to_dict()
         manifest["sessions"].append(session)
         write_manifest(out, manifest)
 

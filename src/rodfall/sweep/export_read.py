@@ -20,15 +20,18 @@ from .campaign import (
     SUMMARY_COLUMNS,
     Campaign,
     condition_runs,
+    held_conditions,
     missing_runs,
     pattern,
     provenance,
     run_condition,
     select_runs,
+    select_view,
     summary_row,
     summary_table,
 )
 from .condition import Condition
+from .select import Selection
 from .spec import CampaignSpec
 from .storage import COST_FIELDS, _plain
 
@@ -63,6 +66,7 @@ class ExportedCampaign:
 
     def __init__(self, path: str | Path) -> None:
         self.out = Path(path)
+        self.selection = Selection()
         try:
             f = h5py.File(self.out, "r")
         except OSError as exc:
@@ -125,14 +129,19 @@ class ExportedCampaign:
     def _condition_runs(self, where: dict[str, Any]) -> list[dict[str, Any]]:
         return self._public(condition_runs(self._runs, self.axes, where, str(self.out)))
 
+    def select(self, selection: Selection) -> ExportedCampaign:
+        """The part of this export ``selection`` picks (:func:`.campaign.select_view`)."""
+        return select_view(self, selection)
+
     def planned_conditions(self) -> list[Condition]:
         if len({tuple(spec.axes) for spec in self.specs}) == 1:
-            return _unique([c for spec in self.specs for c in spec.conditions()])
+            return held_conditions(
+                self, _unique([c for spec in self.specs for c in spec.conditions()]))
         names = tuple(dict.fromkeys(k for spec in self.specs for k in spec.axes))
-        return _unique([Condition(c.l, c.rho_l2, c.mu,
+        return held_conditions(self, _unique([Condition(c.l, c.rho_l2, c.mu,
                                   tuple((k, dict(c.axes).get(k, spec.setting(c, k)))
                                         for k in names))
-                        for spec in self.specs for c in spec.conditions()])
+                        for spec in self.specs for c in spec.conditions()]))
 
     def conditions(self) -> list[Condition]:
         done = {run_condition(r, self.axes) for r in self._runs if r["done"]}

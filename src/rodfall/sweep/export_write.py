@@ -10,7 +10,7 @@ import json
 import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,7 +19,7 @@ import numpy as np
 
 from .._version import __version__
 from ..methods import ALGORITHM_VERSIONS
-from .campaign import Campaign, run_condition, summary_row, summary_table
+from .campaign import Campaign, run_condition, select_view, summary_row, summary_table
 from .condition import Condition, same_value
 from .export_read import (
     EXPORT_FORMAT,
@@ -32,12 +32,13 @@ from .export_read import (
     thin_indices,
 )
 from .plan import canonical_json
+from .select import Selection
 from .storage import COST_FIELDS
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["ExportReport", "export_campaign"]
+__all__ = ["ExportReport", "export_campaign", "part_note"]
 
 _GZIP = {"compression": "gzip", "compression_opts": 9, "shuffle": True}
 
@@ -56,6 +57,8 @@ class ExportReport:
     thinned: int
     #: planned conditions the export holds no runs of, where it holds complete ones only
     left_out: int = 0
+    #: which part of its campaign each incomplete source holds (:func:`part_note`)
+    notes: list[str] = field(default_factory=list)
 
 
 def _source(path: str | Path) -> Any:
@@ -74,7 +77,8 @@ def _figure_conditions(available: Sequence[Condition]) -> tuple[list[Condition],
 
 def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path, *,
                     trajectories: int = 0, full_records: bool = False,
-                    name: str | None = None, complete_only: bool = False) -> ExportReport:
+                    name: str | None = None, complete_only: bool = False,
+                    select: Selection | None = None) -> ExportReport:
     """Write the campaigns ``sources`` (directories or exports) into one export ``out``.
 
     Parameters
@@ -94,12 +98,25 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
         of its ensemble. A run one source lists as not done and a later one finished
         (a campaign's rest exported beside such an export) counts as done, the later
         source's.
+    select : Selection, optional
+        Export only the runs a ``--where`` / ``--shard`` selection picks of each source
+        (:mod:`.select`).
+
+    Sources holding parts of one campaign (run with ``--where`` / ``--shard`` into
+    separate directories) combine: a condition's finished runs are gathered from every
+    source by run id (the same run id is the same file), and its summary row is made
+    from them all (which needs the full records: a condition split over exports with
+    thinned records is refused, naming it). The report's ``notes`` say which part of its
+    campaign each incomplete source holds.
     """
     if isinstance(sources, (str, Path)):
         sources = [sources]
     if not sources:
         raise ValueError("nothing to export: give at least one campaign directory or export")
     campaigns = [_source(s) for s in sources]
+    notes = [note for src in campaigns if (note := part_note(src))]
+    if select:
+        campaigns = [select_view(src, select) for src in campaigns]
     # per source, its conditions exported (all with finished runs, or the complete ones)
     chosen = [_exported_conditions(src, complete_only) for src in campaigns]
     # partial: some condition left out now, or by an export given as a source
@@ -107,121 +124,34 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                                    for src in campaigns if isinstance(src, ExportedCampaign))
     if complete_only:
         _refuse_shared_conditions(campaigns)
-    parts: list[dict[str, Any]] = []
-    runs: list[dict[str, Any]] = []
-    by_condition: dict[Condition, tuple[int, set[str]]] = {}
-    all_axes = tuple(dict.fromkeys(k for src in campaigns for k in src.axes))
-    run_index: dict[str, int] = {}
-    row_keys: list[Condition] = []  # each row's condition
-    for src, kept in zip(campaigns, chosen, strict=True):
-        kept_set = set(kept)
-        src_parts = src.parts if isinstance(src, ExportedCampaign) else [None]
-        base = len(parts)
-        for info in src_parts:
-            parts.append(info if info is not None else _part_info(src))
-        infos = src.run_infos() if isinstance(src, Campaign) else None
-        for r in (src._runs if isinstance(src, ExportedCampaign) else src.runs()):
-            key = run_condition(r, src.axes)
-            part = base + (r["part"] if isinstance(src, ExportedCampaign) else 0)
-            prev = by_condition.setdefault(key, (part, set()))
-            if prev[0] != part and r["run_id"] not in by_condition[key][1] \
-                    and r["run_id"] not in run_index:
-                raise ValueError(
-                    f"two parts plan the condition {key.label(sep=', ')} with different runs "
-                    f"(parts {parts[prev[0]]['name']!r} and {parts[part]['name']!r}); "
-                    f"export them separately")
-            done = bool(r["done"]) and key in kept_set  # an incomplete condition: not done
-            i = run_index.get(r["run_id"])
-            if i is not None and (runs[i]["done"] or not done):
-                continue
-            # (i set: an earlier source, e.g. a --complete-only export, lists this run as
-            # not done and this one, e.g. the campaign's rest, finished it: its row wins)
-            by_condition[key][1].add(r["run_id"])
-            if r["done"] != done:
-                r = {**r, "done": False}
-            if infos is not None:
-                info = infos.get(r["run_id"], {})
-                row = {**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", *src.axes,
-                                            "realization", "seed", "done")},
-                       "part": part, "run_method": info.get("method", ""),
-                       "algorithm_version": info.get("algorithm_version", 0),
-                       "rodfall_version": info.get("rodfall_version", ""),
-                       **{k: info.get(k, v) for k, v in COST_FIELDS.items()}}
-            else:
-                row = {**r, "part": part}
-            if i is None:
-                run_index[r["run_id"]] = len(runs)
-                runs.append(row)
-                row_keys.append(key)
-            else:
-                runs[i] = row
-
+    table = _run_table(campaigns, chosen)
     conditions = _unique([c for kept in chosen for c in kept])
     # complete only (asked for, or what a partial export combined with others gives): the
     # planned conditions it holds no runs of; an export holding part of an ensemble is not
     held = set(conditions)
-    only_complete = partial and all(r["done"] for r, key in zip(runs, row_keys, strict=True)
-                                    if key in held)
-    left_out = len(set(by_condition) - held) if only_complete else 0
+    only_complete = partial and all(r["done"] for r, key in zip(table.runs, table.keys,
+                                                                strict=True) if key in held)
+    left_out = len(set(table.by_condition) - held) if only_complete else 0
     traj_conds, full_conds = _figure_conditions(conditions)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    n_traj = n_thin = 0
-    summary_rows: list[pd.DataFrame] = []
-    scalars: dict[str, list[Any]] = {}
-    arrays: dict[str, list[np.ndarray]] = {k: [] for k in RECORD_ARRAYS}
-    record_rows: list[int] = []
     try:
         with h5py.File(tmp, "w") as f:
-            tg = f.create_group("trajectories")
-            seen: dict[Condition, set[str]] = {}  # the run ids exported
-            for src, kept in zip(campaigns, chosen, strict=True):
-                src_summary = src.summary() if isinstance(src, ExportedCampaign) else None
-                for c in kept:
-                    if c in seen:
-                        # a condition two sources finished runs of: the first one's records
-                        # are exported, so the second may hold no other finished run
-                        extra = {r["run_id"] for r in src.runs(c) if r["done"]} - seen[c]
-                        if extra:
-                            raise ValueError(
-                                f"the condition {c.label(sep=', ')} has finished runs in two "
-                                f"sources, {len(extra)} of them only in {src.out}: export "
-                                f"the part alone with --complete-only and then that export "
-                                f"with the rest, or the sources separately")
-                        continue
-                    recs = src.records(c)
-                    seen[c] = {rec["run_id"] for rec in recs}
-                    if src_summary is None:
-                        summary_rows.append(summary_table(
-                            [summary_row(c, recs, src.spec.realizations)], all_axes))
-                    else:
-                        summary_rows.append(_rows_of(src_summary, c))
-                    full = full_records or any(_same_cond(c, x) for x in full_conds)
-                    for rec in recs:
-                        n_thin += _add_record(rec, full, scalars, arrays)
-                        record_rows.append(run_index[rec["run_id"]])
-                    n = trajectories + (1 if any(_same_cond(c, x) for x in traj_conds) else 0)
-                    if n:
-                        for tr, rid in zip(src.trajectories(c, n=n),
-                                           _done_ids(src, c), strict=False):
-                            tr.to_group(tg.create_group(rid))
-                            n_traj += 1
-            _write_runs(f.create_group("runs"), runs, all_axes)
-            _write_records(f.create_group("records"), record_rows, scalars, arrays)
-            _write_summary(f.create_group("summary"), _concat(summary_rows, all_axes))
-            counts = {"planned": len(runs), "done": sum(r["done"] for r in runs),
-                      "records": len(record_rows), "conditions": len(conditions),
-                      "trajectories": n_traj, "thinned_records": n_thin}
-            export_name = name or "+".join(str(p["name"]) for p in parts)
+            body = _write_conditions(f, campaigns, chosen, table, trajectories, full_records,
+                                     traj_conds, full_conds)
+            counts = {"planned": len(table.runs), "done": sum(r["done"] for r in table.runs),
+                      "records": body.records, "conditions": len(conditions),
+                      "trajectories": body.trajectories, "thinned_records": body.thinned}
+            parts = table.parts
             manifest = {
-                "name": export_name,
+                "name": name or "+".join(str(p["name"]) for p in parts),
                 "spec_hash": parts[0]["spec_hash"] if len(parts) == 1 else
                 _hash([p["spec_hash"] for p in parts]),
                 "rodfall_version": __version__,
                 "installed_algorithm_versions": dict(ALGORITHM_VERSIONS),
                 "algorithm_versions": _versions((r["run_method"], r["algorithm_version"])
-                                                for r in runs if r["done"]),
+                                                for r in table.runs if r["done"]),
                 "counts": counts,
                 "parts": parts,
                 "trajectories": {"per_condition": trajectories,
@@ -231,6 +161,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                 if only_complete and (complete_only or left_out) else None,
                 "records": {"thin_points": THIN_POINTS, "full_records": full_records,
                             "full_conditions": [_plain_condition(c) for c in full_conds]},
+                **({"select": select.to_dict()} if select else {}),
             }
             f.attrs["format"] = EXPORT_FORMAT
             f.attrs["format_version"] = EXPORT_VERSION
@@ -240,8 +171,164 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
         os.replace(tmp, out)
     finally:
         tmp.unlink(missing_ok=True)
-    return ExportReport(out, out.stat().st_size, len(parts), len(runs), len(record_rows),
-                        len(conditions), n_traj, n_thin, left_out)
+    return ExportReport(out, out.stat().st_size, len(table.parts), len(table.runs),
+                        body.records, len(conditions), body.trajectories, body.thinned,
+                        left_out, notes)
+
+
+def part_note(src: Any) -> str:
+    """Which part of its campaign ``src`` holds, when not all of it is done: the runs and
+    conditions done, and the selections its sessions ran (``--where``, ``--shard``);
+    empty for a complete source."""
+    s = src.status()
+    if s["done"] >= s["planned"]:
+        return ""
+    done = [r for r in src.runs() if r["done"]]
+    conditions = {run_condition(r, src.axes) for r in done}
+    complete = sum(1 for c in conditions if all(r["done"] for r in src.runs(c)))
+    manifest = getattr(src, "manifest", None) or {}
+    ran = list(dict.fromkeys(str(Selection.from_dict(x["select"]))
+                             for x in manifest.get("sessions", []) if x.get("select")))
+    return (f"{src.out} holds part of the campaign {src.name!r}: {s['done']} of "
+            f"{s['planned']} runs done, in {len(conditions)} of "
+            f"{len(src.planned_conditions())} conditions ({complete} complete)"
+            + (f"; run there: {'; '.join(ran)}" if ran else ""))
+
+
+@dataclass
+class _RunTable:
+    """Every source's planned runs as the export's ``/runs`` rows."""
+
+    parts: list[dict[str, Any]] = field(default_factory=list)
+    runs: list[dict[str, Any]] = field(default_factory=list)
+    keys: list[Condition] = field(default_factory=list)  # each row's condition
+    index: dict[str, int] = field(default_factory=dict)  # run id -> row
+    by_condition: dict[Condition, tuple[int, set[str]]] = field(default_factory=dict)
+
+
+def _run_table(campaigns: list[Any], chosen: list[list[Condition]]) -> _RunTable:
+    """The planned runs of all sources, each once (done if any source finished it in a
+    condition it exports); parts planning one condition with different runs refused."""
+    t = _RunTable()
+    for src, kept in zip(campaigns, chosen, strict=True):
+        kept_set = set(kept)
+        exported = isinstance(src, ExportedCampaign)
+        base = len(t.parts)
+        t.parts.extend(src.parts if exported else [_part_info(src)])
+        infos = None if exported else src.run_infos()
+        for r in (src._runs if exported else src.runs()):
+            key = run_condition(r, src.axes)
+            part = base + (r["part"] if exported else 0)
+            prev = t.by_condition.setdefault(key, (part, set()))
+            if prev[0] != part and r["run_id"] not in prev[1] and r["run_id"] not in t.index:
+                raise ValueError(
+                    f"two parts plan the condition {key.label(sep=', ')} with different runs "
+                    f"(parts {t.parts[prev[0]]['name']!r} and {t.parts[part]['name']!r}); "
+                    f"export them separately")
+            done = bool(r["done"]) and key in kept_set  # an incomplete condition: not done
+            i = t.index.get(r["run_id"])
+            if i is not None and (t.runs[i]["done"] or not done):
+                continue
+            # (i set: an earlier source lists this run as not done and this one finished
+            # it, e.g. another part of the campaign, or its rest: its row wins)
+            prev[1].add(r["run_id"])
+            if r["done"] != done:
+                r = {**r, "done": False}
+            row = _run_row(r, part, src.axes, infos) if infos is not None else {**r, "part": part}
+            if i is None:
+                t.index[r["run_id"]] = len(t.runs)
+                t.runs.append(row)
+                t.keys.append(key)
+            else:
+                t.runs[i] = row
+    return t
+
+
+def _run_row(r: dict[str, Any], part: int, axes: tuple[str, ...],
+             infos: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    info = infos.get(r["run_id"], {})
+    return {**{k: r[k] for k in ("run_id", "l", "rho_l2", "mu", *axes, "realization", "seed",
+                                 "done")},
+            "part": part, "run_method": info.get("method", ""),
+            "algorithm_version": info.get("algorithm_version", 0),
+            "rodfall_version": info.get("rodfall_version", ""),
+            **{k: info.get(k, v) for k, v in COST_FIELDS.items()}}
+
+
+@dataclass
+class _Written:
+    records: int = 0
+    trajectories: int = 0
+    thinned: int = 0
+
+
+def _gather(campaigns: list[Any], chosen: list[list[Condition]]
+            ) -> dict[Condition, list[tuple[Any, list[dict[str, Any]]]]]:
+    """Per exported condition (in the sources' order), the sources holding finished runs
+    of it with the records of those runs no earlier source gave."""
+    found: dict[Condition, list[tuple[Any, list[dict[str, Any]]]]] = {}
+    seen: dict[Condition, set[str]] = {}
+    for src, kept in zip(campaigns, chosen, strict=True):
+        for c in kept:
+            have = seen.setdefault(c, set())
+            ids = {r["run_id"] for r in src.runs(c) if r["done"]}
+            if ids <= have:
+                continue
+            recs = [rec for rec in src.records(c) if rec["run_id"] not in have]
+            have.update(rec["run_id"] for rec in recs)
+            found.setdefault(c, []).append((src, recs))
+    return found
+
+
+def _summary_of(c: Condition, held: list[tuple[Any, list[dict[str, Any]]]],
+                records: list[dict[str, Any]], axes: tuple[str, ...]) -> pd.DataFrame:
+    """The summary row of ``c``: its one source's (an export's stored row), or made from
+    the records of all its sources (full records needed)."""
+    src = held[0][0]
+    if len(held) == 1 and isinstance(src, ExportedCampaign):
+        return _rows_of(src.summary(), c)
+    if len(held) > 1 and any(rec.get("vbar_y_thinned") for rec in records):
+        raise ValueError(
+            f"the condition {c.label(sep=', ')} has finished runs in several sources, and "
+            f"some of its records are thinned (an export without --full-records): export "
+            f"the directories together, or the parts with --full-records")
+    return summary_table([summary_row(c, records, src.spec.realizations)], axes)
+
+
+def _write_conditions(f: h5py.File, campaigns: list[Any], chosen: list[list[Condition]],
+                      table: _RunTable, trajectories: int, full_records: bool,
+                      traj_conds: list[Condition], full_conds: list[Condition]) -> _Written:
+    """Write ``/trajectories``, ``/runs``, ``/records`` and ``/summary``."""
+    axes = tuple(dict.fromkeys(k for src in campaigns for k in src.axes))
+    tg = f.create_group("trajectories")
+    written = _Written()
+    summary_rows: list[pd.DataFrame] = []
+    scalars: dict[str, list[Any]] = {}
+    arrays: dict[str, list[np.ndarray]] = {k: [] for k in RECORD_ARRAYS}
+    record_rows: list[int] = []
+    for c, held in _gather(campaigns, chosen).items():
+        recs = sorted((rec for _, part in held for rec in part),
+                      key=lambda rec: table.runs[table.index[rec["run_id"]]]["realization"])
+        summary_rows.append(_summary_of(c, held, recs, axes))
+        full = full_records or any(_same_cond(c, x) for x in full_conds)
+        for rec in recs:
+            written.thinned += _add_record(rec, full, scalars, arrays)
+            record_rows.append(table.index[rec["run_id"]])
+        n = trajectories + (1 if any(_same_cond(c, x) for x in traj_conds) else 0)
+        stored: set[str] = set()
+        for src, _ in held:
+            if len(stored) >= n:
+                break
+            for tr, rid in zip(src.trajectories(c, n=n), _done_ids(src, c), strict=False):
+                if rid not in stored and len(stored) < n:
+                    tr.to_group(tg.create_group(rid))
+                    stored.add(rid)
+        written.trajectories += len(stored)
+    written.records = len(record_rows)
+    _write_runs(f.create_group("runs"), table.runs, axes)
+    _write_records(f.create_group("records"), record_rows, scalars, arrays)
+    _write_summary(f.create_group("summary"), _concat(summary_rows, axes))
+    return written
 
 
 def _exported_conditions(src: Any, complete_only: bool) -> list[Condition]:

@@ -9,6 +9,7 @@ from typing import Any
 
 from .campaign import Campaign, run_condition
 from .estimate import LANES_FACTOR, estimate, lanes_apply, run_seconds
+from .select import Selection, select_points
 from .spec import CampaignSpec
 
 __all__ = ["describe_runs", "describe_spec", "describe_stale", "describe_status", "describe_time",
@@ -60,10 +61,14 @@ def _values(xs: tuple[Any, ...]) -> str:
     return ", ".join(f"{x:g}" if isinstance(x, float) else str(x) for x in xs)
 
 
-def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
-    """Run count, grid, settings, CPU / wall / disk estimates and the cut conditions."""
-    est = estimate(spec)
-    T = "paper rule (5000; 10000 for l > 3000)" if spec.T is None else f"{spec.T:g}"
+def describe_spec(spec: CampaignSpec, workers: int = 1,
+                  selection: Selection | None = None) -> str:
+    """Run count, grid, settings, CPU / wall / disk estimates and the cut conditions;
+    with a ``selection`` (``--where``, ``--shard``), the estimates of that part."""
+    points = select_points(spec, selection) if selection else None
+    est = estimate(spec, points)
+    T = ("per condition (axis T)" if "T" in spec.axes else
+         "paper rule (5000; 10000 for l > 3000)" if spec.T is None else f"{spec.T:g}")
     lines = [
         f"campaign {spec.name or '(unnamed)'}" + (f": {spec.description}" if spec.description
                                                   else ""),
@@ -74,7 +79,10 @@ def describe_spec(spec: CampaignSpec, workers: int = 1) -> str:
          + ") listed one by one"),
         *[f"axis {k} = {_values(v)}" for k, v in spec.axes.items()],
         f"conditions: {len(spec.conditions())} to run, {len(spec.cut())} cut by rho d l <= 1",
-        f"runs: {est.n_runs} ({spec.realizations} realizations per condition)",
+        f"runs: {spec.n_runs} ({spec.realizations} realizations per condition)",
+        *([f"selected ({selection}): {est.n_runs} runs in "
+           f"{len({p.condition for p in points or ()})} conditions; the estimates below "
+           f"are theirs"] if selection else []),
         f"T = {T}; sample_dt = {spec.sample_dt:g}; store_dt = {spec.store_dt:g}; "
         f"method = {spec.method}; seed = {spec.seed}",
     ]
@@ -156,8 +164,9 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
     """Done / failed / missing counts, the time taken and left (:func:`describe_time`,
     on ``workers``), per condition, and the failed runs' errors."""
     s = campaign.status()
+    selection = getattr(campaign, "selection", None)
     lines = [f"{campaign.out}: {s['done']} done, {s['failed']} failed, {s['missing']} missing "
-             f"of {s['planned']} planned"]
+             f"of {s['planned']} planned" + (f" (selected: {selection})" if selection else "")]
     partial = (getattr(campaign, "manifest", None) or {}).get("complete_only")
     if partial and partial.get("conditions_left_out"):
         lines.append(f"  an export of the complete conditions only: "
@@ -186,19 +195,20 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
     failed = campaign.failed()
     n_failed: Counter[Any] = Counter()
     axes = tuple(campaign.axes)
+    planned: Counter[Any] = Counter()
     for r in campaign.runs():
         key = run_condition(r, axes)
+        planned[key] += 1
         done[key] += r["done"]
         n_failed[key] += r["run_id"] in failed
     lines.append(f"{'l':>8} {'rho_l2':>10} {'mu':>5} "
                  + "".join(f"{k:>10} " for k in axes)
                  + f"{'done':>6} {'failed':>6} {'missing':>7}")
-    n = campaign.spec.realizations
     for c in campaign.planned_conditions():
         extra = "".join(f"{v:10g} " if isinstance(v, float) else f"{v!s:>10} "
                         for _, v in c.axes)
         lines.append(f"{c.l:8g} {c.rho_l2:10.4g} {c.mu:5g} {extra}{done[c]:6d} "
-                     f"{n_failed[c]:6d} {n - done[c] - n_failed[c]:7d}")
+                     f"{n_failed[c]:6d} {planned[c] - done[c] - n_failed[c]:7d}")
     if failed:
         lines.append("failed runs:")
         for rid, info in failed.items():
