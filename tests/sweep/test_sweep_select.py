@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 
-import h5py
 import pandas as pd
 import pytest
 from click.testing import CliRunner
@@ -72,7 +71,7 @@ def test_shards_are_disjoint_interleaved_and_cover_the_selection(tiny_spec, tmp_
     assert [len(s) for s in shards] == [2, 2, 1, 1]
     # run k of the selection (plan order) is in shard k mod 4 + 1
     assert [_ids(s) for s in shards] == [_ids(dense[i::4]) for i in range(4)]
-    assert sorted(sum(map(_ids, shards), [])) == sorted(_ids(dense))
+    assert sorted(i for s in shards for i in _ids(s)) == sorted(_ids(dense))
     # the same ids and seeds as the whole plan's: selection changes no run
     assert {(t.run_id, t.seed) for s in shards for t in s} <= {(t.run_id, t.seed)
                                                               for t in plan}
