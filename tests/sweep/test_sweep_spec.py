@@ -42,8 +42,10 @@ def _spec(**changes):
 
 
 def test_presets_load_and_match_the_paper_grid():
-    assert PRESETS == ("paper", "paper-fast", "fig2", "friction", "friction-fast", "demo",
-                       "convergence", "needle-gas")
+    assert PRESETS[:7] == ("paper", "paper-fast", "fig2", "friction", "friction-fast", "demo",
+                           "convergence")  # then the later ones (long-rods, needle-gas, ...)
+    assert {"needle-gas", "long-rods"} <= set(PRESETS)
+    assert all(load_spec(name).n_runs > 0 for name in PRESETS)
     paper = load_spec("paper")
     assert paper.l == (10, 30, 100, 300, 1000, 3000, 10000)
     assert len(paper.rho_l2) == 25 and paper.rho_l2[0] == 0.05 and paper.rho_l2[-1] == 500
