@@ -39,14 +39,14 @@ from rodfall._kernels.workspace import Workspace, kernel_params
 #: step).
 COMPARED = ("x", "comp_x", "y", "comp_y", "theta", "comp_theta", "vx", "vy", "comp_vy",
             "omega", "ux", "uy", "ux_ref", "uy_ref", "axis_turned", "fx", "fy", "torque",
-            "disp_near", "disp_far", "trap_count")
+            "disp_near", "disp_far", "trap_count", "min_contact_q2", "max_vn")
 
 
 @numba.njit(cache=False, error_model="numpy")
-def _steps(n_steps, S, C, W, step, n_limit, n_near, n_slots, NX, NY):
+def _steps(n_steps, S, C, W, step, n_limit, n_near, n_slots, NX, NY, NT):
     """``n_steps`` steps of the lanes (no lane leaves: the step limit is beyond)."""
     for _ in range(n_steps):
-        lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY)
+        lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY, NT)
 
 
 def drops(n_runs: int, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -90,7 +90,8 @@ def engine_run(start: np.ndarray, obstacles: np.ndarray,
     near_x, near_y = obstacles[:, 0].copy(), obstacles[:, 1].copy()
     ids = np.arange(n, dtype=np.int64)
     t0 = time.perf_counter()
-    reason = integrate_steps(ws.state, ws.counters, kp, n_steps, near_x, near_y, ids, n,
+    touch = np.zeros(n, np.bool_)
+    reason = integrate_steps(ws.state, ws.counters, kp, n_steps, near_x, near_y, ids, touch, n,
                              ws.hist_id, ws.hist_xi, ws.hist_seen, ws.contacts,
                              ws.contact_ids, ws.previous_ids)
     seconds = time.perf_counter() - t0
@@ -108,7 +109,7 @@ def lane_run(runs: list[tuple[np.ndarray, np.ndarray]], n_steps: int) -> tuple[n
     S, C = np.zeros(lanes.N_ROWS * K), np.zeros(lanes.N_CONST * K)
     W = np.zeros(lanes.N_SCRATCH * K)
     slots = max(len(o) for _, o in runs)
-    NX, NY = np.zeros(slots * K), np.zeros(slots * K)
+    NX, NY, NT = np.zeros(slots * K), np.zeros(slots * K), np.zeros(slots * K)
     step, n_near = np.zeros(K, np.int64), np.zeros(K, np.int64)
     n_limit = np.full(K, n_steps + 1, np.int64)
     rods = np.zeros(len(runs), dtype=ROD_STATE)
@@ -117,12 +118,12 @@ def lane_run(runs: list[tuple[np.ndarray, np.ndarray]], n_steps: int) -> tuple[n
         rods[i]["n_near"] = n_near[i] = len(obstacles)
         rods[i]["disp_near"] = rods[i]["disp_far"] = 0.0
         lanes.load_lane(S, C, i, rods[i], kp, obstacles[:, 0].copy(), obstacles[:, 1].copy(),
-                        NX, NY)
+                        np.zeros(len(obstacles), np.bool_), NX, NY, NT)
     t0 = time.perf_counter()
-    _steps(n_steps, S, C, W, step, n_limit, n_near, slots, NX, NY)
+    _steps(n_steps, S, C, W, step, n_limit, n_near, slots, NX, NY, NT)
     seconds = time.perf_counter() - t0
     for i in range(len(runs)):
-        lanes.store_lane(S, i, rods[i])
+        lanes.store_lane(S, i, rods[i], np.zeros(len(runs[i][1]), np.bool_), NT)
     return rods, seconds
 
 

@@ -54,7 +54,7 @@ def _arrays(run: _Run) -> list[np.ndarray]:
     """A run's arrays, in the order ``run_lanes`` takes their typed lists."""
     field, ws = run.field, run.ws
     return [field.sorted_xy, field.sorted_ids, field.cell_start, ws.far_x, ws.far_y,
-            ws.far_id, ws.near_x, ws.near_y, ws.near_id, ws.hist_id, ws.hist_xi,
+            ws.far_id, ws.near_x, ws.near_y, ws.near_id, ws.near_touch, ws.hist_id, ws.hist_xi,
             ws.hist_seen, ws.contacts, ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc]
 
 

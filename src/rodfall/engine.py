@@ -39,9 +39,6 @@ __all__ = ["SimulationError", "simulate"]
 CHUNK_STEPS = 1 << 27
 _FAILURES = {
     _records.STATUS_NONFINITE: "the state became non-finite",
-    _records.STATUS_PENETRATED: "an overlap exceeded half the contact distance (d/4 for "
-                                "point obstacles): the contact is not resolved "
-                                "(dt too large or an impact too fast)",
     _records.STATUS_HISTORY_FULL: f"more than {HISTORY_CAPACITY} simultaneous contacts",
 }
 
@@ -66,7 +63,7 @@ def _real(value: object, name: str, positive: bool = False) -> float:
 def _check_speed(params: Params, state: State) -> None:
     """Refuse a start so fast that the rod would step past obstacles unseen
     (:data:`~rodfall.params.MAX_MOVE_PER_DT`). Later speeds are the contact law's to
-    bound: an overlap past d/4 stops the run with a SimulationError."""
+    bound: an overlap past d/4 ends the run as ``outcome == "left_domain"``."""
     fastest = start_speed(params, state.vx, state.vy, state.omega)
     move = fastest * params.dt / params.contact_radius
     if move > MAX_MOVE_PER_DT:
@@ -115,14 +112,27 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     Returns
     -------
     Trajectory
-        Samples, trapping, and ``stats``: ``steps_integrated`` (steps computed one at a
-        time, a coarse step counting once), ``steps_jumped`` / ``n_jumps`` (free flight
-        done analytically), ``contact_steps`` and ``contact_episodes``, the list
-        rebuilds, ``coarse_steps`` / ``steps_coarse_covered`` (fast method: sustained
-        steps longer than dt and the dt they cover), ``contact_steps_at_dt`` (contact
-        steps by velocity Verlet at dt), ``sustained_steps_at_dt``, ``wall_seconds`` and
-        ``cpu_seconds`` of the integration (the thread's CPU time: a paused or
-        oversubscribed worker inflates the wall time only).
+        Samples, the outcome (``"ran_to_T"``, ``"trapped"``, or ``"left_domain"``: an
+        overlap passed half the contact distance, ``d/4`` for point obstacles, where the
+        soft contact no longer models the impact; the run ends there, at ``t_end``, and
+        ``stats`` add the ``exit_overlap`` (in d) and ``exit_normal_speed`` (its ``v_n``
+        then, in ``sqrt(g d)``, or ``d`` per time unit where ``g = 0``) of that contact),
+        and ``stats``: ``max_overlap`` (the largest overlap of any contact over the run, in
+        ``d``), ``max_normal_speed`` (the largest normal approach speed ``v_n`` of any
+        contact at its first step, in ``sqrt(g d)``; both 0 without contact),
+        ``steps_integrated`` (steps computed one at a time, a coarse step counting once),
+        ``steps_jumped`` / ``n_jumps`` (free flight done analytically), ``contact_steps``
+        and ``contact_episodes``, the list rebuilds, ``coarse_steps`` /
+        ``steps_coarse_covered`` (fast method: sustained steps longer than dt and the dt
+        they cover), ``contact_steps_at_dt`` (contact steps by velocity Verlet at dt),
+        ``sustained_steps_at_dt``, ``wall_seconds`` and ``cpu_seconds`` of the integration
+        (the thread's CPU time: a paused or oversubscribed worker inflates the wall time
+        only).
+
+    Raises
+    ------
+    SimulationError
+        The state became non-finite, or more contacts than the friction history holds.
     """
     run = _prepare(params, seed, obstacles, state, T, sample_dt, method, vx_std, omega_std)
     ws, p, duration = run.ws, run.kernel, run.duration
@@ -139,7 +149,8 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
             n_far = run_chunk(
                 ws.state, ws.counters, p, n_stop, field.sorted_xy, field.sorted_ids,
                 field.cell_start, field.n_cells, ws.far_x, ws.far_y, ws.far_id, ws.near_x,
-                ws.near_y, ws.near_id, ws.hist_id, ws.hist_xi, ws.hist_seen, ws.contacts,
+                ws.near_y, ws.near_id, ws.near_touch, ws.hist_id, ws.hist_xi, ws.hist_seen,
+                ws.contacts,
                 ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc)
             if n_far == 0:  # reached n_stop, trapped or stopped
                 break
@@ -218,13 +229,15 @@ def _prepare(params: Params, seed: int | None, obstacles: np.ndarray | None,
 
 
 def _trajectory(run: _Run, wall: float, cpu: float) -> Trajectory:
-    """The :class:`Trajectory` of a finished run (a SimulationError if it broke)."""
+    """The :class:`Trajectory` of a finished run (a SimulationError if it broke; an
+    overlap past the guard is the outcome ``"left_domain"``)."""
     params, ws, field, state, method = run.params, run.ws, run.field, run.state, run.method
     seed, counts, sample_every = run.seed, run.counts, run.sample_every
     vx_std, omega_std = run.vx_std, run.omega_std
     status = ws.count("status")
     t_end = float(ws.count("step") * params.dt)
-    if status not in (_records.STATUS_RUNNING, _records.STATUS_TRAPPED):
+    left = status == _records.STATUS_PENETRATED
+    if status not in (_records.STATUS_RUNNING, _records.STATUS_TRAPPED) and not left:
         reason = _FAILURES.get(status, f"status {status}")
         raise SimulationError(f"run stopped at t = {t_end:.6g}: {reason}")
 
@@ -233,6 +246,14 @@ def _trajectory(run: _Run, wall: float, cpu: float) -> Trajectory:
     final[0] += ws.value("shift_x")
     final[1] += ws.value("shift_y")
     trapped = status == _records.STATUS_TRAPPED
+    speed_unit = math.sqrt(params.g * params.d) if params.g > 0.0 else 1.0
+    q2 = ws.value("min_contact_q2")  # the deepest contact's (r - sqrt(q^2) is monotonic)
+    deepest = run.kernel.radius - math.sqrt(q2) if q2 < math.inf else 0.0
+    contact_stats = {"max_overlap": deepest / params.d,
+                     "max_normal_speed": ws.value("max_vn") / speed_unit}
+    if left:
+        contact_stats["exit_overlap"] = ws.value("exit_overlap") / params.d
+        contact_stats["exit_normal_speed"] = ws.value("exit_vn") / speed_unit
     # a whole run's columns are views of the buffer (column-major); a run cut short
     # copies its part, so that the unused rest is not kept alive
     whole = count == ws.n_samples
@@ -243,6 +264,7 @@ def _trajectory(run: _Run, wall: float, cpu: float) -> Trajectory:
         t=np.arange(count) * (sample_every * params.dt),
         x=x, y=y, theta=theta, vx=vx, vy=vy, omega=omega, n_contacts=n_contacts,
         trapped=trapped,
+        outcome="left_domain" if left else "trapped" if trapped else "ran_to_T",
         t_trap=t_end if trapped else math.nan,
         y_trap=float(final[1] - state.y) if trapped else math.nan,
         params=params, seed=seed, sample_dt=sample_every * params.dt, t_end=t_end,
@@ -250,6 +272,7 @@ def _trajectory(run: _Run, wall: float, cpu: float) -> Trajectory:
         stats={
             "method": method,
             **ws.stats(),
+            **contact_stats,
             "wall_seconds": wall,
             "cpu_seconds": cpu,
             **counts,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,7 +16,12 @@ from .params import Params
 
 #: Sampled columns, in the order the engine writes them.
 COLUMNS = ("x", "y", "theta", "vx", "vy", "omega")
-FORMAT_VERSION = 1
+#: 2: the ``outcome`` attribute and the ``max_overlap`` / ``max_normal_speed`` stats.
+FORMAT_VERSION = 2
+#: How a run ended: at its T, by the trapping rule, or past the contact law's domain (an
+#: overlap beyond half the contact distance: ``stats["exit_overlap"]`` and
+#: ``["exit_normal_speed"]`` say how deep and how fast, ``t_end`` when).
+OUTCOMES = ("ran_to_T", "trapped", "left_domain")
 
 #: Elements per chunk of a stored column: a whole run's column in one chunk (fewer
 #: filter calls: a T = 5000 run's 8 sample columns in 16 ms instead of 25), at most 8 MB.
@@ -65,7 +71,11 @@ class Trajectory:
         ``field_redraws`` and ``theta_redraws``, ``n_obstacles``, ``vx_std``,
         ``omega_std``.
     final_state : ndarray, shape (6,)
-        State at the end of the run (``t_trap`` or ``T``), unwrapped.
+        State at the end of the run (``t_trap``, ``T``, or where it left the domain),
+        unwrapped.
+    outcome : str
+        One of :data:`OUTCOMES`; derived from ``trapped`` when not given (and for files
+        of format 1, whose ``max_overlap`` and ``max_normal_speed`` stats load as NaN).
     """
 
     t: np.ndarray
@@ -87,6 +97,13 @@ class Trajectory:
     stats: dict[str, Any] = field(default_factory=dict)
     version: str = ""
     algorithm_version: int = 0
+    outcome: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.outcome:
+            self.outcome = "trapped" if self.trapped else "ran_to_T"
+        if self.outcome not in OUTCOMES:
+            raise ValueError(f"outcome must be one of {OUTCOMES}, got {self.outcome!r}")
 
     def __len__(self) -> int:
         return self.t.shape[0]
@@ -105,6 +122,7 @@ class Trajectory:
             "fall_distance": self.fall_distance,
             "mean_descent_speed": self.fall_distance / self.t_end if self.t_end > 0 else 0.0,
             "trapped": self.trapped,
+            "outcome": self.outcome,
             "t_trap": self.t_trap,
             "steps_integrated": s.get("steps_integrated", 0),
             "steps_jumped": s.get("steps_jumped", 0),
@@ -137,6 +155,7 @@ class Trajectory:
         g.attrs["rodfall_version"] = self.version
         g.attrs["method"] = str(self.stats.get("method", ""))
         g.attrs["algorithm_version"] = int(self.algorithm_version)
+        g.attrs["outcome"] = self.outcome
         g.attrs["params"] = json.dumps(self.params.to_dict(), sort_keys=True)
         g.attrs["seed"] = -1 if self.seed is None else int(self.seed)
         g.attrs["stats"] = json.dumps(self.stats, sort_keys=True)
@@ -178,6 +197,10 @@ class Trajectory:
             g = f["samples"]
             arrays = {col: g[col][()] for col in ("t", *COLUMNS, "n_contacts")}
             seed = int(f.attrs["seed"])
+            stats = json.loads(f.attrs["stats"])
+            if int(f.attrs.get("format_version", 1)) < 2:
+                stats.setdefault("max_overlap", math.nan)
+                stats.setdefault("max_normal_speed", math.nan)
             return cls(
                 **arrays,
                 trapped=bool(f.attrs["trapped"]),
@@ -188,9 +211,10 @@ class Trajectory:
                 sample_dt=float(f.attrs["sample_dt"]),
                 t_end=float(f.attrs["t_end"]),
                 final_state=f["final_state"][()],
-                stats=json.loads(f.attrs["stats"]),
+                stats=stats,
                 version=str(f.attrs["rodfall_version"]),
                 algorithm_version=int(f.attrs.get("algorithm_version", 0)),
+                outcome=str(f.attrs.get("outcome", "")),
             )
         except (KeyError, OSError, ValueError, TypeError) as exc:
             raise ValueError(f"{name}: damaged rodfall run file ({type(exc).__name__}: "

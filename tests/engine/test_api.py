@@ -73,14 +73,16 @@ def test_bad_obstacles_and_states_are_refused():
         rodfall.simulate(p, seed=1, T=-1.0)
 
 
-def test_a_blown_up_run_stops_with_an_error_not_nan_samples():
+def test_a_blown_up_run_ends_as_left_domain_not_in_nan_samples():
     # dt far above the contact's stability limit: the rod rattling between two obstacles
     # gains energy every bounce until an overlap passes d/4
     p = rodfall.Params(l=10.0, rho_l2=0.1, g=0.0, dt=2e-4, force_dt=True)
     x, y = center(p)
-    with pytest.raises(rodfall.SimulationError, match="overlap exceeded"):
-        rodfall.simulate(p, obstacles=obstacles((x, y - 0.6), (x, y + 0.6)),
-                         state=rodfall.State(x, y, 0, 0, -20.0, 0), T=0.4, sample_dt=2e-4)
+    traj = rodfall.simulate(p, obstacles=obstacles((x, y - 0.6), (x, y + 0.6)),
+                            state=rodfall.State(x, y, 0, 0, -20.0, 0), T=0.4, sample_dt=2e-4)
+    assert traj.outcome == "left_domain" and traj.t_end < 0.4
+    assert traj.stats["exit_overlap"] > 0.25 and traj.stats["exit_normal_speed"] > 20.0
+    assert np.isfinite(traj.final_state).all() and np.isfinite(traj.y).all()
 
 
 def test_simulate_refuses_bad_arguments_naming_them():

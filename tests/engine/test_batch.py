@@ -24,8 +24,8 @@ def assert_same_run(batched: rodfall.Trajectory, alone: rodfall.Trajectory) -> N
     for name in ("t", "x", "y", "theta", "vx", "vy", "omega", "n_contacts", "final_state"):
         np.testing.assert_array_equal(getattr(batched, name), getattr(alone, name),
                                       err_msg=name)
-    assert (batched.trapped, batched.t_end, batched.seed) == (alone.trapped, alone.t_end,
-                                                              alone.seed)
+    assert (batched.outcome, batched.trapped, batched.t_end, batched.seed) == (
+        alone.outcome, alone.trapped, alone.t_end, alone.seed)
     assert ({k: v for k, v in batched.stats.items() if k not in TIMING}
             == {k: v for k, v in alone.stats.items() if k not in TIMING})
 

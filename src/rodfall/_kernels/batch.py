@@ -12,6 +12,7 @@ test_batch.py``).
 import numpy as np
 
 from . import jit
+from .contact import exit_contact
 from .driver import IN_CONTACT, run_chunk
 from .flight import flight_is_safe
 from .lanes import (
@@ -42,12 +43,12 @@ CHUNK_END = -2
 
 
 @jit
-def _leave_lane(S, i, step, state, counters, p):
+def _leave_lane(S, i, step, state, counters, p, near_x, near_y, near_touch, NT):
     """Hand lane ``i``'s run back to the driver after its last lane step: the state, the
     counts, and what comes next (stopped, free flight, or more stepping)."""
     rod = state[i]
     taken = step[i] - rod.step
-    contact = store_lane(S, i, rod)
+    contact = store_lane(S, i, rod, near_touch, NT)
     ctr = counters[i]
     ctr.steps_integrated += taken
     ctr.contact_steps_at_dt += taken
@@ -59,6 +60,7 @@ def _leave_lane(S, i, step, state, counters, p):
     rod.resume = RESUME_KEEP_STEPPING
     if penetrated:
         rod.status = STATUS_PENETRATED
+        rod.exit_overlap, rod.exit_vn = exit_contact(rod, p, near_x, near_y, rod.n_near)
     elif touching:
         if rod.trap_count >= p.trap_steps:
             rod.status = STATUS_TRAPPED
@@ -71,7 +73,7 @@ def _leave_lane(S, i, step, state, counters, p):
 @jit(nrt=True)  # the typed lists' items are reference counted
 def _drive(i, state, counters, p, n_stop, n_end, chunk_steps, batched, xy_sorted,
            ids_sorted, cell_start, n_cells, far_x, far_y, far_id, near_x, near_y, near_id,
-           hist_id, hist_xi, hist_seen, con, con_id, con_before, out, out_nc):
+           near_touch, hist_id, hist_xi, hist_seen, con, con_id, con_before, out, out_nc):
     """Drive lane ``i``'s run (as ``simulate`` does, chunk by chunk) until its next step is
     the lanes' (``IN_CONTACT``), it needs longer lists (the far list's length), its chunk
     ended (``CHUNK_END``: the next one is set up) or the run ended (0). Only the exact
@@ -79,8 +81,9 @@ def _drive(i, state, counters, p, n_stop, n_end, chunk_steps, batched, xy_sorted
     batched = batched and p.mode != MODE_FAST and p.mu == 0.0
     code = run_chunk(state[i:i + 1], counters[i:i + 1], p, n_stop[i], xy_sorted[i],
                      ids_sorted[i], cell_start[i], n_cells[i], far_x[i], far_y[i], far_id[i],
-                     near_x[i], near_y[i], near_id[i], hist_id[i], hist_xi[i], hist_seen[i],
-                     con[i], con_id[i], con_before[i], out[i], out_nc[i], batched)
+                     near_x[i], near_y[i], near_id[i], near_touch[i], hist_id[i], hist_xi[i],
+                     hist_seen[i], con[i], con_id[i], con_before[i], out[i], out_nc[i],
+                     batched)
     if code != 0:
         return code
     rod = state[i]
@@ -93,7 +96,8 @@ def _drive(i, state, counters, p, n_stop, n_end, chunk_steps, batched, xy_sorted
 @jit(nrt=True)
 def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched, tally,
               xy_sorted, ids_sorted, cell_start, n_cells, far_x, far_y, far_id, near_x, near_y,
-              near_id, hist_id, hist_xi, hist_seen, con, con_id, con_before, out, out_nc):
+              near_id, near_touch, hist_id, hist_xi, hist_seen, con, con_id, con_before, out,
+              out_nc):
     """Advance the runs of the ``busy`` lanes until one of them ends or outgrows its lists.
 
     ``state, counters`` (LANES,): each lane's ``ROD_STATE`` and ``COUNTERS`` record;
@@ -120,6 +124,7 @@ def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched
             capacity = max(capacity, near_x[i].shape[0])
     NX = np.zeros(capacity * K)
     NY = np.zeros(capacity * K)
+    NT = np.zeros(capacity * K)
     step = np.zeros(K, np.int64)
     n_limit = np.zeros(K, np.int64)
     n_near = np.zeros(K, np.int64)
@@ -132,18 +137,19 @@ def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched
                 continue
             code = _drive(i, state, counters, params[i], n_stop, n_end, chunk_steps, batched,
                           xy_sorted, ids_sorted, cell_start, n_cells, far_x, far_y, far_id,
-                          near_x, near_y, near_id, hist_id, hist_xi, hist_seen, con, con_id,
-                          con_before, out, out_nc)
+                          near_x, near_y, near_id, near_touch, hist_id, hist_xi, hist_seen,
+                          con, con_id, con_before, out, out_nc)
             if code != IN_CONTACT:
                 for other in range(K):  # the others go on from their records next call
                     if in_lanes[other]:
-                        _leave_lane(S, other, step, state, counters, params[other])
+                        _leave_lane(S, other, step, state, counters, params[other],
+                                    near_x[other], near_y[other], near_touch[other], NT)
                 return i, code
             pending[i] = False
             in_lanes[i] = True
             tally[3] += 1
             rod = state[i]
-            load_lane(S, C, i, rod, params[i], near_x[i], near_y[i], NX, NY)
+            load_lane(S, C, i, rod, params[i], near_x[i], near_y[i], near_touch[i], NX, NY, NT)
             step[i], n_limit[i], n_near[i] = rod.step, rod.n_limit, rod.n_near
         if not in_lanes.any():
             return -1, 0
@@ -155,14 +161,15 @@ def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched
         for i in range(K):
             n_in += 1 if in_lanes[i] else 0
         ticks = 1
-        while lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY) == 0:
+        while lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY, NT) == 0:
             ticks += 1
         tally[0] += ticks * K
         tally[1] += ticks * n_in
         for i in range(K):
             if S[LEAVE * K + i] > 0.0:
                 tally[2] += 1
-                _leave_lane(S, i, step, state, counters, params[i])
+                _leave_lane(S, i, step, state, counters, params[i], near_x[i], near_y[i],
+                            near_touch[i], NT)
                 in_lanes[i] = False
                 pending[i] = True
                 n_near[i] = 0

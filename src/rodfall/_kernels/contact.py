@@ -9,6 +9,7 @@ is ``-F_n u_n`` with ``F_n = max(0, k delta + eta v_n)``.
 import math
 
 from . import jit
+from .geometry import closest_point
 
 #: An overlap beyond half the contact distance (q < (d/2 + a)/2, d/4 for points) means the
 #: contact is not resolved (dt too large or an impact too fast); physical overlaps stay
@@ -37,3 +38,21 @@ def pair_normal_force(s, nx, ny, q2, ux, uy, vx, vy, om, radius, k, eta):
     v_n = (vx - om * s * uy) * unx + (vy + om * s * ux) * uny
     f_n = normal_force_magnitude(radius - q, v_n, k, eta)
     return f_n, unx, uny, q, v_n, -f_n * unx, -f_n * uny, -f_n * s * (ux * uny - uy * unx)
+
+
+@jit
+def exit_contact(rod, p, near_x, near_y, n_near):
+    """``(overlap, v_n)`` of the deepest contact past the guard (``q^2 <
+    PENETRATION_Q2 r^2``) in the state record ``rod``, among the ``n_near`` near obstacles;
+    ``(0, 0)`` if none. Taken from the state a run stopped in (``STATUS_PENETRATED``),
+    the same whichever kernel took its last step."""
+    r = p.radius
+    overlap = v_n = 0.0
+    for j in range(n_near):
+        s, nx, ny, q2 = closest_point(near_x[j] - rod.x, near_y[j] - rod.y, rod.ux, rod.uy,
+                                      p.half_length)
+        if q2 < PENETRATION_Q2 * (r * r) and r - math.sqrt(q2) > overlap:
+            q, v = pair_normal_force(
+                s, nx, ny, q2, rod.ux, rod.uy, rod.vx, rod.vy, rod.omega, r, p.k, p.eta)[3:5]
+            overlap, v_n = r - q, v
+    return overlap, v_n

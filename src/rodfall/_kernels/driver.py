@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from . import jit
+from .contact import exit_contact
 from .flight import K_MIN, free_flight_steps, jump
 from .neighbors import filter_near, query_capsule
 from .records import (
@@ -30,6 +31,7 @@ from .records import (
     RESUME_PLANNING,
     RESUME_STEPPING,
     STATUS_NONFINITE,
+    STATUS_PENETRATED,
     STATUS_RUNNING,
 )
 from .sampling import is_finite, record_flight_samples, record_sample
@@ -65,13 +67,14 @@ def _next_sample(i_sample, n_samples, sample_every):
 
 @jit
 def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_cells,
-              far_x, far_y, far_id, near_x, near_y, near_id, hist_id, hist_xi, hist_seen,
-              con, con_id, con_before, out, out_nc, batched=False):
+              far_x, far_y, far_id, near_x, near_y, near_id, near_touch, hist_id, hist_xi,
+              hist_seen, con, con_id, con_before, out, out_nc, batched=False):
     """Advance the run in ``state[0]`` to step ``n_stop`` (or trapping, or an error).
 
     ``xy_sorted, ids_sorted, cell_start, n_cells`` are the obstacle field's cell grid;
     ``far_*`` and ``near_*`` (all six one length: the near list is filtered from the
-    far one) hold the neighbour lists; ``hist_*`` the
+    far one) hold the neighbour lists, ``near_touch`` which near obstacles touch (as
+    the last step found them); ``hist_*`` the
     friction springs; ``con, con_id, con_before`` the fast method's contacts; ``out``
     (n_samples, 6) and ``out_nc`` (n_samples,) receive the samples.
 
@@ -144,7 +147,8 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
             ctr.far_list_builds += 1
         if not planning and rod.disp_near >= p.margin_near:
             n_near = filter_near(rod.x, rod.y, rod.ux, rod.uy, h, p.radius + p.margin_near,
-                                 far_x, far_y, far_id, n_far, near_x, near_y, near_id)
+                                 far_x, far_y, far_id, n_far, near_x, near_y, near_id,
+                                 p.radius * p.radius, near_touch)
             rod.disp_near = 0.0
             ctr.near_list_builds += 1
 
@@ -171,13 +175,15 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
         # -- near obstacles: steps of dt, exact free multi-steps, sustained steps ----------
         n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
         reason = integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id,
-                                 n_near, hist_id, hist_xi, hist_seen, con, con_id,
+                                 near_touch, n_near, hist_id, hist_xi, hist_seen, con, con_id,
                                  con_before, batched)
         if reason == R_FREE:
             planning = True
         elif reason == R_CONTACT:
             rod.n_far, rod.n_near, rod.n_limit = n_far, n_near, n_limit
             return IN_CONTACT
+        elif rod.status == STATUS_PENETRATED:
+            rod.exit_overlap, rod.exit_vn = exit_contact(rod, p, near_x, near_y, n_near)
 
     # the final state after the last step is a sample if it falls on the grid
     i_sample = rod.next_sample

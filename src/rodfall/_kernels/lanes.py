@@ -32,12 +32,17 @@ from .verlet import AXIS_RESYNC, AXIS_TURN
 LANES = 16
 
 #: Rows of the lane state, each ``LANES`` long: the rod's state (as in ``ROD_STATE``),
-#: this step's force sum by-products, the trapping count, the contact steps taken, and
-#: whether the lane is in use and must leave.
+#: this step's force sum by-products, the trapping count, the contact steps taken,
+#: whether the lane is in use and must leave, and the smallest ``q^2`` of a contact and
+#: the largest first-step ``v_n`` (``min_contact_q2, max_vn`` in ``ROD_STATE``).
 (X, CX, Y, CY, TH, CTH, VX, VY, CVY, OM, UX, UY, UXR, UYR, TURNED, FX, FY, TAU, DISP_FAR,
- DISP_NEAR, MIN_Q2, N_OVERLAP, PENETRATED, TRAP, CONTACT, ACTIVE, LEAVE, N_ROWS) = range(28)
-#: Scratch rows of one obstacle slot over the lanes: ``s, nx, ny, q^2``, touching.
-N_SCRATCH = 5
+ DISP_NEAR, MIN_Q2, N_OVERLAP, PENETRATED, TRAP, CONTACT, ACTIVE, LEAVE, MIN_CONTACT_Q2,
+ MAX_VN, N_ROWS) = range(30)
+#: Scratch rows of one obstacle slot over the lanes: ``s, nx, ny, q^2``.
+N_SCRATCH = 4
+#: The lanes' touching marks ``NT[j * LANES + i]`` of slot ``j``: not touching, touching
+#: since an earlier step, touching from this step on (the contact's first step).
+UNTOUCHED, TOUCHING, NEW_CONTACT = 0.0, 1.0, 2.0
 #: Rows of the lanes' constants ``C[row * LANES + i]``: each lane holds its own run's
 #: (runs of different conditions share the lanes), derived as the stepping loop does.
 (C_H, C_R, C_K, C_ETA, C_G, C_DT, C_HDT, C_INV_M, C_INV_I, C_R2, C_PEN2, C_ARM2,
@@ -45,10 +50,10 @@ N_SCRATCH = 5
 
 
 @jit
-def load_lane(S, C, i, rod, p, near_x, near_y, NX, NY):
+def load_lane(S, C, i, rod, p, near_x, near_y, near_touch, NX, NY, NT):
     """Put the run in ``rod`` (a ``ROD_STATE`` record; constants ``p``) into lane ``i``
-    with its near list (``rod.n_near`` obstacles of ``near_x, near_y``) in the lane's
-    slots of ``NX, NY``."""
+    with its near list (``rod.n_near`` obstacles of ``near_x, near_y``, whether each
+    touches in ``near_touch``) in the lane's slots of ``NX, NY, NT``."""
     K = LANES
     r = p.radius
     C[C_H * K + i], C[C_R * K + i], C[C_K * K + i], C[C_ETA * K + i] = \
@@ -74,15 +79,18 @@ def load_lane(S, C, i, rod, p, near_x, near_y, NX, NY):
     S[PENETRATED * K + i] = S[CONTACT * K + i] = S[LEAVE * K + i] = 0.0
     S[MIN_Q2 * K + i] = math.inf
     S[ACTIVE * K + i] = 1.0
+    S[MIN_CONTACT_Q2 * K + i], S[MAX_VN * K + i] = rod.min_contact_q2, rod.max_vn
     for j in range(rod.n_near):
         NX[j * K + i] = near_x[j]
         NY[j * K + i] = near_y[j]
+        NT[j * K + i] = TOUCHING if near_touch[j] else UNTOUCHED
 
 
 @jit
-def store_lane(S, i, rod):
-    """Write lane ``i`` back into ``rod`` and free the lane. Returns the contact steps the
-    lane took (steps with an obstacle touching, penetrations excepted)."""
+def store_lane(S, i, rod, near_touch, NT):
+    """Write lane ``i`` back into ``rod`` (and ``near_touch``, its ``rod.n_near`` near
+    obstacles) and free the lane. Returns the contact steps the lane took (steps with an
+    obstacle touching, penetrations excepted)."""
     K = LANES
     rod.x, rod.comp_x, rod.y, rod.comp_y = S[X * K + i], S[CX * K + i], S[Y * K + i], S[CY * K + i]
     rod.theta, rod.comp_theta = S[TH * K + i], S[CTH * K + i]
@@ -95,17 +103,36 @@ def store_lane(S, i, rod):
     rod.disp_far, rod.disp_near = S[DISP_FAR * K + i], S[DISP_NEAR * K + i]
     rod.trap_count = int(S[TRAP * K + i])
     rod.n_overlap = int(S[N_OVERLAP * K + i])
+    rod.min_contact_q2, rod.max_vn = S[MIN_CONTACT_Q2 * K + i], S[MAX_VN * K + i]
+    for j in range(rod.n_near):
+        near_touch[j] = NT[j * K + i] != UNTOUCHED
     S[ACTIVE * K + i] = 0.0
     return int(S[CONTACT * K + i])
 
 
+@jit(inline="always")
+def _normal_speed(S, W, i):
+    """Lane ``i``'s ``v_n`` at the slot whose closest point is in ``W``, with the same
+    operations as the force sum of :func:`lanes_step` (so the same bits)."""
+    K = LANES
+    s, nx, ny, q2 = W[i], W[K + i], W[2 * K + i], W[3 * K + i]
+    q = math.sqrt(q2)
+    unx = nx / q
+    uny = ny / q
+    om = S[OM * K + i]
+    ux, uy = S[UX * K + i], S[UY * K + i]
+    return (S[VX * K + i] - om * s * uy) * unx + (S[VY * K + i] + om * s * ux) * uny
+
+
 @jit
-def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY):
+def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY, NT):
     """One velocity-Verlet step at ``dt`` of every lane (``C``: the lanes' constants).
 
     ``step, n_limit, n_near`` (LANES,) int64: each lane's step (advanced here), the step it
     stops at and its near obstacles (0 in a free lane); ``n_slots`` the most near obstacles
-    of any lane; ``W`` (N_SCRATCH * LANES,) scratch. Returns how many lanes in use must
+    of any lane; ``NX, NY, NT`` the near obstacles and whether each touched at the last
+    step (updated), slot ``j`` of lane ``i`` at ``j * LANES + i``; ``W`` (N_SCRATCH *
+    LANES,) scratch. Returns how many lanes in use must
     leave (row ``LEAVE``): the driver takes their next step.
     """
     K = LANES
@@ -156,7 +183,7 @@ def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY):
     # -- forces, slot by slot over the lanes: closest points first, then the square
     # roots and divisions (the divider's throughput bounds the step) where a lane touches
     for j in range(n_slots):
-        n_touching = 0
+        n_touching = n_new = 0
         for i in range(K):
             h, r2 = C[C_H * K + i], C[C_R2 * K + i]
             ux, uy = S[UX * K + i], S[UY * K + i]
@@ -169,8 +196,10 @@ def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY):
             used = j < n_near[i]
             touching = used & (not q2 >= r2)  # as the engine's branch: NaN touches
             W[i], W[K + i], W[2 * K + i], W[3 * K + i] = s, nx, ny, q2
-            W[4 * K + i] = 1.0 if touching else 0.0
+            new = touching & (NT[j * K + i] == UNTOUCHED)
+            NT[j * K + i] = (NEW_CONTACT if new else TOUCHING) if touching else UNTOUCHED
             n_touching += 1 if touching else 0
+            n_new += 1 if new else 0
             free_q2 = q2 if used & (q2 >= r2) else math.inf
             S[MIN_Q2 * K + i] = min(S[MIN_Q2 * K + i], free_q2)
         if n_touching == 0:
@@ -178,7 +207,7 @@ def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY):
         for i in range(K):
             r, k, eta = C[C_R * K + i], C[C_K * K + i], C[C_ETA * K + i]
             s, nx, ny, q2 = W[i], W[K + i], W[2 * K + i], W[3 * K + i]
-            touching = W[4 * K + i] > 0.0
+            touching = NT[j * K + i] != UNTOUCHED
             pushing = touching & (not q2 < C[C_PEN2 * K + i])
             ux, uy = S[UX * K + i], S[UY * K + i]
             q = math.sqrt(q2)
@@ -193,6 +222,12 @@ def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY):
             S[TAU * K + i] += -f_n * s * (ux * uny - uy * unx) if pushing else 0.0
             S[N_OVERLAP * K + i] += 1.0 if touching else 0.0
             S[PENETRATED * K + i] += 1.0 if touching & (not pushing) else 0.0
+            S[MIN_CONTACT_Q2 * K + i] = min(S[MIN_CONTACT_Q2 * K + i],
+                                             q2 if touching else math.inf)
+        if n_new > 0:  # a contact's first step (rare): its v_n, as the step computed it
+            for i in range(K):
+                if NT[j * K + i] == NEW_CONTACT:
+                    S[MAX_VN * K + i] = max(S[MAX_VN * K + i], _normal_speed(S, W, i))
     # -- second half kick, the trapping rule, who leaves -----------------------------------
     n_leave = 0
     for i in range(K):

@@ -173,16 +173,22 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
 
 
 @jit
-def filter_near(x, y, ux, uy, h, reach, far_x, far_y, far_id, n_far, near_x, near_y, near_id):
+def filter_near(x, y, ux, uy, h, reach, far_x, far_y, far_id, n_far, near_x, near_y, near_id,
+                r2, near_touch):
     """The near list: obstacles of the far list closer than ``reach`` to the segment,
     written into ``near_x, near_y, near_id`` (at least ``n_far`` long); returns their count.
+    ``near_touch`` receives whether each touches the rod now (``q^2 < r2``, NaN touching,
+    as in the stepping loop), which the stepping loop keeps up to date so that it knows a
+    contact's first step.
     """
     reach2 = reach * reach
     n_near = 0
     for j in range(n_far):
-        if segment_distance_sq(far_x[j] - x, far_y[j] - y, ux, uy, h) < reach2:
+        q2 = segment_distance_sq(far_x[j] - x, far_y[j] - y, ux, uy, h)
+        if q2 < reach2:
             near_x[n_near] = far_x[j]
             near_y[n_near] = far_y[j]
             near_id[n_near] = far_id[j]
+            near_touch[n_near] = not q2 >= r2
             n_near += 1
     return n_near

@@ -47,7 +47,12 @@ _F8, _I8 = np.float64, np.int64
 #: ``comp_*`` are the Kahan compensations, ``u*_ref`` the axis ``u`` is rotated from, by
 #: ``axis_turned`` (:func:`~.verlet.advance_axis`), ``disp_*`` the displacement bounds of the
 #: neighbour lists, ``fx, fy, torque`` the force of the last step, ``stiffness`` a bound
-#: on ``omega_max^2`` of the contacts (fast method). Integers: the step, the trapping
+#: on ``omega_max^2`` of the contacts (fast method), ``min_contact_q2`` the smallest
+#: ``q^2`` of any contact so far (inf before the first; the largest overlap is
+#: ``d/2 + a - sqrt(min_contact_q2)``), ``max_vn`` the largest normal approach speed
+#: ``v_n`` of any contact at its first step (0 before the first), ``exit_overlap,
+#: exit_vn`` the overlap and ``v_n`` of the contact that passed the guard
+#: (``STATUS_PENETRATED``, :func:`.contact.exit_contact`). Integers: the step, the trapping
 #: count, the next sample, the status, the overlapping obstacles, the friction
 #: histories, the steps the contact has been gentle, the pushing and touching contacts,
 #: how the driver resumes (``RESUME_*``), and, while the lanes step the run
@@ -58,6 +63,7 @@ ROD_STATE = np.dtype([
     ("ux", _F8), ("uy", _F8), ("ux_ref", _F8), ("uy_ref", _F8), ("axis_turned", _F8),
     ("comp_x", _F8), ("comp_y", _F8), ("comp_theta", _F8),
     ("comp_vy", _F8), ("disp_far", _F8), ("disp_near", _F8), ("stiffness", _F8),
+    ("min_contact_q2", _F8), ("max_vn", _F8), ("exit_overlap", _F8), ("exit_vn", _F8),
     ("step", _I8), ("trap_count", _I8), ("next_sample", _I8), ("status", _I8),
     ("n_overlap", _I8), ("n_hist", _I8), ("gentle", _I8), ("n_con", _I8), ("n_touch", _I8),
     ("resume", _I8), ("n_far", _I8), ("n_near", _I8), ("n_limit", _I8),

@@ -35,7 +35,7 @@ from .verlet import advance_axis, compensated_add, drift, half_kick
 
 
 @jit
-def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near,
+def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, near_touch, n_near,
                     hist_id, hist_xi, hist_seen, con, con_id, before, stop_at_contact=False):
     """Advance ``state[0]`` step by step until ``n_limit``, an event, or the list expires.
 
@@ -48,6 +48,9 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     ``con`` and ``con_id`` carry the pushing contacts and the touching obstacles' ids
     from one call to the next (counts ``n_con``, ``n_touch`` in the state); ``before``
     (as long as ``con_id``) is scratch space for the ids touching before each step.
+    ``near_touch`` says which near obstacles touched at the last step (kept up to date):
+    the state's ``max_vn`` takes a contact's ``v_n`` at its first step, ``min_contact_q2``
+    every contact's ``q^2``.
 
     Returns one of ``R_LIMIT, R_NEAR_LIST, R_FREE`` (exact and fast methods: free flight
     is safe for ``K_EXIT`` steps) or ``R_STOP`` (``state[0].status``: trapped or broken);
@@ -74,6 +77,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     disp_far, disp_near, stiffness = rod.disp_far, rod.disp_near, rod.stiffness
     n, trap_count, n_overlap, n_hist = rod.step, rod.trap_count, rod.n_overlap, rod.n_hist
     gentle, n_con, n_touch = rod.gentle, rod.n_con, rod.n_touch
+    min_contact_q2, max_vn = rod.min_contact_q2, rod.max_vn
     status = STATUS_RUNNING
     n_start = n
     episodes = contact_steps = coarse_steps = coarse_covered = 0
@@ -158,13 +162,18 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
             s, nx, ny, q2 = closest_point(near_x[j] - x, near_y[j] - y, ux, uy, h)
             if q2 >= r2:
                 min_q2 = min(min_q2, q2)
+                near_touch[j] = False
                 continue
             n_overlap += 1
-            if q2 < PENETRATION_Q2 * r2:
-                status = STATUS_PENETRATED
-                continue
+            min_contact_q2 = min(min_contact_q2, q2)
             f_n, unx, uny, q, v_n, dfx, dfy, dtau = pair_normal_force(
                 s, nx, ny, q2, ux, uy, vx, vy, om, r, k, eta)
+            if not near_touch[j]:  # the contact's first step
+                near_touch[j] = True
+                max_vn = max(max_vn, v_n)
+            if q2 < PENETRATION_Q2 * r2:  # the run leaves the contact law's domain
+                status = STATUS_PENETRATED
+                continue
             fx += dfx
             fy += dfy
             tau += dtau
@@ -241,6 +250,7 @@ def integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id, n_near
     rod.fx, rod.fy, rod.torque, rod.ux, rod.uy = fx, fy, tau, ux, uy
     rod.ux_ref, rod.uy_ref, rod.axis_turned = ux_ref, uy_ref, turned
     rod.disp_far, rod.disp_near, rod.stiffness = disp_far, disp_near, stiffness
+    rod.min_contact_q2, rod.max_vn = min_contact_q2, max_vn
     rod.step, rod.trap_count, rod.n_overlap, rod.n_hist = n, trap_count, n_overlap, n_hist
     rod.status, rod.gentle, rod.n_con, rod.n_touch = status, gentle, n_con, n_touch
     _count(counters[0], n - n_start, episodes, contact_steps, coarse_steps, coarse_covered,

@@ -69,8 +69,9 @@ class Workspace:
     ``state`` and ``counters`` are structured arrays of length 1
     (:data:`~.records.ROD_STATE`, :data:`~.records.COUNTERS`); ``far_*`` and ``near_*``
     hold the neighbour lists (positions and ids; one length, grown by
-    :meth:`grow_lists`); ``out`` (n, 6), column-major so that each sampled quantity is
-    one contiguous column, and ``out_nc`` (n,) receive the samples.
+    :meth:`grow_lists`), ``near_touch`` which near obstacles touch; ``out`` (n, 6),
+    column-major so that each sampled quantity is one contiguous column, and ``out_nc``
+    (n,) receive the samples.
     """
 
     start: State
@@ -83,6 +84,7 @@ class Workspace:
     near_x: np.ndarray = field(init=False)
     near_y: np.ndarray = field(init=False)
     near_id: np.ndarray = field(init=False)
+    near_touch: np.ndarray = field(init=False)
     hist_id: np.ndarray = field(init=False)
     hist_xi: np.ndarray = field(init=False)
     hist_seen: np.ndarray = field(init=False)
@@ -99,6 +101,7 @@ class Workspace:
          rod["omega"]) = self.start.as_tuple()
         rod["ux"], rod["uy"] = math.cos(self.start.theta), math.sin(self.start.theta)
         rod["ux_ref"], rod["uy_ref"], rod["axis_turned"] = rod["ux"], rod["uy"], 0.0
+        rod["min_contact_q2"] = math.inf
         self.counters = np.zeros(1, dtype=COUNTERS)
         self._allocate_lists(LIST_CAPACITY)
         self.hist_id = np.full(HISTORY_CAPACITY, -1, dtype=np.int64)
@@ -119,6 +122,7 @@ class Workspace:
     def _allocate_lists(self, size: int) -> None:
         self.far_x, self.far_y, self.near_x, self.near_y = (np.empty(size) for _ in range(4))
         self.far_id, self.near_id = np.empty(size, np.int64), np.empty(size, np.int64)
+        self.near_touch = np.zeros(size, np.bool_)
 
     def value(self, name: str) -> float:
         """One float field of the rod's state record."""
