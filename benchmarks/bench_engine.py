@@ -80,6 +80,7 @@ def step_costs(tree: ModuleType = rodfall) -> tuple[float, float]:
     Free: a rod falling through an empty box. Contact: a horizontal rod resting on two
     supports (every step sums two contact forces), short enough not to trap. ``tree``:
     the ``rodfall`` package to time (``compare_trees.py`` passes another checkout's).
+    The thread's CPU time (``cpu_seconds``), so that a loaded machine inflates it less.
     """
     free = tree.simulate(tree.Params(l=100.0, rho_l2=1e-4), seed=1, T=2.0, method="verlet")
     p = tree.Params(l=100.0, rho_l2=1e-4)
@@ -88,8 +89,8 @@ def step_costs(tree: ModuleType = rodfall) -> tuple[float, float]:
     rest = tree.simulate(p, obstacles=xy, state=tree.State(x, y, 0.0, 0.0, 0.0, 0.0),
                          T=0.4, method="verlet")
     assert rest.stats["contact_steps"] > 0.99 * rest.stats["steps_integrated"]
-    return (1e9 * free.stats["wall_seconds"] / free.stats["steps_integrated"],
-            1e9 * rest.stats["wall_seconds"] / rest.stats["steps_integrated"])
+    return (1e9 * free.stats["cpu_seconds"] / free.stats["steps_integrated"],
+            1e9 * rest.stats["cpu_seconds"] / rest.stats["steps_integrated"])
 
 
 def bench_big_field() -> dict[str, float]:

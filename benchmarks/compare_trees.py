@@ -1,28 +1,32 @@
 """Wall time of two source trees of rodfall side by side, alternating run by run.
 
 Run: ``.venv/bin/python benchmarks/compare_trees.py OLD_SRC [--repeats 5] [--long |
---friction | --paper-row L [--realizations N] | --step-costs] [--end-to-end]`` where
-``OLD_SRC`` is the ``src`` directory of another checkout (``git worktree add /tmp/old
-REV``); ``--long`` times the paper's long rods, ``--friction`` frictional runs,
-``--paper-row L`` the ``paper-fast`` preset's runs at ``l/d = L`` (its first ``N``
-realizations of every condition, its seeds and T), ``--step-costs`` the ns per
-velocity-Verlet step of ``bench_engine.py`` (free flight and a two-point rest), instead of
-the default cases. ``--end-to-end`` (implied by ``--paper-row``) times the whole
-``simulate`` call, the field's draw and the start included, not only the integration
-(``stats["wall_seconds"]``). Each tree lives in its own worker process (the old one
-imported as ``rodfall_old``: its imports are relative), compiled once; then every case
+--friction | --paper-row L [--realizations N] | --step-costs | --lane-steps] [--end-to-end]``
+where
+``OLD_SRC`` is the ``src`` directory of another checkout (``git worktree add /tmp/old REV``;
+its ``benchmarks/`` beside it for ``--lane-steps``); ``--long`` times the paper's long rods,
+``--friction`` frictional runs, ``--paper-row L`` the ``paper-fast`` preset's runs at ``l/d
+= L`` (its first ``N`` realizations of every condition, its seeds and T), ``--step-costs``
+the ns per velocity-Verlet step of ``bench_engine.py`` (free flight and a two-point rest),
+and ``--lane-steps`` the ns per run-step of ``lane_steps.py`` (16 and 8 runs in lanes and
+the engine's stepping loop on the same runs, each tree timed with its own copy of the
+script), instead of the default cases. ``--end-to-end`` (implied by ``--paper-row``) times
+the whole ``simulate`` call, the field's draw and the start included, not only the
+integration (``stats["wall_seconds"]``). Each tree lives in its own worker process (the old
+one imported as ``rodfall_old``: its imports are relative), compiled once; then every case
 runs alternately old, new, old, new ... and the best of the repeats is compared, so a load
-that drifts during the run affects both alike. (One process
-holding both trees would not do: numba's dispatcher re-types a structured array whose
-dtype differs from the last one it saw, ~1 ms a kernel call, as soon as the two trees'
-state records differ.) Prints new/old per case and in total; the samples of each case are
-compared too (identical checksums unless the change was meant to move trajectories).
+that drifts during the run affects both alike. (One process holding both trees would not do:
+numba's dispatcher re-types a structured array whose dtype differs from the last one it saw,
+~1 ms a kernel call, as soon as the two trees' state records differ.) Prints new/old per
+case and in total; the samples of each case are compared too (identical checksums unless the
+change was meant to move trajectories).
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
+import importlib
 import multiprocessing
 import shutil
 import sys
@@ -104,21 +108,49 @@ def _step_costs() -> tuple[float, float]:
     return step_costs(_TREE)
 
 
-def compare_step_costs(trees: dict[str, ProcessPoolExecutor], repeats: int) -> None:
-    """Print the best of ``repeats`` alternating step-cost measurements of each tree."""
-    costs: dict[str, list[tuple[float, float]]] = {"old": [], "new": []}
+def _lane_steps(n_steps: int) -> tuple[float, float, float]:
+    """ns of CPU time per run-step of ``lane_steps.py`` in this worker's tree: 16 and 8
+    runs in lanes, and the engine's stepping loop on the 16 runs."""
+    lane_steps = importlib.import_module("lane_steps_old" if _TREE is not rodfall
+                                         else "lane_steps")
+    runs = lane_steps.drops(16, np.random.default_rng(1))
+    lane_steps.lane_run(runs[:1], 2)  # compile
+    costs = []
+    for k in (16, 8):
+        start = time.thread_time()
+        lane_steps.lane_run(runs[:k], n_steps)
+        costs.append(1e9 * (time.thread_time() - start) / (k * n_steps))
+    start = time.thread_time()
+    for run in runs:
+        lane_steps.engine_run(*run, n_steps // 4)
+    costs.append(1e9 * (time.thread_time() - start) / (len(runs) * (n_steps // 4)))
+    return costs[0], costs[1], costs[2]
+
+
+def compare_step_costs(trees: dict[str, ProcessPoolExecutor], repeats: int,
+                       lanes: bool = False) -> None:
+    """Print the best of ``repeats`` alternating step-cost measurements of each tree (with
+    ``lanes``: ``lane_steps.py``'s instead of ``bench_engine.py``'s)."""
+    costs: dict[str, list[tuple[float, ...]]] = {"old": [], "new": []}
     for _ in range(repeats):
         for name, tree in trees.items():  # one at a time: never both running
-            costs[name].append(tree.submit(_step_costs).result())
-    for i, scene in enumerate(("free flight", "two-point rest")):
+            costs[name].append(tree.submit(_lane_steps, 100_000).result() if lanes
+                               else tree.submit(_step_costs).result())
+    scenes = (("16 in lanes", "8 in lanes", "engine loop") if lanes
+              else ("free flight", "two-point rest"))
+    for i, scene in enumerate(scenes):
         old = min(c[i] for c in costs["old"])
         new = min(c[i] for c in costs["new"])
+        ratios = np.percentile([n[i] / o[i] for o, n in zip(costs["old"], costs["new"],
+                                                             strict=True)], [25, 75, 50])
         spread = {name: np.percentile([c[i] for c in costs[name]], [25, 75])
                   for name in costs}
-        print(f"verlet step, {scene:14s}: old {old:6.2f} ns  new {new:6.2f} ns  "
+        kind = "run-step" if lanes else "verlet step"
+        print(f"{kind}, {scene:14s}: old {old:6.2f} ns  new {new:6.2f} ns  "
               f"new/old {new / old:5.3f}  (quartiles old {spread['old'][0]:.2f}-"
-              f"{spread['old'][1]:.2f}, new {spread['new'][0]:.2f}-{spread['new'][1]:.2f})",
-              flush=True)
+              f"{spread['old'][1]:.2f}, new {spread['new'][0]:.2f}-{spread['new'][1]:.2f};"
+              f" new/old of each round {ratios[0]:.3f}-{ratios[1]:.3f}, median "
+              f"{ratios[2]:.3f})", flush=True)
 
 
 def _run(method: str, fields: dict[str, float], seed: int, T: float,
@@ -155,6 +187,8 @@ def main() -> None:
                        help="the paper-fast preset's runs at l/d = L (implies --end-to-end)")
     cases.add_argument("--step-costs", action="store_true",
                        help="ns per verlet step (free flight, two-point rest) instead")
+    cases.add_argument("--lane-steps", action="store_true",
+                       help="ns per run-step in lanes and in the engine loop instead")
     ap.add_argument("--realizations", type=int, default=1,
                     help="with --paper-row: realizations per condition (default 1)")
     ap.add_argument("--end-to-end", action="store_true",
@@ -162,7 +196,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.realizations != 1 and args.paper_row is None:
         ap.error("--realizations goes with --paper-row")
-    chosen = ([] if args.step_costs
+    chosen = ([] if args.step_costs or args.lane_steps
               else paper_row(args.paper_row, args.realizations) if args.paper_row is not None
               else LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES)
     if not chosen and args.paper_row is not None:
@@ -170,12 +204,16 @@ def main() -> None:
     end_to_end = args.end_to_end or args.paper_row is not None
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(args.old_src / "rodfall", tmp / "rodfall_old")
+    old_script = args.old_src.parent / "benchmarks" / "lane_steps.py"
+    if args.lane_steps:  # the old tree's own script, importing the old tree
+        text = old_script.read_text().replace("rodfall", "rodfall_old")
+        (tmp / "lane_steps_old.py").write_text(text)
     spawn = multiprocessing.get_context("spawn")
     trees = {name: ProcessPoolExecutor(1, mp_context=spawn, initializer=_load,
                                        initargs=(copy,))
              for name, copy in (("old", str(tmp)), ("new", None))}
-    if args.step_costs:
-        compare_step_costs(trees, args.repeats)
+    if args.step_costs or args.lane_steps:
+        compare_step_costs(trees, args.repeats, lanes=args.lane_steps)
     total = {"old": 0.0, "new": 0.0}
     for method, fields, seed, T in chosen:
         walls: dict[str, list[float]] = {"old": [], "new": []}
