@@ -1,7 +1,7 @@
 """Two campaigns of one grid compared condition by condition (fast vs exact).
 
 Run: ``.venv/bin/python benchmarks/compare_campaigns.py A [A ...] B [--names exact fast]
-[--json benchmarks/results/fast_vs_exact_paper.json] [--figure docs/images/x.png]``,
+[--json validation/paper/fast_vs_exact_paper.json] [--figure docs/images/x.png]``,
 with ``A`` and ``B`` campaign directories or exports (``rodfall sweep export``); several
 ``A`` are parts of one grid (e.g. the exact friction grid, run length by length), whose
 summaries are combined (a condition in two parts is an error). Prints

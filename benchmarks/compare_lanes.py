@@ -2,7 +2,7 @@
 
 Run the campaign twice on an otherwise idle machine, then compare::
 
-    S=campaigns/paper-sample-exact.toml
+    S=validation/costs/campaigns/paper-sample-exact.toml
     rodfall sweep run $S --out /tmp/s-alone -j 2 --no-progress
     rodfall sweep run $S --out /tmp/s-lanes -j 2 --no-progress --lanes
     .venv/bin/python benchmarks/compare_lanes.py /tmp/s-alone /tmp/s-lanes

@@ -2,9 +2,9 @@
 restitution the engine gives at each time step.
 
     rodfall sweep run convergence --out DIR -j 1
-    rodfall sweep export DIR benchmarks/results/convergence.h5 --force
-    python benchmarks/convergence.py benchmarks/results/convergence.h5 \
-        --json benchmarks/results/convergence.json --figure docs/images/convergence.png
+    rodfall sweep export DIR validation/convergence/convergence.h5 --force
+    python benchmarks/convergence.py validation/convergence/convergence.h5 \
+        --json validation/convergence/convergence.json --figure docs/images/convergence.png
 
 For each condition (l/d, rho l^2) and each value of ``dt`` (box 100 l) and ``box_factor``
 (dt = 1e-6): the plateau speed, ``tau_rot`` and the trapped fraction with their standard

@@ -28,13 +28,14 @@ most ``F_MAX E / dt``), ``E = E[min(T, t_trap)]`` the time it lasts on average, 
 A run costs ``STEP_SECONDS`` per integrated step, the median CPU seconds per integrated
 step of the paper-``T`` conditions with CPU times that integrate at least 1% of their
 steps. The constants of :mod:`rodfall.sweep.estimate` (and
-``benchmarks/results/exact_cost_fit.json``) come from::
+``src/rodfall/sweep/data/exact_cost_fit.json``) come from::
 
-    .venv/bin/python benchmarks/fit_exact_cost.py benchmarks/results/paper_exact_costs.json \
-        --trapping benchmarks/results/paper-exact.h5 \
-        --other-T benchmarks/results/cost_T200_exact_costs.json \
-        benchmarks/results/cost_T1000_exact_costs.json \
-        benchmarks/results/demo_exact_costs.json --write benchmarks/results/exact_cost_fit.json
+    .venv/bin/python benchmarks/fit_exact_cost.py src/rodfall/sweep/data/paper_exact_costs.json \
+        --trapping validation/paper/paper-exact.h5 \
+        --other-T src/rodfall/sweep/data/cost_T200_exact_costs.json \
+        src/rodfall/sweep/data/cost_T1000_exact_costs.json \
+        src/rodfall/sweep/data/demo_exact_costs.json \
+        --write src/rodfall/sweep/data/exact_cost_fit.json
 
 Prints the coefficients, the scatter and, per campaign and length, estimated over
 measured integrated steps.

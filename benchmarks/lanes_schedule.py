@@ -20,7 +20,7 @@ and the fixed costs of a run are left out. On the exact paper grid (2 workers, i
 each length's share in lanes to two digits (``lanes_paper_grid_similar_cost_20261224.txt``).
 Example::
 
-    .venv/bin/python benchmarks/lanes_schedule.py benchmarks/results/paper-exact2.h5
+    .venv/bin/python benchmarks/lanes_schedule.py validation/paper/paper-exact2.h5
 """
 
 from __future__ import annotations

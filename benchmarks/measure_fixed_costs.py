@@ -1,18 +1,18 @@
 """Measure the per-run costs outside the integration, the fixed terms of ``sweep show``.
 
 Run: ``.venv/bin/python benchmarks/measure_fixed_costs.py [SPEC ...] [--json OUT.json]``
-(default ``campaigns/paper-sample-fast.toml``: realization 0 of every paper condition,
-method fast; add a spec of short runs, e.g. ``demo``, to separate the per-run constant
-from the per-sample term, which the paper's two ``T`` cannot). Runs every task of each
-SPEC as a campaign worker does
+(default ``validation/costs/campaigns/paper-sample-fast.toml``: realization 0 of every
+paper condition, method fast; add a spec of short runs, e.g. ``demo``, to separate the
+per-run constant from the per-sample term, which the paper's two ``T`` cannot). Runs
+every task of each SPEC as a campaign worker does
 (:func:`rodfall.sweep.worker.execute_task`'s steps: simulate, record, decimate, write),
 timing each step in CPU seconds of this process, and splits a run's CPU time into the
 integration (the kernel's own ``cpu_seconds``), the rest of ``simulate`` (the obstacle
 field, its cell grid, the initial state, the buffers), the record and the file. It fits
 the non-kernel time as ``SETUP + N_obstacles * PER_OBSTACLE + (T / sample_dt) *
-PER_SAMPLE`` (non-negative least squares, every run weighted alike) and prints the coefficients next
-to :mod:`rodfall.sweep.estimate`'s. CPU time of this process, so a load elsewhere on the
-machine changes it less than a wall time (shared caches still do).
+PER_SAMPLE`` (non-negative least squares, every run weighted alike) and prints the
+coefficients next to :mod:`rodfall.sweep.estimate`'s. CPU time of this process, so a
+load elsewhere on the machine changes it less than a wall time (shared caches still do).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("specs", nargs="*",
-                    default=[str(ROOT / "campaigns" / "paper-sample-fast.toml")])
+                    default=[str(ROOT / "validation/costs/campaigns/paper-sample-fast.toml")])
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     specs = [load_spec(s) for s in args.specs]

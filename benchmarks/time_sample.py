@@ -1,11 +1,11 @@
 """Wall time of one realization per condition of a campaign, run in this process.
 
-Run: ``PYTHONPATH=<tree>/src python benchmarks/time_sample.py campaigns/paper-sample-fast.toml``
-(optionally ``taskset -c 0``). Every run goes through the worker's whole path (field,
-start, kernels, run record, file), as in a campaign, after one run to compile; the
-digest of the outcomes (end time, trapping, trap distance, coarse velocities) must be
-equal between two trees for a timing of them to compare like with like. Alternate the
-trees on one core with nothing else running.
+Run: ``PYTHONPATH=<tree>/src python benchmarks/time_sample.py
+validation/costs/campaigns/paper-sample-fast.toml`` (optionally ``taskset -c 0``). Every
+run goes through the worker's whole path (field, start, kernels, run record, file), as
+in a campaign, after one run to compile; the digest of the outcomes (end time, trapping,
+trap distance, coarse velocities) must be equal between two trees for a timing of them
+to compare like with like. Alternate the trees on one core with nothing else running.
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ from rodfall.sweep.estimate import (
 from rodfall.sweep.estimate import run_seconds as estimate_run_seconds
 
 ROOT = Path(__file__).resolve().parents[2]
-RESULTS = ROOT / "benchmarks" / "results"
+RESULTS = ROOT / "src" / "rodfall" / "sweep" / "data"  # the cost model's calibration data
 
 
 def _spec(**changes):
@@ -153,7 +153,7 @@ def test_estimate_scales_with_runs_and_length():
 
 
 def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_length():
-    """Measured on this 2-core machine (benchmarks/results/paper_exact_costs.json): every
+    """Measured on this 2-core machine (src/rodfall/sweep/data/paper_exact_costs.json): every
     condition of the paper grid, 2 to 32 realizations each; and the l/d = 3000 part of
     the exact campaign, 789 runs in 5430 s wall on 2 workers."""
     spec = load_spec("paper")
@@ -169,7 +169,7 @@ def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_l
         by_l[c.l][1] += row["kernel_seconds"]
     for l, (est, got) in by_l.items():
         assert 1 / 1.5 < est / got < 1.5, (l, est / got)
-    part = estimate(load_spec(str(ROOT / "campaigns" / "paper-exact-l3000.toml")))
+    part = estimate(load_spec(str(ROOT / "validation/paper/campaigns/paper-exact-l3000.toml")))
     assert 1 / 1.25 < part.cpu_seconds / (2 * 5430 * 800 / 789) < 1.25
 
 
@@ -177,7 +177,7 @@ def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_firs
     """Exact campaigns of the whole paper grid at T = 200 and 1000 (2 realizations) and
     the demo (T = 200, 16), in the fit, and out of it fig2 (T = 600, 32) and the exact-2
     reruns of the 31 frictionless paper conditions where rods trap (32 each), all run
-    here (benchmarks/results/*_costs.json): each campaign's estimated integrated steps
+    here (src/rodfall/sweep/data/*_costs.json): each campaign's estimated integrated steps
     within 1.25x of measured, each length's within 1.6x (0.64-1.54 measured; 2
     realizations make the short campaigns' lengths noisy). Steps, not seconds: the
     machine's time per step varies between days (67 ns in the fits' data, 45 ns on the
@@ -220,7 +220,7 @@ def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_firs
 
 
 def test_the_exact_friction_estimate_is_within_1_6x_of_each_measured_part():
-    """The exact friction parts run here (benchmarks/results/friction_exact_costs.json,
+    """The exact friction parts run here (src/rodfall/sweep/data/friction_exact_costs.json,
     per condition: realizations and mean kernel CPU seconds): each (l, mu) part's kernel
     estimate within 1.6x of measured where it took an hour or more ((3000, 1): 0.67),
     within 2x where less ((10, 0.3): 0.54), and the whole within 1.15x."""
@@ -252,7 +252,7 @@ def test_the_exact_friction_estimate_is_within_1_6x_of_each_measured_part():
 
 def test_the_fast_friction_estimate_is_within_1_5x_of_the_measured_friction_fast_campaign():
     """friction-fast (fast 9, 14304 runs) run fresh on 2 workers in 851 s; its per-condition
-    kernel costs in benchmarks/results/friction_fast_costs.json: each (l, mu) part's kernel
+    kernel costs in src/rodfall/sweep/data/friction_fast_costs.json: each (l, mu) part's kernel
     estimate within 1.5x of measured and the whole campaign's wall within 1.5x. Without
     the friction factor the estimate is 1.6x too high overall and 3.7x at mu = 1."""
     costs = json.loads((RESULTS / "friction_fast_costs.json").read_text())
@@ -304,17 +304,17 @@ def test_the_fixed_per_run_terms_are_those_measured_run_by_run():
 def test_the_estimate_is_within_1_5x_of_a_one_realization_sample_of_the_paper_grid(method):
     """Issue 13's check: realization 0 of every paper condition (149 runs), run fresh with
     2 workers and nothing else running; its wall time from start to end
-    (benchmarks/results/paper_sample_*_costs.json; 932 s exact, 13.6 s fast)."""
+    (src/rodfall/sweep/data/paper_sample_*_costs.json; 932 s exact, 13.6 s fast)."""
     measured = json.loads((RESULTS / f"paper_sample_{method}_costs.json").read_text())
     assert len(measured["conditions"]) == 149
-    spec = load_spec(str(ROOT / "campaigns" / f"paper-sample-{method}.toml"))
+    spec = load_spec(str(ROOT / f"validation/costs/campaigns/paper-sample-{method}.toml"))
     ratio = estimate(spec).wall_seconds(2) / measured["campaign_wall_seconds"]
     assert 1 / 1.5 < ratio < 1.5, ratio
 
 
 def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
     """The whole paper-fast campaign (fast 9) run fresh on 2 workers, its
-    wall time and per-condition costs in benchmarks/results/paper_fast_costs.json."""
+    wall time and per-condition costs in src/rodfall/sweep/data/paper_fast_costs.json."""
     fast = load_spec("paper-fast")
     costs = json.loads((RESULTS / "paper_fast_costs.json").read_text())
     wall = costs["campaign_wall_seconds"]
@@ -335,14 +335,14 @@ def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
 
 
 def test_every_part_of_an_exact_grid_runs_its_presets_runs_and_the_fast_presets_seeds(tmp_path):
-    """The exact grids run in parts (campaigns/*-exact-*.toml, split by length, density or
-    what was complete at a session's end) are compared with the fast presets condition by
+    """The exact grids run in parts (validation/*/campaigns/*-exact-*.toml, split by length,
+    density or what was complete at a session's end) are compared with the fast presets condition by
     condition and exported together: each part's run must be one of its preset's (same
     state point, so the same run file) and start as the fast preset's run does: seeds
     depend only on the campaign seed, the condition and the realization
     (``test_seeds_depend_only_on_condition_and_realization``), so equal campaign seeds and
     conditions give the fast preset's seed map."""
-    files = sorted((ROOT / "campaigns").glob("*-exact-*.toml"))
+    files = sorted(ROOT.glob("validation/*/campaigns/*-exact-*.toml"))
     assert any(f.name.startswith("friction-") for f in files)
     for preset in ("paper", "friction"):
         exact, fast = load_spec(preset), load_spec(f"{preset}-fast")

@@ -5,14 +5,14 @@ PER_SAMPLE + kernel``. The fixed terms (the rest of ``simulate``: field, cell gr
 initial state, buffers; the run record, whose orientation correlation is summed at its
 log-spaced lags; the file) were measured run by run by
 ``benchmarks/measure_fixed_costs.py`` on realization 0 of every paper condition and the
-demo's 128 short runs (``benchmarks/results/fixed_costs.json``): 10.7 CPU-s for those 277
+demo's 128 short runs (``src/rodfall/sweep/data/fixed_costs.json``): 10.7 CPU-s for those 277
 runs, beside 66 s of kernels. The worker processes' start (imports, compiled kernels
 loaded: a few seconds a campaign) is not in the estimate.
 
 Kernel, exact method: free flight costs little; the steps it integrates one by one
 (contacts) dominate. A run of length ``T`` integrates ``min(f (E + t0), F_MAX E) / dt``
 steps, each at ``STEP_SECONDS``, fitted by ``benchmarks/fit_exact_cost.py``
-(``benchmarks/results/exact_cost_fit.json``; ``x = log10(rho l^2)``, ``y = log10(l/d)``
+(``src/rodfall/sweep/data/exact_cost_fit.json``; ``x = log10(rho l^2)``, ``y = log10(l/d)``
 with ``l`` in units of ``d``):
 
 * ``f`` is the integrated steps per step of the time a run lasts (its end time, or ``T``),
@@ -51,7 +51,7 @@ Kernel, fast method: ``T * 10**P(x, y)`` seconds with ``x = log10(rho l^2)``, ``
 log10(l/d)`` and ``P`` the quadratic :data:`FAST_KERNEL_COEFFS` fitted by
 ``benchmarks/fit_fast_cost.py`` to the kernel CPU time of all 149 conditions of
 ``paper-fast`` run fresh with fast 9 (4768 runs; 2-core VM, 2 workers;
-``benchmarks/results/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
+``src/rodfall/sweep/data/paper_fast_costs.json``; scatter 0.11 in log10 about the fit, factor
 1.30, each length's kernel total within 0.82-1.07 of measured). The rate is per unit of
 ``T``, so short runs' first contacts are missing: the fast grid at ``T = 200`` and 1000 (8
 realizations, ``cost_T*_fast_costs.json``) took 1.5x and 1.3x its kernel estimate, a few
@@ -61,7 +61,7 @@ Friction (``mu > 0``): either method's kernel is its frictionless estimate times
 :func:`friction_factor`, ``10**(c0 + c1 m + c2 m y)`` with ``m = log10(mu)`` clipped to
 ``[-1, 0]`` (:data:`FRICTION_COEFFS`), fitted by ``benchmarks/fit_friction_cost.py`` to
 the kernel totals of each ``(l, mu)`` part of the ``friction`` grid run here
-(``benchmarks/results/friction_{exact,fast}_costs.json``): rods that stick integrate
+(``src/rodfall/sweep/data/friction_{exact,fast}_costs.json``): rods that stick integrate
 fewer steps and trapped runs end early, while each frictional step costs more. Exact
 (over the frictionless model with its trapping; all 21 parts): 0.59 at ``mu = 1`` for every
 length and 2.2-0.71 at ``mu = 0.1`` (``l/d = 10`` to 10000); each part 0.54-1.44 of

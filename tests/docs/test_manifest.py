@@ -1,0 +1,89 @@
+"""validation/manifest.toml indexes every committed data file, and nothing else."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+MANIFEST = ROOT / "validation" / "manifest.toml"
+DATA_SUFFIXES = {".h5", ".hdf5", ".json", ".csv", ".parquet", ".npz", ".npy", ".txt", ".patch"}
+# where data lives; elsewhere only the binary/tabular suffixes count (a .txt or .json
+# under src/ or docs/ is text, not data)
+DATA_DIRS = ("benchmarks/results/", "validation/", "src/rodfall/sweep/data/")
+ANYWHERE = {".h5", ".hdf5", ".csv", ".parquet", ".npz", ".npy"}
+SKIP = ("tests/", "docs/_build/", ".venv/", "runs/", "rodfall-demo/")
+
+
+def _tree_files() -> list[str]:
+    try:
+        out = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+                             cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        files = [f for f in out.splitlines() if (ROOT / f).is_file()]
+    except (OSError, subprocess.CalledProcessError):  # not a git checkout: walk it
+        files = [str(p.relative_to(ROOT)) for p in ROOT.rglob("*")
+                 if p.is_file() and not any(part.startswith(".") for part in p.parts)]
+    return sorted(files)
+
+
+def data_files() -> set[str]:
+    found = set()
+    for f in _tree_files():
+        if f.startswith(SKIP):
+            continue
+        suffix = Path(f).suffix
+        if suffix in ANYWHERE or (f.startswith(DATA_DIRS) and suffix in DATA_SUFFIXES):
+            found.add(f)
+    return found
+
+
+@pytest.fixture(scope="module")
+def manifest() -> dict:
+    return tomllib.loads(MANIFEST.read_text())
+
+
+def test_every_data_file_in_the_tree_has_one_entry(manifest):
+    paths = [e["path"] for e in manifest["file"]]
+    assert len(paths) == len(set(paths)), "a path listed twice"
+    missing = sorted(data_files() - set(paths))
+    assert not missing, f"data files without an entry in validation/manifest.toml: {missing}"
+
+
+def test_every_entry_names_a_file_that_exists_and_says_what_made_it_and_what_reads_it(manifest):
+    for e in manifest["file"]:
+        assert (ROOT / e["path"]).is_file(), e["path"]
+        assert e["made_by"].strip() and e["backs"], e["path"]
+        assert e["status"] == "current" or e["status"].startswith("superseded by "), e["path"]
+        assert isinstance(e["algorithm_versions"], dict), e["path"]
+        if not e["algorithm_versions"]:
+            assert "installed_at" in e, f"{e['path']}: no versions recorded and no commit named"
+
+
+def test_the_campaign_files_and_scripts_an_entry_names_exist(manifest):
+    for e in manifest["file"]:
+        for token in re.findall(r"[\w./-]+\.(?:toml|py)\b", e["made_by"]):
+            if "@" in token or token.startswith(("/", "<")):
+                continue
+            assert (ROOT / token).is_file(), f"{e['path']}: made_by names {token}"
+
+
+def test_removed_files_are_gone_and_name_the_commit_that_holds_them(manifest):
+    gone = [(p, e["replaced_at"]) for e in manifest["file"] for p in e.get("replaces", [])]
+    gone += [(p, r["at"]) for r in manifest.get("removed", []) for p in r["paths"]]
+    assert gone
+    for path, commit in gone:
+        assert not (ROOT / path).exists(), f"{path} is listed as removed but is in the tree"
+        assert re.fullmatch(r"[0-9a-f]{7,40}", commit), (path, commit)
+
+
+def test_a_data_file_outside_the_manifest_is_found(monkeypatch):
+    """The check itself: a new export under validation/ is data, a test fixture is not."""
+    monkeypatch.setattr(sys.modules[__name__], "_tree_files", lambda: [
+        "validation/new/x.h5", "tests/data/fixture.h5", "docs/index.md", "src/rodfall/a.py",
+        "benchmarks/results/t.txt", "validation/README.md"])
+    assert data_files() == {"validation/new/x.h5", "benchmarks/results/t.txt"}
