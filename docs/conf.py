@@ -25,6 +25,7 @@ extensions = [
     "sphinx.ext.intersphinx",
     "numpydoc",
     "percent_tutorials",
+    "generated",  # refuses to build when a generated table no longer matches its data
 ]
 
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}  # .rst: autosummary stubs

@@ -16,4 +16,7 @@ if [ "${1:-}" != "--no-run" ]; then
     done
 fi
 rm -rf docs/api/generated
+# the tables of measured results in the pages must match the committed data
+# (python docs/_ext/generated.py rewrites them; the Sphinx build checks them too)
+.venv/bin/python docs/_ext/generated.py --check
 exec .venv/bin/python -m sphinx -W --keep-going -q -b html docs docs/_build/html

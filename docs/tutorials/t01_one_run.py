@@ -36,8 +36,7 @@ fig.savefig("trajectory.png", dpi=80)
 print(f"-vbar_y(T) = {-vbar[-1]:.3f} sqrt(gd)")
 
 # %% [markdown]
-# `C(t)` averages over every time origin of the run (an FFT on the sample grid) on
-# log-spaced lags; {func}`rodfall.analysis.tau_rot` finds where it reaches `1/e`
+# `C(t)` averages over every time origin of the run, summed directly at log-spaced lags; {func}`rodfall.analysis.tau_rot` finds where it reaches `1/e`
 # (NaN, with the reason, when it does not within the lag window).
 
 # %%

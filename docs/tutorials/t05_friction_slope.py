@@ -52,8 +52,9 @@ fig.savefig("slope.png", dpi=80)
 # %% [markdown]
 # At `alpha = 20°` (`tan alpha = 0.364`) with `mu = 0.5` the rod sticks: the paper's
 # trapping rule (speed below `1e-5` for 0.5 time units) stops the run. The fast method
-# (velocity-Verlet steps of up to 64 dt through sustained contacts with friction) gives the
-# same outcome in far fewer steps.
+# (backward-Euler steps of up to 4096 dt through sustained contacts, with the
+# Cundall-Strack friction solved within each step) gives the same outcome in far fewer
+# steps.
 
 # %%
 for method in ("exact", "fast"):

@@ -66,10 +66,9 @@ def test_every_entry_names_a_file_that_exists_and_says_what_made_it_and_what_rea
 
 def test_the_campaign_files_and_scripts_an_entry_names_exist(manifest):
     for e in manifest["file"]:
-        for token in re.findall(r"[\w./-]+\.(?:toml|py)\b", e["made_by"]):
-            if "@" in token or token.startswith(("/", "<")):
-                continue
-            assert (ROOT / token).is_file(), f"{e['path']}: made_by names {token}"
+        # PATH@COMMIT and COMMIT:PATH name a file of an earlier commit
+        for m in re.finditer(r"(?<![\w./:<-])[\w./-]+\.(?:toml|py)\b(?!@)", e["made_by"]):
+            assert (ROOT / m.group(0)).is_file(), f"{e['path']}: made_by names {m.group(0)}"
 
 
 def test_removed_files_are_gone_and_name_the_commit_that_holds_them(manifest):

@@ -1,0 +1,318 @@
+"""Tables of measured results, generated from the committed exports and comparisons.
+
+The Markdown pages (README.md, docs/*.md, validation/README.md) hold each generated table
+between two markers::
+
+    <!-- generated: NAME -->
+    ...
+    <!-- end generated -->
+
+``python docs/_ext/generated.py`` rewrites every such block from the data in
+``validation/``; ``--check`` only reports the blocks that differ (exit status 1). The
+blocks are committed, so the pages read the same on GitHub, where nothing is included
+when the page is shown, and ``tests/docs/test_generated.py`` and the docs build (this
+module is also a Sphinx extension) fail when a block no longer matches its data: no
+measured number in them is typed by hand.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from collections.abc import Callable
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[2]
+V = ROOT / "validation"
+PAGES = ("README.md", "docs/*.md", "validation/**/*.md")
+BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)",
+                   re.S)
+
+PAPER_EXACT = V / "paper" / "paper-exact2.h5"
+PAPER_FAST = V / "paper" / "paper-fast.h5"
+FRICTION_FAST = V / "friction" / "friction-fast.h5"
+FRICTION_EXACT = sorted((V / "friction").glob("friction-exact*.h5"))
+
+
+@cache
+def _summary(path: Path) -> Any:
+    from rodfall.sweep import load_campaign
+
+    return load_campaign(str(path)).summary()
+
+
+@cache
+def _friction_exact_summary() -> Any:
+    """The exact friction grid's parts are disjoint in their conditions: their summaries
+    together are the grid's."""
+    import pandas as pd
+
+    return pd.concat([_summary(p) for p in FRICTION_EXACT], ignore_index=True)
+
+
+@cache
+def _claims() -> dict[str, Any]:
+    from rodfall.analysis.claims import friction_claims, paper_claims
+
+    return {"exact": paper_claims(_summary(PAPER_EXACT)) + friction_claims(
+                _friction_exact_summary()),
+            "fast": paper_claims(_summary(PAPER_FAST)) + friction_claims(
+                _summary(FRICTION_FAST))}
+
+
+def _cell(text: str) -> str:
+    """A table cell of Markdown: no column breaks, no `<v>` taken for an HTML tag."""
+    return text.replace("|", "/").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def _verdict(claim: Any) -> str:
+    z = claim.z
+    return claim.verdict + (f" ({z:+.1f} SE)" if math.isfinite(z) else "")
+
+
+def claims_verdicts() -> str:
+    """The paper's claims, one row each: the verdict on the exact and on the fast grids."""
+    claims = _claims()
+    lines = ["| Fig. | the paper's claim | exact | fast |", "|---|---|---|---|"]
+    for a, b in zip(claims["exact"], claims["fast"], strict=True):
+        assert a.key == b.key
+        lines.append(f"| {a.figure} | {_cell(a.claim)} | {_verdict(a)} | {_verdict(b)} |")
+    return "\n".join(lines) + "\n"
+
+
+def claims_full() -> str:
+    """Each claim with its fit range and the value measured ± SE on both grids."""
+    claims = _claims()
+    lines = ["| Fig. | the paper's claim | paper | fit range (why) | exact: measured | "
+             "verdict | fast: measured | verdict |", "|---|---|---|---|---|---|---|---|"]
+    for a, b in zip(claims["exact"], claims["fast"], strict=True):
+        cells = [a.figure, a.claim, a.paper, a.fit_range, a.measured, _verdict(a),
+                 b.measured, _verdict(b)]
+        lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+OBSERVABLES = {"plateau_speed": "plateau speed", "tau_rot": "tau_rot",
+               "trapped_fraction": "trapped fraction", "trap_distance": "mean trap distance",
+               "plateau_common": "plateau speed at a common time"}
+
+
+def _comparison(path: Path) -> str:
+    d = json.loads(path.read_text())
+    a, b = d["names"]
+    lines = ["| observable | conditions | mean z | spread of z | abs z > 2 | abs z > 3 | "
+             "largest (l/d, rho l^2: z) |", "|---|---|---|---|---|---|---|"]
+    for key, label in OBSERVABLES.items():
+        s = d["distribution"].get(key)
+        if not s or not s.get("n"):
+            continue
+        worst = "; ".join(f"({w['l']:g}, {w['rho_l2']:.3g}"
+                          + (f", mu {w['mu']:g}" if w.get("mu") else "") + f": {w['z']:+.1f})"
+                          for w in s["worst"][:3])
+        lines.append(f"| {label} | {s['n']} | {s['mean']:+.2f} | {s['std']:.2f} | "
+                     f"{s['n_above_2']} | {s['n_above_3']} | {worst} |")
+    p = d["distribution"]["trapped_paired"]["all"]
+    lines += ["", f"`z` = ({b} - {a}) / combined standard error, per condition. Trapping "
+              f"paired by seed (both run each seed in the same obstacle field): "
+              f"{p['trapped_a_only']} seeds trap in {a} only and {p['trapped_b_only']} in "
+              f"{b} only (McNemar p = {p['p']:.2f}; {p['trapped_both']} in both). "
+              f"Source: `{path.relative_to(ROOT)}`."]
+    return "\n".join(lines) + "\n"
+
+
+def fast_vs_exact_paper() -> str:
+    return _comparison(V / "paper" / "fast_vs_exact_paper.json")
+
+
+def exact2_vs_exact1_paper() -> str:
+    return _comparison(V / "paper" / "exact2_vs_exact1_paper.json")
+
+
+def friction_fast_vs_exact() -> str:
+    return _comparison(V / "friction" / "friction_fast_vs_exact.json")
+
+
+@cache
+def _costs(path: Path) -> dict[str, float]:
+    import h5py
+    import numpy as np
+
+    with h5py.File(path) as f:
+        runs = f["runs"]
+        done = runs["done"][()].astype(bool)
+        if "cpu_seconds" not in runs:  # exported before costs were recorded
+            cpu = np.full(int(done.sum()), np.nan)
+            steps = np.full(int(done.sum()), -1.0)
+        else:
+            cpu = runs["cpu_seconds"][()][done]
+            steps = runs["steps_integrated"][()][done].astype(float)
+        manifest = json.loads(f.attrs["manifest"])
+    known = np.isfinite(cpu) & (steps > 0)
+    return {"runs": int(done.sum()),
+            "cpu_h": float(cpu.sum()) / 3600 if np.isfinite(cpu).all() else math.nan,
+            "ns_step": 1e9 * float(cpu[known].sum() / steps[known].sum()) if known.any()
+            else math.nan,
+            "versions": manifest.get("algorithm_versions", {})}
+
+
+def _versions(v: dict[str, Any]) -> str:
+    return ", ".join(f"{m} {x}" for m, x in v.items())
+
+
+def costs() -> str:
+    """Measured kernel CPU time of each committed campaign export."""
+    rows = [("paper (exact)", PAPER_EXACT), ("paper-fast", PAPER_FAST),
+            ("fig2", V / "paper" / "fig2.h5"), ("friction-fast", FRICTION_FAST),
+            *((f"friction exact: {p.stem}", p) for p in FRICTION_EXACT),
+            ("convergence", V / "convergence" / "convergence.h5"),
+            ("needle-gas", V / "needle-gas" / "needle-gas.h5")]
+    lines = ["| campaign | export | runs | kernels, CPU-h | ns per integrated step | "
+             "algorithms |", "|---|---|---|---|---|---|"]
+    for label, path in rows:
+        c = _costs(path)
+        cpu = f"{c['cpu_h']:.2f}" if math.isfinite(c["cpu_h"]) else "not recorded"
+        ns = f"{c['ns_step']:.1f}" if math.isfinite(c["ns_step"]) else "-"
+        lines.append(f"| {label} | `{path.relative_to(ROOT)}` | {c['runs']} | {cpu} | {ns} | "
+                     f"{_versions(c['versions'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def paper_ways() -> str:
+    """The three ways to the paper's Figs. 3-5, side by side, with measured costs."""
+    exact, fast = _costs(PAPER_EXACT), _costs(PAPER_FAST)
+    return "\n".join([
+        "| way | command | what runs | measured cost |", "|---|---|---|---|",
+        "| redraw | `rodfall reproduce --from paper=validation/paper/paper-exact2.h5` | "
+        "nothing: figures and claims from the committed export | seconds |",
+        f"| fast | `rodfall reproduce --fast` | the `paper-fast` grid, {fast['runs']} runs "
+        f"with the fast method | {60 * fast['cpu_h']:.0f} CPU-min of kernels |",
+        f"| exact | `rodfall reproduce` | the `paper` grid, {exact['runs']} runs with the "
+        f"exact method | {exact['cpu_h']:.1f} CPU-h of kernels |"]) + "\n"
+
+
+def methods_table() -> str:
+    """The three methods with the algorithm versions installed (rodfall.ALGORITHM_VERSIONS)."""
+    from rodfall import ALGORITHM_VERSIONS as v
+    from rodfall._kernels.sustained import IMPLICIT_MAX_STEPS as steps
+
+    return "\n".join([
+        "| method | what it integrates at `dt` | relation to the paper's model | "
+        "algorithm version |", "|---|---|---|---|",
+        "| `verlet` | every step, velocity Verlet in the LAMMPS order | the paper's "
+        f"integrator, the reference | {v['verlet']} |",
+        "| `exact` | contacts and the steps near obstacles; free flight is jumped "
+        f"analytically | the same samples as `verlet` to rounding | {v['exact']} |",
+        f"| `fast` | impacts; sustained contacts take backward-Euler steps of up to {steps} dt | "
+        f"another discretisation of sustained contacts, validated statistically | "
+        f"{v['fast']} |"]) + "\n"
+
+
+def worker_memory() -> str:
+    """Memory a worker needs for the paper's longest rods in their densest field (from the
+    code, not measured)."""
+    import numpy as np
+
+    from rodfall import Params
+    from rodfall._kernels.lanes import LANES
+    from rodfall.obstacles import ObstacleField
+    from rodfall.sweep import load_spec
+
+    spec = load_spec("paper")
+    longest = max(c.l for c in spec.conditions())
+    worst = max((c for c in spec.conditions() if c.l == longest),
+                key=lambda c: spec.params(c).n_obstacles)
+    p = spec.params(worst)
+    small = Params(l=100.0, rho_l2=50.0)
+    xy = np.random.default_rng(0).uniform(0.0, small.box, size=(small.n_obstacles, 2))
+    per_obstacle = ObstacleField(xy, small.box).nbytes / small.n_obstacles
+    field_mib = p.n_obstacles * per_obstacle / 2**20
+    t_max = p.run_time
+    samples_mib = (t_max / spec.sample_dt + 1) * 8 * 8 / 2**20  # 8 float64 columns
+    one = field_mib + samples_mib
+    return "\n".join([
+        f"The paper's densest field of its longest rods, `l/d = {worst.l:g}` at "
+        f"`rho l^2 = {worst.rho_l2:g}`, "
+        f"holds {p.n_obstacles / 1e6:.1f} million obstacles: {per_obstacle:.0f} bytes each "
+        f"with the cell grid, {field_mib:.0f} MiB; a run of `T = {t_max:g}` sampled every "
+        f"{spec.sample_dt:g} keeps {samples_mib:.0f} MiB of samples. A worker running one "
+        f"run at a time needs about {one:.0f} MiB beyond the interpreter with numba "
+        f"loaded; with `--lanes` up to {LANES} runs are in hand at once, "
+        f"{LANES * one / 1024:.1f} GiB. (Computed from the code when the docs are built.)"]) + "\n"
+
+
+def presets() -> str:
+    """Every preset of ``rodfall sweep``, from its campaign file."""
+    from rodfall.sweep import load_spec
+    from rodfall.sweep.presets import NAMES
+
+    lines = ["| preset | method | runs | what it is |", "|---|---|---|---|"]
+    for name in NAMES:
+        spec = load_spec(name)
+        runs = len(spec.conditions()) * spec.realizations
+        what = _cell(" ".join(spec.description.split()))
+        lines.append(f"| `{name}` | {spec.method} | {runs} | {what} |")
+    return "\n".join(lines) + "\n"
+
+
+GENERATORS: dict[str, Callable[[], str]] = {
+    "claims-verdicts": claims_verdicts, "claims-full": claims_full,
+    "fast-vs-exact-paper": fast_vs_exact_paper, "exact2-vs-exact1-paper": exact2_vs_exact1_paper,
+    "friction-fast-vs-exact": friction_fast_vs_exact, "costs": costs, "paper-ways": paper_ways,
+    "methods-table": methods_table, "worker-memory": worker_memory,
+    "presets": presets}
+
+
+def pages() -> list[Path]:
+    return sorted({p for pattern in PAGES for p in ROOT.glob(pattern)})
+
+
+def render(text: str) -> str:
+    """``text`` with every generated block rebuilt."""
+    def one(m: re.Match[str]) -> str:
+        name = m.group("name")
+        if name not in GENERATORS:
+            raise KeyError(f"unknown generated block {name!r} (known: {sorted(GENERATORS)})")
+        return m.group(1) + GENERATORS[name]() + m.group(4)
+    return BLOCK.sub(one, text)
+
+
+def stale() -> list[str]:
+    """The pages whose generated blocks differ from what the data give."""
+    return [str(p.relative_to(ROOT)) for p in pages()
+            if BLOCK.search(text := p.read_text()) and render(text) != text]
+
+
+def setup(app: Any) -> dict[str, Any]:
+    """Sphinx: refuse to build pages whose generated tables do not match the data."""
+    def check(app: Any) -> None:
+        if bad := stale():
+            raise RuntimeError(f"generated tables out of date in {bad}: run "
+                               f"python docs/_ext/generated.py")
+    app.connect("builder-inited", check)
+    return {"parallel_read_safe": True}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--check", action="store_true", help="report stale pages, write nothing")
+    args = ap.parse_args()
+    bad = stale()
+    if args.check:
+        for p in bad:
+            print(f"stale: {p}")
+        return 1 if bad else 0
+    for p in pages():
+        text = p.read_text()
+        if BLOCK.search(text) and (new := render(text)) != text:
+            p.write_text(new)
+            print(f"wrote {p.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
