@@ -259,12 +259,60 @@ def presets() -> str:
     return "\n".join(lines) + "\n"
 
 
+def _convergence() -> dict[str, Any]:
+    return json.loads((V / "convergence" / "convergence.json").read_text())
+
+
+def convergence_restitution() -> str:
+    """The engine's restitution at each dt against the clamped-dashpot formula."""
+    lines = ["| dt | measured | formula | measured - formula |", "|---:|---:|---:|---:|"]
+    for r in _convergence()["restitution"]:
+        lines.append(f"| {r['dt']:g} | {r['measured']:.5f} | {r['formula']:.5f} | "
+                     f"{r['measured'] - r['formula']:.2e} |")
+    return "\n".join(lines) + "\n"
+
+
+def convergence_observables() -> str:
+    """Plateau speed, tau_rot and trapping at each dt and box size, z against the paper's."""
+    def val(x: Any, se: Any, digits: int = 3) -> str:
+        if x is None or not math.isfinite(x):
+            return "-"
+        return f"{x:.{digits}g} ± " + (f"{se:.0f}" if se >= 10 else f"{se:.2g}")
+
+    def z(x: Any, paper: bool) -> str:
+        return "" if paper or x is None or not math.isfinite(x) else f"{x:+.1f}"
+
+    d = _convergence()
+    lines = ["| l/d | rho l^2 | dt | box/l | plateau speed | z | tau_rot | z | trapped | z |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for c in d["conditions"]:
+        paper = c["dt"] == 1e-6 and c["box_factor"] == 100.0
+        dt, box = (f"**{c['dt']:g}**", f"**{c['box_factor']:g}**") if paper else (
+            f"{c['dt']:g}", f"{c['box_factor']:g}")
+        tau = c["tau_rot"] if c["tau_rot"] is not None else math.nan
+        lines.append(
+            f"| {c['l']:g} | {c['rho_l2']:g} | {dt} | {box} | "
+            f"{val(c['plateau_speed'], c['plateau_speed_se'])} | "
+            f"{z(c['z_plateau_speed'], paper)} | {val(tau, c['tau_rot_err'])} | "
+            f"{z(c['z_tau_rot'] if math.isfinite(tau) else None, paper)} | "
+            f"{c['n_trapped']}/{c['n_runs']} | {z(c['z_trapped_fraction'], paper)} |")
+    p = "; ".join(f"{r['observable'].replace('_', ' ')} over {r['axis'].replace('_', ' ')} "
+                  f"at ({r['l']:g}, {r['rho_l2']:g}): p = {r['p']:.2f}"
+                  for r in d["consistency"])
+    lines += ["", "Consistency of the three values of each axis (chi^2 about their weighted "
+              f"mean, 2 degrees of freedom): {p}. Source: "
+              "`validation/convergence/convergence.json` (algorithms "
+              f"{_versions(d['source']['algorithm_versions'])})."]
+    return "\n".join(lines) + "\n"
+
+
 GENERATORS: dict[str, Callable[[], str]] = {
     "claims-verdicts": claims_verdicts, "claims-full": claims_full,
     "fast-vs-exact-paper": fast_vs_exact_paper, "exact2-vs-exact1-paper": exact2_vs_exact1_paper,
     "friction-fast-vs-exact": friction_fast_vs_exact, "costs": costs, "paper-ways": paper_ways,
     "methods-table": methods_table, "worker-memory": worker_memory,
-    "presets": presets}
+    "presets": presets, "convergence-restitution": convergence_restitution,
+    "convergence-observables": convergence_observables}
 
 
 def pages() -> list[Path]:
