@@ -186,13 +186,16 @@ def paper_ways() -> str:
     """The three ways to the paper's Figs. 3-5, side by side, with measured costs."""
     exact, fast = _costs(PAPER_EXACT), _costs(PAPER_FAST)
     return "\n".join([
-        "| way | command | what runs | measured cost |", "|---|---|---|---|",
-        "| redraw | `rodfall reproduce --from paper=validation/paper/paper-exact2.h5` | "
-        "nothing: figures and claims from the committed export | seconds |",
-        f"| fast | `rodfall reproduce --fast` | the `paper-fast` grid, {fast['runs']} runs "
-        f"with the fast method | {60 * fast['cpu_h']:.0f} CPU-min of kernels |",
-        f"| exact | `rodfall reproduce` | the `paper` grid, {exact['runs']} runs with the "
-        f"exact method | {exact['cpu_h']:.1f} CPU-h of kernels |"]) + "\n"
+        "| way | command (Figs. 3-5 and their claims) | what runs | measured cost |",
+        "|---|---|---|---|",
+        "| redraw | `rodfall reproduce --out DIR --only 3,4,5 --from "
+        "paper=validation/paper/paper-exact2.h5` | nothing: the committed export | seconds |",
+        f"| fast | `rodfall reproduce --out DIR --only 3,4,5 --fast` | the `paper-fast` "
+        f"grid, {fast['runs']} runs, fast {fast['versions'].get('fast')} | "
+        f"{60 * fast['cpu_h']:.0f} CPU-min of kernels |",
+        f"| exact | `rodfall reproduce --out DIR --only 3,4,5` | the `paper` grid, "
+        f"{exact['runs']} runs, exact {exact['versions'].get('exact')} | "
+        f"{exact['cpu_h']:.1f} CPU-h of kernels |"]) + "\n"
 
 
 def methods_table() -> str:
@@ -306,13 +309,34 @@ def convergence_observables() -> str:
     return "\n".join(lines) + "\n"
 
 
+def chaos() -> str:
+    """The chaos test's outcome, from benchmarks/results/chaos_sweep.json."""
+    path = ROOT / "benchmarks" / "results" / "chaos_sweep.json"
+    d = json.loads(path.read_text())
+    parts = []
+    for b in d["backends"]:
+        kinds = b["kills_by_kind"]
+        name = "local pool" if b["backend"] == "pool" else "Dask LocalCluster"
+        parts.append(f"{name}: {kinds.get('driver', 0)} driver and {kinds.get('worker', 0)} "
+                     f"worker kills over {b['rounds']} campaigns")
+    c = d["campaign"]
+    return (f"Measured (`--kills {d['kills'] // len(d['backends'])}`, seed {d['seed']}, "
+            f"campaigns of {d['runs']} runs of `T = {c['T']:g}` on {d['host_cpus']} CPUs): "
+            f"**{d['kills']} kills, {d['kills_survived']} survived** ({'; '.join(parts)}), "
+            f"**{d['runs_lost']} runs lost**, **{d['temp_files_left_at_end']} temporary "
+            f"files left**, and every campaign's run files "
+            f"{'**byte-identical**' if d['byte_identical'] else '**not identical**'} to a "
+            f"clean campaign's (all datasets and the record; not timestamps). Source: "
+            f"`{path.relative_to(ROOT)}`.\n")
+
+
 GENERATORS: dict[str, Callable[[], str]] = {
     "claims-verdicts": claims_verdicts, "claims-full": claims_full,
     "fast-vs-exact-paper": fast_vs_exact_paper, "exact2-vs-exact1-paper": exact2_vs_exact1_paper,
     "friction-fast-vs-exact": friction_fast_vs_exact, "costs": costs, "paper-ways": paper_ways,
     "methods-table": methods_table, "worker-memory": worker_memory,
     "presets": presets, "convergence-restitution": convergence_restitution,
-    "convergence-observables": convergence_observables}
+    "convergence-observables": convergence_observables, "chaos": chaos}
 
 
 def pages() -> list[Path]:
