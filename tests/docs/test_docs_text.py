@@ -195,7 +195,14 @@ def missing_paths(text: str, root: Path = ROOT) -> list[str]:
     match something)."""
     bad = []
     for block, span in CODE.findall(text):
-        for token in PATH.findall(block or span):
+        code = block or span
+        # what a command is to write need not exist yet: the target of an output option,
+        # and the last argument of `rodfall sweep export`
+        outputs = set(re.findall(r"(?:--out|--json|--write|--figure|-o)[ =](\S+)", code))
+        outputs |= {m.split()[-1] for m in re.findall(r"sweep export [^\n#]+", code)}
+        for token in PATH.findall(code):
+            if token in outputs:
+                continue
             token = token.rstrip(".,")
             if "@" in token or "<" in token or token.startswith("docs/_build"):
                 continue
@@ -209,6 +216,8 @@ def test_the_path_check_catches_a_missing_file():
     assert missing_paths("see `benchmarks/results/nothing-here.json`")
     assert missing_paths("```\nrodfall figure 3 validation/paper/{paper-exact2,gone}.h5\n```")
     assert not missing_paths("see `validation/paper/paper-{exact2,fast}.h5` and `src/rodfall/`")
+    assert not missing_paths("```\nrodfall sweep export DIR validation/new.h5\n"
+                             "python benchmarks/convergence.py X --json validation/new.json\n```")
 
 
 def test_every_repository_path_the_pages_name_exists():
