@@ -194,12 +194,13 @@ def missing_paths(text: str, root: Path = ROOT) -> list[str]:
     """Repository paths named in the page's code that are not in the tree (globs must
     match something)."""
     bad = []
+    # what a command on the page writes need not exist yet: the target of an output
+    # option, and the last argument of `rodfall sweep export`
+    code_all = "\n".join(block or span for block, span in CODE.findall(text))
+    outputs = set(re.findall(r"(?:--out|--json|--write|--figure|-o)[ =](\S+)", code_all))
+    outputs |= {m.split()[-1] for m in re.findall(r"sweep export [^\n#`]+", code_all)}
     for block, span in CODE.findall(text):
         code = block or span
-        # what a command is to write need not exist yet: the target of an output option,
-        # and the last argument of `rodfall sweep export`
-        outputs = set(re.findall(r"(?:--out|--json|--write|--figure|-o)[ =](\S+)", code))
-        outputs |= {m.split()[-1] for m in re.findall(r"sweep export [^\n#]+", code)}
         for token in PATH.findall(code):
             if token in outputs:
                 continue
