@@ -68,8 +68,8 @@ def _prepare_run(run: Mapping[str, Any]) -> _Run:
                     run.get("vx_std", 1.0), run.get("omega_std"))
 
 
-def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None = None
-                  ) -> Iterator[tuple[int, Trajectory | SimulationError]]:
+def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None = None,
+                  errors: str = "raise") -> Iterator[tuple[int, Trajectory | Exception]]:
     """Simulate runs of any conditions, up to ``LANES`` at a time, as they finish.
 
     Parameters
@@ -81,6 +81,10 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
     tally : ndarray, shape (4,), int64, optional
         Diagnostics, added to: lane steps taken (``LANES`` per step of the lanes),
         those of lanes in use, lanes leaving, runs entering the lanes.
+    errors : {"raise", "yield"}
+        What a run whose set-up raises (a bad argument: ``ParameterError``,
+        ``TypeError``) does: raise, ending the batch (default), or come out as that
+        run's outcome like a SimulationError, the others going on (a campaign's batch).
 
     Yields
     ------
@@ -91,8 +95,10 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
         integrated while it was in hand, ``stats["batch"]`` is True), or the
         SimulationError that stopped it (or found no start); in the order the runs
         finish. A bad argument raises ``ParameterError`` (or ``TypeError``) when its run
-        is set up.
+        is set up (or, with ``errors="yield"``, is that run's outcome).
     """
+    if errors not in ("raise", "yield"):
+        raise ValueError(f"errors must be 'raise' or 'yield', got {errors!r}")
     source = enumerate(runs)
     state = np.zeros(LANES, dtype=ROD_STATE)
     counters = np.zeros(LANES, dtype=COUNTERS)
@@ -106,17 +112,19 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
     lists: list[List] | None = None
     params: List | None = None
 
-    def take(i: int) -> Iterator[tuple[int, Trajectory | SimulationError]]:
+    caught = SimulationError if errors == "raise" else Exception
+
+    def take(i: int) -> Iterator[tuple[int, Trajectory | Exception]]:
         """Set the next batchable run up in lane ``i``; others are simulated here."""
         nonlocal lists, params
         for index, spec in source:
             try:
                 run = _prepare_run(spec)
-            except SimulationError as error:  # no free start in its field: its outcome
+            except caught as error:  # no free start in its field (...): its outcome
                 yield index, error
                 continue
             if not batchable(run.params, run.method):
-                yield index, _alone(spec)
+                yield index, _alone(spec, caught)
                 continue
             if lists is None or params is None:  # typed lists take the first run's types
                 lists = [List([a] * LANES) for a in _arrays(run)]
@@ -159,18 +167,19 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
         held[lane] = None
         busy[lane] = False
         try:
-            traj: Trajectory | SimulationError = _trajectory(run, *times[lane])
+            traj: Trajectory | Exception = _trajectory(run, *times[lane])
             traj.stats["batch"] = True  # type: ignore[union-attr]
-        except SimulationError as error:
+        except caught as error:
             traj = error
         yield index, traj
         yield from take(lane)
 
 
-def _alone(spec: Mapping[str, Any]) -> Trajectory | SimulationError:
+def _alone(spec: Mapping[str, Any],
+           caught: type[Exception] = SimulationError) -> Trajectory | Exception:
     try:
         return simulate(**spec)
-    except SimulationError as error:
+    except caught as error:
         return error
 
 
@@ -187,7 +196,7 @@ def simulate_batch(params: Params, seeds: Iterable[int], *, T: float | None = No
     seeds = list(seeds)
     runs = ({"params": params, "seed": seed, "T": T, "sample_dt": sample_dt,
              "method": method, "vx_std": vx_std, "omega_std": omega_std} for seed in seeds)
-    results: list[Trajectory | SimulationError | None] = [None] * len(seeds)
+    results: list[Trajectory | Exception | None] = [None] * len(seeds)
     with tqdm(total=len(seeds), unit="run", leave=False, disable=not progress) as bar:
         for index, result in simulate_many(runs):
             results[index] = result

@@ -166,7 +166,7 @@ def estimate_lines(steps: Sequence[Step], workers: int) -> list[str]:
 
 
 def run_steps(steps: Sequence[Step], *, workers: int | None = None, progress: bool = False,
-              stale: str = "refuse", log: Log = print, lanes: bool = False) -> list[Any]:
+              stale: str = "refuse", log: Log = print, lanes: bool = True) -> list[Any]:
     """Run (resume) the campaigns of the steps that run; returns their reports. ``lanes``:
     as ``run_campaign``'s (the campaigns it applies to run in batches)."""
     from .sweep import run_campaign

@@ -64,10 +64,10 @@ def _terminate(signum: int, frame: Any) -> None:
 @click.option("--format", "fmt", type=click.Choice(["pdf", "png", "svg"]), default="pdf",
               show_default=True, help="Figure format.")
 @click.option("--progress/--no-progress", default=True, show_default=True)
-@click.option("--lanes", is_flag=True,
+@click.option("--lanes/--no-lanes", default=True, show_default=True,
               help="Run the exact campaigns in batches whose contact steps 16 runs take at "
-                   "once (`rodfall sweep run --lanes`): the same run files in about half "
-                   "the CPU time.")
+                   "once (as `rodfall sweep run`): the same run files in about half the "
+                   "CPU time; --no-lanes: one run per task.")
 def reproduce(out: Path, only: str | None, fast: bool, dry_run: bool, sources: tuple[str, ...],
               specs: tuple[str, ...], compare: tuple[str, ...], workers: int | None, fmt: str,
               progress: bool, lanes: bool) -> None:

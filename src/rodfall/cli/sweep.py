@@ -134,12 +134,13 @@ def _terminate(signum: int, frame: Any) -> None:
 @click.option("--replace-spec", is_flag=True,
               help="Run SPEC in an --out that holds a campaign of another name (refused "
                    "otherwise); the runs it shares are reused, the replaced spec recorded.")
-@click.option("--lanes", is_flag=True,
+@click.option("--lanes/--no-lanes", default=True, show_default=True,
               help="Run in batches whose contact steps 16 runs take at once (SIMD lanes): "
                    "the same run files in about half the CPU time where contacts dominate "
-                   "(when every run is exact or verlet without friction). Progress comes "
-                   "per batch; at --time-limit or SIGUSR1 each worker's runs in hand (up "
-                   "to 16) finish first.")
+                   "(when every run is exact or verlet without friction; other campaigns "
+                   "run one by one). Progress comes per batch; at --time-limit or SIGUSR1 "
+                   "each worker's runs in hand (up to 16) finish first. --no-lanes: one "
+                   "run per task.")
 @_select_options
 def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
         redo_failed: bool, rerun_stale: bool, keep_stale: bool,

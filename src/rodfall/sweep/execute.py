@@ -252,7 +252,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
                  on_outcome: Callable[[RunOutcome], None] | None = None,
                  stale: str = "refuse", time_limit: float | None = None,
                  stop_starting: threading.Event | None = None,
-                 replace_spec: bool = False, lanes: bool = False,
+                 replace_spec: bool = False, lanes: bool = True,
                  select: Selection | None = None) -> CampaignReport:
     """Run the missing runs of ``spec`` into the campaign directory ``out``.
 
@@ -297,7 +297,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         and seeds do not depend on it. :class:`~.select.SelectionError` (a ValueError)
         before anything runs for an unknown key or a selection of no run.
     lanes : bool
-        Execute the runs in batches through :func:`rodfall.simulate_many`, whose lanes
+        True (default): execute the runs in batches through :func:`rodfall.simulate_many`, whose lanes
         take the contact steps of up to ``LANES`` runs at once: the same run files, in
         about half the CPU time where contacts dominate (when every run to do uses the
         exact or velocity-Verlet method without friction; otherwise ignored). A batch is
@@ -305,6 +305,7 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, workers: int | None = N
         written as the run ends, so an interrupted batch loses only its runs in hand,
         and no run is started once ``time_limit`` has passed or ``stop_starting`` is set
         (on Dask, seen when the next batch ends); the runs in hand finish first.
+        False: one run per task (progress and the time limit per run).
 
     Returns a :class:`CampaignReport`. A run that raises is recorded as failed and the
     others go on; a run file that cannot be written because the disk (or quota) is full
@@ -515,7 +516,11 @@ def _in_hand(units: Iterable[Sequence[RunTask]]) -> int:
 
 
 def _batchable(task: RunTask) -> bool:
-    return batchable(Params.from_dict(task.params), task.method)  # type: ignore[arg-type]
+    try:
+        params = Params.from_dict(task.params)
+    except Exception:  # a task that cannot run: its failure is recorded one by one
+        return False
+    return batchable(params, task.method)  # type: ignore[arg-type]
 
 
 def _batch_size(n_runs: int, workers: int) -> int:

@@ -95,13 +95,18 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
                     or (stop_file is not None and os.path.exists(stop_file))
                     or (stop is not None and stop())):
                 return
-            yield {"params": Params.from_dict(task.params), "seed": task.seed, "T": task.T,
+            try:
+                params = Params.from_dict(task.params)
+            except Exception as exc:  # this task's outcome; the others go on
+                outcomes.append(_failed(task, time.perf_counter(), exc))
+                continue
+            yield {"params": params, "seed": task.seed, "T": task.T,
                    "sample_dt": task.sample_dt, "method": task.method,
                    "vx_std": task.vx_std, "omega_std": task.omega_std}
 
     start = time.perf_counter()
     try:
-        for index, result in simulate_many(runs()):
+        for index, result in simulate_many(runs(), errors="yield"):
             task = tasks[index]
             if isinstance(result, Exception):
                 tb = "".join(traceback.format_exception(result))
@@ -111,7 +116,7 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
             outcomes.append(outcome)
             if outcome.storage_errno:
                 break
-    except Exception as exc:  # a bad task: the others of the batch have not run
+    except Exception as exc:  # a kernel's error: the batch's runs in hand are lost
         done = {o.run_id for o in outcomes}
         outcomes += [_failed(t, start, exc) for t in tasks if t.run_id not in done]
     return outcomes
