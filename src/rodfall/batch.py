@@ -24,7 +24,7 @@ from . import engine as _engine
 from ._kernels.batch import CHUNK_END, run_lanes
 from ._kernels.lanes import LANES
 from ._kernels.records import COUNTERS, ROD_STATE
-from .engine import _prepare, _Run, _trajectory, simulate
+from .engine import PreparedRun, finish_run, prepare_run, simulate
 from .methods import Method
 from .params import Params
 from .start import SimulationError
@@ -50,7 +50,7 @@ def batchable(params: Params, method: Method) -> bool:
     return method in ("exact", "verlet") and params.mu == 0.0
 
 
-def _arrays(run: _Run) -> list[np.ndarray]:
+def _arrays(run: PreparedRun) -> list[np.ndarray]:
     """A run's arrays, in the order ``run_lanes`` takes their typed lists."""
     field, ws = run.field, run.ws
     return [field.sorted_xy, field.sorted_ids, field.cell_start, ws.far_x, ws.far_y,
@@ -58,12 +58,12 @@ def _arrays(run: _Run) -> list[np.ndarray]:
             ws.hist_seen, ws.contacts, ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc]
 
 
-def _prepare_run(run: Mapping[str, Any]) -> _Run:
+def _prepare_run(run: Mapping[str, Any]) -> PreparedRun:
     unknown = set(run) - set(RUN_KEYS)
     if unknown or "params" not in run:
         raise TypeError(f"a run is a mapping with 'params' and any of {RUN_KEYS[1:]}; "
                         f"got keys {sorted(run)}")
-    return _prepare(run["params"], run.get("seed"), None, None, run.get("T"),
+    return prepare_run(run["params"], run.get("seed"), None, None, run.get("T"),
                     run.get("sample_dt", 0.01), run.get("method", "exact"),
                     run.get("vx_std", 1.0), run.get("omega_std"))
 
@@ -108,7 +108,7 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
     busy = np.zeros(LANES, dtype=np.bool_)
     tally = np.zeros(4, dtype=np.int64) if tally is None else tally
     times = np.zeros((LANES, 2))  # each lane's run's share of wall and CPU seconds
-    held: list[tuple[int, _Run] | None] = [None] * LANES
+    held: list[tuple[int, PreparedRun] | None] = [None] * LANES
     lists: list[List] | None = None
     params: List | None = None
 
@@ -167,7 +167,7 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
         held[lane] = None
         busy[lane] = False
         try:
-            traj: Trajectory | Exception = _trajectory(run, *times[lane])
+            traj: Trajectory | Exception = finish_run(run, *times[lane])
             traj.stats["batch"] = True  # type: ignore[union-attr]
         except caught as error:
             traj = error

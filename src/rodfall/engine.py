@@ -283,3 +283,16 @@ def _trajectory(run: _Run, wall: float, cpu: float) -> Trajectory:
         version=__version__,
         algorithm_version=algorithm_version(method),
     )
+
+
+# -- the run's set-up and end, for the package's other drivers ---------------------------
+# rodfall.batch (many runs in lanes) and rodfall.resume drive a run as `simulate` does:
+# these names are their API into the engine (internal to the package, not the user's).
+#: A run set up for the kernels: its parameters, field, workspace, constants and start.
+PreparedRun = _Run
+#: ``prepare_run(params, seed, obstacles, state, T, sample_dt, method, vx_std, omega_std)
+#: -> PreparedRun``: check :func:`simulate`'s arguments and set the run up.
+prepare_run = _prepare
+#: ``finish_run(run, wall, cpu) -> Trajectory``: the trajectory of a run whose kernels
+#: ended (raises its SimulationError if it broke); ``wall``, ``cpu`` its seconds.
+finish_run = _trajectory

@@ -166,9 +166,11 @@ def estimate_lines(steps: Sequence[Step], workers: int) -> list[str]:
 
 
 def run_steps(steps: Sequence[Step], *, workers: int | None = None, progress: bool = False,
-              stale: str = "refuse", log: Log = print, lanes: bool = True) -> list[Any]:
-    """Run (resume) the campaigns of the steps that run; returns their reports. ``lanes``:
-    as ``run_campaign``'s (the campaigns it applies to run in batches)."""
+              stale: str = "refuse", log: Log = print, lanes: bool = True,
+              stop_starting: Any = None) -> list[Any]:
+    """Run (resume) the campaigns of the steps that run; returns their reports. ``lanes``
+    and ``stop_starting`` (a ``threading.Event``: start no more runs): as
+    ``run_campaign``'s (the campaigns lanes apply to run in batches)."""
     from .sweep import run_campaign
 
     reports = []
@@ -177,7 +179,7 @@ def run_steps(steps: Sequence[Step], *, workers: int | None = None, progress: bo
             continue
         log(f"{step.role}: running {step.name} into {step.path}")
         report = run_campaign(step.spec, step.path, workers=workers, progress=progress,
-                              stale=stale, lanes=lanes)
+                              stale=stale, lanes=lanes, stop_starting=stop_starting)
         log(f"{step.role}: {report.n_done} run, {report.n_skipped} already done, "
             f"{report.n_failed} failed, of {report.n_planned} ({report.wall_seconds:.1f} s)")
         reports.append(report)

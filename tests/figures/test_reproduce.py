@@ -12,6 +12,7 @@ from click.testing import CliRunner
 
 from rodfall import reproduce as rep
 from rodfall.cli.reproduce import reproduce
+from rodfall.figures import export_needs
 from rodfall.sweep import presets
 from rodfall.sweep.export import export_campaign
 
@@ -112,7 +113,7 @@ def test_a_second_call_resumes_and_runs_nothing(reproduced):
 def test_claims_and_figures_from_an_export_without_running(reproduced, tmp_path):
     out, _, _ = reproduced
     export = tmp_path / "paper.h5"
-    export_campaign([out / "campaigns" / "tiny-paper"], export)
+    export_campaign([out / "campaigns" / "tiny-paper"], export, needs=export_needs)
     new = tmp_path / "again"
     result = CliRunner().invoke(reproduce, [
         "--out", str(new), "--only", "3,4", "--from", f"paper={export}",

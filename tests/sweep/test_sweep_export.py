@@ -13,6 +13,7 @@ from click.testing import CliRunner
 
 from rodfall import ALGORITHM_VERSIONS
 from rodfall.cli import main
+from rodfall.figures import export_needs
 from rodfall.sweep import load_campaign, parse_spec, run_campaign
 from rodfall.sweep.export import THIN_POINTS, ExportedCampaign, export_campaign
 
@@ -36,7 +37,7 @@ def campaigns(tmp_path_factory):
     run_campaign(_spec([30], "part-a"), parts[0], workers=1)
     run_campaign(_spec([10, 300], "part-b"), parts[1], workers=1)
     out = root / "whole.h5"
-    export_campaign(whole, out)
+    export_campaign(whole, out, needs=export_needs)
     return root, whole, out, parts
 
 
@@ -124,9 +125,9 @@ def test_parts_combine_into_the_whole_campaign(campaigns, tmp_path):
     assert [p["name"] for p in e.parts] == ["part-a", "part-b"]
     # an export of exports gives the same content
     a_h5, b_h5, again = tmp_path / "a.h5", tmp_path / "b.h5", tmp_path / "again.h5"
-    export_campaign(parts[0], a_h5, full_records=True)
-    export_campaign(parts[1], b_h5, full_records=True)
-    export_campaign([a_h5, b_h5], again, name="whole")
+    export_campaign(parts[0], a_h5, full_records=True, needs=export_needs)
+    export_campaign(parts[1], b_h5, full_records=True, needs=export_needs)
+    export_campaign([a_h5, b_h5], again, name="whole", needs=export_needs)
     f = load_campaign(again)
     pd.testing.assert_frame_equal(f.summary(), e.summary())
     assert f.runs() == e.runs()
@@ -200,7 +201,7 @@ def test_export_keeps_each_runs_cost_and_reads_older_exports_without_it(campaign
         for key in cost:
             del f["runs"][key]
     again = tmp_path / "again.h5"
-    export_campaign([old], again)
+    export_campaign([old], again, needs=export_needs)
     with h5py.File(again) as f:
         assert np.isnan(f["runs/wall_seconds"][()]).all()
         assert (f["runs/steps_integrated"][()] == -1).all()

@@ -88,7 +88,7 @@ def test_a_ctrl_c_while_a_finished_run_is_booked_still_counts_it(tmp_path, monke
     (here: while it clears the run's old failure record, the first I/O after the outcome
     arrives). The report and the manifest must count that run as done, as the rerun will:
     under load the suite's Ctrl-C test once saw 3 files on disk and a report of 2."""
-    import rodfall.sweep.execute as execute
+    import rodfall.sweep.session as session
 
     calls = []
 
@@ -97,10 +97,10 @@ def test_a_ctrl_c_while_a_finished_run_is_booked_still_counts_it(tmp_path, monke
         if len(calls) == 2:
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(execute, "clear_failure", clear_then_interrupt)
+    monkeypatch.setattr(session, "clear_failure", clear_then_interrupt)
     out = tmp_path / "out"
-    with pytest.raises(CampaignInterrupted) as info:
-        run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1)
+    with pytest.raises(CampaignInterrupted) as info:  # one by one: a run's outcome each
+        run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1, lanes=False)
     report = info.value.report
     on_disk = load_campaign(out).status()["done"]
     assert on_disk == 2 and report.n_done == 2 and report.n_in_flight == 0

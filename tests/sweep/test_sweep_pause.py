@@ -176,18 +176,90 @@ def test_sigusr1_to_the_process_group_drains_and_the_rerun_completes(tmp_path):
 
 def test_a_pool_broken_before_a_submission_keeps_the_task_for_the_rebuilt_pool():
     """A worker that dies while another run's result is handled breaks the pool before
-    the next submission: the feed reports it, and the task stays queued (pending)."""
+    the next submission: the submission's handle says the unit was lost (not failed),
+    so that it goes back to the queue of the rebuilt pool."""
     from concurrent.futures.process import BrokenProcessPool
 
-    from rodfall.sweep.execute import _feed, _Gate
+    from rodfall.sweep.batching import Call
+    from rodfall.sweep.executors import PoolExecutor
 
     class Broken:
-        def submit(self, *args):
+        def submit(self, *args, **kwargs):
             raise BrokenProcessPool("a worker died")
 
-    running: dict = {}
-    assert _feed(Broken(), iter(["task"]), running, 2, _Gate(0.0, None, None)) is True
-    assert running == {}
+        def shutdown(self, *args, **kwargs):
+            pass
+
+    executor = PoolExecutor(2)
+    executor.pool.shutdown()
+    executor.pool = Broken()
+    handle = executor.submit(Call(print, (), {}), ["task"])
+    assert executor.wait([handle], 0) == [handle]
+    assert executor.outcomes(handle, ["task"]) is None
+
+
+class _FlakyExecutor:
+    """An executor meeting the protocol in this process whose first unit is lost (as by
+    a broken pool), and which gives up after ``recoveries`` rebuilds."""
+
+    in_process = True
+
+    def __init__(self, recoveries: int) -> None:
+        self.recoveries, self.submitted, self.lost = recoveries, [], 0
+
+    def slots(self):
+        return 2
+
+    def submit(self, call, unit):
+        self.submitted.append([t.run_id for t in unit])
+        return (len(self.submitted), unit)
+
+    def wait(self, handles, timeout):
+        return list(handles)
+
+    def outcomes(self, handle, unit):
+        from rodfall.sweep.worker import RunOutcome
+
+        if handle[0] == 1:
+            self.lost += 1
+            return None
+        return [RunOutcome(t.run_id, True, 0.0) for t in unit]
+
+    def recover(self):
+        self.recoveries -= 1
+        return self.recoveries >= 0
+
+    def in_flight(self, running):
+        return list(running.values())
+
+    def stop(self):
+        pass
+
+    def close(self):
+        pass
+
+
+@pytest.mark.parametrize("recoveries", [1, 0])
+def test_drive_requeues_lost_units_and_fails_them_when_the_backend_gives_up(
+        tmp_path, recoveries):
+    from sweep_helpers import TINY
+
+    from rodfall.sweep import plan_tasks
+    from rodfall.sweep.batching import OneByOne
+    from rodfall.sweep.control import Gate
+    from rodfall.sweep.executors import drive
+
+    tasks = plan_tasks(parse_spec({"sweep": dict(TINY)}), tmp_path)[:4]
+    executor, seen = _FlakyExecutor(recoveries), []
+    assert drive(executor, OneByOne(), tasks, seen.append, Gate(0.0, None, None)) == 0
+    ids = [t.run_id for t in tasks]
+    assert executor.lost == 1 and sorted(o.run_id for o in seen) == sorted(ids)
+    if recoveries:  # the lost unit (the first) is run again, first in the new queue
+        assert executor.submitted == [[i] for i in (ids[0], ids[1], ids[0], ids[2], ids[3])]
+        assert all(o.ok for o in seen)
+    else:  # every run not done fails, the lost one included, none submitted again
+        assert [o.run_id for o in seen if not o.ok] == [ids[0], ids[2], ids[3]]
+        assert "died" in seen[-1].error
 
 
 @pytest.mark.parametrize(("failed", "paused", "left", "code"), [
@@ -197,7 +269,7 @@ def test_cli_exit_code_paused_before_failed(tmp_path, monkeypatch, failed, pause
     """Paused with runs left exits 3 even where runs failed (the resuming rerun redoes
     them), failures alone 1, runs neither done nor failed (lost by a scheduler) 1."""
     import rodfall.sweep
-    from rodfall.sweep.execute import CampaignReport
+    from rodfall.sweep.session import CampaignReport
 
     def fake(spec, out, **kwargs):
         report = CampaignReport(out, 10, 0)

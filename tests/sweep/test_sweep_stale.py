@@ -156,18 +156,20 @@ def test_a_failed_rerun_of_a_stale_run_is_not_also_counted_done(campaign_with_st
                                                                   monkeypatch):
     """The stale file stays in place while its rerun fails: the report counts the run
     failed only (the runs found on disk after the loop must be current ones)."""
-    import rodfall.sweep.execute as execute
+    import rodfall.sweep.batching as batching
+    from rodfall.sweep.worker import RunOutcome
 
     _, out, old = campaign_with_stale
-    real = execute.execute_task
+    real = batching.execute_task
 
     def fail_first_stale(task):
         if task.run_id == old[0]:
-            return execute.RunOutcome(task.run_id, False, 0.0, error="RuntimeError: test")
+            return RunOutcome(task.run_id, False, 0.0, error="RuntimeError: test")
         return real(task)
 
-    monkeypatch.setattr(execute, "execute_task", fail_first_stale)
-    report = run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1, stale="rerun")
+    monkeypatch.setattr(batching, "execute_task", fail_first_stale)
+    report = run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1, stale="rerun",
+                          lanes=False)
     assert (report.n_skipped, report.n_done, report.n_failed, report.n_left) == (10, 1, 1, 0)
     assert not report.complete
     assert json.loads((out / "manifest.json").read_text())["sessions"][-1]["status"] == \

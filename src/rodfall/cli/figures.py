@@ -6,19 +6,16 @@ figures are drawn by :mod:`rodfall.figures`. :mod:`rodfall.cli` mounts them on i
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
 
 if TYPE_CHECKING:  # the commands import the sweep when they run
-    from ..sweep import CampaignSpec
+    pass
 
 __all__ = ["animate", "demo", "figure"]
 
-#: Output files of ``rodfall demo``, inside ``DIR/figures``.
-DEMO_FIGURES = ("fig2", "speed")
 
 
 def _agg() -> None:
@@ -128,20 +125,6 @@ def _where(options: tuple[str, ...]) -> dict[str, float | str]:
     return out
 
 
-def _demo_spec(realizations: int | None, T: float | None) -> CampaignSpec:
-    from ..sweep import CampaignSpec, load_spec
-
-    spec = load_spec("demo")
-    if realizations is None and T is None:
-        return spec
-    data = spec.to_dict()
-    if realizations is not None:
-        data["realizations"] = realizations
-    if T is not None:
-        data["T"] = T
-    return CampaignSpec.from_dict(data)
-
-
 @click.command("demo", short_help="Run the demo campaign; draw Figure 2 and a speed panel.")
 @click.option("--out", "-o", type=click.Path(file_okay=False), default="rodfall-demo",
               show_default=True, help="Campaign directory (reused: finished runs are kept).")
@@ -162,46 +145,31 @@ def demo(out: str, workers: int | None, fmt: str, realizations: int | None,
     from it.
     """
     _agg()
-    from .. import figures
-    from ..figures import fig2_dynamics, fig3_speed
-    from ..sweep import CampaignMismatchError, load_campaign, run_campaign
+    from ..demo import demo_spec, run_demo
+    from ..figures import MissingDataError
+    from ..sweep import CampaignMismatchError
 
-    spec = _demo_spec(realizations, T)
+    spec = demo_spec(realizations, T)
     length = "the paper's T" if spec.T is None else f"T = {spec.T:g}"
     click.echo(f"demo: {spec.n_runs} runs ({len(spec.conditions())} conditions x "
                f"{spec.realizations} realizations, {length}) into {out}")
-    start = time.perf_counter()
-    # the demo redoes runs of an older algorithm version instead of refusing them
     try:
-        report = run_campaign(spec, out, workers=workers, progress=not quiet, stale="rerun")
+        result = run_demo(out, spec=spec, workers=workers, progress=not quiet, fmt=fmt)
     except CampaignMismatchError as exc:
         raise click.ClickException(f"{exc.out} holds the campaign {exc.held!r}, not the "
                                    f"demo: give the demo another --out") from None
+    except MissingDataError as exc:
+        raise click.ClickException(str(exc)) from None
+    report = result.report
     if report.n_stale_rerun:
         click.echo(f"note: {report.n_stale_rerun} run(s) of an older algorithm version "
                    f"redone", err=True)
     if report.n_failed:
         click.echo(f"warning: {report.n_failed} run(s) failed; see {out}/failed/", err=True)
-    campaign = load_campaign(out)
-    figdir = Path(out) / "figures"
-    written = []
-    try:
-        unfinished = figures.data.unfinished_note(campaign)
-        fig, notes = fig2_dynamics.from_campaign(campaign)
-        _echo_notes(notes + unfinished)
-        prov = campaign.provenance()
-        written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[0]}.{fmt}",
-                                           provenance=prov, notes=notes + unfinished))
-        fig, notes = fig3_speed.from_campaign(campaign, panels=("l",))
-        _echo_notes(notes)
-        written.append(figures.save_figure(fig, figdir / f"{DEMO_FIGURES[1]}.{fmt}",
-                                           provenance=prov, notes=notes + unfinished))
-    except figures.MissingDataError as exc:
-        raise click.ClickException(str(exc)) from None
-    wall = time.perf_counter() - start
-    click.echo(f"demo done in {wall:.0f} s ({report.n_done} runs simulated, "
+    _echo_notes(result.notes)
+    click.echo(f"demo done in {result.wall_seconds:.0f} s ({report.n_done} runs simulated, "
                f"{report.n_skipped} already there)")
-    for path in written:
+    for path in result.written:
         click.echo(f"wrote {path}")
     click.echo(f"redraw with: rodfall figure 2 {out} --out fig2.pdf; "
                f"rodfall figure 3 {out} --out fig3.pdf")

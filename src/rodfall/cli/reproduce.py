@@ -5,10 +5,8 @@ It only parses and hands off to :mod:`rodfall.reproduce`.
 
 from __future__ import annotations
 
-import signal
 import sys
 from pathlib import Path
-from typing import Any
 
 import click
 
@@ -33,10 +31,6 @@ def _only(value: str | None) -> list[int] | None:
     except ValueError:
         raise click.BadParameter(f"{value!r}: figure numbers separated by commas, e.g. 2,3",
                                  param_hint="--only") from None
-
-
-def _terminate(signum: int, frame: Any) -> None:
-    raise SystemExit(128 + signum)
 
 
 @click.command("reproduce", short_help="Run the paper's campaigns; draw Figs. 1-6; "
@@ -84,7 +78,15 @@ def reproduce(out: Path, only: str | None, fast: bool, dry_run: bool, sources: t
 
     matplotlib.use("Agg")
     from .. import reproduce as rep
-    from ..sweep import CampaignBusyError, SpecError, StaleRunsError, default_workers
+    from ..sweep import (
+        CampaignBusyError,
+        CampaignInterrupted,
+        SpecError,
+        StaleRunsError,
+        default_workers,
+    )
+    from ..sweep.control import stop_signals
+    from .sweep import exit_interrupted
 
     for path in _pairs(sources, "--from").values():
         if not Path(path).exists():
@@ -105,18 +107,18 @@ def reproduce(out: Path, only: str | None, fast: bool, dry_run: bool, sources: t
         click.echo(line)
     if dry_run:
         return
-    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        reports = rep.run_steps(steps, workers=n_workers, progress=progress, log=click.echo,
-                                lanes=lanes)
+        with stop_signals() as stop_starting:
+            reports = rep.run_steps(steps, workers=n_workers, progress=progress,
+                                    log=click.echo, lanes=lanes, stop_starting=stop_starting)
     except StaleRunsError as exc:
         click.echo(f"Error: {exc}\n(redo them with `rodfall sweep run SPEC --out DIR "
                    f"--rerun-stale`, or keep them with --keep-stale)", err=True)
         sys.exit(2)
     except (CampaignBusyError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    except CampaignInterrupted as exc:
+        exit_interrupted(exc)
     try:
         rep.open_campaigns(steps)
         compared_campaigns = rep.open_compared(compared)

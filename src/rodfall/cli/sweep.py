@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import signal
 import sys
-import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -100,14 +99,6 @@ def show(spec: str, workers: int | None, where: tuple[str, ...], shard: str | No
         raise click.ClickException(str(exc)) from None
 
 
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, handled like Ctrl-C (the campaign stops cleanly and says where it is)."""
-
-
-def _terminate(signum: int, frame: Any) -> None:
-    raise _Terminated
-
-
 @sweep.command("run")
 @click.argument("spec")
 @click.option("--out", "-o", "out", required=True,
@@ -158,6 +149,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     parts run into the same --out, one after the other, make up the campaign.
     """
     from ..sweep import CampaignBusyError, CampaignMismatchError, StaleRunsError, run_campaign
+    from ..sweep.control import stop_signals
     from ..sweep.execute import CampaignInterrupted, SchedulerError, parse_duration
 
     if rerun_stale and keep_stale:
@@ -169,16 +161,12 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     campaign = _spec(spec)
     select = _selection(where, shard)
     stale = "rerun" if rerun_stale else ("keep" if keep_stale else "refuse")
-    stop_starting = threading.Event()
-    previous = signal.signal(signal.SIGTERM, _terminate)
-    usr1 = getattr(signal, "SIGUSR1", None)  # not on Windows
-    previous_usr1 = (signal.signal(usr1, lambda *_: stop_starting.set())
-                     if usr1 is not None else None)
     try:
-        report = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
-                              progress=progress, redo_failed=redo_failed, stale=stale,
-                              time_limit=limit, stop_starting=stop_starting,
-                              replace_spec=replace_spec, lanes=lanes, select=select)
+        with stop_signals() as stop_starting:
+            report = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
+                                  progress=progress, redo_failed=redo_failed, stale=stale,
+                                  time_limit=limit, stop_starting=stop_starting,
+                                  replace_spec=replace_spec, lanes=lanes, select=select)
     except StaleRunsError as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(2)
@@ -188,18 +176,27 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     except (CampaignBusyError, SchedulerError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
     except CampaignInterrupted as exc:
-        r = exc.report
-        name = "terminated" if isinstance(exc.__cause__, _Terminated) else "interrupted"
-        click.echo(f"\n{r.out}: {name}: {r.progress_line()}; every finished run is kept: "
-                   f"rerun the same command to resume", err=True)
-        sys.exit(128 + (signal.SIGTERM if name == "terminated" else signal.SIGINT))
+        exit_interrupted(exc)
     except OSError as exc:  # the directory cannot be created, locked or written
         raise click.ClickException(f"cannot use {out} as a campaign directory: "
                                    f"{exc}") from None
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-        if usr1 is not None:
-            signal.signal(usr1, previous_usr1)
+    sys.exit(report_run(report))
+
+
+def exit_interrupted(exc: Any) -> None:
+    """Say where an interrupted campaign is (a ``CampaignInterrupted``) and exit 130
+    (Ctrl-C) or 143 (SIGTERM)."""
+    from ..sweep.control import Terminated
+
+    r = exc.report
+    name = "terminated" if isinstance(exc.__cause__, Terminated) else "interrupted"
+    click.echo(f"\n{r.out}: {name}: {r.progress_line()}; every finished run is kept: "
+               f"rerun the same command to resume", err=True)
+    sys.exit(128 + (signal.SIGTERM if name == "terminated" else signal.SIGINT))
+
+
+def report_run(report: Any) -> int:
+    """Print what a ``CampaignReport`` says; returns ``sweep run``'s exit status."""
     if report.n_stale_rerun or report.n_stale_kept:
         click.echo(f"note: stale runs: {report.n_stale_rerun} redone, {report.n_stale_kept} "
                    f"kept", err=True)
@@ -212,7 +209,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     if report.stopped:
         click.echo(f"Error: {report.stopped}: {report.progress_line()}; free space or "
                    f"make the directory writable, then rerun to resume", err=True)
-        sys.exit(1)
+        return 1
     if report.summary_error:
         click.echo(f"summary not rebuilt ({report.summary_error}); "
                    f"see `rodfall analyze {report.out}`", err=True)
@@ -224,13 +221,14 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
     if report.paused:  # before the failures: the rerun that resumes redoes them too
         click.echo(f"{report.out}: {report.paused}: the runs in flight finished, "
                    f"{report.n_left} left; rerun the same command to resume", err=True)
-        sys.exit(3)
+        return 3
     if report.n_failed:
-        sys.exit(1)
+        return 1
     if not report.complete:  # e.g. runs a Dask scheduler lost without failing them
         click.echo(f"{report.out}: incomplete: {report.n_left} runs not done; rerun the "
                    f"same command", err=True)
-        sys.exit(1)
+        return 1
+    return 0
 
 
 @sweep.command("export")
@@ -260,6 +258,7 @@ def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
     a source holding part of its campaign is named, with the part it holds. With
     --where / --shard only that part of each source is exported.
     """
+    from ..figures import export_needs
     from ..sweep.export import export_campaign
     from ..sweep.text import human_bytes
 
@@ -283,7 +282,7 @@ def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
         report = export_campaign(inputs, out, trajectories=trajectories,
                                  complete_only=complete_only,
                                  full_records=full_records, name=name,
-                                 select=_selection(where, shard))
+                                 select=_selection(where, shard), needs=export_needs)
     except (FileNotFoundError, ValueError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
     for note in report.notes:

@@ -11,7 +11,7 @@ from .._version import __version__
 from ..analysis import SUMMARY_KEYS, summarize_condition
 from ..methods import ALGORITHM_VERSIONS
 from ..trajectory import Trajectory
-from .condition import CORE_AXES, Condition, as_condition, same_value
+from .condition import CORE_AXES, Condition, as_condition, run_condition, same_value
 from .plan import spec_hash
 from .select import Selection, known_keys, spec_keys
 from .spec import CampaignSpec
@@ -30,7 +30,7 @@ from .storage import (
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SUMMARY_COLUMNS", "Campaign", "load_campaign", "select_runs", "select_view",
+__all__ = ["SUMMARY_COLUMNS", "Campaign", "run_condition", "select_runs", "select_view",
            "summary_columns", "write_summary"]
 
 #: Columns of ``summary.csv`` of a campaign over ``l, rho_l2, mu``: the condition, then
@@ -43,11 +43,6 @@ SUMMARY_COLUMNS = ("l", "rho_l2", "mu", *(k for k in SUMMARY_KEYS if k not in ("
 def summary_columns(axes: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
     """:data:`SUMMARY_COLUMNS` with a column per other axis after ``mu``."""
     return (*SUMMARY_COLUMNS[:3], *axes, *SUMMARY_COLUMNS[3:])
-
-
-def run_condition(run: dict[str, Any], axes: tuple[str, ...] | list[str]) -> Condition:
-    """The condition of a planned-run dict (``l, rho_l2, mu`` and the ``axes`` keys)."""
-    return Condition(run["l"], run["rho_l2"], run["mu"], tuple((k, run.get(k)) for k in axes))
 
 
 def pattern(l: Any = None, rho_l2: float | None = None, mu: float | None = None,
@@ -343,19 +338,6 @@ def provenance(name: str, hash_: str, runs: int, conditions: int, run_versions: 
             "spec_hash": hash_, "runs": runs, "conditions": conditions,
             "rodfall_version": __version__, "run_rodfall_versions": run_versions,
             "algorithm_versions": algorithm_versions, "stale": stale}
-
-
-def load_campaign(out: str | Path) -> Any:
-    """Open a campaign: a directory (:class:`Campaign`) or an export file written by
-    ``rodfall sweep export`` (:class:`~rodfall.sweep.export.ExportedCampaign`, read the
-    same way). Several parts of one grid are combined by exporting them together
-    (``rodfall sweep export DIR1 DIR2 ... OUT.h5``)."""
-    path = Path(out)
-    if path.is_file():
-        from .export import ExportedCampaign
-
-        return ExportedCampaign(path)
-    return Campaign(path)
 
 
 def write_summary(out: str | Path, known: dict[Condition, dict[str, Any]] | None = None,

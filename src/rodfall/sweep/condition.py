@@ -14,7 +14,8 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import Any, NamedTuple
 
-__all__ = ["ABS_TOL", "CORE_AXES", "REL_TOL", "Condition", "as_condition", "same_value"]
+__all__ = ["ABS_TOL", "CORE_AXES", "REL_TOL", "Condition", "as_condition", "run_condition",
+           "same_value"]
 
 #: Relative tolerance for matching condition values.
 REL_TOL = 1e-9
@@ -134,3 +135,8 @@ def as_condition(value: Any, rho_l2: float | None = None, mu: float | None = Non
     items = tuple(axes.items()) if isinstance(axes, Mapping) else tuple(axes or ())
     return Condition(float(value), float(rho_l2), float(mu or 0.0),
                      tuple((str(k), v) for k, v in items))
+
+
+def run_condition(run: Mapping[str, Any], axes: Iterable[str]) -> Condition:
+    """The condition of a planned-run dict (``l, rho_l2, mu`` and the ``axes`` keys)."""
+    return Condition(run["l"], run["rho_l2"], run["mu"], tuple((k, run.get(k)) for k in axes))

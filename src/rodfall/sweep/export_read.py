@@ -33,7 +33,7 @@ from .campaign import (
 from .condition import Condition
 from .select import Selection
 from .spec import CampaignSpec
-from .storage import COST_FIELDS, _plain
+from .storage import COST_FIELDS, plain_json
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -136,9 +136,9 @@ class ExportedCampaign:
     def planned_conditions(self) -> list[Condition]:
         if len({tuple(spec.axes) for spec in self.specs}) == 1:
             return held_conditions(
-                self, _unique([c for spec in self.specs for c in spec.conditions()]))
+                self, unique_conditions([c for spec in self.specs for c in spec.conditions()]))
         names = tuple(dict.fromkeys(k for spec in self.specs for k in spec.axes))
-        return held_conditions(self, _unique([Condition(c.l, c.rho_l2, c.mu,
+        return held_conditions(self, unique_conditions([Condition(c.l, c.rho_l2, c.mu,
                                   tuple((k, dict(c.axes).get(k, spec.setting(c, k)))
                                         for k in names))
                         for spec in self.specs for c in spec.conditions()]))
@@ -218,7 +218,7 @@ class ExportedCampaign:
         return out
 
     def algorithm_versions(self) -> dict[str, Any]:
-        return _versions((r["run_method"], r["algorithm_version"])
+        return version_summary((r["run_method"], r["algorithm_version"])
                          for r in self._runs if r["done"])
 
     def stale_note(self) -> list[str]:
@@ -231,14 +231,17 @@ class ExportedCampaign:
                           self.algorithm_versions(), len(self.stale()))
 
 
-def _versions(pairs: Any) -> dict[str, Any]:
+def version_summary(pairs: Any) -> dict[str, Any]:
+    """Method -> algorithm version of ``(method, version)`` pairs (a sorted list where
+    they differ)."""
     found: dict[str, set[int]] = {}
     for method, version in pairs:
         found.setdefault(method or "(unknown)", set()).add(int(version))
     return {m: (min(v) if len(v) == 1 else sorted(v)) for m, v in sorted(found.items())}
 
 
-def _unique(conditions: list[Condition]) -> list[Condition]:
+def unique_conditions(conditions: list[Condition]) -> list[Condition]:
+    """``conditions`` without repeats, in order."""
     return list(dict.fromkeys(conditions))
 
 
@@ -283,7 +286,7 @@ def _read_records(g: h5py.Group, runs: list[dict[str, Any]]) -> dict[str, dict[s
     out = {}
     for i, row in enumerate(rows):
         run = runs[int(row)]
-        rec: dict[str, Any] = {k: _plain(v[i]) for k, v in scalars.items()}
+        rec: dict[str, Any] = {k: plain_json(v[i]) for k, v in scalars.items()}
         rec.update({k: values[offsets[i]:offsets[i + 1]].copy()
                     for k, (values, offsets) in arrays.items()})
         if not rec.get("vbar_y_thinned", False):
@@ -298,7 +301,7 @@ def _read_summary(g: h5py.Group) -> pd.DataFrame:
     """Rows rebuilt as plain values, then the table built as the directory builds it."""
     cols: dict[str, list[Any]] = {}
     for key in json.loads(g.attrs["columns"]):
-        cols[key] = ([_plain(v) for v in g[key][()]] if key in g
+        cols[key] = ([plain_json(v) for v in g[key][()]] if key in g
                      else json.loads(g.attrs[f"json:{key}"]))
     n = len(next(iter(cols.values()))) if cols else 0
     axes = [k for k in cols if k not in SUMMARY_COLUMNS]

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -27,9 +27,9 @@ from .export_read import (
     RECORD_ARRAYS,
     THIN_POINTS,
     ExportedCampaign,
-    _unique,
-    _versions,
     thin_indices,
+    unique_conditions,
+    version_summary,
 )
 from .plan import canonical_json
 from .select import Selection
@@ -38,7 +38,7 @@ from .storage import COST_FIELDS
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["ExportReport", "export_campaign", "part_note"]
+__all__ = ["ExportReport", "Needs", "export_campaign", "part_note"]
 
 _GZIP = {"compression": "gzip", "compression_opts": 9, "shuffle": True}
 
@@ -62,23 +62,21 @@ class ExportReport:
 
 
 def _source(path: str | Path) -> Any:
-    from .campaign import load_campaign
+    from .load import load_campaign
 
     return load_campaign(path)
 
 
-def _figure_conditions(available: Sequence[Condition]) -> tuple[list[Condition],
-                                                                list[Condition]]:
-    """``(trajectory conditions, full-record conditions)`` the figures draw."""
-    from ..figures import export_needs
-
-    return export_needs(available)
+#: What the figures need of an export: ``needs(conditions held) -> (trajectory
+#: conditions, full-record conditions)``; :func:`rodfall.figures.export_needs` is one.
+Needs = Callable[[Sequence[Condition]], tuple[list[Any], list[Any]]]
 
 
 def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path, *,
                     trajectories: int = 0, full_records: bool = False,
                     name: str | None = None, complete_only: bool = False,
-                    select: Selection | None = None) -> ExportReport:
+                    select: Selection | None = None,
+                    needs: Needs | None = None) -> ExportReport:
     """Write the campaigns ``sources`` (directories or exports) into one export ``out``.
 
     Parameters
@@ -101,6 +99,13 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     select : Selection, optional
         Export only the runs a ``--where`` / ``--shard`` selection picks of each source
         (:mod:`.select`).
+    needs : callable, optional
+        What the figures draw, kept exactly: ``needs(conditions) -> (trajectory
+        conditions, full-record conditions)`` among the conditions exported (the first
+        stored trajectory of each of the former is kept, and every record of the latter
+        unthinned). ``rodfall sweep export`` passes :func:`rodfall.figures.export_needs`,
+        so that the figures draw from the export as from the directory; None keeps
+        neither (the sweep knows nothing of the figures).
 
     Sources holding parts of one campaign (run with ``--where`` / ``--shard`` into
     separate directories) combine: a condition's finished runs are gathered from every
@@ -125,14 +130,14 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
     if complete_only:
         _refuse_shared_conditions(campaigns)
     table = _run_table(campaigns, chosen)
-    conditions = _unique([c for kept in chosen for c in kept])
+    conditions = unique_conditions([c for kept in chosen for c in kept])
     # complete only (asked for, or what a partial export combined with others gives): the
     # planned conditions it holds no runs of; an export holding part of an ensemble is not
     held = set(conditions)
     only_complete = partial and all(r["done"] for r, key in zip(table.runs, table.keys,
                                                                 strict=True) if key in held)
     left_out = len(set(table.by_condition) - held) if only_complete else 0
-    traj_conds, full_conds = _figure_conditions(conditions)
+    traj_conds, full_conds = needs(conditions) if needs is not None else ([], [])
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
@@ -150,7 +155,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                 _hash([p["spec_hash"] for p in parts]),
                 "rodfall_version": __version__,
                 "installed_algorithm_versions": dict(ALGORITHM_VERSIONS),
-                "algorithm_versions": _versions((r["run_method"], r["algorithm_version"])
+                "algorithm_versions": version_summary((r["run_method"], r["algorithm_version"])
                                                 for r in table.runs if r["done"]),
                 "counts": counts,
                 "parts": parts,

@@ -137,7 +137,7 @@ def write_run(path: str | Path, trajectory: Trajectory, record: dict[str, Any],
     return path
 
 
-def _plain(value: Any) -> Any:
+def plain_json(value: Any) -> Any:
     if isinstance(value, np.bool_):
         return bool(value)
     if isinstance(value, np.integer):
@@ -150,7 +150,7 @@ def _plain(value: Any) -> Any:
 def stored_record(record: dict[str, Any], seed: int, run_id: str) -> dict[str, Any]:
     """``record`` as :func:`read_record` reads it back from the run file :func:`write_run`
     writes it to (scalars as Python numbers, plus ``seed`` and ``run_id``)."""
-    out = {key: value if isinstance(value, np.ndarray) else _plain(value)
+    out = {key: value if isinstance(value, np.ndarray) else plain_json(value)
            for key, value in record.items()}
     out["seed"] = int(seed)
     out["run_id"] = str(run_id)

@@ -5,12 +5,15 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .campaign import Campaign, run_condition
+from .condition import run_condition
 from .estimate import LANES_FACTOR, estimate, lanes_apply, run_seconds
 from .select import Selection, select_points
 from .spec import CampaignSpec
+
+if TYPE_CHECKING:
+    from .campaign import Campaign
 
 __all__ = ["describe_runs", "describe_spec", "describe_stale", "describe_status", "describe_time",
            "human_bytes", "human_seconds"]
@@ -96,8 +99,9 @@ def describe_spec(spec: CampaignSpec, workers: int = 1,
         f"estimated disk: {human_bytes(est.disk_bytes)}",
     ]
     if lanes_apply(spec):
-        lines.insert(-1, f"with --lanes (16 runs' contact steps at once, the same files): "
-                         f"about {human_seconds(LANES_FACTOR * est.cpu_seconds)} CPU, "
+        lines.insert(-1, f"in lanes (the default; 16 runs' contact steps at once, the same "
+                         f"files; the estimate above is one by one, --no-lanes): about "
+                         f"{human_seconds(LANES_FACTOR * est.cpu_seconds)} CPU, "
                          f"{human_seconds(LANES_FACTOR * est.wall_seconds(workers))} wall on "
                          f"{workers} worker(s), given a few dozen runs per worker")
     cut = spec.cut()
