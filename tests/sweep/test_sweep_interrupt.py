@@ -34,14 +34,15 @@ def slow_reference(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.parametrize(("workers", "lanes"), [(1, False), (2, False), (1, True)])
 def test_ctrl_c_stops_cleanly_says_what_is_done_and_the_rerun_completes(
-        tmp_path, slow_reference, workers):
+        tmp_path, slow_reference, workers, lanes):
     spec_file = tmp_path / "campaign.toml"
     spec_file.write_text(toml_text(SLOW))
     out = tmp_path / "out"
     command = [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
-               str(out), "--workers", str(workers), "--no-progress"]
+               str(out), "--workers", str(workers), "--no-progress",
+               "--lanes" if lanes else "--no-lanes"]
     # a terminal's foreground job handles SIGINT; a job started in the background of a
     # non-interactive shell (`cmd &`, as a CI runner may start the suite) inherits it
     # ignored, and Python then keeps ignoring it: give the child the terminal's default
@@ -66,7 +67,8 @@ def test_ctrl_c_stops_cleanly_says_what_is_done_and_the_rerun_completes(
     assert m, line
     done, _session, failed, in_flight, left = map(int, m.groups())
     assert failed == 0 and 3 <= done < 12 and done + in_flight + left == 12, line
-    assert in_flight <= workers and "rerun the same command" in line
+    # one run per worker in flight, or in lanes up to 16 (a batch's runs in hand)
+    assert in_flight <= (16 if lanes else 1) * workers and "rerun the same command" in line
     deadline = time.monotonic() + 15
     while _group_alive(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.1)

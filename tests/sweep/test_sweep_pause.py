@@ -52,7 +52,7 @@ def test_stop_starting_finishes_the_runs_in_flight_and_the_rerun_completes(
     stop, on_outcome = _stop_after(3)
     out = tmp_path / "out"
     report = run_campaign(tiny_spec, out, workers=workers, stop_starting=stop,
-                          on_outcome=on_outcome)
+                          on_outcome=on_outcome, lanes=False)  # a batch: test_sweep_lanes
     # no run starts once the third has ended: serially none, on 2 workers the one in
     # flight beside it finishes
     assert 3 <= report.n_done <= 3 + (workers - 1)
@@ -212,7 +212,7 @@ class _FlakyExecutor:
 
     def submit(self, call, unit):
         self.submitted.append([t.run_id for t in unit])
-        return (len(self.submitted), unit)
+        return len(self.submitted)
 
     def wait(self, handles, timeout):
         return list(handles)
@@ -220,7 +220,7 @@ class _FlakyExecutor:
     def outcomes(self, handle, unit):
         from rodfall.sweep.worker import RunOutcome
 
-        if handle[0] == 1:
+        if handle == 1:
             self.lost += 1
             return None
         return [RunOutcome(t.run_id, True, 0.0) for t in unit]

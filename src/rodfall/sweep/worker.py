@@ -88,6 +88,7 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
     batch's time.
     """
     outcomes: list[RunOutcome] = []
+    started: list[RunTask] = []  # the tasks handed to simulate_many, by its index
 
     def runs() -> Iterator[dict[str, Any]]:
         for task in tasks:
@@ -100,6 +101,7 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
             except Exception as exc:  # this task's outcome; the others go on
                 outcomes.append(_failed(task, time.perf_counter(), exc))
                 continue
+            started.append(task)
             yield {"params": params, "seed": task.seed, "T": task.T,
                    "sample_dt": task.sample_dt, "method": task.method,
                    "vx_std": task.vx_std, "omega_std": task.omega_std}
@@ -107,7 +109,7 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
     start = time.perf_counter()
     try:
         for index, result in simulate_many(runs(), errors="yield"):
-            task = tasks[index]
+            task = started[index]
             if isinstance(result, Exception):
                 tb = "".join(traceback.format_exception(result))
                 outcomes.append(_failed(task, start, result, tb=tb))
