@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import math
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -34,10 +35,11 @@ __all__ = ["SUMMARY_COLUMNS", "Campaign", "run_condition", "select_runs", "selec
            "summary_columns", "write_summary"]
 
 #: Columns of ``summary.csv`` of a campaign over ``l, rho_l2, mu``: the condition, then
-#: :data:`rodfall.analysis.SUMMARY_KEYS`; other axes come after ``mu``
+#: :data:`rodfall.analysis.SUMMARY_KEYS`, ``n_planned`` and the runs that left the
+#: contact's domain (:func:`summary_row`); other axes come after ``mu``
 #: (:func:`summary_columns`).
 SUMMARY_COLUMNS = ("l", "rho_l2", "mu", *(k for k in SUMMARY_KEYS if k not in ("l", "rho_l2")),
-                   "n_planned")
+                   "n_planned", "n_left_domain", "frac_left_domain", "max_overlap")
 
 
 def summary_columns(axes: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
@@ -319,9 +321,27 @@ class Campaign:
 
 def summary_row(c: Condition, records: list[dict[str, Any]], n_planned: int,
                 **options: Any) -> dict[str, Any]:
-    """One row of the summary table from a condition's records."""
-    row = summarize_condition(records, **options)
-    return {**row, **as_condition(c).values(), "n_planned": n_planned}
+    """One row of the summary table from a condition's records.
+
+    A run that left the soft contact's domain (``left_domain``: an overlap past half
+    the contact distance, where the contact law no longer holds) is a finished run, but
+    the observables (:func:`rodfall.analysis.summarize_condition`; ``n_runs`` among them)
+    are read from the other runs; ``n_left_domain``, ``frac_left_domain`` (of the
+    finished runs) and ``max_overlap`` (the largest overlap of any run, in d) say how
+    many left and how deep the contacts went."""
+    inside = [r for r in records if not r.get("left_domain", False)]
+    if inside:
+        row = summarize_condition(inside, **options)
+    else:  # every run left the domain: nothing to read the observables from
+        row = {k: math.nan for k in SUMMARY_KEYS} | {"n_runs": 0, "n_trapped": 0,
+                                                     "n_plateau": 0, "tau_rot_reason": ""}
+    overlaps = [float(r.get("max_overlap", math.nan)) for r in records]
+    finite = [x for x in overlaps if math.isfinite(x)]
+    n_left = len(records) - len(inside)
+    return {**row, **as_condition(c).values(), "n_planned": n_planned,
+            "n_left_domain": n_left,
+            "frac_left_domain": n_left / len(records) if records else math.nan,
+            "max_overlap": max(finite) if finite else math.nan}
 
 
 def summary_table(rows: list[dict[str, Any]], axes: tuple[str, ...] | list[str] = ()

@@ -7,6 +7,7 @@ The layout and what is kept are described in :mod:`rodfall.sweep.export`; the wr
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -155,6 +156,8 @@ class ExportedCampaign:
                 rec = {k: (v.copy() if isinstance(v, np.ndarray) else v)
                        for k, v in self._records[r["run_id"]].items()}
                 rec.update(realization=r["realization"], mu=r["mu"])
+                rec.setdefault("left_domain", False)  # exports from before the outcome
+                rec.setdefault("max_overlap", math.nan)
                 out.append(rec)
         return out
 
@@ -178,8 +181,14 @@ class ExportedCampaign:
         """Done runs: run id -> ``method, algorithm_version, rodfall_version`` and their
         cost (:data:`~.storage.COST_FIELDS`), as :meth:`.Campaign.run_infos` reads them."""
         keys = ("run_id", "algorithm_version", "rodfall_version", *COST_FIELDS)
-        return {r["run_id"]: {"method": r["run_method"], **{k: r[k] for k in keys}}
-                for r in self._runs if r["done"]}
+        out = {}
+        for r in self._runs:
+            if r["done"]:
+                rec = self._records.get(r["run_id"], {})
+                out[r["run_id"]] = {"method": r["run_method"], **{k: r[k] for k in keys},
+                                    "left_domain": bool(rec.get("left_domain", False)),
+                                    "max_overlap": float(rec.get("max_overlap", math.nan))}
+        return out
 
     def status(self) -> dict[str, int]:
         n_done = sum(r["done"] for r in self._runs)

@@ -176,6 +176,10 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
         os.replace(tmp, out)
     finally:
         tmp.unlink(missing_ok=True)
+    if body.left_domain:
+        notes.append(f"{body.left_domain} condition(s) hold runs that left the contact's "
+                     f"domain: the summary's frac_left_domain and max_overlap say how many "
+                     f"and how deep; their observables are read from the other runs")
     return ExportReport(out, out.stat().st_size, len(table.parts), len(table.runs),
                         body.records, len(conditions), body.trajectories, body.thinned,
                         left_out, notes)
@@ -265,6 +269,7 @@ class _Written:
     records: int = 0
     trajectories: int = 0
     thinned: int = 0
+    left_domain: int = 0  # conditions with runs that left the contact's domain
 
 
 def _gather(campaigns: list[Any], chosen: list[list[Condition]]
@@ -332,7 +337,9 @@ def _write_conditions(f: h5py.File, campaigns: list[Any], chosen: list[list[Cond
     written.records = len(record_rows)
     _write_runs(f.create_group("runs"), table.runs, axes)
     _write_records(f.create_group("records"), record_rows, scalars, arrays)
-    _write_summary(f.create_group("summary"), _concat(summary_rows, axes))
+    summary = _concat(summary_rows, axes)
+    _write_summary(f.create_group("summary"), summary)
+    written.left_domain = int((summary["n_left_domain"].fillna(0) > 0).sum())
     return written
 
 

@@ -147,22 +147,27 @@ def plain_json(value: Any) -> Any:
     return value
 
 
-def stored_record(record: dict[str, Any], seed: int, run_id: str) -> dict[str, Any]:
+def stored_record(record: dict[str, Any], seed: int, run_id: str,
+                  left_domain: bool = False, max_overlap: float = math.nan) -> dict[str, Any]:
     """``record`` as :func:`read_record` reads it back from the run file :func:`write_run`
-    writes it to (scalars as Python numbers, plus ``seed`` and ``run_id``)."""
+    writes it to (scalars as Python numbers, plus ``seed``, ``run_id``, and from the run
+    ``left_domain`` and ``max_overlap``, in d)."""
     out = {key: value if isinstance(value, np.ndarray) else plain_json(value)
            for key, value in record.items()}
     out["seed"] = int(seed)
     out["run_id"] = str(run_id)
+    out["left_domain"] = bool(left_domain)
+    out["max_overlap"] = float(max_overlap)
     return out
 
 
 def read_record(path: str | Path) -> dict[str, Any]:
-    """The run record stored in a run file (see :func:`rodfall.analysis.run_record`)."""
+    """The run record stored in a run file (see :func:`rodfall.analysis.run_record`), with
+    the run's ``left_domain`` and ``max_overlap`` (its outcome and stats)."""
     with h5py.File(path, "r") as f:
         g = f["record"]
         record = {**g.attrs, **{key: g[key][()] for key in g}}
-        return stored_record(record, f.attrs["seed"], f.attrs["run_id"])
+        return stored_record(record, f.attrs["seed"], f.attrs["run_id"], **_domain(f.attrs))
 
 
 #: A run's cost as a run file's ``stats`` give it, and the value where they do not:
@@ -191,7 +196,7 @@ def run_info(path: str | Path) -> dict[str, Any] | None:
             return {"run_id": str(a.get("run_id", "")), "method": str(a.get("method", "")),
                     "algorithm_version": int(a.get("algorithm_version", 0)),
                     "rodfall_version": str(a.get("rodfall_version", "")),
-                    **_cost(a.get("stats", "{}"))}
+                    **_cost(a.get("stats", "{}")), **_domain(a)}
     except (OSError, KeyError, ValueError, TypeError):
         return None
 
@@ -204,6 +209,17 @@ def _cost(stats_json: Any) -> dict[str, Any]:
         return {k: type(v)(stats.get(k, v)) for k, v in COST_FIELDS.items()}
     except (TypeError, ValueError, AttributeError):
         return dict(COST_FIELDS)
+
+
+def _domain(attrs: Any) -> dict[str, Any]:
+    """``left_domain`` (the run ended as ``outcome == "left_domain"``) and ``max_overlap``
+    (in d; NaN where the file does not say: files of format 1) of a run file's attributes."""
+    try:
+        overlap = float(json.loads(attrs.get("stats", "{}")).get("max_overlap", math.nan))
+    except (TypeError, ValueError, AttributeError):
+        overlap = math.nan
+    return {"left_domain": str(attrs.get("outcome", "")) == "left_domain",
+            "max_overlap": overlap}
 
 
 #: What :func:`cached_run_infos` keeps in a campaign directory.
@@ -242,7 +258,7 @@ def cached_run_infos(out: str | Path, run_ids: Iterable[str]) -> dict[str, dict[
         key = [st.st_size, st.st_mtime_ns]
         entry = cache.get(rid)
         if isinstance(entry, dict) and entry.get("file") == key and isinstance(
-                entry.get("info"), dict):
+                entry.get("info"), dict) and "left_domain" in entry["info"]:
             info = entry["info"]
         else:
             info = run_info(Path(path))

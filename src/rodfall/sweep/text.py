@@ -15,8 +15,8 @@ from .spec import CampaignSpec
 if TYPE_CHECKING:
     from .campaign import Campaign
 
-__all__ = ["describe_runs", "describe_spec", "describe_stale", "describe_status", "describe_time",
-           "human_bytes", "human_seconds"]
+__all__ = ["describe_left_domain", "describe_runs", "describe_spec", "describe_stale",
+           "describe_status", "describe_time", "human_bytes", "human_seconds"]
 
 
 def human_seconds(s: float) -> str:
@@ -163,6 +163,36 @@ def describe_time(campaign: Campaign, workers: int = 1) -> str | None:
     return "  time: " + "; ".join(parts) if parts else None
 
 
+def describe_left_domain(campaign: Campaign, max_conditions: int = 10) -> list[str]:
+    """Lines on the finished runs that left the soft contact's domain (an overlap past half
+    the contact distance), per condition with the largest overlap; none when no run did."""
+    infos = campaign.run_infos()
+    axes = tuple(campaign.axes)
+    left: Counter[Any] = Counter()
+    finished: Counter[Any] = Counter()
+    deepest: dict[Any, float] = {}
+    for r in campaign.runs():
+        info = infos.get(r["run_id"])
+        if info is None:
+            continue
+        c = run_condition(r, axes)
+        finished[c] += 1
+        if info.get("left_domain"):
+            left[c] += 1
+            overlap = float(info.get("max_overlap", math.nan))
+            deepest[c] = max(deepest.get(c, 0.0), overlap if math.isfinite(overlap) else 0.0)
+    if not left:
+        return []
+    lines = [f"  left the contact's domain (an overlap past half the contact distance): "
+             f"{sum(left.values())} run(s) in {len(left)} condition(s), finished runs whose "
+             f"observables are not used (the summary reads them from the other runs):"]
+    lines += [f"    {c.label()}: {n} of {finished[c]} finished runs, largest overlap "
+              f"{deepest[c]:.3g} d" for c, n in list(left.items())[:max_conditions]]
+    if len(left) > max_conditions:
+        lines.append(f"    and {len(left) - max_conditions} more condition(s)")
+    return lines
+
+
 def describe_status(campaign: Campaign, verbose: bool = False, list_missing: bool = False,
                     workers: int = 1) -> str:
     """Done / failed / missing counts, the time taken and left (:func:`describe_time`,
@@ -186,6 +216,7 @@ def describe_status(campaign: Campaign, verbose: bool = False, list_missing: boo
     timing = describe_time(campaign, workers)
     if timing:
         lines.append(timing)
+    lines += describe_left_domain(campaign)
     stale = describe_stale(campaign)
     if stale:
         lines.append(f"  stale: {stale}")

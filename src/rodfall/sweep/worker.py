@@ -139,7 +139,9 @@ def _write(task: RunTask, traj: Trajectory, start: float) -> RunOutcome:
         return _failed(task, start, exc, code if code in STORAGE_ERRNOS else 0)
     return RunOutcome(task.run_id, True, time.perf_counter() - start, trapped=traj.trapped,
                       t_end=traj.t_end, host=host, pid=pid,
-                      record=stored_record(record, task.seed, task.run_id))
+                      record=stored_record(record, task.seed, task.run_id,
+                                           traj.outcome == "left_domain",
+                                           traj.stats.get("max_overlap", math.nan)))
 
 
 def _failed(task: RunTask, start: float, exc: Exception, code: int = 0,
