@@ -31,7 +31,7 @@ import numpy as np
 import rodfall
 from rodfall._kernels import lanes
 from rodfall._kernels.lanes import lanes_step
-from rodfall._kernels.records import MODE_VERLET, R_LIMIT, ROD_STATE
+from rodfall._kernels.records import MODE_VERLET, R_LIMIT, ROD_STATE, NeighbourLists
 from rodfall._kernels.stepping import integrate_steps
 from rodfall._kernels.workspace import Workspace, kernel_params
 
@@ -72,6 +72,23 @@ def drops(n_runs: int, rng: np.random.Generator) -> list[tuple[np.ndarray, np.nd
     return runs
 
 
+class _Field:
+    """No cell grid: the runs are stepped with their near list given."""
+
+    sorted_xy = np.zeros((1, 2))
+    sorted_ids = cell_start = np.zeros(1, np.int64)
+    n_cells = 1
+
+
+def _near_list(obstacles: np.ndarray) -> NeighbourLists:
+    """A near list of ``obstacles`` (n, 2), none touching yet (the far list empty)."""
+    n = len(obstacles)
+    empty = np.zeros(0)
+    return NeighbourLists(empty, empty, np.zeros(0, np.int64), obstacles[:, 0].copy(),
+                          obstacles[:, 1].copy(), np.arange(n, dtype=np.int64),
+                          np.zeros(n, np.bool_))
+
+
 def _params() -> rodfall.Params:
     return rodfall.Params(l=100.0, rho_l2=1e-4)
 
@@ -86,14 +103,12 @@ def engine_run(start: np.ndarray, obstacles: np.ndarray,
     ws = Workspace(rodfall.State(*start), n_samples=1)
     rod = ws.state[0]
     rod["disp_near"] = rod["disp_far"] = 0.0
-    n = len(obstacles)
-    near_x, near_y = obstacles[:, 0].copy(), obstacles[:, 1].copy()
-    ids = np.arange(n, dtype=np.int64)
+    rod["n_near"] = len(obstacles)
+    arrays = ws.arrays(_Field())
+    lists = _near_list(obstacles)
     t0 = time.perf_counter()
-    touch = np.zeros(n, np.bool_)
-    reason = integrate_steps(ws.state, ws.counters, kp, n_steps, near_x, near_y, ids, touch, n,
-                             ws.hist_id, ws.hist_xi, ws.hist_seen, ws.contacts,
-                             ws.contact_ids, ws.previous_ids)
+    reason = integrate_steps(ws.state, ws.counters, kp, n_steps, lists, arrays.friction,
+                             arrays.contacts)
     seconds = time.perf_counter() - t0
     if reason != R_LIMIT:
         raise RuntimeError(f"the engine stopped early (reason {reason}, status {rod['status']})")
@@ -117,13 +132,12 @@ def lane_run(runs: list[tuple[np.ndarray, np.ndarray]], n_steps: int) -> tuple[n
         rods[i] = Workspace(rodfall.State(*start), n_samples=1).state[0]
         rods[i]["n_near"] = n_near[i] = len(obstacles)
         rods[i]["disp_near"] = rods[i]["disp_far"] = 0.0
-        lanes.load_lane(S, C, i, rods[i], kp, obstacles[:, 0].copy(), obstacles[:, 1].copy(),
-                        np.zeros(len(obstacles), np.bool_), NX, NY, NT)
+        lanes.load_lane(S, C, i, rods[i], kp, _near_list(obstacles), NX, NY, NT)
     t0 = time.perf_counter()
     _steps(n_steps, S, C, W, step, n_limit, n_near, slots, NX, NY, NT)
     seconds = time.perf_counter() - t0
     for i in range(len(runs)):
-        lanes.store_lane(S, i, rods[i], np.zeros(len(runs[i][1]), np.bool_), NT)
+        lanes.store_lane(S, NT, i, rods[i], _near_list(runs[i][1]))
     return rods, seconds
 
 

@@ -50,12 +50,6 @@ def batchable(params: Params, method: Method) -> bool:
     return method in ("exact", "verlet") and params.mu == 0.0
 
 
-def _arrays(run: PreparedRun) -> list[np.ndarray]:
-    """A run's arrays, in the order ``run_lanes`` takes their typed lists."""
-    field, ws = run.field, run.ws
-    return [field.sorted_xy, field.sorted_ids, field.cell_start, ws.far_x, ws.far_y,
-            ws.far_id, ws.near_x, ws.near_y, ws.near_id, ws.near_touch, ws.hist_id, ws.hist_xi,
-            ws.hist_seen, ws.contacts, ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc]
 
 
 def _prepare_run(run: Mapping[str, Any]) -> PreparedRun:
@@ -104,19 +98,18 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
     counters = np.zeros(LANES, dtype=COUNTERS)
     n_stop = np.zeros(LANES, dtype=np.int64)
     n_end = np.zeros(LANES, dtype=np.int64)
-    n_cells = np.zeros(LANES, dtype=np.int64)
     busy = np.zeros(LANES, dtype=np.bool_)
     tally = np.zeros(4, dtype=np.int64) if tally is None else tally
     times = np.zeros((LANES, 2))  # each lane's run's share of wall and CPU seconds
     held: list[tuple[int, PreparedRun] | None] = [None] * LANES
-    lists: list[List] | None = None
+    arrays: List | None = None
     params: List | None = None
 
     caught = SimulationError if errors == "raise" else Exception
 
     def take(i: int) -> Iterator[tuple[int, Trajectory | Exception]]:
         """Set the next batchable run up in lane ``i``; others are simulated here."""
-        nonlocal lists, params
+        nonlocal arrays, params
         for index, spec in source:
             try:
                 run = _prepare_run(spec)
@@ -126,17 +119,15 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
             if not batchable(run.params, run.method):
                 yield index, _alone(spec, caught)
                 continue
-            if lists is None or params is None:  # typed lists take the first run's types
-                lists = [List([a] * LANES) for a in _arrays(run)]
+            if arrays is None or params is None:  # typed lists take the first run's types
+                arrays = List([run.ws.arrays(run.field)] * LANES)
                 params = List([run.kernel] * LANES)
-            for lst, a in zip(lists, _arrays(run), strict=True):
-                lst[i] = a
+            arrays[i] = run.ws.arrays(run.field)
             params[i] = run.kernel
             held[i] = (index, run)
             state[i], counters[i] = run.ws.state[0], run.ws.counters[0]
             n_end[i] = run.n_end
             n_stop[i] = min(run.n_end, _engine.CHUNK_STEPS)
-            n_cells[i] = run.field.n_cells
             busy[i] = True
             times[i] = 0.0
             return
@@ -144,12 +135,12 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
     for i in range(LANES):
         yield from take(i)
     while busy.any():
-        assert lists is not None and params is not None
+        assert arrays is not None and params is not None
         n_busy = int(busy.sum())
         before = counters["steps_integrated"].copy()
         wall, cpu = time.perf_counter(), time.thread_time()
-        lane, code = run_lanes(state, counters, params, n_stop, n_end, _engine.CHUNK_STEPS, busy,
-                               n_busy >= MIN_BUSY, tally, *lists[:3], n_cells, *lists[3:])
+        lane, code = run_lanes(state, counters, params, arrays, n_stop, n_end, busy,
+                               _engine.CHUNK_STEPS, n_busy >= MIN_BUSY, tally)
         wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
         share = np.where(busy, counters["steps_integrated"] - before + 1, 0)
         times += np.outer(share / share.sum(), [wall, cpu])
@@ -160,8 +151,7 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
         index, run = entry
         if code > 0:  # its far list outgrew the buffers
             run.ws.grow_lists(code)
-            for lst, a in zip(lists, _arrays(run), strict=True):
-                lst[lane] = a
+            arrays[lane] = run.ws.arrays(run.field)
             continue
         run.ws.state[0], run.ws.counters[0] = state[lane], counters[lane]
         held[lane] = None

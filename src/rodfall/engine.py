@@ -141,20 +141,17 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
     bar = (tqdm(total=duration, unit="t", leave=False,
                 bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]")
            if progress else None)  # tqdm costs ~0.1 ms even disabled: more than a run
+    arrays = ws.arrays(field)
     start, start_cpu = time.perf_counter(), time.thread_time()
     while ws.count("step") < n_end and ws.count("status") == _records.STATUS_RUNNING:
         before = ws.count("step")
         n_stop = min(n_end, before + CHUNK_STEPS)
         while True:
-            n_far = run_chunk(
-                ws.state, ws.counters, p, n_stop, field.sorted_xy, field.sorted_ids,
-                field.cell_start, field.n_cells, ws.far_x, ws.far_y, ws.far_id, ws.near_x,
-                ws.near_y, ws.near_id, ws.near_touch, ws.hist_id, ws.hist_xi, ws.hist_seen,
-                ws.contacts,
-                ws.contact_ids, ws.previous_ids, ws.out, ws.out_nc)
+            n_far = run_chunk(ws.state, ws.counters, p, n_stop, arrays)
             if n_far == 0:  # reached n_stop, trapped or stopped
                 break
             ws.grow_lists(n_far)  # the far list outgrew the buffers: resume with longer ones
+            arrays = ws.arrays(field)
         if bar is not None:
             bar.update((ws.count("step") - before) * params.dt)
     wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu

@@ -43,12 +43,12 @@ CHUNK_END = -2
 
 
 @jit
-def _leave_lane(S, i, step, state, counters, p, near_x, near_y, near_touch, NT):
+def _leave_lane(S, NT, i, step, state, counters, p, lists):
     """Hand lane ``i``'s run back to the driver after its last lane step: the state, the
     counts, and what comes next (stopped, free flight, or more stepping)."""
     rod = state[i]
     taken = step[i] - rod.step
-    contact = store_lane(S, i, rod, near_touch, NT)
+    contact = store_lane(S, NT, i, rod, lists)
     ctr = counters[i]
     ctr.steps_integrated += taken
     ctr.contact_steps_at_dt += taken
@@ -60,7 +60,7 @@ def _leave_lane(S, i, step, state, counters, p, near_x, near_y, near_touch, NT):
     rod.resume = RESUME_KEEP_STEPPING
     if penetrated:
         rod.status = STATUS_PENETRATED
-        rod.exit_overlap, rod.exit_vn = exit_contact(rod, p, near_x, near_y, rod.n_near)
+        rod.exit_overlap, rod.exit_vn = exit_contact(rod, p, lists)
     elif touching:
         if rod.trap_count >= p.trap_steps:
             rod.status = STATUS_TRAPPED
@@ -70,20 +70,14 @@ def _leave_lane(S, i, step, state, counters, p, near_x, near_y, near_touch, NT):
         rod.resume = RESUME_KEEP_PLANNING
 
 
-@jit(nrt=True)  # the typed lists' items are reference counted
-def _drive(i, state, counters, p, n_stop, n_end, chunk_steps, batched, xy_sorted,
-           ids_sorted, cell_start, n_cells, far_x, far_y, far_id, near_x, near_y, near_id,
-           near_touch, hist_id, hist_xi, hist_seen, con, con_id, con_before, out, out_nc):
+@jit
+def _drive(i, state, counters, p, arrays, n_stop, n_end, chunk_steps, batched):
     """Drive lane ``i``'s run (as ``simulate`` does, chunk by chunk) until its next step is
     the lanes' (``IN_CONTACT``), it needs longer lists (the far list's length), its chunk
     ended (``CHUNK_END``: the next one is set up) or the run ended (0). Only the exact
     and velocity-Verlet methods without friction are ever batched."""
     batched = batched and p.mode != MODE_FAST and p.mu == 0.0
-    code = run_chunk(state[i:i + 1], counters[i:i + 1], p, n_stop[i], xy_sorted[i],
-                     ids_sorted[i], cell_start[i], n_cells[i], far_x[i], far_y[i], far_id[i],
-                     near_x[i], near_y[i], near_id[i], near_touch[i], hist_id[i], hist_xi[i],
-                     hist_seen[i], con[i], con_id[i], con_before[i], out[i], out_nc[i],
-                     batched)
+    code = run_chunk(state[i:i + 1], counters[i:i + 1], p, n_stop[i], arrays, batched)
     if code != 0:
         return code
     rod = state[i]
@@ -93,21 +87,19 @@ def _drive(i, state, counters, p, n_stop, n_end, chunk_steps, batched, xy_sorted
     return CHUNK_END
 
 
-@jit(nrt=True)
-def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched, tally,
-              xy_sorted, ids_sorted, cell_start, n_cells, far_x, far_y, far_id, near_x, near_y,
-              near_id, near_touch, hist_id, hist_xi, hist_seen, con, con_id, con_before, out,
-              out_nc):
+@jit(nrt=True)  # the typed lists' items are reference counted
+def run_lanes(state, counters, params, arrays, n_stop, n_end, busy, chunk_steps, batched,
+              tally):
     """Advance the runs of the ``busy`` lanes until one of them ends or outgrows its lists.
 
     ``state, counters`` (LANES,): each lane's ``ROD_STATE`` and ``COUNTERS`` record;
-    ``n_stop, n_end, busy`` (LANES,): the end of each run's current chunk (advanced
-    here) and of the run, and which lanes hold a run; ``params``: a typed list of each
-    lane's ``KernelParams`` (any conditions); ``n_cells`` (LANES,) and the rest: typed
-    lists of each lane's arrays, as :func:`.driver.run_chunk` takes them. ``batched``:
-    contact steps in lanes (else each run is driven alone, as ``simulate`` does).
-    ``tally`` (4,) int64 is added to: lane steps taken (all lanes), steps of lanes in
-    use, lanes leaving, runs entering the lanes.
+    ``params`` and ``arrays``: typed lists of each lane's ``KernelParams`` (any
+    conditions) and :class:`~.records.RunArrays`, as :func:`.driver.run_chunk` takes
+    them; ``n_stop, n_end, busy`` (LANES,): the end of each run's current chunk
+    (advanced here) and of the run, and which lanes hold a run. ``batched``: contact steps
+    in lanes (else each run is driven alone, as ``simulate`` does). ``tally`` (4,) int64
+    is added to: lane steps taken (all lanes), steps of lanes in use, lanes leaving, runs
+    entering the lanes.
 
     Returns ``(lane, code)``: that lane's run ended (``code`` 0: trapped, stopped or at
     ``n_end``), its far list needs ``code`` slots (grow its buffers and call again) or its
@@ -121,7 +113,7 @@ def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched
     capacity = 1
     for i in range(K):
         if busy[i]:
-            capacity = max(capacity, near_x[i].shape[0])
+            capacity = max(capacity, arrays[i].lists.near_x.shape[0])
     NX = np.zeros(capacity * K)
     NY = np.zeros(capacity * K)
     NT = np.zeros(capacity * K)
@@ -135,30 +127,26 @@ def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched
         for i in range(K):
             if not pending[i]:
                 continue
-            code = _drive(i, state, counters, params[i], n_stop, n_end, chunk_steps, batched,
-                          xy_sorted, ids_sorted, cell_start, n_cells, far_x, far_y, far_id,
-                          near_x, near_y, near_id, near_touch, hist_id, hist_xi, hist_seen,
-                          con, con_id, con_before, out, out_nc)
+            code = _drive(i, state, counters, params[i], arrays[i], n_stop, n_end,
+                          chunk_steps, batched)
             if code != IN_CONTACT:
                 for other in range(K):  # the others go on from their records next call
                     if in_lanes[other]:
-                        _leave_lane(S, other, step, state, counters, params[other],
-                                    near_x[other], near_y[other], near_touch[other], NT)
+                        _leave_lane(S, NT, other, step, state, counters, params[other],
+                                    arrays[other].lists)
                 return i, code
             pending[i] = False
             in_lanes[i] = True
             tally[3] += 1
             rod = state[i]
-            load_lane(S, C, i, rod, params[i], near_x[i], near_y[i], near_touch[i], NX, NY, NT)
+            load_lane(S, C, i, rod, params[i], arrays[i].lists, NX, NY, NT)
             step[i], n_limit[i], n_near[i] = rod.step, rod.n_limit, rod.n_near
         if not in_lanes.any():
             return -1, 0
-        n_slots = 0
+        # the lanes' part: contact steps until a lane leaves
+        n_slots = n_in = 0
         for i in range(K):
             n_slots = max(n_slots, n_near[i])
-        # the lanes' part: contact steps until a lane leaves
-        n_in = 0
-        for i in range(K):
             n_in += 1 if in_lanes[i] else 0
         ticks = 1
         while lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY, NT) == 0:
@@ -168,8 +156,7 @@ def run_lanes(state, counters, params, n_stop, n_end, chunk_steps, busy, batched
         for i in range(K):
             if S[LEAVE * K + i] > 0.0:
                 tally[2] += 1
-                _leave_lane(S, i, step, state, counters, params[i], near_x[i], near_y[i],
-                            near_touch[i], NT)
+                _leave_lane(S, NT, i, step, state, counters, params[i], arrays[i].lists)
                 in_lanes[i] = False
                 pending[i] = True
                 n_near[i] = 0

@@ -41,16 +41,17 @@ def pair_normal_force(s, nx, ny, q2, ux, uy, vx, vy, om, radius, k, eta):
 
 
 @jit
-def exit_contact(rod, p, near_x, near_y, n_near):
+def exit_contact(rod, p, lists):
     """``(overlap, v_n)`` of the deepest contact past the guard (``q^2 <
-    PENETRATION_Q2 r^2``) in the state record ``rod``, among the ``n_near`` near obstacles;
-    ``(0, 0)`` if none. Taken from the state a run stopped in (``STATUS_PENETRATED``),
-    the same whichever kernel took its last step."""
+    PENETRATION_Q2 r^2``) in the state record ``rod``, among its ``rod.n_near`` near
+    obstacles (:class:`~.records.NeighbourLists`); ``(0, 0)`` if none. Taken from the
+    state a run stopped in (``STATUS_PENETRATED``), the same whichever kernel took its
+    last step."""
     r = p.radius
     overlap = v_n = 0.0
-    for j in range(n_near):
-        s, nx, ny, q2 = closest_point(near_x[j] - rod.x, near_y[j] - rod.y, rod.ux, rod.uy,
-                                      p.half_length)
+    for j in range(rod.n_near):
+        s, nx, ny, q2 = closest_point(lists.near_x[j] - rod.x, lists.near_y[j] - rod.y,
+                                      rod.ux, rod.uy, p.half_length)
         if q2 < PENETRATION_Q2 * (r * r) and r - math.sqrt(q2) > overlap:
             q, v = pair_normal_force(
                 s, nx, ny, q2, rod.ux, rod.uy, rod.vx, rod.vy, rod.omega, r, p.k, p.eta)[3:5]

@@ -4,13 +4,18 @@ It alternates exact free-flight jumps (:mod:`.flight`) with stepping near obstac
 (:mod:`.stepping`), keeps the neighbour lists exact (:mod:`.neighbors`), and writes the
 samples (:mod:`.sampling`). The Python layer calls it in chunks of a fixed number of
 steps (``engine.CHUNK_STEPS``) so it can show progress; everything a chunk needs to
-continue is carried in the state record, the counters and the friction history. A chunk
-boundary recentres the frame and rebuilds the lists, which changes the trajectory at
-rounding level (and contacts amplify it), so ``CHUNK_STEPS`` is part of the algorithm
-that the pinned checksums fix; the progress bar never changes it. A call that stops
-because the neighbour lists outgrew their buffers is not such a boundary: it returns at
-a far-list rebuild, before changing anything, and the next call repeats that rebuild
-(its displacement bounds start infinite) in the same mode, planning or stepping.
+continue is carried in the state record (the lists' lengths too), the counters and the
+arrays of :class:`~.records.RunArrays`. A chunk boundary recentres the frame and
+rebuilds the lists, which changes the trajectory at rounding level (and contacts amplify
+it), so ``CHUNK_STEPS`` is part of the algorithm that the pinned checksums fix; the
+progress bar never changes it. A call that stops because the neighbour lists outgrew
+their buffers is not such a boundary: it returns at a far-list rebuild, before changing
+anything, and the next call repeats that rebuild (its displacement bounds start
+infinite) in the same mode, planning or stepping.
+
+One pass of the driver's loop is three named phases: the sample due
+(:func:`take_sample`), the lists (:func:`keep_lists_exact`), then a jump
+(:func:`jump_ahead`) or a stretch of steps (:func:`.stepping.integrate_steps`).
 """
 
 import math
@@ -66,17 +71,11 @@ def _next_sample(i_sample, n_samples, sample_every):
 
 
 @jit
-def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_cells,
-              far_x, far_y, far_id, near_x, near_y, near_id, near_touch, hist_id, hist_xi,
-              hist_seen, con, con_id, con_before, out, out_nc, batched=False):
+def run_chunk(state, counters, p, n_stop, arrays, batched=False):
     """Advance the run in ``state[0]`` to step ``n_stop`` (or trapping, or an error).
 
-    ``xy_sorted, ids_sorted, cell_start, n_cells`` are the obstacle field's cell grid;
-    ``far_*`` and ``near_*`` (all six one length: the near list is filtered from the
-    far one) hold the neighbour lists, ``near_touch`` which near obstacles touch (as
-    the last step found them); ``hist_*`` the
-    friction springs; ``con, con_id, con_before`` the fast method's contacts; ``out``
-    (n_samples, 6) and ``out_nc`` (n_samples,) receive the samples.
+    ``arrays`` (:class:`~.records.RunArrays`): the obstacle field's cell grid, the
+    neighbour lists, the friction springs, the fast method's contacts and the samples.
 
     Returns 0, or the far list's length when it outgrew the list buffers: the run then
     stopped just before that list (the state says how to resume), and the caller grows
@@ -85,109 +84,137 @@ def run_chunk(state, counters, p, n_stop, xy_sorted, ids_sorted, cell_start, n_c
 
     ``batched`` (exact and velocity-Verlet methods without friction): return
     ``IN_CONTACT`` before a velocity-Verlet step in contact instead of taking it, with the
-    lists' lengths and the step limit in the state (``n_far, n_near, n_limit``); the lanes
-    (:mod:`.lanes`) take the contact steps and hand the run back with ``resume`` set to
-    ``RESUME_KEEP_*``, and a call with the same ``n_stop`` goes on with the same lists, as
-    if it had taken those steps itself.
+    step limit in the state (``n_limit``); the lanes (:mod:`.lanes`) take the contact
+    steps and hand the run back with ``resume`` set to ``RESUME_KEEP_*``, and a call with
+    the same ``n_stop`` goes on with the same lists, as if it had taken those steps
+    itself.
     """
-    rod = state[0]
-    ctr = counters[0]
-    h = p.half_length
-    n_samples = out.shape[0]
-    n_far = n_near = 0
-    if rod.resume == RESUME_KEEP_PLANNING or rod.resume == RESUME_KEEP_STEPPING:
-        # back from the lanes: the lists are as they were
-        planning = rod.resume == RESUME_KEEP_PLANNING
-        n_far, n_near = rod.n_far, rod.n_near
-        rod.resume = RESUME_NONE
-    else:
-        rod.disp_far = math.inf
-        rod.disp_near = math.inf
-        if rod.resume != RESUME_NONE:  # after the lists outgrew their buffers
-            planning = rod.resume == RESUME_PLANNING
-            rod.resume = RESUME_NONE
-        else:
-            planning = p.mode != MODE_VERLET and rod.n_overlap == 0
-
+    rod, ctr = state[0], counters[0]
+    planning = resume(rod, p)
     while rod.step < n_stop and rod.status == STATUS_RUNNING:
-        n = rod.step
-        next_sample = _next_sample(rod.next_sample, n_samples, p.sample_every)
-        if n == next_sample:
-            if not is_finite(rod):
-                rod.status = STATUS_NONFINITE
-                break
-            record_sample(out, out_nc, rod.next_sample, rod)
-            rod.next_sample += 1
-            next_sample = _next_sample(rod.next_sample, n_samples, p.sample_every)
-
-        # -- keep the neighbour lists exact -----------------------------------------------
+        next_sample = take_sample(rod, p, arrays.samples)
+        if rod.status != STATUS_RUNNING:
+            break
+        n_far = keep_lists_exact(rod, ctr, p, arrays.grid, arrays.lists, planning)
+        if n_far > 0:  # stop before the list; this step's sample is taken
+            return n_far
+        if rod.status != STATUS_RUNNING:
+            break
         if planning:
-            rebuild_far = rod.disp_far > 0.5 * p.margin_far
-        else:
-            rebuild_far = (rod.disp_near >= p.margin_near
-                           and rod.disp_far + p.margin_near >= p.margin_far)
-        if rebuild_far:
-            if not is_finite(rod):
-                rod.status = STATUS_NONFINITE
-                break
-            kx, ky = _origin_shift(rod)
-            n_far = query_capsule(
-                rod.x - kx, rod.y - ky, _wrap(rod.shift_x + kx, p.box),
-                _wrap(rod.shift_y + ky, p.box), rod.ux, rod.uy, h, p.radius + p.margin_far,
-                xy_sorted, ids_sorted, cell_start, n_cells, p.box, far_x, far_y, far_id)
-            if n_far > far_x.shape[0]:  # stop before the list; this step's sample is taken
-                rod.resume = RESUME_PLANNING if planning else RESUME_STEPPING
-                return n_far
-            rod.x -= kx
-            rod.y -= ky
-            rod.shift_x += kx
-            rod.shift_y += ky
-            rod.disp_far = 0.0
-            rod.disp_near = math.inf
-            ctr.far_list_builds += 1
-        if not planning and rod.disp_near >= p.margin_near:
-            n_near = filter_near(rod.x, rod.y, rod.ux, rod.uy, h, p.radius + p.margin_near,
-                                 far_x, far_y, far_id, n_far, near_x, near_y, near_id,
-                                 p.radius * p.radius, near_touch)
-            rod.disp_near = 0.0
-            ctr.near_list_builds += 1
-
-        if planning:
-            # -- exact free flight: jump as many steps as provably stay collision-free ---
-            n_jump = free_flight_steps(rod.x, rod.y, rod.ux, rod.uy, rod.vx, rod.vy,
-                                       rod.omega, far_x, far_y, n_far, h, p.radius, p.g,
-                                       p.dt, p.margin_far - rod.disp_far)
-            n_jump = min(n_jump, n_stop - n)
-            if n_jump < K_MIN:
-                planning = False
-                continue
-            rod.next_sample = record_flight_samples(out, out_nc, rod.next_sample, n, n_jump,
-                                                    p.sample_every, rod, p.g, p.dt)
-            moved = jump(rod, n_jump, p.g, p.dt, h)
-            rod.disp_far += moved
-            rod.disp_near += moved
-            rod.step = n + n_jump
-            rod.trap_count = 0
-            ctr.steps_jumped += n_jump
-            ctr.n_jumps += 1
+            planning = jump_ahead(rod, ctr, p, arrays.lists, arrays.samples, n_stop)
             continue
-
         # -- near obstacles: steps of dt, exact free multi-steps, sustained steps ----------
         n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
-        reason = integrate_steps(state, counters, p, n_limit, near_x, near_y, near_id,
-                                 near_touch, n_near, hist_id, hist_xi, hist_seen, con, con_id,
-                                 con_before, batched)
+        reason = integrate_steps(state, counters, p, n_limit, arrays.lists, arrays.friction,
+                                 arrays.contacts, batched)
         if reason == R_FREE:
             planning = True
         elif reason == R_CONTACT:
-            rod.n_far, rod.n_near, rod.n_limit = n_far, n_near, n_limit
+            rod.n_limit = n_limit
             return IN_CONTACT
         elif rod.status == STATUS_PENETRATED:
-            rod.exit_overlap, rod.exit_vn = exit_contact(rod, p, near_x, near_y, n_near)
-
+            rod.exit_overlap, rod.exit_vn = exit_contact(rod, p, arrays.lists)
     # the final state after the last step is a sample if it falls on the grid
+    out, out_nc = arrays.samples
     i_sample = rod.next_sample
-    if i_sample < n_samples and rod.step == i_sample * p.sample_every:
+    if i_sample < out.shape[0] and rod.step == i_sample * p.sample_every:
         record_sample(out, out_nc, i_sample, rod)
         rod.next_sample = i_sample + 1
     return 0
+
+
+@jit(inline="always")
+def resume(rod, p):
+    """Where a call starts: planning a jump or stepping. Back from the lanes the lists are
+    as they were; otherwise they are rebuilt first (their displacement bounds infinite)."""
+    mode = rod.resume
+    rod.resume = RESUME_NONE
+    if mode == RESUME_KEEP_PLANNING or mode == RESUME_KEEP_STEPPING:
+        return mode == RESUME_KEEP_PLANNING
+    rod.disp_far = math.inf
+    rod.disp_near = math.inf
+    rod.n_far = rod.n_near = 0
+    if mode != RESUME_NONE:  # after the lists outgrew their buffers
+        return mode == RESUME_PLANNING
+    return p.mode != MODE_VERLET and rod.n_overlap == 0
+
+
+@jit(inline="always")
+def take_sample(rod, p, samples):
+    """Record the sample due at this step, if one is; returns the step of the next sample
+    (-1 if none is left). A state that is not finite stops the run instead."""
+    out, out_nc = samples
+    n_samples = out.shape[0]
+    next_sample = _next_sample(rod.next_sample, n_samples, p.sample_every)
+    if rod.step == next_sample:
+        if not is_finite(rod):
+            rod.status = STATUS_NONFINITE
+            return next_sample
+        record_sample(out, out_nc, rod.next_sample, rod)
+        rod.next_sample += 1
+        next_sample = _next_sample(rod.next_sample, n_samples, p.sample_every)
+    return next_sample
+
+
+@jit(inline="always")
+def keep_lists_exact(rod, ctr, p, grid, lists, planning):
+    """Rebuild the far list (recentring the frame) and the near list where their margins
+    are used up. Returns 0, or the far list's length when it outgrew the buffers (the run
+    stops before it, ``resume`` says how to go on). A state that is not finite stops the
+    run instead of a far list."""
+    if planning:
+        rebuild_far = rod.disp_far > 0.5 * p.margin_far
+    else:
+        rebuild_far = (rod.disp_near >= p.margin_near
+                       and rod.disp_far + p.margin_near >= p.margin_far)
+    if rebuild_far:
+        if not is_finite(rod):
+            rod.status = STATUS_NONFINITE
+            return 0
+        kx, ky = _origin_shift(rod)
+        n_far = query_capsule(
+            rod.x - kx, rod.y - ky, _wrap(rod.shift_x + kx, p.box),
+            _wrap(rod.shift_y + ky, p.box), rod.ux, rod.uy, p.half_length,
+            p.radius + p.margin_far, grid.xy_sorted, grid.ids_sorted, grid.cell_start,
+            grid.n_cells, p.box, lists.far_x, lists.far_y, lists.far_id)
+        if n_far > lists.far_x.shape[0]:
+            rod.resume = RESUME_PLANNING if planning else RESUME_STEPPING
+            return n_far
+        rod.n_far = n_far
+        rod.x -= kx
+        rod.y -= ky
+        rod.shift_x += kx
+        rod.shift_y += ky
+        rod.disp_far = 0.0
+        rod.disp_near = math.inf
+        ctr.far_list_builds += 1
+    if not planning and rod.disp_near >= p.margin_near:
+        rod.n_near = filter_near(rod, p, lists)
+        rod.disp_near = 0.0
+        ctr.near_list_builds += 1
+    return 0
+
+
+@jit(inline="always")
+def jump_ahead(rod, ctr, p, lists, samples, n_stop):
+    """Exact free flight: jump as many steps as provably stay collision-free (the far
+    list's bound), filling the samples inside. Returns whether to go on planning (False
+    when no jump of ``K_MIN`` steps is safe: stepping takes over)."""
+    n = rod.step
+    n_jump = free_flight_steps(rod.x, rod.y, rod.ux, rod.uy, rod.vx, rod.vy, rod.omega,
+                               lists.far_x, lists.far_y, rod.n_far, p.half_length, p.radius,
+                               p.g, p.dt, p.margin_far - rod.disp_far)
+    n_jump = min(n_jump, n_stop - n)
+    if n_jump < K_MIN:
+        return False
+    out, out_nc = samples
+    rod.next_sample = record_flight_samples(out, out_nc, rod.next_sample, n, n_jump,
+                                            p.sample_every, rod, p.g, p.dt)
+    moved = jump(rod, n_jump, p.g, p.dt, p.half_length)
+    rod.disp_far += moved
+    rod.disp_near += moved
+    rod.step = n + n_jump
+    rod.trap_count = 0
+    ctr.steps_jumped += n_jump
+    ctr.n_jumps += 1
+    return True

@@ -48,8 +48,12 @@ def history_slot(hist_id, n_hist, obstacle):
 
 
 @jit(inline="always")
-def pair_friction_force(xi, s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t, mu, dt):
+def pair_friction_force(xi, geometry, motion, p, dt):
     """Tangential force of one overlapping obstacle over a step of length ``dt``.
+
+    ``geometry = (s, unx, uny, q, f_n)``: the contact's axial coordinate, normal,
+    distance and normal force; ``motion = (ux, uy, vx, vy, omega)``; ``p`` the
+    run's constants (``k_t, eta_t, mu``).
 
     The spring ``xi`` (before the step) is a scalar along ``u_t``: in 2D the tangent is
     one-dimensional, so this is the magnitude-preserving re-projection onto the current
@@ -60,8 +64,10 @@ def pair_friction_force(xi, s, unx, uny, q, f_n, ux, uy, vx, vy, om, k_t, eta_t,
     Returns ``(fx, fy, torque, f_t, xi)``: the force on the rod, its torque, the force
     along ``u_t`` and the spring after the step.
     """
+    s, unx, uny, q, f_n = geometry
+    ux, uy, vx, vy, om = motion
     v_t = -(vx - om * s * uy) * uny + (vy + om * s * ux) * unx + om * q
-    f_t, xi = tangential_force(xi + v_t * dt, v_t, f_n, k_t, eta_t, mu)
+    f_t, xi = tangential_force(xi + v_t * dt, v_t, f_n, p.k_t, p.eta_t, p.mu)
     return -f_t * uny, f_t * unx, f_t * (s * (ux * unx + uy * uny) + q), f_t, xi
 
 

@@ -50,10 +50,11 @@ UNTOUCHED, TOUCHING, NEW_CONTACT = 0.0, 1.0, 2.0
 
 
 @jit
-def load_lane(S, C, i, rod, p, near_x, near_y, near_touch, NX, NY, NT):
+def load_lane(S, C, i, rod, p, lists, NX, NY, NT):
     """Put the run in ``rod`` (a ``ROD_STATE`` record; constants ``p``) into lane ``i``
-    with its near list (``rod.n_near`` obstacles of ``near_x, near_y``, whether each
-    touches in ``near_touch``) in the lane's slots of ``NX, NY, NT``."""
+    with its near list (``rod.n_near`` obstacles of ``lists``, a
+    :class:`~.records.NeighbourLists`: positions, whether each touches) in the lane's
+    slots of ``NX, NY, NT``."""
     K = LANES
     r = p.radius
     C[C_H * K + i], C[C_R * K + i], C[C_K * K + i], C[C_ETA * K + i] = \
@@ -81,15 +82,15 @@ def load_lane(S, C, i, rod, p, near_x, near_y, near_touch, NX, NY, NT):
     S[ACTIVE * K + i] = 1.0
     S[MIN_CONTACT_Q2 * K + i], S[MAX_VN * K + i] = rod.min_contact_q2, rod.max_vn
     for j in range(rod.n_near):
-        NX[j * K + i] = near_x[j]
-        NY[j * K + i] = near_y[j]
-        NT[j * K + i] = TOUCHING if near_touch[j] else UNTOUCHED
+        NX[j * K + i] = lists.near_x[j]
+        NY[j * K + i] = lists.near_y[j]
+        NT[j * K + i] = TOUCHING if lists.near_touch[j] else UNTOUCHED
 
 
 @jit
-def store_lane(S, i, rod, near_touch, NT):
-    """Write lane ``i`` back into ``rod`` (and ``near_touch``, its ``rod.n_near`` near
-    obstacles) and free the lane. Returns the contact steps the lane took (steps with an
+def store_lane(S, NT, i, rod, lists):
+    """Write lane ``i`` back into ``rod`` (and ``lists.near_touch``, its ``rod.n_near``
+    near obstacles) and free the lane. Returns the contact steps the lane took (steps with an
     obstacle touching, penetrations excepted)."""
     K = LANES
     rod.x, rod.comp_x, rod.y, rod.comp_y = S[X * K + i], S[CX * K + i], S[Y * K + i], S[CY * K + i]
@@ -105,7 +106,7 @@ def store_lane(S, i, rod, near_touch, NT):
     rod.n_overlap = int(S[N_OVERLAP * K + i])
     rod.min_contact_q2, rod.max_vn = S[MIN_CONTACT_Q2 * K + i], S[MAX_VN * K + i]
     for j in range(rod.n_near):
-        near_touch[j] = NT[j * K + i] != UNTOUCHED
+        lists.near_touch[j] = NT[j * K + i] != UNTOUCHED
     S[ACTIVE * K + i] = 0.0
     return int(S[CONTACT * K + i])
 
@@ -132,11 +133,22 @@ def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY, NT):
     stops at and its near obstacles (0 in a free lane); ``n_slots`` the most near obstacles
     of any lane; ``NX, NY, NT`` the near obstacles and whether each touched at the last
     step (updated), slot ``j`` of lane ``i`` at ``j * LANES + i``; ``W`` (N_SCRATCH *
-    LANES,) scratch. Returns how many lanes in use must
-    leave (row ``LEAVE``): the driver takes their next step.
+    LANES,) scratch. Returns how many lanes in use must leave (row ``LEAVE``): the driver
+    takes their next step. The step's phases are the engine's (:mod:`.stepping`): kick
+    and drift, the forces, the second half kick with the book-keeping.
     """
+    lanes_kick_and_drift(S, C, step)
+    for j in range(n_slots):
+        lanes_slot_forces(S, C, W, j, n_near, NX, NY, NT)
+    return lanes_kick_and_leave(S, C, step, n_limit)
+
+
+@jit(inline="always")
+def lanes_kick_and_drift(S, C, step):
+    """Half kick, drift (Kahan sums), the axis rotated from its reference (resynchronised
+    from ``theta`` where due, :func:`.verlet.advance_axis`), the lists' displacement
+    bounds; clears this step's force sums."""
     K = LANES
-    # -- half kick, drift (Kahan sums), the axis rotated from its reference --------------
     for i in range(K):
         hdt, dt, g = C[C_HDT * K + i], C[C_DT * K + i], C[C_G * K + i]
         inv_m, inv_i = C[C_INV_M * K + i], C[C_INV_I * K + i]
@@ -180,55 +192,66 @@ def lanes_step(S, C, W, step, n_limit, n_near, n_slots, NX, NY, NT):
             S[UX * K + i] = S[UXR * K + i] = math.cos(S[TH * K + i])
             S[UY * K + i] = S[UYR * K + i] = math.sin(S[TH * K + i])
             S[TURNED * K + i] = 0.0
-    # -- forces, slot by slot over the lanes: closest points first, then the square
-    # roots and divisions (the divider's throughput bounds the step) where a lane touches
-    for j in range(n_slots):
-        n_touching = n_new = 0
+
+
+@jit(inline="always")
+def lanes_slot_forces(S, C, W, j, n_near, NX, NY, NT):
+    """The forces of near slot ``j`` over the lanes: closest points first, then the
+    square roots and divisions (the divider's throughput bounds the step) where a lane
+    touches; the touching marks and, at a contact's first step (rare), its ``v_n``."""
+    K = LANES
+    n_touching = n_new = 0
+    for i in range(K):
+        h, r2 = C[C_H * K + i], C[C_R2 * K + i]
+        ux, uy = S[UX * K + i], S[UY * K + i]
+        dx = NX[j * K + i] - S[X * K + i]
+        dy = NY[j * K + i] - S[Y * K + i]
+        s = min(max(dx * ux + dy * uy, -h), h)
+        nx = dx - s * ux
+        ny = dy - s * uy
+        q2 = nx * nx + ny * ny
+        used = j < n_near[i]
+        touching = used & (not q2 >= r2)  # as the engine's branch: NaN touches
+        W[i], W[K + i], W[2 * K + i], W[3 * K + i] = s, nx, ny, q2
+        new = touching & (NT[j * K + i] == UNTOUCHED)
+        NT[j * K + i] = (NEW_CONTACT if new else TOUCHING) if touching else UNTOUCHED
+        n_touching += 1 if touching else 0
+        n_new += 1 if new else 0
+        free_q2 = q2 if used & (q2 >= r2) else math.inf
+        S[MIN_Q2 * K + i] = min(S[MIN_Q2 * K + i], free_q2)
+    if n_touching == 0:
+        return
+    for i in range(K):
+        r, k, eta = C[C_R * K + i], C[C_K * K + i], C[C_ETA * K + i]
+        s, nx, ny, q2 = W[i], W[K + i], W[2 * K + i], W[3 * K + i]
+        touching = NT[j * K + i] != UNTOUCHED
+        pushing = touching & (not q2 < C[C_PEN2 * K + i])
+        ux, uy = S[UX * K + i], S[UY * K + i]
+        q = math.sqrt(q2)
+        unx = nx / q
+        uny = ny / q
+        om = S[OM * K + i]
+        v_n = (S[VX * K + i] - om * s * uy) * unx + (S[VY * K + i] + om * s * ux) * uny
+        f_n = k * (r - q) + eta * v_n
+        f_n = f_n if f_n > 0.0 else 0.0
+        S[FX * K + i] += -f_n * unx if pushing else 0.0
+        S[FY * K + i] += -f_n * uny if pushing else 0.0
+        S[TAU * K + i] += -f_n * s * (ux * uny - uy * unx) if pushing else 0.0
+        S[N_OVERLAP * K + i] += 1.0 if touching else 0.0
+        S[PENETRATED * K + i] += 1.0 if touching & (not pushing) else 0.0
+        S[MIN_CONTACT_Q2 * K + i] = min(S[MIN_CONTACT_Q2 * K + i],
+                                         q2 if touching else math.inf)
+    if n_new > 0:  # a contact's first step (rare): its v_n, as the step computed it
         for i in range(K):
-            h, r2 = C[C_H * K + i], C[C_R2 * K + i]
-            ux, uy = S[UX * K + i], S[UY * K + i]
-            dx = NX[j * K + i] - S[X * K + i]
-            dy = NY[j * K + i] - S[Y * K + i]
-            s = min(max(dx * ux + dy * uy, -h), h)
-            nx = dx - s * ux
-            ny = dy - s * uy
-            q2 = nx * nx + ny * ny
-            used = j < n_near[i]
-            touching = used & (not q2 >= r2)  # as the engine's branch: NaN touches
-            W[i], W[K + i], W[2 * K + i], W[3 * K + i] = s, nx, ny, q2
-            new = touching & (NT[j * K + i] == UNTOUCHED)
-            NT[j * K + i] = (NEW_CONTACT if new else TOUCHING) if touching else UNTOUCHED
-            n_touching += 1 if touching else 0
-            n_new += 1 if new else 0
-            free_q2 = q2 if used & (q2 >= r2) else math.inf
-            S[MIN_Q2 * K + i] = min(S[MIN_Q2 * K + i], free_q2)
-        if n_touching == 0:
-            continue
-        for i in range(K):
-            r, k, eta = C[C_R * K + i], C[C_K * K + i], C[C_ETA * K + i]
-            s, nx, ny, q2 = W[i], W[K + i], W[2 * K + i], W[3 * K + i]
-            touching = NT[j * K + i] != UNTOUCHED
-            pushing = touching & (not q2 < C[C_PEN2 * K + i])
-            ux, uy = S[UX * K + i], S[UY * K + i]
-            q = math.sqrt(q2)
-            unx = nx / q
-            uny = ny / q
-            om = S[OM * K + i]
-            v_n = (S[VX * K + i] - om * s * uy) * unx + (S[VY * K + i] + om * s * ux) * uny
-            f_n = k * (r - q) + eta * v_n
-            f_n = f_n if f_n > 0.0 else 0.0
-            S[FX * K + i] += -f_n * unx if pushing else 0.0
-            S[FY * K + i] += -f_n * uny if pushing else 0.0
-            S[TAU * K + i] += -f_n * s * (ux * uny - uy * unx) if pushing else 0.0
-            S[N_OVERLAP * K + i] += 1.0 if touching else 0.0
-            S[PENETRATED * K + i] += 1.0 if touching & (not pushing) else 0.0
-            S[MIN_CONTACT_Q2 * K + i] = min(S[MIN_CONTACT_Q2 * K + i],
-                                             q2 if touching else math.inf)
-        if n_new > 0:  # a contact's first step (rare): its v_n, as the step computed it
-            for i in range(K):
-                if NT[j * K + i] == NEW_CONTACT:
-                    S[MAX_VN * K + i] = max(S[MAX_VN * K + i], _normal_speed(S, W, i))
-    # -- second half kick, the trapping rule, who leaves -----------------------------------
+            if NT[j * K + i] == NEW_CONTACT:
+                S[MAX_VN * K + i] = max(S[MAX_VN * K + i], _normal_speed(S, W, i))
+
+
+@jit(inline="always")
+def lanes_kick_and_leave(S, C, step, n_limit):
+    """The second half kick, the trapping rule, and who leaves (row ``LEAVE``; returns how
+    many lanes in use do)."""
+    K = LANES
     n_leave = 0
     for i in range(K):
         hdt, g = C[C_HDT * K + i], C[C_G * K + i]

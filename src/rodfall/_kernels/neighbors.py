@@ -173,17 +173,22 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
 
 
 @jit
-def filter_near(x, y, ux, uy, h, reach, far_x, far_y, far_id, n_far, near_x, near_y, near_id,
-                r2, near_touch):
-    """The near list: obstacles of the far list closer than ``reach`` to the segment,
-    written into ``near_x, near_y, near_id`` (at least ``n_far`` long); returns their count.
-    ``near_touch`` receives whether each touches the rod now (``q^2 < r2``, NaN touching,
-    as in the stepping loop), which the stepping loop keeps up to date so that it knows a
-    contact's first step.
+def filter_near(rod, p, lists):
+    """The near list: obstacles of the far list (``rod.n_far``) closer than ``d/2 + a +
+    margin_near`` to the segment of the state record ``rod``, written into ``lists.near_*``
+    (at least ``n_far`` long); returns their count. ``near_touch`` receives whether each
+    touches the rod now (``q^2 < r^2``, NaN touching, as in the stepping loop), which the
+    stepping loop keeps up to date so that it knows a contact's first step.
     """
+    reach = p.radius + p.margin_near
     reach2 = reach * reach
+    r2 = p.radius * p.radius
+    x, y, ux, uy, h = rod.x, rod.y, rod.ux, rod.uy, p.half_length
+    far_x, far_y, far_id = lists.far_x, lists.far_y, lists.far_id
+    near_x, near_y, near_id, near_touch = lists.near_x, lists.near_y, lists.near_id, \
+        lists.near_touch
     n_near = 0
-    for j in range(n_far):
+    for j in range(rod.n_far):
         q2 = segment_distance_sq(far_x[j] - x, far_y[j] - y, ux, uy, h)
         if q2 < reach2:
             near_x[n_near] = far_x[j]

@@ -5,6 +5,9 @@
   next, one record of a structured array of length 1 (numba writes through it).
 - :data:`COUNTERS`: the step counters reported as ``Trajectory.stats`` (same names).
 - :data:`CONTACT`: one row per pushing contact of the fast method's implicit step.
+- :class:`RunArrays`: every array of one run the driver uses, in named groups (the cell
+  grid, the neighbour lists, the friction history, the fast method's contacts, the
+  samples): the one layout :func:`.driver.run_chunk` and :func:`.batch.run_lanes` take.
 
 Status codes and the reasons a stretch of stepping ends live here too.
 """
@@ -12,6 +15,60 @@ Status codes and the reasons a stretch of stepping ends live here too.
 from typing import NamedTuple
 
 import numpy as np
+
+
+class CellGrid(NamedTuple):
+    """The obstacle field's cell grid (:func:`.neighbors.build_cell_grid`)."""
+
+    xy_sorted: np.ndarray   #: (N, 2) positions, cell by cell
+    ids_sorted: np.ndarray  #: (N,) their obstacle ids
+    cell_start: np.ndarray  #: (n_cells^2 + 1,) CSR offsets
+    n_cells: int
+
+
+class NeighbourLists(NamedTuple):
+    """The far and near lists (one length; ``n_far, n_near`` in the state record)."""
+
+    far_x: np.ndarray
+    far_y: np.ndarray
+    far_id: np.ndarray
+    near_x: np.ndarray
+    near_y: np.ndarray
+    near_id: np.ndarray
+    near_touch: np.ndarray  #: bool: the near obstacle touched at the last step
+
+
+class FrictionHistory(NamedTuple):
+    """The tangential springs, ``n_hist`` of them (in the state record)."""
+
+    hist_id: np.ndarray    #: obstacle ids
+    hist_xi: np.ndarray    #: elongations
+    hist_seen: np.ndarray  #: the last step each touched
+
+
+class FastContacts(NamedTuple):
+    """The fast method's contacts, carried from one call to the next."""
+
+    rows: np.ndarray    #: ``CONTACT`` rows of the ``n_con`` pushing contacts
+    ids: np.ndarray     #: the ``n_touch`` touching obstacles' ids
+    before: np.ndarray  #: scratch: the ids touching before a step
+
+
+class Samples(NamedTuple):
+    """The samples: ``out`` (n, 6) ``(x, y, theta, vx, vy, omega)`` and ``out_nc`` (n,)."""
+
+    out: np.ndarray
+    out_nc: np.ndarray
+
+
+class RunArrays(NamedTuple):
+    """Every array of one run that the driver uses."""
+
+    grid: CellGrid
+    lists: NeighbourLists
+    friction: FrictionHistory
+    contacts: FastContacts
+    samples: Samples
 
 
 class KernelParams(NamedTuple):

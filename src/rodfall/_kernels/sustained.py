@@ -133,11 +133,17 @@ def nearest_untouched_q2(x, y, ux, uy, half_length, r2, near_x, near_y, n_near):
 
 
 @jit(inline="always")
-def sustained_step(p, implicit, con, n_con, n_touch, x, y, vx, vy, om, ux, uy, stiffness,
-                   n_left, near_x, near_y, n_near, min_q2, near_left):
+def sustained_step(rod, p, con, lists, motion, n_left, min_q2, near_left):
     """Length (in dt) of the next sustained step, whether it is implicit, whether the near
     list cut it short (a new list would allow a longer step), and its backward-Euler kick
     ``(dv_x, dv_y, dv_theta, lag_x, lag_y, lag_theta)``.
+
+    ``rod``: the state record (``n_con, n_touch, stiffness``, the near list's
+    ``n_near``); ``con``: the ``CONTACT`` rows; ``lists``: the
+    :class:`~.records.NeighbourLists`; ``motion = (x, y, ux, uy, vx, vy, omega)``;
+    ``n_left`` steps to the limit; ``min_q2`` the nearest untouched obstacle's ``q^2``;
+    ``near_left`` the near list's margin left.
+    Implicit when no more than ``MAX_CONTACTS`` push.
 
     A backward-Euler step moves the rod along a straight path, at ``v' - lag``, so after
     the kick that path is checked against every near obstacle not touched now (the
@@ -145,9 +151,12 @@ def sustained_step(p, implicit, con, n_con, n_touch, x, y, vx, vy, om, ux, uy, s
     list's margin; a path that would reach one is taken at half the safe length instead.
     A frictional step whose stick/slip states do not settle falls back to one step at dt.
     """
-    n_sub = sustained_step_length(implicit, con, n_con, n_touch, stiffness, p.dt, n_left, vx,
-                                  vy, om, ux, uy, p.half_length, p.g, p.radius, min_q2,
-                                  near_left)
+    x, y, ux, uy, vx, vy, om = motion
+    n_con, near_x, near_y, n_near = rod.n_con, lists.near_x, lists.near_y, rod.n_near
+    implicit = n_con <= MAX_CONTACTS
+    n_sub = sustained_step_length(implicit, con, n_con, rod.n_touch, rod.stiffness, p.dt,
+                                  n_left, vx, vy, om, ux, uy, p.half_length, p.g, p.radius,
+                                  min_q2, near_left)
     list_short = False
     kick = (True, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if implicit:

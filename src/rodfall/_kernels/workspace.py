@@ -4,12 +4,30 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..params import TRAP_SPEED, TRAP_TIME, Params, State
-from .records import CONTACT, COUNTERS, MODE_EXACT, MODE_FAST, MODE_VERLET, ROD_STATE, KernelParams
+from .records import (
+    CONTACT,
+    COUNTERS,
+    MODE_EXACT,
+    MODE_FAST,
+    MODE_VERLET,
+    ROD_STATE,
+    CellGrid,
+    FastContacts,
+    FrictionHistory,
+    KernelParams,
+    NeighbourLists,
+    RunArrays,
+    Samples,
+)
 from .sustained import MAX_CONTACTS
+
+if TYPE_CHECKING:
+    from ..obstacles import ObstacleField
 
 MODES = {"verlet": MODE_VERLET, "exact": MODE_EXACT, "fast": MODE_FAST}
 #: Size of the per-contact friction history (simultaneous contacts).
@@ -123,6 +141,17 @@ class Workspace:
         self.far_x, self.far_y, self.near_x, self.near_y = (np.empty(size) for _ in range(4))
         self.far_id, self.near_id = np.empty(size, np.int64), np.empty(size, np.int64)
         self.near_touch = np.zeros(size, np.bool_)
+
+    def arrays(self, field: ObstacleField) -> RunArrays:
+        """The arrays the driver takes (:func:`~.driver.run_chunk`), with ``field``'s cell
+        grid; a new value after :meth:`grow_lists`."""
+        return RunArrays(
+            CellGrid(field.sorted_xy, field.sorted_ids, field.cell_start, field.n_cells),
+            NeighbourLists(self.far_x, self.far_y, self.far_id, self.near_x, self.near_y,
+                           self.near_id, self.near_touch),
+            FrictionHistory(self.hist_id, self.hist_xi, self.hist_seen),
+            FastContacts(self.contacts, self.contact_ids, self.previous_ids),
+            Samples(self.out, self.out_nc))
 
     def value(self, name: str) -> float:
         """One float field of the rod's state record."""
