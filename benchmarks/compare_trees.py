@@ -12,7 +12,8 @@ and ``--lane-steps`` the ns per run-step of ``lane_steps.py`` (16 and 8 runs in 
 the engine's stepping loop on the same runs, each tree timed with its own copy of the
 script), instead of the default cases. ``--end-to-end`` (implied by ``--paper-row``) times
 the whole ``simulate`` call, the field's draw and the start included, not only the
-integration (``stats["wall_seconds"]``). Each tree lives in its own worker process (the old
+integration (``stats["wall_seconds"]``; with ``--cpu`` its thread CPU time, which a loaded
+machine inflates less). Each tree lives in its own worker process (the old
 one imported as ``rodfall_old``: its imports are relative), compiled once; then every case
 runs alternately old, new, old, new ... and the best of the repeats is compared, so a load
 that drifts during the run affects both alike. (One process holding both trees would not do:
@@ -154,10 +155,11 @@ def compare_step_costs(trees: dict[str, ProcessPoolExecutor], repeats: int,
 
 
 def _run(method: str, fields: dict[str, float], seed: int, T: float,
-         end_to_end: bool = False) -> tuple[float, str]:
+         end_to_end: bool = False, cpu: bool = False) -> tuple[float, str]:
     start = time.perf_counter()
     traj = _TREE.simulate(_TREE.Params(**fields), seed=seed, T=T, method=method)
-    wall = time.perf_counter() - start if end_to_end else traj.stats["wall_seconds"]
+    wall = (time.perf_counter() - start if end_to_end
+            else traj.stats["cpu_seconds" if cpu else "wall_seconds"])
     return wall, _digest(traj)
 
 
@@ -191,6 +193,8 @@ def main() -> None:
                        help="ns per run-step in lanes and in the engine loop instead")
     ap.add_argument("--realizations", type=int, default=1,
                     help="with --paper-row: realizations per condition (default 1)")
+    ap.add_argument("--cpu", action="store_true",
+                    help="the integration's thread CPU time instead of its wall time")
     ap.add_argument("--end-to-end", action="store_true",
                     help="time the whole simulate call (field and start included)")
     args = ap.parse_args()
@@ -221,7 +225,7 @@ def main() -> None:
         for _ in range(args.repeats):
             for name, tree in trees.items():  # one at a time: never both running
                 wall, digests[name] = tree.submit(_run, method, fields, seed, T,
-                                                        end_to_end).result()
+                                                        end_to_end, args.cpu).result()
                 walls[name].append(wall)
         old, new = min(walls["old"]), min(walls["new"])
         total["old"] += old
