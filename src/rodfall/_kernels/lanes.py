@@ -33,16 +33,20 @@ LANES = 16
 
 #: Rows of the lane state, each ``LANES`` long: the rod's state (as in ``ROD_STATE``),
 #: this step's force sum by-products, the trapping count, the contact steps taken,
-#: whether the lane is in use and must leave, and the smallest ``q^2`` of a contact and
-#: the largest first-step ``v_n`` (``min_contact_q2, max_vn`` in ``ROD_STATE``).
+#: whether the lane is in use and must leave, the smallest ``q^2`` of a contact and the
+#: largest first-step ``v_n`` (``min_contact_q2, max_vn`` in ``ROD_STATE``), and the
+#: step as a float (the touching stamps'; exact below 2^53).
 (X, CX, Y, CY, TH, CTH, VX, VY, CVY, OM, UX, UY, UXR, UYR, TURNED, FX, FY, TAU, DISP_FAR,
  DISP_NEAR, MIN_Q2, N_OVERLAP, PENETRATED, TRAP, CONTACT, ACTIVE, LEAVE, MIN_CONTACT_Q2,
- MAX_VN, N_ROWS) = range(30)
-#: Scratch rows of one obstacle slot over the lanes: ``s, nx, ny, q^2``.
-N_SCRATCH = 4
-#: The lanes' touching marks ``NT[j * LANES + i]`` of slot ``j``: not touching, touching
-#: since an earlier step, touching from this step on (the contact's first step).
-UNTOUCHED, TOUCHING, NEW_CONTACT = 0.0, 1.0, 2.0
+ MAX_VN, STEP, N_ROWS) = range(31)
+#: Scratch rows of one obstacle slot over the lanes: ``s, nx, ny, q^2``, and touching
+#: (``TOUCHING``, or ``NEW_CONTACT`` at a contact's first step).
+N_SCRATCH = 5
+TOUCHING, NEW_CONTACT = 1.0, 2.0
+#: The touching stamps ``NT[j * LANES + i]``: the last step at which slot ``j`` of lane
+#: ``i`` touched (``NEVER``: not since the lane was loaded), written only where some
+#: lane touches the slot, so that a slot no lane touches costs nothing.
+NEVER = -1.0
 #: Rows of the lanes' constants ``C[row * LANES + i]``: each lane holds its own run's
 #: (runs of different conditions share the lanes), derived as the stepping loop does.
 (C_H, C_R, C_K, C_ETA, C_G, C_DT, C_HDT, C_INV_M, C_INV_I, C_R2, C_PEN2, C_ARM2,
@@ -80,11 +84,12 @@ def load_lane(S, C, i, rod, p, lists, NX, NY, NT):
     S[PENETRATED * K + i] = S[CONTACT * K + i] = S[LEAVE * K + i] = 0.0
     S[MIN_Q2 * K + i] = math.inf
     S[ACTIVE * K + i] = 1.0
+    S[STEP * K + i] = float(rod.step)
     S[MIN_CONTACT_Q2 * K + i], S[MAX_VN * K + i] = rod.min_contact_q2, rod.max_vn
     for j in range(rod.n_near):
         NX[j * K + i] = lists.near_x[j]
         NY[j * K + i] = lists.near_y[j]
-        NT[j * K + i] = TOUCHING if lists.near_touch[j] else UNTOUCHED
+        NT[j * K + i] = float(rod.step) if lists.near_touch[j] else NEVER
 
 
 @jit
@@ -106,7 +111,7 @@ def store_lane(S, NT, i, rod, lists):
     rod.n_overlap = int(S[N_OVERLAP * K + i])
     rod.min_contact_q2, rod.max_vn = S[MIN_CONTACT_Q2 * K + i], S[MAX_VN * K + i]
     for j in range(rod.n_near):
-        lists.near_touch[j] = NT[j * K + i] != UNTOUCHED
+        lists.near_touch[j] = NT[j * K + i] == S[STEP * K + i]
     S[ACTIVE * K + i] = 0.0
     return int(S[CONTACT * K + i])
 
@@ -185,6 +190,7 @@ def lanes_kick_and_drift(S, C, step):
         S[FX * K + i] = S[FY * K + i] = S[TAU * K + i] = 0.0
         S[MIN_Q2 * K + i] = math.inf
         S[N_OVERLAP * K + i] = S[PENETRATED * K + i] = 0.0
+        S[STEP * K + i] += 1.0
     # the axes due a resynchronisation (verlet.advance_axis): cos/sin, lane by lane
     for i in range(K):
         step[i] += 1
@@ -213,10 +219,8 @@ def lanes_slot_forces(S, C, W, j, n_near, NX, NY, NT):
         used = j < n_near[i]
         touching = used & (not q2 >= r2)  # as the engine's branch: NaN touches
         W[i], W[K + i], W[2 * K + i], W[3 * K + i] = s, nx, ny, q2
-        new = touching & (NT[j * K + i] == UNTOUCHED)
-        NT[j * K + i] = (NEW_CONTACT if new else TOUCHING) if touching else UNTOUCHED
+        W[4 * K + i] = TOUCHING if touching else 0.0
         n_touching += 1 if touching else 0
-        n_new += 1 if new else 0
         free_q2 = q2 if used & (q2 >= r2) else math.inf
         S[MIN_Q2 * K + i] = min(S[MIN_Q2 * K + i], free_q2)
     if n_touching == 0:
@@ -224,7 +228,7 @@ def lanes_slot_forces(S, C, W, j, n_near, NX, NY, NT):
     for i in range(K):
         r, k, eta = C[C_R * K + i], C[C_K * K + i], C[C_ETA * K + i]
         s, nx, ny, q2 = W[i], W[K + i], W[2 * K + i], W[3 * K + i]
-        touching = NT[j * K + i] != UNTOUCHED
+        touching = W[4 * K + i] > 0.0
         pushing = touching & (not q2 < C[C_PEN2 * K + i])
         ux, uy = S[UX * K + i], S[UY * K + i]
         q = math.sqrt(q2)
@@ -241,9 +245,14 @@ def lanes_slot_forces(S, C, W, j, n_near, NX, NY, NT):
         S[PENETRATED * K + i] += 1.0 if touching & (not pushing) else 0.0
         S[MIN_CONTACT_Q2 * K + i] = min(S[MIN_CONTACT_Q2 * K + i],
                                          q2 if touching else math.inf)
+        stamp, last = S[STEP * K + i], NT[j * K + i]
+        new = touching & (last != stamp - 1.0)  # not touching at the step before
+        NT[j * K + i] = stamp if touching else last
+        W[4 * K + i] = NEW_CONTACT if new else W[4 * K + i]
+        n_new += 1 if new else 0
     if n_new > 0:  # a contact's first step (rare): its v_n, as the step computed it
         for i in range(K):
-            if NT[j * K + i] == NEW_CONTACT:
+            if W[4 * K + i] == NEW_CONTACT:
                 S[MAX_VN * K + i] = max(S[MAX_VN * K + i], _normal_speed(S, W, i))
 
 

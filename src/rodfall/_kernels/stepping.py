@@ -61,10 +61,10 @@ NO_KICK = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 #: take it (``TO_LANES``).
 FREE_STEP, FREE_JUMP, COARSE_STEP, SUSTAINED_AT_DT, CONTACT_AT_DT, LIST_SHORT, TO_LANES = \
     range(7)
-#: The counts one call keeps (added to the counters at its end): steps integrated,
-#: steps jumped free and those jumps, coarse steps and the dt they cover, contact steps
-#: at dt, sustained steps at dt, contact episodes, contact steps.
-NO_COUNTS = (0, 0, 0, 0, 0, 0, 0, 0, 0)
+#: The counts one call keeps (added to the counters at its end): steps jumped free and
+#: those jumps, coarse steps and the dt they cover, contact steps at dt, sustained steps
+#: at dt, contact episodes, contact steps (the steps integrated follow from them).
+NO_COUNTS = (0, 0, 0, 0, 0, 0, 0, 0)
 
 
 @jit
@@ -98,6 +98,7 @@ def integrate_steps(state, counters, p, n_limit, lists, friction, contacts,
     pos, vel, axis, force = load_motion(rod)
     n, disp_far, disp_near = rod.step, rod.disp_far, rod.disp_near
     n_overlap, hold = rod.n_overlap, (rod.trap_count, rod.gentle)
+    n_start, n_near, seen = n, rod.n_near, (rod.min_contact_q2, rod.max_vn)
     tally = NO_COUNTS
     status = STATUS_RUNNING
     # the near list may be new: sustained steps need the nearest untouched obstacle
@@ -129,9 +130,9 @@ def integrate_steps(state, counters, p, n_limit, lists, friction, contacts,
         disp_far += moved
         disp_near += moved
         was_overlapping = n_overlap > 0
-        force, n_overlap, min_q2, vn2_max, status = contact_forces(
+        force, n_overlap, min_q2, vn2_max, status, seen = contact_forces(
             rod, p, c, lists, friction, contacts, motion_of(pos, vel, axis), stride,
-            implicit)
+            implicit, n_near, seen)
         if not implicit:
             vx, vy, cvy, om = vel
             vel = half_kick(vx, vy, cvy, om, force[0], force[1], force[2], stride[3], c[0],
@@ -149,7 +150,8 @@ def integrate_steps(state, counters, p, n_limit, lists, friction, contacts,
     store_motion(rod, pos, vel, axis, force)
     rod.step, rod.disp_far, rod.disp_near, rod.n_overlap = n, disp_far, disp_near, n_overlap
     rod.trap_count, rod.gentle, rod.status = hold[0], hold[1], status
-    add_counts(counters[0], tally)
+    rod.min_contact_q2, rod.max_vn = seen
+    add_counts(counters[0], n - n_start, tally)
     return reason
 
 
@@ -219,27 +221,26 @@ def choose_step(rod, p, lists, contacts, motion, n_overlap, gentle, n_left, min_
 @jit(inline="always")
 def count_step(tally, kind, n_sub):
     """``tally`` (:data:`NO_COUNTS`) after a step of ``kind`` over ``n_sub`` dt."""
-    integrated, jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact = tally
+    jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact = tally
     if kind == FREE_JUMP:
         jumped += n_sub
         jumps += 1
-    else:
-        integrated += 1
-    if kind == COARSE_STEP:
+    elif kind == COARSE_STEP:
         coarse += 1
         covered += n_sub
     elif kind == SUSTAINED_AT_DT:
         sustained += 1
     elif kind == CONTACT_AT_DT:
         at_dt += 1
-    return integrated, jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact
+    return jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact
 
 
 @jit(inline="always")
-def add_counts(ctr, tally):
-    """Add one call's counts to the counters record ``ctr``."""
-    integrated, jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact = tally
-    ctr.steps_integrated += integrated
+def add_counts(ctr, n_steps, tally):
+    """Add one call's counts (over ``n_steps`` dt) to the counters record ``ctr``: a step
+    is integrated unless it jumped free, a coarse step counting once."""
+    jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact = tally
+    ctr.steps_integrated += n_steps - covered + coarse - jumped
     ctr.steps_jumped += jumped
     ctr.n_jumps += jumps
     ctr.coarse_steps += coarse
@@ -279,15 +280,17 @@ def kick_and_drift(p, c, pos, vel, axis, force, stride, implicit, kick):
 
 
 @jit(inline="always")
-def contact_forces(rod, p, c, lists, friction, contacts, motion, stride, implicit):
-    """The force sum over the near obstacles at the new positions (``motion``, as
-    :func:`motion_of` gives it): the contact law, the fast method's contact rows and
-    touching ids, the friction springs, and what the state records of contacts
-    (``near_touch``; ``min_contact_q2`` and ``max_vn`` at a contact's first step, where
-    any touches). Returns ``(force, n_overlap, min_q2, vn2_max, status)``: the
-    overlapping obstacles, the nearest one not touching (``q^2``), the largest ``v_n^2``
-    of an obstacle that may bring an impact (fast method), and ``STATUS_PENETRATED`` past
-    the guard or ``STATUS_HISTORY_FULL`` (else ``STATUS_RUNNING``)."""
+def contact_forces(rod, p, c, lists, friction, contacts, motion, stride, implicit, n_near,
+                   seen):
+    """The force sum over the ``n_near`` near obstacles at the new positions (``motion``,
+    as :func:`motion_of` gives it): the contact law, the fast method's contact rows and
+    touching ids (``n_con, n_touch`` in the state), the friction springs (``n_hist``), and
+    what is seen of contacts (``near_touch``; ``seen = (min_contact_q2, max_vn)``, the
+    latter at a contact's first step). Returns ``(force, n_overlap, min_q2, vn2_max,
+    status, seen)``: the overlapping obstacles, the nearest one not touching (``q^2``),
+    the largest ``v_n^2`` of an obstacle that may bring an impact (fast method), and
+    ``STATUS_PENETRATED`` past the guard or ``STATUS_HISTORY_FULL`` (else
+    ``STATUS_RUNNING``)."""
     x, y, ux, uy, vx, vy, om = motion
     n, step = stride[0], stride[2]
     fast = p.mode == MODE_FAST
@@ -297,18 +300,20 @@ def contact_forces(rod, p, c, lists, friction, contacts, motion, stride, implici
     rows, ids, before = contacts.rows, contacts.ids, contacts.before
     fx = fy = tau = stiffness = vn2_max = 0.0
     min_q2 = math.inf
-    min_contact_q2, max_vn = rod.min_contact_q2, rod.max_vn
-    n_overlap = n_before = 0
-    n_con, n_touch, n_hist = rod.n_con, rod.n_touch, rod.n_hist
+    min_contact_q2, max_vn = seen
+    n_overlap = n_before = n_con = n_touch = n_hist = 0
     status = STATUS_RUNNING
     overflowed = False
+    if p.mu > 0.0:
+        n_hist = rod.n_hist
     if fast:
+        n_touch = rod.n_touch
         n_before = min(n_touch, MAX_CONTACTS)
         overflowed = n_touch > MAX_CONTACTS  # the ids of some touching are unknown
         for i in range(n_before):
             before[i] = ids[i]
         n_con = n_touch = 0
-    for j in range(rod.n_near):
+    for j in range(n_near):
         s, nx, ny, q2 = closest_point(near_x[j] - x, near_y[j] - y, ux, uy, h)
         if q2 >= r2:
             min_q2 = min(min_q2, q2)
@@ -366,9 +371,7 @@ def contact_forces(rod, p, c, lists, friction, contacts, motion, stride, implici
         rod.stiffness, rod.n_con, rod.n_touch = stiffness, n_con, n_touch
     if p.mu > 0.0:
         rod.n_hist = n_hist
-    if n_overlap > 0:
-        rod.min_contact_q2, rod.max_vn = min_contact_q2, max_vn
-    return (fx, fy, tau), n_overlap, min_q2, vn2_max, status
+    return (fx, fy, tau), n_overlap, min_q2, vn2_max, status, (min_contact_q2, max_vn)
 
 
 @jit(inline="always")
@@ -401,13 +404,11 @@ def book_keeping(p, c, vel, n_sub, n_overlap, was_overlapping, hold, vn2_max, mi
     vx, vy, om = vel[0], vel[1], vel[3]
     trap_count, gentle = hold
     if n_overlap > 0:
-        integrated, jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact = \
-            tally
+        jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact = tally
         contact += n_sub
         if not was_overlapping:
             episodes += 1
-        tally = (integrated, jumped, jumps, coarse, covered, at_dt, sustained, episodes,
-                 contact)
+        tally = jumped, jumps, coarse, covered, at_dt, sustained, episodes, contact
         if p.mode == MODE_FAST:
             gentle = gentle + n_sub if vn2_max < c[5] else 0
         trap_count = trap_count_after(trap_count, n_sub, vx, vy, om, c[3], p.trap_speed2)
