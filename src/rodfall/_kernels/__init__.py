@@ -4,7 +4,8 @@
 concept             file
 ==================  =============================================================
 records             ``records.py``: parameters (NamedTuple), the rod's state,
-                    counters and contact rows (structured records), status codes
+                    counters and contact rows (structured records), a run's
+                    arrays in named groups (``RunArrays``), status codes
 geometry            ``geometry.py``: closest center-line point to an obstacle
 contact law         ``contact.py``: the normal spring-dashpot force (paper Eq. 3)
 friction            ``friction.py``: Cundall-Strack spring, Coulomb cap, history
@@ -14,11 +15,14 @@ trapping rule       ``trapping.py``: the paper's rule, counted in time
 sustained contacts  ``sustained.py``: the fast method's step choice and bookkeeping
 implicit step       ``implicit.py``: backward Euler of sustained contacts
 implicit friction   ``implicit_friction.py``: the same with Cundall-Strack friction
-stepping            ``stepping.py``: the loop of steps near obstacles, with the
-                    contact force sum over the near obstacles
+stepping            ``stepping.py``: the loop of steps near obstacles as named
+                    phases (choose the step, kick and drift, forces,
+                    book-keeping) over the packed state
 neighbour lists     ``neighbors.py``: cell grid, capsule query, near list
 samples             ``sampling.py``: samples, also inside a jump
 run driver          ``driver.py``: jumps, stepping and lists for one chunk of a run
+lanes               ``lanes.py``: contact steps of 16 runs at once (SIMD lanes)
+batch driver        ``batch.py``: up to 16 runs driven together, through the lanes
 workspace           ``workspace.py``: (Python) the arrays and constants of one run
 ==================  =============================================================
 
