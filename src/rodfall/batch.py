@@ -22,9 +22,11 @@ from tqdm.auto import tqdm
 
 from . import engine as _engine
 from ._kernels.batch import CHUNK_END, run_lanes
+from ._kernels.driver import AT_ANCHOR
 from ._kernels.lanes import LANES
 from ._kernels.records import COUNTERS, ROD_STATE
-from .engine import PreparedRun, finish_run, prepare_run, simulate
+from .checkpoint import capture
+from .engine import PreparedRun, anchor_mode, finish_run, prepare_run, simulate
 from .methods import Method
 from .params import Params
 from .start import SimulationError
@@ -128,6 +130,7 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
             state[i], counters[i] = run.ws.state[0], run.ws.counters[0]
             n_end[i] = run.n_end
             n_stop[i] = min(run.n_end, _engine.CHUNK_STEPS)
+            state[i]["anchor"] = anchor_mode(run, int(n_stop[i]))
             busy[i] = True
             times[i] = 0.0
             return
@@ -144,11 +147,15 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
         wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
         share = np.where(busy, counters["steps_integrated"] - before + 1, 0)
         times += np.outer(share / share.sum(), [wall, cpu])
-        if code == CHUNK_END:  # back in Python between chunks, as simulate (Ctrl-C)
-            continue
         entry = held[lane]
         assert entry is not None
         index, run = entry
+        if code == CHUNK_END:  # back in Python between chunks, as simulate (Ctrl-C)
+            state[lane]["anchor"] = anchor_mode(run, int(n_stop[lane]))
+            continue
+        if code == AT_ANCHOR:  # where a longer run would go on (the run's checkpoint)
+            run.anchor = capture(run.ws, state[lane:lane + 1], counters[lane:lane + 1])
+            continue
         if code > 0:  # its far list outgrew the buffers
             run.ws.grow_lists(code)
             arrays[lane] = run.ws.arrays(run.field)

@@ -7,17 +7,21 @@ arrays they share are :mod:`rodfall._kernels` (see its concept -> file map).
 from __future__ import annotations
 
 import math
+import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from tqdm.auto import tqdm
 
 from ._kernels import records as _records
-from ._kernels.driver import run_chunk
+from ._kernels.driver import AT_ANCHOR, run_chunk
 from ._kernels.records import KernelParams
 from ._kernels.workspace import HISTORY_CAPACITY, Workspace, kernel_params
 from ._version import __version__
+from .checkpoint import Checkpoint, capture, field_digest
 from .methods import METHODS, Method, algorithm_version
 from .obstacles import ObstacleField, random_obstacles
 from .params import (
@@ -36,7 +40,10 @@ __all__ = ["SimulationError", "simulate"]
 
 #: Steps per kernel call: fixed, so that showing progress never changes a trajectory; a
 #: chunk boundary moves it at rounding level, so this is part of the pinned algorithm.
+#: Chunks end at multiples of it (a continued run keeps them where one run has them).
 CHUNK_STEPS = 1 << 27
+#: Default wall time between two periodic checkpoints, in seconds.
+CHECKPOINT_EVERY = 300.0
 _FAILURES = {
     _records.STATUS_NONFINITE: "the state became non-finite",
     _records.STATUS_HISTORY_FULL: f"more than {HISTORY_CAPACITY} simultaneous contacts",
@@ -77,7 +84,8 @@ def _check_speed(params: Params, state: State) -> None:
 def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray | None = None,
              state: State | None = None, T: float | None = None, sample_dt: float = 0.01,
              method: Method = "exact", vx_std: float = 1.0, omega_std: float | None = None,
-             progress: bool = False) -> Trajectory:
+             progress: bool = False, checkpoint: str | os.PathLike[str] | None = None,
+             checkpoint_every: float = CHECKPOINT_EVERY) -> Trajectory:
     """Simulate one rod falling through fixed point obstacles.
 
     Parameters
@@ -108,6 +116,14 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         Spread of the random initial ``v_x`` and ``omega`` (``omega_std = 1/l`` if None).
     progress : bool
         Show a progress bar in simulated time.
+    checkpoint : path, optional
+        A run file that holds the run so far while it goes, rewritten (atomically) at
+        the first chunk boundary (every ``CHUNK_STEPS`` steps) after each
+        ``checkpoint_every`` seconds of wall time, and the whole run at the end: after a
+        crash or a kill, :func:`rodfall.resume` of that file finishes the run as if it
+        had never stopped.
+    checkpoint_every : float
+        Wall seconds between two periodic checkpoints (0: at every chunk boundary).
 
     Returns
     -------
@@ -127,37 +143,90 @@ def simulate(params: Params, seed: int | None = None, *, obstacles: np.ndarray |
         they cover), ``contact_steps_at_dt`` (contact steps by velocity Verlet at dt),
         ``sustained_steps_at_dt``, ``wall_seconds`` and ``cpu_seconds`` of the integration
         (the thread's CPU time: a paused or oversubscribed worker inflates the wall time
-        only).
+        only). ``checkpoint``: what :func:`rodfall.resume` needs to continue the run to
+        a longer ``T``.
 
     Raises
     ------
     SimulationError
         The state became non-finite, or more contacts than the friction history holds.
     """
+    if not is_real(checkpoint_every) or math.isnan(checkpoint_every) or checkpoint_every < 0:
+        raise ParameterError(f"checkpoint_every must be a number of seconds >= 0, got "
+                             f"{checkpoint_every!r}")
     run = _prepare(params, seed, obstacles, state, T, sample_dt, method, vx_std, omega_std)
-    ws, p, duration = run.ws, run.kernel, run.duration
-    n_end = run.n_end
-    field = run.field
-    bar = (tqdm(total=duration, unit="t", leave=False,
+    return _finish(run, progress, checkpoint, checkpoint_every)
+
+
+def _finish(run: _Run, progress: bool, checkpoint: str | os.PathLike[str] | None,
+            checkpoint_every: float) -> Trajectory:
+    """Run a prepared (or restored) run to its end: its Trajectory, the run file
+    ``checkpoint`` written along the way and at the end."""
+    bar = (tqdm(total=run.duration, initial=run.ws.count("step") * run.params.dt, unit="t",
+                leave=False,
                 bar_format="{l_bar}{bar}| t={n:.1f}/{total:g} [{elapsed}<{remaining}]")
            if progress else None)  # tqdm costs ~0.1 ms even disabled: more than a run
+    save = None
+    if checkpoint is not None:
+        path = Path(checkpoint)
+        due = time.perf_counter() + checkpoint_every
+
+        def save(wall: float, cpu: float) -> None:
+            nonlocal due
+            if time.perf_counter() >= due:
+                _trajectory(run, wall, cpu).save(path)
+                due = time.perf_counter() + checkpoint_every
+    try:
+        wall, cpu = _advance(run, bar, save)
+    finally:
+        if bar is not None:
+            bar.close()
+    traj = _trajectory(run, wall, cpu)
+    if checkpoint is not None:
+        traj.save(checkpoint)
+    return traj
+
+
+def _anchor_mode(run: _Run, n_stop: int) -> int:
+    """``ANCHOR_WATCH`` for the chunk that ends a run which can be continued exactly
+    (it ends on the sample grid, not at a chunk boundary), else ``ANCHOR_OFF``."""
+    last = (n_stop == run.n_end and run.n_end % CHUNK_STEPS != 0
+            and run.n_end % run.sample_every == 0)
+    return _records.ANCHOR_WATCH if last else _records.ANCHOR_OFF
+
+
+def _advance(run: _Run, bar: tqdm | None = None,
+             save: Callable[[float, float], None] | None = None) -> tuple[float, float]:
+    """Drive the kernels from the run's current step to its end (or trapping), chunk by
+    chunk; ``save(wall, cpu)`` is offered the run between two chunks. Returns the wall
+    and CPU seconds of the run so far (with those of earlier parts, ``run.seconds``)."""
+    ws, p, field, n_end = run.ws, run.kernel, run.field, run.n_end
     arrays = ws.arrays(field)
     start, start_cpu = time.perf_counter(), time.thread_time()
+
+    def seconds() -> tuple[float, float]:
+        return (run.seconds[0] + time.perf_counter() - start,
+                run.seconds[1] + time.thread_time() - start_cpu)
+
     while ws.count("step") < n_end and ws.count("status") == _records.STATUS_RUNNING:
         before = ws.count("step")
-        n_stop = min(n_end, before + CHUNK_STEPS)
+        n_stop = min(n_end, (before // CHUNK_STEPS + 1) * CHUNK_STEPS)
+        ws.state[0]["anchor"] = _anchor_mode(run, n_stop)
         while True:
-            n_far = run_chunk(ws.state, ws.counters, p, n_stop, arrays)
-            if n_far == 0:  # reached n_stop, trapped or stopped
+            code = run_chunk(ws.state, ws.counters, p, n_stop, arrays)
+            if code == AT_ANCHOR:  # the state a longer run continues from: keep it
+                run.anchor = capture(ws, ws.state, ws.counters)
+            elif code == 0:  # reached n_stop, trapped or stopped
                 break
-            ws.grow_lists(n_far)  # the far list outgrew the buffers: resume with longer ones
-            arrays = ws.arrays(field)
+            else:  # the far list outgrew the buffers: resume with longer ones
+                ws.grow_lists(code)
+                arrays = ws.arrays(field)
         if bar is not None:
-            bar.update((ws.count("step") - before) * params.dt)
-    wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu
-    if bar is not None:
-        bar.close()
-    return _trajectory(run, wall, cpu)
+            bar.update((ws.count("step") - before) * run.params.dt)
+        if (save is not None and ws.count("step") < n_end
+                and ws.count("status") == _records.STATUS_RUNNING):
+            save(*seconds())
+    return seconds()
 
 
 @dataclass
@@ -177,6 +246,12 @@ class _Run:
     sample_every: int
     vx_std: float
     omega_std: float | None
+    given_field: bool = False
+    given_state: bool = False
+    #: the kernel arrays at the anchor of the last chunk (``checkpoint.capture``)
+    anchor: dict[str, np.ndarray] | None = None
+    #: wall and CPU seconds of the parts run before (a resumed run)
+    seconds: tuple[float, float] = (0.0, 0.0)
 
 
 def _prepare(params: Params, seed: int | None, obstacles: np.ndarray | None,
@@ -206,6 +281,7 @@ def _prepare(params: Params, seed: int | None, obstacles: np.ndarray | None,
     if seed is None:
         seed = int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
     counts = {"field_redraws": 0, "theta_redraws": 0}
+    given_state = state is not None
     if obstacles is None and state is None:
         field, state, counts = draw_start(params, seed, vx_std, omega_std)
     else:
@@ -222,7 +298,8 @@ def _prepare(params: Params, seed: int | None, obstacles: np.ndarray | None,
     ws = Workspace(state, n_end // sample_every + 1)
     p = kernel_params(params, len(field), method, sample_every)
     return _Run(params, seed, method, ws, p, field, state, counts, duration, n_end,
-                sample_every, vx_std, omega_std)
+                sample_every, vx_std, omega_std, given_field=obstacles is not None,
+                given_state=given_state)
 
 
 def _trajectory(run: _Run, wall: float, cpu: float) -> Trajectory:
@@ -279,7 +356,28 @@ def _trajectory(run: _Run, wall: float, cpu: float) -> Trajectory:
         },
         version=__version__,
         algorithm_version=algorithm_version(method),
+        checkpoint=_checkpoint(run),
     )
+
+
+def _checkpoint(run: _Run) -> Checkpoint:
+    """The checkpoint of a run that ended or stopped between two chunks: the kernel
+    arrays from which a longer run goes on (none for a run that trapped, or whose end
+    is off the sample grid: its last steps were cut to that end)."""
+    ws, state = run.ws, run.state
+    step, status = ws.count("step"), ws.count("status")
+    kernel: dict[str, np.ndarray] = {}
+    if status == _records.STATUS_RUNNING and (step < run.n_end
+                                              or run.n_end % run.sample_every == 0):
+        if step == run.n_end and run.anchor is not None:
+            kernel = run.anchor
+        else:  # the lists and the mode are in the state, or the next chunk starts afresh
+            kernel = capture(ws, ws.state, ws.counters)
+    return Checkpoint(
+        T=run.duration, start=np.array(state.as_tuple(), dtype=np.float64),
+        start_from="state" if run.given_state else "seed",
+        field_from="obstacles" if run.given_field else "seed",
+        field_digest=field_digest(run.field.xy), chunk_steps=CHUNK_STEPS, kernel=kernel)
 
 
 # -- the run's set-up and end, for the package's other drivers ---------------------------
@@ -293,3 +391,5 @@ prepare_run = _prepare
 #: ``finish_run(run, wall, cpu) -> Trajectory``: the trajectory of a run whose kernels
 #: ended (raises its SimulationError if it broke); ``wall``, ``cpu`` its seconds.
 finish_run = _trajectory
+#: ``anchor_mode(run, n_stop) -> int``: the ``anchor`` of the chunk that ends at ``n_stop``.
+anchor_mode = _anchor_mode

@@ -12,12 +12,15 @@ from typing import Any
 import h5py
 import numpy as np
 
+from .checkpoint import Checkpoint
 from .params import Params
 
 #: Sampled columns, in the order the engine writes them.
 COLUMNS = ("x", "y", "theta", "vx", "vy", "omega")
-#: 2: the ``outcome`` attribute and the ``max_overlap`` / ``max_normal_speed`` stats.
-FORMAT_VERSION = 2
+#: 2: the ``outcome`` attribute and the ``max_overlap`` / ``max_normal_speed`` stats;
+#: 3: the checkpoint (group ``checkpoint``; older files load without one and cannot be
+#: resumed).
+FORMAT_VERSION = 3
 #: How a run ended: at its T, by the trapping rule, or past the contact law's domain (an
 #: overlap beyond half the contact distance: ``stats["exit_overlap"]`` and
 #: ``["exit_normal_speed"]`` say how deep and how fast, ``t_end`` when).
@@ -76,6 +79,10 @@ class Trajectory:
     outcome : str
         One of :data:`OUTCOMES`; derived from ``trapped`` when not given (and for files
         of format 1, whose ``max_overlap`` and ``max_normal_speed`` stats load as NaN).
+    checkpoint : Checkpoint or None
+        What continuing the run needs (:func:`rodfall.resume`); None in files written
+        before checkpoints were (run file formats 1 and 2). A run still going (a periodic
+        checkpoint's file) has ``t_end < checkpoint.T``: see :attr:`partial`.
     """
 
     t: np.ndarray
@@ -98,6 +105,7 @@ class Trajectory:
     version: str = ""
     algorithm_version: int = 0
     outcome: str = ""
+    checkpoint: Checkpoint | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if not self.outcome:
@@ -107,6 +115,15 @@ class Trajectory:
 
     def __len__(self) -> int:
         return self.t.shape[0]
+
+    @property
+    def partial(self) -> bool:
+        """Whether this is a run still going: a periodic checkpoint of a run that was to
+        go on to ``checkpoint.T`` (``rodfall.resume`` finishes it)."""
+        c = self.checkpoint
+        dt = self.params.dt
+        return (c is not None and bool(c.kernel) and not self.trapped
+                and round(self.t_end / dt) < round(c.T / dt))
 
     @property
     def fall_distance(self) -> float:
@@ -165,6 +182,8 @@ class Trajectory:
         for name in ("t", *COLUMNS, "n_contacts"):
             write_compressed(s, name, getattr(self, name))
         g.create_dataset("final_state", data=self.final_state)
+        if self.checkpoint is not None:
+            self.checkpoint.to_group(g.create_group("checkpoint"))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trajectory:
@@ -215,6 +234,8 @@ class Trajectory:
                 version=str(f.attrs["rodfall_version"]),
                 algorithm_version=int(f.attrs.get("algorithm_version", 0)),
                 outcome=str(f.attrs.get("outcome", "")),
+                checkpoint=(Checkpoint.from_group(f["checkpoint"]) if "checkpoint" in f
+                            else None),
             )
         except (KeyError, OSError, ValueError, TypeError) as exc:
             raise ValueError(f"{name}: damaged rodfall run file ({type(exc).__name__}: "

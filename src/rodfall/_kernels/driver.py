@@ -16,6 +16,12 @@ infinite) in the same mode, planning or stepping.
 One pass of the driver's loop is three named phases: the sample due
 (:func:`take_sample`), the lists (:func:`keep_lists_exact`), then a jump
 (:func:`jump_ahead`) or a stretch of steps (:func:`.stepping.integrate_steps`).
+
+A run's last chunk may end at a step where a run to a longer end would have gone on
+with the same lists and a longer jump: with ``anchor`` set (``records.ANCHOR_*``) the
+driver returns ``AT_ANCHOR`` just before the first jump that ``n_stop`` cuts short,
+leaving the state from which a longer run continues identically, and at ``n_stop`` it
+leaves its lists and mode in the state (:mod:`rodfall.resume` continues from either).
 """
 
 import math
@@ -27,6 +33,9 @@ from .contact import exit_contact
 from .flight import K_MIN, free_flight_steps, jump
 from .neighbors import filter_near, query_capsule
 from .records import (
+    ANCHOR_OFF,
+    ANCHOR_TAKEN,
+    ANCHOR_WATCH,
     MODE_VERLET,
     R_CONTACT,
     R_FREE,
@@ -44,6 +53,9 @@ from .stepping import integrate_steps
 
 #: What ``run_chunk(..., batched=True)`` returns when the lanes are to take the next step.
 IN_CONTACT = -1
+#: What ``run_chunk`` returns, with ``anchor == ANCHOR_WATCH``, before a jump that
+#: ``n_stop`` would cut short (call again to take it).
+AT_ANCHOR = -3
 
 #: Spacing of the local origins (a power of two, so moving the origin is exact).
 ORIGIN_GRID = 2.0**-20
@@ -101,7 +113,10 @@ def run_chunk(state, counters, p, n_stop, arrays, batched=False):
         if rod.status != STATUS_RUNNING:
             break
         if planning:
-            planning = jump_ahead(rod, ctr, p, arrays.lists, arrays.samples, n_stop)
+            went = jump_ahead(rod, ctr, p, arrays.lists, arrays.samples, n_stop)
+            if went == AT_ANCHOR:
+                return AT_ANCHOR
+            planning = went == 1
             continue
         # -- near obstacles: steps of dt, exact free multi-steps, sustained steps ----------
         n_limit = n_stop if next_sample < 0 else min(n_stop, next_sample)
@@ -114,6 +129,9 @@ def run_chunk(state, counters, p, n_stop, arrays, batched=False):
             return IN_CONTACT
         elif rod.status == STATUS_PENETRATED:
             rod.exit_overlap, rod.exit_vn = exit_contact(rod, p, arrays.lists)
+    if rod.anchor != ANCHOR_OFF and rod.step == n_stop and rod.status == STATUS_RUNNING:
+        # the run's end, to be continued: with these lists, in this mode
+        rod.resume = RESUME_KEEP_PLANNING if planning else RESUME_KEEP_STEPPING
     # the final state after the last step is a sample if it falls on the grid
     out, out_nc = arrays.samples
     i_sample = rod.next_sample
@@ -198,15 +216,21 @@ def keep_lists_exact(rod, ctr, p, grid, lists, planning):
 @jit(inline="always")
 def jump_ahead(rod, ctr, p, lists, samples, n_stop):
     """Exact free flight: jump as many steps as provably stay collision-free (the far
-    list's bound), filling the samples inside. Returns whether to go on planning (False
-    when no jump of ``K_MIN`` steps is safe: stepping takes over)."""
+    list's bound), filling the samples inside. Returns 1 to go on planning, 0 when no
+    jump of ``K_MIN`` steps is safe (stepping takes over), or ``AT_ANCHOR`` (nothing
+    done) before a jump that ``n_stop`` cuts short in a chunk that watches for it."""
     n = rod.step
     n_jump = free_flight_steps(rod.x, rod.y, rod.ux, rod.uy, rod.vx, rod.vy, rod.omega,
                                lists.far_x, lists.far_y, rod.n_far, p.half_length, p.radius,
                                p.g, p.dt, p.margin_far - rod.disp_far)
-    n_jump = min(n_jump, n_stop - n)
+    if n_jump > n_stop - n:
+        if rod.anchor == ANCHOR_WATCH:  # a longer run would jump farther: hand over
+            rod.anchor = ANCHOR_TAKEN
+            rod.resume = RESUME_KEEP_PLANNING
+            return AT_ANCHOR
+        n_jump = n_stop - n
     if n_jump < K_MIN:
-        return False
+        return 0
     out, out_nc = samples
     rod.next_sample = record_flight_samples(out, out_nc, rod.next_sample, n, n_jump,
                                             p.sample_every, rod, p.g, p.dt)
@@ -217,4 +241,4 @@ def jump_ahead(rod, ctr, p, lists, samples, n_stop):
     rod.trap_count = 0
     ctr.steps_jumped += n_jump
     ctr.n_jumps += 1
-    return True
+    return 1

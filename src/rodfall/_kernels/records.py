@@ -113,7 +113,9 @@ _F8, _I8 = np.float64, np.int64
 #: count, the next sample, the status, the overlapping obstacles, the friction
 #: histories, the steps the contact has been gentle, the pushing and touching contacts,
 #: how the driver resumes (``RESUME_*``), and, while the lanes step the run
-#: (:mod:`.lanes`), the lengths of its neighbour lists and the step it stops at.
+#: (:mod:`.lanes`) or after a chunk that hands the run over (``anchor``), the lengths of
+#: its neighbour lists and the step it stops at; whether the chunk is the last of a run
+#: that may be continued later (``ANCHOR_*``).
 ROD_STATE = np.dtype([
     ("x", _F8), ("y", _F8), ("theta", _F8), ("vx", _F8), ("vy", _F8), ("omega", _F8),
     ("fx", _F8), ("fy", _F8), ("torque", _F8), ("shift_x", _F8), ("shift_y", _F8),
@@ -123,7 +125,7 @@ ROD_STATE = np.dtype([
     ("min_contact_q2", _F8), ("max_vn", _F8), ("exit_overlap", _F8), ("exit_vn", _F8),
     ("step", _I8), ("trap_count", _I8), ("next_sample", _I8), ("status", _I8),
     ("n_overlap", _I8), ("n_hist", _I8), ("gentle", _I8), ("n_con", _I8), ("n_touch", _I8),
-    ("resume", _I8), ("n_far", _I8), ("n_near", _I8), ("n_limit", _I8),
+    ("resume", _I8), ("n_far", _I8), ("n_near", _I8), ("n_limit", _I8), ("anchor", _I8),
 ], align=True)
 
 #: Counters of one run (``Trajectory.stats`` under the same names).
@@ -166,6 +168,14 @@ STATUS_HISTORY_FULL = 4
 #: contact steps taken by the lanes (:mod:`.lanes`), planning or stepping.
 RESUME_NONE, RESUME_PLANNING, RESUME_STEPPING, RESUME_KEEP_PLANNING, RESUME_KEEP_STEPPING = \
     range(5)
+
+#: A run's last chunk, to be continued later (:mod:`rodfall.resume`): a run to a longer
+#: end would not cut its last jump at this chunk's end. ``ANCHOR_WATCH``: the driver
+#: returns ``AT_ANCHOR`` before the first jump that ``n_stop`` cuts short (the caller
+#: keeps that state) and hands the run over at ``n_stop`` (lists and mode kept, as the
+#: lanes do); ``ANCHOR_TAKEN``: it cuts jumps as usual and hands the run over;
+#: ``ANCHOR_OFF``: neither (every other chunk).
+ANCHOR_OFF, ANCHOR_WATCH, ANCHOR_TAKEN = range(3)
 
 #: Why a stretch of stepping returned: the step limit, the near list expired, free
 #: flight is safe, the run stopped (trapped or broken), or (when asked to) the next step
