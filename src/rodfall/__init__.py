@@ -8,6 +8,7 @@ from .engine import SimulationError, simulate
 from .methods import ALGORITHM_VERSIONS, METHODS
 from .obstacles import ObstacleField, random_obstacles
 from .params import ParameterError, Params, State
+from .resume import ResumeError, resume
 from .trajectory import Trajectory
 
 #: Subpackages loaded on first attribute access (``rodfall.sweep`` ...), so that
@@ -20,11 +21,13 @@ __all__ = [
     "ObstacleField",
     "ParameterError",
     "Params",
+    "ResumeError",
     "SimulationError",
     "State",
     "Trajectory",
     "__version__",
     "random_obstacles",
+    "resume",
     "simulate",
     "simulate_batch",
     "simulate_many",

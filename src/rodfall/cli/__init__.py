@@ -4,6 +4,7 @@
 module              commands
 ==================  ==========================================================
 :mod:`.run`         ``rodfall run`` (one simulation)
+:mod:`.resume`      ``rodfall resume`` (a run continued to a longer T)
 :mod:`.sweep`       ``rodfall sweep presets|show|run|status|export``, ``rodfall analyze``
 :mod:`.figures`     ``rodfall figure``, ``rodfall demo``, ``rodfall animate``
 :mod:`.reproduce`   ``rodfall reproduce`` (campaigns, Figs. 1-6, claims table)
@@ -18,6 +19,7 @@ import click
 
 from . import figures as _figures
 from . import reproduce as _reproduce
+from . import resume as _resume
 from . import run as _run
 from . import sweep as _sweep
 
@@ -31,6 +33,7 @@ def main() -> None:
 
 
 main.add_command(_run.run)
+main.add_command(_resume.resume)
 main.add_command(_sweep.sweep)
 main.add_command(_sweep.analyze)
 main.add_command(_figures.figure)

@@ -59,8 +59,11 @@ __all__ = ["run"]
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="Write the trajectory to this HDF5 file.")
 @click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+@click.option("--checkpoint-every", type=float, default=300.0, show_default=True,
+              help="With --out: wall seconds between checkpoints (the run so far, written "
+                   "to --out; after a kill `rodfall resume OUT` finishes it). inf: none.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def run(seed, sample_dt, method, out, force, quiet, **fields) -> None:
+def run(seed, sample_dt, method, out, force, checkpoint_every, quiet, **fields) -> None:
     """Simulate one rod and print a summary."""
     from ..engine import SimulationError, simulate
 
@@ -76,10 +79,14 @@ def run(seed, sample_dt, method, out, force, quiet, **fields) -> None:
             raise click.ClickException(f"--out {out} exists; give --force to overwrite it")
         _check_writable(out)
     try:
+        saving = bool(out) and checkpoint_every != float("inf")
         traj = simulate(params, seed=seed, sample_dt=sample_dt, method=method,
-                        progress=not quiet)
+                        progress=not quiet, checkpoint=out if saving else None,
+                        checkpoint_every=checkpoint_every if saving else 0.0)
     except (ParameterError, SimulationError) as err:
         raise click.ClickException(str(err)) from None
+    except OSError as err:  # writing a checkpoint
+        raise click.ClickException(f"--out {out}: cannot write: {err}") from None
     s = traj.summary()
     click.echo(f"l = {params.l:g}, rho l^2 = {params.rho_l2:g}, seed = {traj.seed}, "
                f"method = {method}")
@@ -95,7 +102,7 @@ def run(seed, sample_dt, method, out, force, quiet, **fields) -> None:
     click.echo(f"  wall time            {s['wall_seconds']:.3g} s")
     if out:
         try:
-            click.echo(f"  written              {traj.save(out)}")
+            click.echo(f"  written              {out if saving else traj.save(out)}")
         except OSError as err:
             raise click.ClickException(f"--out {out}: cannot write: {err}") from None
     if not math.isfinite(s["fall_distance"]):

@@ -1,0 +1,62 @@
+"""``rodfall resume``: continue a run file to a longer T (parses and hands off)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .run import _check_writable
+
+__all__ = ["resume"]
+
+
+@click.command("resume")
+@click.argument("run_file", type=click.Path(exists=True, dir_okay=False))
+@click.option("--T", "T", type=float, default=None,
+              help="The new end (not shorter than the run's); a periodic checkpoint's "
+                   "file of a run still going goes on to its own T if omitted.")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="Write the continued run here (default: RUN_FILE itself, replaced "
+                   "atomically).")
+@click.option("--obstacles", "obstacles_file", type=click.Path(exists=True, dir_okay=False),
+              default=None, help="The run's own obstacles (.npy, shape (N, 2)), for a run "
+                                 "on obstacles that were given.")
+@click.option("--checkpoint-every", type=float, default=300.0, show_default=True,
+              help="Wall seconds between checkpoints written to the output while it "
+                   "runs (inf: none).")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def resume(run_file, T, out, obstacles_file, checkpoint_every, quiet) -> None:
+    """Continue RUN_FILE to T: the same file as one run to T from the start."""
+    import numpy as np
+
+    from ..engine import SimulationError
+    from ..params import ParameterError
+    from ..resume import ResumeError
+    from ..resume import resume as _resume
+    from ..trajectory import Trajectory
+
+    try:
+        traj = Trajectory.load(run_file)
+    except ValueError as err:
+        raise click.ClickException(str(err)) from None
+    if T is None:
+        if not traj.partial:
+            raise click.UsageError("give --T: the run is complete (it ran to T = "
+                                   f"{traj.t_end:g})")
+        T = traj.checkpoint.T  # type: ignore[union-attr]
+    out = out or run_file
+    _check_writable(out)
+    obstacles = np.load(obstacles_file) if obstacles_file else None
+    saving = checkpoint_every != float("inf")
+    try:
+        result = _resume(traj, T, obstacles, progress=not quiet,
+                         checkpoint=out if saving else None,
+                         checkpoint_every=checkpoint_every if saving else 0.0)
+    except (ResumeError, ParameterError, SimulationError) as err:
+        raise click.ClickException(f"{run_file}: {err}") from None
+    if not saving:
+        result.save(out)
+    outcome = f"trapped at t = {result.t_trap:.6g}" if result.trapped else \
+        f"ran to t = {result.t_end:.6g}"
+    click.echo(f"{run_file}: from t = {traj.t_end:.6g}, {outcome}; written {Path(out)}")
