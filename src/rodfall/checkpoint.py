@@ -42,9 +42,9 @@ KERNEL_ARRAYS = {
 def field_digest(xy: np.ndarray) -> str:
     """A digest of obstacle positions (shape and every bit of each coordinate)."""
     xy = np.ascontiguousarray(xy, dtype=np.float64)
-    digest = hashlib.blake2b(repr(xy.shape).encode(), digest_size=16)
-    digest.update(xy.tobytes())
-    return digest.hexdigest()
+    digest = hashlib.sha256(repr(xy.shape).encode())
+    digest.update(xy.reshape(-1).view(np.uint8))  # the buffer itself, not a copy
+    return digest.hexdigest()[:32]
 
 
 @dataclass

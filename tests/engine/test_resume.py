@@ -77,21 +77,29 @@ def test_continuing_from_the_end_state_instead_of_the_anchor_would_differ():
 
 
 def test_a_run_that_traps_after_the_old_T_traps_where_the_one_run_does():
-    cases = [(rodfall.Params(**DENSE), 1, "fast", 270.0, 300.0),
-             (rodfall.Params(**DENSE, mu=0.3), 4, "exact", 60.0, 100.0)]
+    """The old T falls while the rod rests on obstacles with the trap timer running:
+    the timer, the friction springs and the fast method's sustained contacts go on."""
+    cases = [(rodfall.Params(**DENSE), 1, "fast", 275.5, 300.0),
+             (rodfall.Params(**DENSE, mu=0.3), 4, "exact", 66.8, 100.0),
+             (rodfall.Params(**DENSE, mu=0.3), 4, "fast", 66.8, 100.0)]
     for p, seed, method, t_short, t_long in cases:
         one = rodfall.simulate(p, seed, T=t_long, method=method)
         assert one.trapped and t_short < one.t_trap < t_long
         short = rodfall.simulate(p, seed, T=t_short, method=method)
         assert not short.trapped
+        rod = short.checkpoint.kernel["state"][0]
+        assert rod["n_overlap"] > 0 and rod["trap_count"] > 0
+        assert (rod["n_hist"] > 0) == (p.mu > 0)
+        if method == "fast":
+            assert rod["n_con"] > 0 and short.stats["coarse_steps"] > 0
         got = rodfall.resume(short, t_long)
         assert_same_run(got, one)
         # a run that trapped stays what it was
         again = rodfall.resume(got, 2 * t_long)
         assert_same_run(again, one)
         assert again.checkpoint.T == 2 * t_long
-        with pytest.raises(rodfall.ParameterError, match=f"ran to T = {t_long:g}"):
-            rodfall.resume(got, t_short)
+        with pytest.raises(rodfall.ParameterError, match=f"ran to T = {2 * t_long:g}"):
+            rodfall.resume(again, t_long)
 
 
 def test_resume_from_a_run_file_and_in_steps(tmp_path):
