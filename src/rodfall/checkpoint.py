@@ -43,7 +43,7 @@ def field_digest(xy: np.ndarray) -> str:
     """A digest of obstacle positions (shape and every bit of each coordinate)."""
     xy = np.ascontiguousarray(xy, dtype=np.float64)
     digest = hashlib.sha256(repr(xy.shape).encode())
-    digest.update(memoryview(xy.reshape(-1).view(np.uint8)))  # the buffer, not a copy
+    digest.update(xy.data)  # the buffer itself, not a copy
     return digest.hexdigest()[:32]
 
 
