@@ -124,3 +124,25 @@ def test_bad_input_is_refused(args, match):
         condition_stationarity([_record(lambda t: t)], fraction=1.0)
     with pytest.raises(ValueError, match="records"):
         condition_stationarity([])
+
+
+def test_records_plateau_reads_the_70_percent_rule_across_different_grids():
+    from rodfall.analysis.stationarity import records_plateau
+
+    rng = np.random.default_rng(8)
+    runs = _runs(rng, 10, 30.0)
+    # four runs trap early: their records end there, on grids of their own
+    for i, t_trap in enumerate((100.0, 200.0, 300.0, 400.0)):
+        t = np.geomspace(0.01, t_trap, 30)
+        runs[i] = {"t_coarse": t, "vbar_y": np.full(t.size, -30.0), "trapped": True,
+                   "t_trap": t_trap, "t_end": t_trap}
+    for r in runs[4:]:
+        r["t_trap"] = math.nan
+    p = records_plateau(runs, fraction=0.7)
+    # 7 of 10 untrapped is needed: the last grid time before the fourth trap (t = 400)
+    assert p.t == pytest.approx(GRID[np.searchsorted(GRID, 400.0) - 1])
+    assert p.n == 7
+    expected = np.mean([-r["vbar_y"][0] for r in runs[3:]])  # constant speeds
+    assert p.speed == pytest.approx(expected, rel=1e-9)
+    late = records_plateau(runs[4:], fraction=0.7)
+    assert late.t == pytest.approx(T) and late.n == 6

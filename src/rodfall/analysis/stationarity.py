@@ -35,10 +35,11 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
+from .drift import PlateauSpeed, plateau_from_vbar
 from .fits import MIN_RUNS
 
 __all__ = ["STATIONARITY_KEYS", "STATIONARY_Z", "Stationarity", "condition_stationarity",
-           "run_displacement", "speed_stationarity", "stationarity_table"]
+           "records_plateau", "run_displacement", "speed_stationarity", "stationarity_table"]
 
 #: A condition is not stationary when ``|v(t_end) - v(t_half)|`` exceeds this many
 #: standard errors of the paired difference (see the module docstring).
@@ -196,6 +197,29 @@ def condition_stationarity(
         a.append(run_displacement(r["t_coarse"], r["vbar_y"], half))
         b.append(run_displacement(r["t_coarse"], r["vbar_y"], end))
     return speed_stationarity(a, b, half, end, min_runs=min_runs, z_max=z_max)
+
+
+def records_plateau(records: Sequence[Mapping[str, Any]], fraction: float = 0.7,
+                    t_max: float = math.inf) -> PlateauSpeed:
+    """The paper's 70% rule (:func:`~.drift.plateau_from_vbar`) on records whose grids
+    differ (an export's thinned records: each run's own log grid up to its end).
+
+    Every run's fall is interpolated (:func:`run_displacement`) onto the grid of the
+    longest record, up to its own end; a trapped run counts as untrapped before its
+    ``t_trap``. With ``t_max = inf`` the plateau is read at the latest grid time with at
+    least ``fraction`` of the runs untrapped: the run's ``T`` where few trap.
+    """
+    if not records:
+        raise ValueError("records: need at least one record")
+    longest = max(records, key=lambda r: float(r["t_end"]))
+    grid = np.asarray(longest["t_coarse"], dtype=float)
+    vbar = np.full((len(records), grid.size), np.nan)
+    for i, r in enumerate(records):
+        for j, t in enumerate(grid):
+            vbar[i, j] = -run_displacement(r["t_coarse"], r["vbar_y"], float(t)) / t
+    t_trap = np.array([float(r["t_trap"]) if bool(r["trapped"]) else math.nan
+                       for r in records])
+    return plateau_from_vbar(grid, vbar, t_trap, fraction=fraction, t_max=t_max)
 
 
 def stationarity_table(
