@@ -39,8 +39,14 @@ def _guides(ax: Axes, guides: Sequence[tuple[float, str]]) -> None:
     for value, text in guides:
         line = ax.axhline(value, color="0.35", lw=0.8, ls=":", zorder=1)
         line.set_gid(f"guide {value:g}")
-        ax.annotate(text, (1.0, value), xycoords=("axes fraction", "data"),
-                    xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom",
+        # a negative guide is shared by both ends of the curve: its label goes below the
+        # line mid-panel, where the curve is above it
+        below = value < 0
+        ax.annotate(text, (0.5 if below else 1.0, value),
+                    xycoords=("axes fraction", "data"), xytext=(0 if below else -2,
+                                                                -2 if below else 2),
+                    textcoords="offset points", ha="center" if below else "right",
+                    va="top" if below else "bottom",
                     fontsize=6, color="0.25", zorder=4,
                     bbox={"fc": "white", "ec": "none", "alpha": 0.75, "pad": 0.5})
     ax.axhline(0.0, color="0.8", lw=0.6, zorder=0)
