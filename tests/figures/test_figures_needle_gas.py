@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from legibility import problems
 from matplotlib.collections import PatchCollection
 
 from rodfall import Params, Trajectory
@@ -74,6 +75,10 @@ def test_draw_has_both_panels_with_data_and_the_published_guides():
         slopes = sorted(math.log(y[-1] / y[0]) / math.log(x[-1] / x[0])
                         for x, y in (g.get_data() for g in guides))
         assert slopes == pytest.approx(sorted(s for s, _, _ in needle_gas.GUIDES[key]))
+    # each guide's exponent written beside it (in rho l^2), every text at least 8 pt
+    assert problems(ax_cm.figure) == []
+    assert sorted(t.get_text() for t in ax_cm.texts) == [
+        r"$\propto (\rho l^2)^{-1}$", r"$\propto (\rho l^2)^{0.8}$"]
 
 
 def test_render_by_name_and_a_campaign_without_trajectories():

@@ -109,8 +109,9 @@ def test_fig6_legend_names_a_length_drawn_at_one_mu_only(campaign):
     _, axes = fig6_friction.draw(table[keep])
     assert [bool(_line_or_none(ax, f"speed l={longest:g}")) for ax in axes] == [
         False, True, False]
-    legend = axes[0].get_legend()
-    assert [t.get_text() for t in legend.get_texts()] == [rf"$l/d={l:g}$" for l in sorted(LS)]
+    (legend,) = axes[0].figure.legends  # one, above the panels
+    assert legend.get_title().get_text() == r"$l/d$"
+    assert [t.get_text() for t in legend.get_texts()] == [f"{l:g}" for l in sorted(LS)]
 
 
 def test_fig6_legend_leaves_out_a_length_with_no_speed_drawn(campaign):
@@ -119,6 +120,6 @@ def test_fig6_legend_leaves_out_a_length_with_no_speed_drawn(campaign):
     table.loc[table["l"] == longest, "plateau_speed"] = np.nan  # e.g. every rod trapped
     _, axes = fig6_friction.draw(table)
     assert not any(_line_or_none(ax, f"speed l={longest:g}") for ax in axes)
-    legend = axes[0].get_legend()
+    (legend,) = axes[0].figure.legends
     assert [t.get_text() for t in legend.get_texts()] == [
-        rf"$l/d={l:g}$" for l in sorted(LS) if l != longest]
+        f"{l:g}" for l in sorted(LS) if l != longest]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from figure_helpers import xy
+from legibility import draw
 
 from rodfall.figures import style
 
@@ -70,3 +71,48 @@ def test_save_figure_refuses_an_unknown_format(tmp_path):
     fig = style.new_figure((2, 2))
     with pytest.raises(ValueError, match=r"pdf, \.png, \.svg"):
         style.save_figure(fig, tmp_path / "a.jpg")
+
+
+def test_density_symbols_are_distinct_for_the_papers_25_densities():
+    """Open markers for the first 13 densities, the same filled for the next 13."""
+    rhos = np.geomspace(0.05, 500.0, 25)
+    syms = [style.rho_symbol(r, rhos) for r in rhos]
+    assert len(set(syms)) == 25
+    assert [f for _, f in syms] == [False] * 13 + [True] * 12
+    assert syms[13] == (syms[0][0], True)  # 1.58 open circle, 232-like filled circle
+    assert style.marker_for_rho(rhos[13], rhos) == syms[13][0]
+
+
+@pytest.mark.parametrize(("factor", "envelope", "side"),
+                         [(0.5, "upper", "below"), (2.0, "upper", "above"),
+                          (0.5, "lower", "below")])
+def test_guide_through_data_writes_its_slope_away_from_the_data(ax, factor, envelope, side):
+    x = np.geomspace(0.01, 100, 30)
+    y = np.vstack([3.0 * x, 30.0 * x])  # two branches: the envelopes differ by 10
+    line = style.guide_through_data(ax, 1.0, np.concatenate([x, x]), y.reshape(-1),
+                                    (0.1, 10.0), factor=factor, envelope=envelope)
+    gx, gy = xy(line)
+    amp = {"upper": 30.0, "lower": 3.0}[envelope] * factor
+    np.testing.assert_allclose(gy, amp * gx)
+    (label,) = [t for t in ax.texts if t.get_gid() == "guide label"]
+    assert label.get_text() == style.slope_text(1.0) == r"$\propto x^{1}$"
+    draw(ax.figure)
+    box = label.get_window_extent()
+    # the line's height at the label's horizontal extent, in display coordinates
+    ends = ax.transData.transform(np.column_stack((gx, gy)))
+    at = np.interp([box.x0, box.x1], ends[:, 0], ends[:, 1])
+    if side == "below":
+        assert box.y1 < at.min()
+    else:
+        assert box.y0 > at.max()
+    with pytest.raises(ValueError, match="envelope"):
+        style.guide_through_data(ax, 1.0, x, x, (0.1, 10.0), envelope="middle")
+
+
+def test_inset_style_keeps_few_labelled_decades(ax):
+    ax.plot([1e-9, 1e-1], [1.0, 1e3])
+    style.inset_style(ax, max_xticks=2)
+    lo, hi = ax.get_xlim()
+    ticks = [t for t in ax.xaxis.get_majorticklocs() if lo <= t <= hi]
+    assert len(ticks) == 2 and ticks[0] > 1e-9  # the first away from the corner
+    assert all(t.get_fontsize() >= style.MIN_FONT_PT for t in ax.get_xticklabels())

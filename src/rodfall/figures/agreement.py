@@ -35,7 +35,7 @@ def draw(table: pd.DataFrame, names: tuple[str, str] = ("exact", "fast"),
     """Four scatter panels (B against A per observable) and one of the ``z`` histograms;
     returns ``(figure, axes)``. Points have ``gid = "<observable> l=<l>"`` (with several
     ``mu``: ``"<observable> l=<l> mu=<mu>"``)."""
-    fig = style.new_figure((9.6, 5.4))
+    fig = style.new_figure((style.DOUBLE_COLUMN, 4.8))
     axes = fig.subplots(2, 3)
     lengths = sorted(table["l"].unique())
     colors = {l: style.color_for_l(l) for l in lengths}
@@ -43,19 +43,23 @@ def draw(table: pd.DataFrame, names: tuple[str, str] = ("exact", "fast"),
     markers = dict(zip(mus, itertools.cycle(MU_MARKERS))) if len(mus) > 1 else {}
     for ax, (name, _, _) in zip(axes.flat, OBSERVABLES, strict=False):
         _scatter(ax, table, name, lengths, colors, markers, names)
-    _z_panel(axes.flat[4], table)
-    axes.flat[5].set_axis_off()
+    z_handles = _z_panel(axes.flat[4], table)
+    # the legends in the empty sixth panel, clear of the histograms and points
+    key = axes.flat[5]
+    key.set_axis_off()
+    if z_handles:
+        key.add_artist(key.legend(handles=z_handles, title="z of", loc="upper center",
+                                  frameon=False))
     handles = [axes.flat[0].plot([], [], "o", color=colors[l], ms=4, label=f"{l:g}")[0]
                for l in lengths]
-    legend = axes.flat[5].legend(handles=handles, title=r"$l/d$",
-                                 loc="center left" if markers else "center", ncols=2,
-                                 frameon=False)
+    legend = key.legend(handles=handles, title=r"$l/d$",
+                        loc="lower left" if markers else "lower center", ncols=2,
+                        frameon=False)
     if markers:
-        axes.flat[5].add_artist(legend)
+        key.add_artist(legend)
         handles = [axes.flat[0].plot([], [], m, color="0.3", ms=4, label=f"{mu:g}")[0]
                    for mu, m in markers.items()]
-        axes.flat[5].legend(handles=handles, title=r"$\mu$", loc="center right",
-                            frameon=False)
+        key.legend(handles=handles, title=r"$\mu$", loc="lower right", frameon=False)
     return fig, axes
 
 
@@ -93,26 +97,33 @@ def _scatter(ax: Axes, table: pd.DataFrame, name: str, lengths: list[float],
     z = table[f"{name}_z"].to_numpy(float)
     z = z[np.isfinite(z)]
     if z.size:
-        ax.set_title(f"z: {z.mean():+.2f} ± {z.std(ddof=1) if z.size > 1 else 0:.2f} "
-                     f"(n = {z.size}, |z| > 3: {int(np.sum(np.abs(z) > 3))})", fontsize=8)
+        ax.set_title(f"z: {z.mean():+.2f} ± {z.std(ddof=1) if z.size > 1 else 0:.2f}\n"
+                     f"n = {z.size}, |z| > 3: {int(np.sum(np.abs(z) > 3))}",
+                     fontsize=style.MIN_FONT_PT)
     else:  # e.g. tau_rot where no ensemble C(t) reaches 1/e within the lag window
         ax.text(0.5, 0.5, "no condition with a value\nin both campaigns", ha="center",
-                va="center", transform=ax.transAxes, fontsize=8, gid="no values")
+                va="center", transform=ax.transAxes, fontsize=style.MIN_FONT_PT,
+                gid="no values")
         ax.set_xticks([])
         ax.set_yticks([])
 
 
-def _z_panel(ax: Axes, table: pd.DataFrame) -> None:
+def _z_panel(ax: Axes, table: pd.DataFrame) -> list[Any]:
+    """Histograms of ``z`` per observable and the unit normal; returns the histograms'
+    legend handles (drawn beside the panel)."""
     bins = list(np.linspace(-5, 5, 21))
+    handles = []
     for name, _, _ in OBSERVABLES:
         z = table[f"{name}_z"].to_numpy(float)
         z = np.clip(z[np.isfinite(z)], -4.99, 4.99)
         if not z.size:
             continue
-        ax.hist(z, bins=bins, histtype="step", density=True, label=LABELS[name], gid=f"z {name}")
+        *_, patches = ax.hist(z, bins=bins, histtype="step", density=True, label=LABELS[name],
+                              gid=f"z {name}", lw=1.0)
+        handles.append(patches[0] if isinstance(patches, list) else patches)
     grid = np.linspace(-5, 5, 201)
     ax.plot(grid, np.exp(-0.5 * grid**2) / np.sqrt(2 * np.pi), color="k", lw=0.8,
             gid="normal")
     ax.set_xlabel(r"$z$ (clipped at $\pm 5$)")
     ax.set_ylabel("density")
-    ax.legend(fontsize=6, loc="upper left", frameon=False)
+    return handles

@@ -100,7 +100,7 @@ def draw(config: Configuration, ax: Axes | None = None) -> tuple[Figure | SubFig
     and the obstacle it refers to ``"contact"``.
     """
     if ax is None:
-        fig = style.new_figure((3.4, 3.0))
+        fig = style.new_figure((style.SINGLE_COLUMN, 3.0))
         ax = fig.subplots()
     c = config
     center = np.array([c.x, c.y])
@@ -158,7 +158,7 @@ def draw(config: Configuration, ax: Axes | None = None) -> tuple[Figure | SubFig
     title = rf"$l/d={c.l:g}$, $\rho l^2={c.rho_l2:g}$, $t\sqrt{{g/d}}={c.t:.4g}$"
     if c.obstacle_radius > 0:
         title += rf", $a/d={c.obstacle_radius:g}$"
-    ax.set_title(title, fontsize=7)
+    ax.set_title(title, fontsize=style.MIN_FONT_PT)
     return ax.figure, ax
 
 

@@ -123,7 +123,7 @@ def draw(trajectories: Mapping[Key, Any], records: Mapping[Key, Sequence[Mapping
     speeds of ``ls[0]``, ``ls[1]``. Returns ``(figure, axes)``.
     """
     if axes is None:
-        fig = style.new_figure((3.2 * len(ls), 5.4))
+        fig = style.new_figure((min(3.5 * len(ls), style.DOUBLE_COLUMN), 5.6))
         grid = fig.subplots(2, len(ls), squeeze=False)
         axes = [*grid[0], *grid[1]]
     letters = "abcdefgh"

@@ -27,17 +27,19 @@ __all__ = ["REQUIREMENT", "SCALINGS", "draw", "draw_panel", "from_campaign"]
 REQUIREMENT = data.Requirement("Fig. 3", "paper")
 
 #: Panel name -> (x function, y function, x label, y label, guides).
-#: Guides are (slope key in PAPER_SLOPES, style, x range, placement factor).
-SCALINGS: dict[str, tuple[Any, Any, str, str, tuple[tuple[str, str, tuple[float, float],
-                                                        float], ...]]] = {
+#: Guides are (slope key in PAPER_SLOPES, style, x range, placement factor, envelope):
+#: placed ``factor`` times the upper or lower envelope of the data inside the range
+#: (:func:`~rodfall.figures.style.guide_through_data`), clear of the curves.
+GuideSpec = tuple[str, str, tuple[float, float], float, str]
+SCALINGS: dict[str, tuple[Any, Any, str, str, tuple[GuideSpec, ...]]] = {
     "d": (lambda rho, l: scaling.rho_d2(rho), lambda v, l: np.asarray(v, dtype=float),
           "rho_d2", "speed_d", ()),
     "l": (scaling.rho_l2, scaling.scaled_speed_dilute, "rho_l2", "speed_l",
-          (("speed_dilute", "dashed", (0.05, 1.0), 0.5),
-           ("speed_intermediate", "solid", (1.0, 30.0), 0.5))),
+          (("speed_dilute", "dashed", (0.05, 0.7), 1.7, "upper"),
+           ("speed_intermediate", "solid", (1.5, 15.0), 1.7, "upper"))),
     "dense": (scaling.rho_d13_l53, scaling.scaled_speed_dense, "rho_d13_l53", "speed_dense",
-              (("speed_intermediate", "solid", (0.1, 1.0), 0.5),
-               ("speed_dense", "dotted", (1.0, 100.0), 2.0))),
+              (("speed_intermediate", "solid", (0.15, 1.0), 0.6, "lower"),
+               ("speed_dense", "dotted", (1.0, 100.0), 2.0, "upper"))),
 }
 
 
@@ -78,29 +80,18 @@ def draw_panel(
     """
     fx, fy, xlabel, ylabel, guide_specs = SCALINGS[scaling_name]
     table = _finite(summary, "plateau_speed")
-    all_x, all_y = [], []
+    series = []
     for l, rows in table.groupby("l", sort=True):
         rho = rows["rho_l2"].to_numpy(dtype=float) / float(l) ** 2
-        x = fx(rho, l)
-        y = fy(rows["plateau_speed"].to_numpy(dtype=float), l)
-        se = fy(rows["plateau_speed_se"].to_numpy(dtype=float), l)
-        se = np.where(np.isfinite(se), se, 0.0)
-        lower = np.minimum(se, 0.95 * y)  # keep bars on the log axis
-        bars = ax.errorbar(x, y, yerr=[lower, se], marker=style.marker_for_l(l),
-                           color=style.color_for_l(l), ls="-", lw=0.6, mfc="none",
-                           elinewidth=0.6, label=rf"$l/d={l:g}$")
-        bars.lines[0].set_gid(f"speed l={float(l):g}")
-        all_x.append(x)
-        all_y.append(y)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
+        series.append((float(l), fx(rho, l), fy(rows["plateau_speed"].to_numpy(dtype=float), l),
+                       fy(rows["plateau_speed_se"].to_numpy(dtype=float), l)))
+    x, y = style.loglog_series(ax, series, "speed", label=True)
     ax.set_xlabel(style.LABELS[xlabel])
     ax.set_ylabel(style.LABELS[ylabel])
-    if guides and all_x:
-        x, y = np.concatenate(all_x), np.concatenate(all_y)
-        for key, line_style, x_range, factor in guide_specs:
+    if guides and x.size:
+        for key, line_style, x_range, factor, envelope in guide_specs:
             style.guide_through_data(ax, scaling.PAPER_SLOPES[key], x, y, x_range,
-                                     style=line_style, factor=factor)
+                                     style=line_style, factor=factor, envelope=envelope)
     if legend:
         style.l_legend(ax, sorted(table["l"].unique()), loc="upper right")
     return ax
@@ -114,17 +105,20 @@ def draw(
 ) -> tuple[Figure | SubFigure, Sequence[Axes]]:
     """Fig. 3: one panel per scaling in ``panels`` (default (a), (b), (c)).
 
+    One column wide (:data:`~rodfall.figures.style.SINGLE_COLUMN`), the panels stacked,
+    the legend of the lengths above them (it would cover the curves inside a panel).
     Returns ``(figure, axes)``.
     """
     fig: Figure | SubFigure
     if axes is None:
-        fig = style.new_figure((3.4, 2.5 * len(panels)))
+        fig = style.new_figure((style.SINGLE_COLUMN, 0.55 + 2.35 * len(panels)))
         axes = list(np.atleast_1d(fig.subplots(len(panels), 1)))
     fig = axes[0].figure
     for i, (ax, name) in enumerate(zip(axes, panels, strict=True)):
-        draw_panel(ax, summary, name, legend=(i == 0))
+        draw_panel(ax, summary, name, legend=False)
         if len(panels) > 1:
             ax.text(0.03, 0.05, f"({'abc'[i]})", transform=ax.transAxes)
+    style.l_figure_legend(fig, drawn_lengths(summary))
     return fig, axes
 
 

@@ -23,8 +23,9 @@ from . import data, style
 __all__ = ["INSET_BOUNDS", "REQUIREMENT", "draw", "from_campaign"]
 
 REQUIREMENT = data.Requirement("Fig. 4", "paper")
-#: Inset position in axes coordinates (upper left: tau_rot grows with density).
-INSET_BOUNDS = (0.13, 0.56, 0.36, 0.38)
+#: Inset position in axes coordinates (upper left: tau_rot grows with density), far
+#: enough from the frame that its labels stay clear of the main axis' ticks.
+INSET_BOUNDS = (0.22, 0.62, 0.29, 0.34)
 
 
 def _points(ax: Axes, table: pd.DataFrame, scaled_by_l: bool, gid: str,
@@ -53,7 +54,7 @@ def draw(summary: pd.DataFrame, ax: Axes | None = None, inset: bool = True,
     lines have ``gid = "tau l=<l>"`` (main) and ``"tau_d l=<l>"`` (inset).
     """
     if ax is None:
-        fig = style.new_figure((4.2, 2.8))
+        fig = style.new_figure((style.SINGLE_COLUMN, 3.3))
         ax = fig.subplots()
     tau = summary["tau_rot"].to_numpy(dtype=float)
     table = summary[np.isfinite(tau) & (tau > 0)]
@@ -62,17 +63,17 @@ def draw(summary: pd.DataFrame, ax: Axes | None = None, inset: bool = True,
     ax.set_ylabel(style.LABELS["tau_l"])
     style.guide_through_data(ax, scaling.PAPER_SLOPES["tau_rot_dilute"], x, y, (0.05, 1.0),
                              style="dashed", factor=2.0)
+    # below the long rods' branch (the short rods bend up above it; the inset is above)
     style.guide_through_data(ax, scaling.PAPER_SLOPES["tau_rot_intermediate"], x, y,
-                             (1.0, 100.0), style="solid", factor=2.0)
-    # beside the panel: the curves fill the lower right once the short rods bend up
-    style.l_legend(ax, sorted(table["l"].unique()), loc="upper left",
-                   bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+                             (2.0, 100.0), style="solid", factor=0.5, envelope="lower")
+    # above the panel: the curves fill the lower right once the short rods bend up
+    style.l_figure_legend(ax.figure, sorted(table["l"].unique()))
     if inset:
         sub = ax.inset_axes(INSET_BOUNDS)
         _points(sub, table, scaled_by_l=False, gid="tau_d", label=False)
         sub.set_xlabel(style.LABELS["rho_d2"])
         sub.set_ylabel(style.LABELS["tau_d"])
-        style.inset_style(sub)
+        style.inset_style(sub, max_xticks=2)
     return ax.figure, ax
 
 

@@ -2,7 +2,8 @@
 
 (a) Survival ``P(-y_trap > -y)`` (Kaplan-Meier, :func:`rodfall.analysis.trap_survival`)
 against ``-y rho^3 l^2 d^3`` (:func:`~rodfall.analysis.scaled_fall_distance`), inset
-against ``-y/d``; as the caption says, colours denote ``l/d`` and symbols ``rho l^2``.
+against ``-y/d``; as the caption says, colours denote ``l/d`` and symbols ``rho l^2``
+(a symbol of its own for every density drawn: :func:`~rodfall.figures.style.rho_symbol`).
 Curves are drawn for conditions with at least ``MIN_TRAPS`` traps (those the paper fits).
 (b) ``-<y_trap> l^2/d^3`` vs ``rho d^2`` with a solid guide of slope -3, inset
 ``-<y_trap>/d``; ``<y_trap>`` and its standard error are the ``y_trap_mean, y_trap_se``
@@ -28,6 +29,9 @@ __all__ = ["REQUIREMENT", "draw", "draw_mean_distance", "draw_survival", "from_c
 REQUIREMENT = data.Requirement("Fig. 5", "paper")
 
 Records = Mapping[tuple[float, float], Sequence[Mapping[str, Any]]]
+#: Inset positions in axes coordinates: (a) lower left, (b) upper right.
+SURVIVAL_INSET = (0.2, 0.22, 0.36, 0.36)
+MEAN_INSET = (0.65, 0.69, 0.26, 0.26)
 
 
 def _survival_curve(records: Sequence[Mapping[str, Any]]) -> Any:
@@ -47,21 +51,23 @@ def draw_survival(ax: Axes, records: Records, min_traps: int = MIN_TRAPS,
     keep = {key: recs for key, recs in records.items()
             if sum(bool(r["trapped"]) for r in recs) >= max(min_traps, 1)}
     rhos = sorted({float(r) for _, r in keep})
-    # lower left, where the curves are still at P = 1 above it; high enough that its
-    # x label stays inside the panel
-    sub = ax.inset_axes((0.1, 0.2, 0.38, 0.38)) if inset else None
+    # lower left, where the curves are still at P = 1 above it; far enough from the
+    # frame that its labels stay clear of the panel's ticks
+    sub = ax.inset_axes(SURVIVAL_INSET) if inset else None
     for (l, rho_l2), recs in sorted(keep.items()):
         curve = _survival_curve(recs)
         rho = float(rho_l2) / float(l) ** 2
         x_scaled = scaling.scaled_fall_distance(curve.distance, rho, l)
-        kw = dict(color=style.color_for_l(l), marker=style.marker_for_rho(rho_l2, rhos),
-                  ds="steps-post", lw=0.7, mfc="none", markevery=max(1, curve.distance.size // 6))
+        marker, filled = style.rho_symbol(rho_l2, rhos)
+        color = style.color_for_l(l)
+        kw = dict(color=color, marker=marker, ds="steps-post",
+                  mfc=color if filled else "none", markevery=max(1, curve.distance.size // 6))
         xs, ys = style.positive(x_scaled, curve.survival)
-        (line,) = ax.plot(xs, ys, ms=3, **kw)
+        (line,) = ax.plot(xs, ys, ms=4, lw=0.9, mew=0.8, **kw)
         line.set_gid(f"survival l={float(l):g} rho_l2={float(rho_l2):g}")
         if sub is not None:
             xr, yr = style.positive(curve.distance, curve.survival)
-            (raw,) = sub.plot(xr, yr, ms=1.8, **kw)
+            (raw,) = sub.plot(xr, yr, ms=2.5, lw=0.7, mew=0.6, **kw)
             raw.set_gid(f"survival_raw l={float(l):g} rho_l2={float(rho_l2):g}")
     ax.set_xscale("log")
     ax.set_ylim(-0.04, 1.05)  # lifts the "0.0" label clear of the first x tick label
@@ -71,16 +77,18 @@ def draw_survival(ax: Axes, records: Records, min_traps: int = MIN_TRAPS,
         sub.set_xscale("log")
         sub.set_ylim(-0.04, 1.05)
         sub.set_xlabel(style.LABELS["fall"])
+        sub.set_yticks([0.5, 1.0])  # a "0.0" would meet the first x tick label
         style.inset_style(sub)
     ls = sorted({float(l) for l, _ in keep})
-    # beside the panel (the curves cover it from side to side): symbols above, colours below
+    # beside the panel (the curves cover it from side to side): symbols above, colours
+    # below, as lines only (the symbols are the densities')
     colours = style.l_legend(ax, ls, loc="lower left", bbox_to_anchor=(1.01, 0.0),
-                             borderaxespad=0.0, handlelength=1.6)
+                             borderaxespad=0.0, markers=False)
     if colours is not None:
         ax.add_artist(colours)  # kept when the symbol legend below becomes ax's legend
     style.rho_marker_legend(ax, rhos, loc="upper left", bbox_to_anchor=(1.01, 1.0), ncol=2,
-                            handletextpad=0.2, borderaxespad=0.0, labelspacing=0.25,
-                            columnspacing=0.6)
+                            handletextpad=0.2, borderaxespad=0.0, labelspacing=0.2,
+                            columnspacing=0.6, handlelength=1.0)
     return ax
 
 
@@ -111,16 +119,17 @@ def draw_mean_distance(ax: Axes, summary: pd.DataFrame, inset: bool = True) -> A
     ax.set_ylabel(style.LABELS["trap_scaled"])
     if x.size:
         span = (float(x.min()), float(x.max()))
+        # its slope written towards the lower end, clear of the legend
         style.guide_through_data(ax, scaling.PAPER_SLOPES["trap_distance"], x, y, span,
-                                 style="solid", factor=0.4)
+                                 style="solid", factor=0.4, text_at=0.72)
     style.l_legend(ax, sorted(table["l"].unique()), loc="lower left")
     if inset:
-        # the upper right stays empty; its tick labels kept inside the frame
-        sub = ax.inset_axes((0.62, 0.64, 0.32, 0.32))
+        # the upper right stays empty; its labels kept clear of the frame
+        sub = ax.inset_axes(MEAN_INSET)
         _mean_points(sub, table, scaled=False, gid="trap_raw", label=False)
         sub.set_xlabel(style.LABELS["rho_d2"])
         sub.set_ylabel(style.LABELS["trap"])
-        style.inset_style(sub)
+        style.inset_style(sub, max_xticks=2)
     return ax
 
 
@@ -129,7 +138,7 @@ def draw(records: Records, summary: pd.DataFrame, axes: Sequence[Axes] | None = 
          ) -> tuple[Figure | SubFigure, Sequence[Axes]]:
     """Fig. 5: (a) survival curves from ``records``, (b) mean distance from ``summary``."""
     if axes is None:
-        fig = style.new_figure((7.0, 2.9))
+        fig = style.new_figure((style.DOUBLE_COLUMN, 3.0))
         axes = list(fig.subplots(1, 2))
     draw_survival(axes[0], records)
     draw_mean_distance(axes[1], summary)

@@ -32,11 +32,11 @@ def draw(summary: pd.DataFrame, axes: Sequence[Axes] | None = None,
          ) -> tuple[Figure | SubFigure, Sequence[Axes]]:
     """Fig. 6 from summary rows with a ``mu`` column; returns ``(figure, axes)``.
 
-    A panel whose ``mu`` has no rows says so on the axes. The legend, in the first
-    panel, names every ``l/d`` drawn in any panel.
+    A panel whose ``mu`` has no rows says so on the axes. The legend, above the panels,
+    names every ``l/d`` drawn in any panel.
     """
     if axes is None:
-        fig = style.new_figure((3.4, 2.3 * len(mus)))
+        fig = style.new_figure((style.SINGLE_COLUMN, 0.55 + 2.2 * len(mus)))
         axes = list(np.atleast_1d(fig.subplots(len(mus), 1, sharex=True, sharey=True)))
     mu_col = summary["mu"].to_numpy(dtype=float)
     drawn: set[float] = set()
@@ -49,8 +49,8 @@ def draw(summary: pd.DataFrame, axes: Sequence[Axes] | None = None,
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", color="0.5")
         if i < len(mus) - 1:
             ax.set_xlabel("")
-    # one legend for every panel: a length drawn at one mu only is named too
-    style.l_legend(axes[0], sorted(drawn), loc="upper right")
+    # one legend for every panel, above them: a length drawn at one mu only is named too
+    style.l_figure_legend(axes[0].figure, sorted(drawn))
     return axes[0].figure, axes
 
 

@@ -75,7 +75,7 @@ def draw(table: pd.DataFrame, axes: tuple[Axes, Axes] | None = None,
     Data lines have ``gid = "D_cm l=<l>"`` and ``"D_rot l=<l>"``; guides ``"guide"``.
     """
     if axes is None:
-        fig = style.new_figure((6.4, 2.7))
+        fig = style.new_figure((style.DOUBLE_COLUMN, 2.9))
         axes = tuple(fig.subplots(1, 2))
     labels = {"D_cm": r"$D_\mathrm{cm}/(l v_T)$", "D_rot": r"$D_\mathrm{rot}\, l / v_T$"}
     for ax, key, tag in zip(axes, ("D_cm", "D_rot"), ("(a)", "(b)"), strict=True):
@@ -88,15 +88,13 @@ def draw(table: pd.DataFrame, axes: tuple[Axes, Axes] | None = None,
                            rows[f"{key}_se"].to_numpy(dtype=float)[ok]))
         x, y = style.loglog_series(ax, series, key, label=True)
         for slope, x_range, line_style in GUIDES[key]:
-            line = style.guide_through_data(
-                ax, slope, x, y, x_range, style=line_style, factor=2.0 if slope > 0 else 0.5,
-                label=rf"$\propto (\rho l^2)^{{{slope:g}}}$")
-            if line is not None:
-                line.set_gid("guide")
+            style.guide_through_data(ax, slope, x, y, x_range, style=line_style,
+                                     factor=2.0 if slope > 0 else 0.5,
+                                     text=style.slope_text(slope, r"(\rho l^2)"))
         ax.set_xlabel(style.LABELS["rho_l2"])
         ax.set_ylabel(labels[key])
-        ax.legend(loc="best", fontsize=6)
-        ax.set_title(tag, loc="left", fontsize=8)
+        ax.legend(loc="best")
+        ax.set_title(tag, loc="left")
     return axes[0].figure, axes
 
 

@@ -6,10 +6,16 @@ glance):
 - one marker per ``l/d`` (:func:`marker_for_l`), and in Figs. 3, 4, 5(b), 6 one colour
   per ``l/d`` as well (:func:`color_for_l`);
 - one colour per ``rho l^2`` in Fig. 2 (:func:`color_for_rho`); Fig. 5(a) follows its
-  caption: colours denote ``l/d`` and symbols ``rho l^2`` (:func:`marker_for_rho`);
+  caption: colours denote ``l/d`` and symbols ``rho l^2`` (:func:`marker_for_rho`: a
+  different symbol for every density drawn, open then filled);
 - guides are straight lines on log-log axes, ``y = y0 (x / x0)^slope``, drawn by
-  :func:`guide` between two abscissae; the returned ``Line2D`` holds exactly those two
-  points, so the slope can be read back from it (:func:`line_slope`).
+  :func:`guide` between two abscissae, with their slope written beside them
+  (:func:`slope_text`, e.g. ``∝ x^-1/2``); the returned ``Line2D`` holds exactly those
+  two points, so the slope can be read back from it (:func:`line_slope`);
+- sizes for print and slides: every figure is as wide as one column of the journal
+  (:data:`SINGLE_COLUMN`, 3.375 in) or two (:data:`DOUBLE_COLUMN`, 7 in), every text at
+  least :data:`MIN_FONT_PT` (8 pt) at that width, the legend of the rod lengths above the
+  panels (:func:`l_figure_legend`) where the data fill the panels.
 
 Plotting never computes physics: the numbers come from :mod:`rodfall.analysis`.
 """
@@ -20,13 +26,14 @@ import json
 import math
 import os
 from collections.abc import Callable, Iterable, Sequence
+from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
 
 import matplotlib as mpl
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 from matplotlib.legend import Legend
 from matplotlib.lines import Line2D
 from numpy.typing import ArrayLike, NDArray
@@ -38,16 +45,20 @@ _P = ParamSpec("_P")
 _R = TypeVar("_R")
 
 __all__ = [
+    "DOUBLE_COLUMN",
     "FORMATS",
     "GUIDE_STYLE",
     "LABELS",
     "L_MARKERS",
+    "MIN_FONT_PT",
     "RC",
+    "SINGLE_COLUMN",
     "color_for_l",
     "color_for_rho",
     "guide",
     "guide_through_data",
     "inset_style",
+    "l_figure_legend",
     "l_legend",
     "line_slope",
     "marker_for_l",
@@ -56,7 +67,9 @@ __all__ = [
     "positive",
     "rho_legend",
     "rho_marker_legend",
+    "rho_symbol",
     "save_figure",
+    "slope_text",
     "styled",
 ]
 
@@ -70,7 +83,8 @@ EXTRA_MARKERS = ("<", ">", "*", "P", "X", "d", "8", "H")
 #: Colours of the paper's rod lengths.
 L_COLORS = dict(zip(L_MARKERS, ("tab:blue", "tab:orange", "tab:green", "tab:red",
                                 "tab:purple", "tab:brown", "tab:pink"), strict=True))
-#: Markers for ``rho l^2`` (Fig. 5(a)), by rank of the value among those drawn.
+#: Markers for ``rho l^2`` (Fig. 5(a)), by rank of the value among those drawn: open
+#: for the first ``len(RHO_MARKERS)`` densities, filled for the next as many.
 RHO_MARKERS = ("o", "s", "^", "D", "v", "p", "h", "<", ">", "*", "P", "X", "d")
 #: Ranges of the colour scales: ``l/d`` and ``rho l^2`` of the paper's grid.
 L_RANGE = (10.0, 10000.0)
@@ -99,22 +113,39 @@ LABELS = {
     "trap": r"$-\langle y_\mathrm{trap}\rangle/d$",
 }
 
-#: rcParams of the figures (a compact, print-like look).
+#: Widths of the journal's columns (APS: 8.6 cm and 17.8 cm), in inches: every figure is
+#: drawn at one of them, so that its fonts print at their nominal size.
+SINGLE_COLUMN = 3.375
+DOUBLE_COLUMN = 7.0
+#: The smallest font of any text at the printed size, in points.
+MIN_FONT_PT = 8.0
+
+#: rcParams of the figures (print-like, every text at least :data:`MIN_FONT_PT`).
 RC: dict[RcKeyType, Any] = {
     "font.size": 8,
     "axes.labelsize": 9,
     "axes.titlesize": 9,
-    "legend.fontsize": 6.5,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
+    "legend.fontsize": 8,
+    "legend.title_fontsize": 8,
     "legend.frameon": False,
+    "legend.handlelength": 1.6,
+    "legend.handletextpad": 0.4,
+    "legend.borderaxespad": 0.3,
+    "legend.columnspacing": 1.0,
+    "legend.labelspacing": 0.3,
     "xtick.direction": "in",
     "ytick.direction": "in",
     "xtick.top": True,
     "ytick.right": True,
-    "lines.markersize": 4,
+    "lines.markersize": 4.5,
     "lines.linewidth": 1.0,
+    "lines.markeredgewidth": 0.9,
     "errorbar.capsize": 1.5,
     "savefig.dpi": 200,
     "savefig.bbox": "tight",
+    "savefig.pad_inches": 0.02,  # the saved figure stays within its column
     "mathtext.fontset": "cm",
 }
 
@@ -166,8 +197,19 @@ def color_for_rho(rho_l2: float, values: Iterable[float] | None = None,
 
 def marker_for_rho(rho_l2: float, values: Iterable[float]) -> str:
     """Marker of ``rho l^2`` among the sorted distinct ``values`` drawn (Fig. 5(a))."""
+    return rho_symbol(rho_l2, values)[0]
+
+
+def rho_symbol(rho_l2: float, values: Iterable[float]) -> tuple[str, bool]:
+    """Symbol ``(marker, filled)`` of ``rho l^2`` among the sorted distinct ``values``.
+
+    The first ``len(RHO_MARKERS)`` (13) densities take the open markers in turn, the next
+    13 the same markers filled, so up to 26 densities drawn together (the paper's grid
+    has 25) have a symbol each; beyond, the symbols repeat.
+    """
     ranks = sorted({_key(v) for v in values})
-    return RHO_MARKERS[ranks.index(_key(rho_l2)) % len(RHO_MARKERS)]
+    rank = ranks.index(_key(rho_l2)) % (2 * len(RHO_MARKERS))
+    return RHO_MARKERS[rank % len(RHO_MARKERS)], rank >= len(RHO_MARKERS)
 
 
 def positive(*arrays: ArrayLike) -> tuple[NDArray[np.float64], ...]:
@@ -182,6 +224,19 @@ def positive(*arrays: ArrayLike) -> tuple[NDArray[np.float64], ...]:
     return tuple(a[keep] for a in arrs)
 
 
+def slope_text(slope: float, var: str = "x") -> str:
+    """The label of a guide of ``slope``: mathtext ``∝ x^slope``, the exponent as a
+    fraction where it is one of halves, thirds, quarters or sixths (``-1/2``, ``5/3``),
+    else ``:g`` (``0.8``)."""
+    frac = Fraction(slope).limit_denominator(6)
+    if abs(float(frac) - slope) < 1e-9 and frac.denominator != 5:
+        exponent = str(frac.numerator) if frac.denominator == 1 else \
+            f"{frac.numerator}/{frac.denominator}"
+    else:
+        exponent = f"{slope:g}"
+    return rf"$\propto {var}^{{{exponent}}}$"
+
+
 def guide(
     ax: Axes,
     slope: float,
@@ -190,8 +245,12 @@ def guide(
     style: str = "solid",
     color: str = "0.25",
     label: str | None = None,
+    text: str | None = "",
+    side: str = "below",
+    text_at: float = 0.5,
 ) -> Line2D:
-    """Draw the power law ``y = y0 (x / x0)^slope`` through ``anchor = (x0, y0)``.
+    """Draw the power law ``y = y0 (x / x0)^slope`` through ``anchor = (x0, y0)``, its
+    slope written beside it.
 
     Parameters
     ----------
@@ -205,6 +264,15 @@ def guide(
         Abscissae of its two ends.
     style : {"solid", "dashed", "dotted"}
         Line style, as the captions name them.
+    label : str, optional
+        Legend entry of the line (none by default: the text beside it names it).
+    text : str or None
+        Written beside the line's middle (``gid = "guide label"``): default
+        :func:`slope_text` of ``slope``; None writes nothing.
+    side : {"below", "above"}
+        Side of the line the text goes on: away from the data it is a guide for.
+    text_at : float
+        Where along the line (0: left end, 1: right end; on log axes) the text goes.
 
     Returns
     -------
@@ -215,10 +283,29 @@ def guide(
     x0, y0 = anchor
     xs = np.asarray(x_range, dtype=float)
     ys = y0 * (xs / x0) ** slope
-    (line,) = ax.plot(xs, ys, GUIDE_STYLE[style], color=color, lw=0.9, label=label,
+    (line,) = ax.plot(xs, ys, GUIDE_STYLE[style], color=color, lw=1.0, label=label,
                       zorder=1)
     line.set_gid("guide")
+    if text is not None:
+        _guide_text(ax, slope, xs, ys, slope_text(slope) if text == "" else text, side, color,
+                    text_at)
     return line
+
+
+def _guide_text(ax: Axes, slope: float, xs: np.ndarray, ys: np.ndarray, text: str,
+                side: str, color: str, at: float) -> None:
+    """``text`` at fraction ``at`` along the guide (geometric, as on log axes), offset to
+    ``side`` and to the end of the line that stays clear of a horizontal text there."""
+    if side not in ("below", "above"):
+        raise ValueError(f"side must be 'below' or 'above', not {side!r}")
+    mid = (xs[0] * (xs[1] / xs[0]) ** at, ys[0] * (ys[1] / ys[0]) ** at)
+    above = side == "above"
+    rising = slope > 0
+    ha = "center" if slope == 0 else ("right" if rising == above else "left")
+    dx = {"center": 0.0, "right": -2.0, "left": 2.0}[ha]
+    ax.annotate(text, mid, xytext=(dx, 3.0 if above else -3.0), textcoords="offset points",
+                ha=ha, va="bottom" if above else "top", color=color, gid="guide label",
+                annotation_clip=False)
 
 
 def guide_through_data(
@@ -230,21 +317,29 @@ def guide_through_data(
     style: str = "solid",
     factor: float = 0.5,
     label: str | None = None,
+    envelope: str = "upper",
+    text: str | None = "",
+    text_at: float = 0.5,
 ) -> Line2D | None:
     """A :func:`guide` of ``slope`` over ``x_range``, placed beside the data.
 
     The anchor is the largest ``y / x^slope`` over the data inside ``x_range`` (the
     upper envelope: the branch that follows the power law, where shorter rods fall
-    below it), times ``factor`` (below it for ``factor < 1``), so the guide sits next
-    to the points it is a guide for. The ends span the data inside ``x_range``, widened
-    to at least a factor 3 but kept inside ``x_range`` where it allows. Returns None (no
-    guide) when no positive data lie inside ``x_range``.
+    below it; ``envelope="lower"``: the smallest, for a branch that the others lie
+    above), times ``factor`` (below it for ``factor < 1``), so the guide sits next
+    to the points it is a guide for, its slope written on the side away from them. The
+    ends span the data inside ``x_range``, widened to at least a factor 3 but kept
+    inside ``x_range`` where it allows. Returns None (no guide) when no positive data lie
+    inside ``x_range``.
     """
     xs, ys = positive(x, y)
     inside = (xs >= x_range[0]) & (xs <= x_range[1])
     if not inside.any():
         return None
-    log_amp = float(np.max(np.log(ys[inside]) - slope * np.log(xs[inside])))
+    if envelope not in ("upper", "lower"):
+        raise ValueError(f"envelope must be 'upper' or 'lower', not {envelope!r}")
+    amps = np.log(ys[inside]) - slope * np.log(xs[inside])
+    log_amp = float(np.max(amps) if envelope == "upper" else np.min(amps))
     lo, hi = float(xs[inside].min()), float(xs[inside].max())
     width = max(hi / lo, 3.0)
     if width >= x_range[1] / x_range[0]:
@@ -256,19 +351,35 @@ def guide_through_data(
         lo, hi = lo * shift, hi * shift
     mid = math.sqrt(lo * hi)
     y_mid = factor * math.exp(log_amp) * mid**slope
-    return guide(ax, slope, (mid, y_mid), (lo, hi), style=style, label=label)
+    return guide(ax, slope, (mid, y_mid), (lo, hi), style=style, label=label, text=text,
+                 side="below" if factor < 1 else "above", text_at=text_at)
 
 
-def inset_style(ax: Axes) -> None:
-    """Small tick labels and no minor-tick labels (an inset's log axes are crowded)."""
-    from matplotlib.ticker import NullFormatter
+def inset_style(ax: Axes, max_xticks: int = 3, max_yticks: int = 3) -> None:
+    """No minor-tick labels, tight label pads and at most ``max_xticks``, ``max_yticks``
+    labelled decades on a log axis (an inset's axes are crowded; its fonts stay at the
+    figures' minimum size), the first x label away from the lower left corner where the
+    y labels are. Call it once the data are drawn."""
+    from matplotlib.ticker import FixedLocator, NullFormatter
 
-    ax.tick_params(labelsize=6, pad=1.5)
-    for axis in (ax.xaxis, ax.yaxis):
+    ax.tick_params(labelsize=MIN_FONT_PT, pad=1.5)
+    for axis, most, lims in ((ax.xaxis, max_xticks, ax.get_xlim()),
+                             (ax.yaxis, max_yticks, ax.get_ylim())):
         axis.set_minor_formatter(NullFormatter())
-        axis.label.set_fontsize(7)
-    ax.xaxis.labelpad = 2.0  # 1.0 let the label touch mathtext tick labels
-    ax.yaxis.labelpad = 1.5
+        axis.label.set_fontsize(MIN_FONT_PT)
+        lo, hi = sorted(lims)
+        if axis.get_scale() == "log" and lo > 0:
+            decades = list(range(math.ceil(math.log10(lo) - 1e-9),
+                                 math.floor(math.log10(hi) + 1e-9) + 1))
+            if len(decades) > most:
+                step = math.ceil(len(decades) / most)
+                # the x axis: of the offsets that keep as many labels, the latest start
+                offsets = [k for k in range(step) if axis is ax.xaxis
+                           and len(decades[k::step]) == len(decades[::step])] or [0]
+                axis.set_major_locator(FixedLocator(
+                    [10.0**k for k in decades[max(offsets)::step]]))
+    ax.xaxis.labelpad = 1.5
+    ax.yaxis.labelpad = 1.0
 
 
 def line_slope(line: Line2D) -> float:
@@ -277,25 +388,43 @@ def line_slope(line: Line2D) -> float:
     return float(np.log(y[-1] / y[0]) / np.log(x[-1] / x[0]))
 
 
-def l_legend(ax: Axes, ls: Sequence[float], loc: LegendLocType = "best", **kwargs: Any,
-             ) -> Legend | None:
-    """Legend of rod lengths: one (open) marker and colour per ``l/d``; returns it."""
-    handles = [
-        Line2D([], [], marker=marker_for_l(l), color=color_for_l(l), ls="-", lw=0.6,
-               mfc="none", label=rf"$l/d={l:g}$")
-        for l in sorted(ls)
-    ]
+def _l_handles(ls: Sequence[float], markers: bool, short: bool) -> list[Line2D]:
+    return [Line2D([], [], marker=marker_for_l(l) if markers else "", color=color_for_l(l),
+                   ls="-", lw=1.0, mfc="none", label=f"{l:g}" if short else rf"$l/d={l:g}$")
+            for l in sorted(ls)]
+
+
+def l_legend(ax: Axes, ls: Sequence[float], loc: LegendLocType = "best",
+             markers: bool = True, **kwargs: Any) -> Legend | None:
+    """Legend of rod lengths: one (open) marker and colour per ``l/d`` (``markers=False``:
+    colour only, where symbols denote something else); returns it."""
+    handles = _l_handles(ls, markers, short=False)
     return ax.legend(handles=handles, loc=loc, **kwargs) if handles else None
+
+
+def l_figure_legend(fig: Figure | SubFigure, ls: Sequence[float], ncols: int = 4,
+                    **kwargs: Any) -> Legend | None:
+    """Legend of rod lengths above the figure's panels (``l/d`` as its title, the values
+    in ``ncols`` columns), outside every panel so it covers no data; returns it."""
+    handles = _l_handles(ls, True, short=True)
+    if not handles:
+        return None
+    kwargs.setdefault("title", r"$l/d$")
+    return fig.legend(handles=handles, loc="outside upper center",
+                      ncols=min(ncols, len(handles)), **kwargs)
 
 
 def rho_marker_legend(ax: Axes, rhos: Sequence[float], loc: LegendLocType = "best",
                       **kwargs: Any) -> None:
-    """Legend of densities by symbol (Fig. 5(a)): black open markers per ``rho l^2``."""
-    handles = [Line2D([], [], marker=marker_for_rho(r, rhos), color="k", ls="none",
-                      mfc="none", label=f"{r:.3g}") for r in sorted(rhos)]
+    """Legend of densities by symbol (Fig. 5(a)): black markers per ``rho l^2``, open or
+    filled as :func:`rho_symbol` gives them."""
+    handles = []
+    for r in sorted(rhos):
+        marker, filled = rho_symbol(r, rhos)
+        handles.append(Line2D([], [], marker=marker, color="k", ls="none",
+                              mfc="k" if filled else "none", label=f"{r:.3g}"))
     if handles:
         kwargs.setdefault("title", r"$\rho l^2$")
-        kwargs.setdefault("title_fontsize", 6.5)
         ax.legend(handles=handles, loc=loc, **kwargs)
 
 
@@ -374,11 +503,14 @@ def errorbar_series(ax: Axes, l: float, x: np.ndarray, y: np.ndarray, e: np.ndar
     """One ``l/d`` series with error bars on log axes (the lower bar kept above zero).
 
     The data line gets ``gid = "<gid> l=<l>"`` so tests can find it; NaN errors draw none.
+    ``label``: a main panel's series (named in a legend; lines 1 pt, markers 4.5 pt, as
+    read on a slide), else an inset's (thinner, smaller).
     """
     e = np.where(np.isfinite(e), e, 0.0)
     bars = ax.errorbar(x, y, yerr=[np.minimum(e, 0.95 * y), e], marker=marker_for_l(l),
-                       color=color_for_l(l), ls="-", lw=0.6, mfc="none", elinewidth=0.6,
-                       ms=4 if label else 2.5, label=rf"$l/d={l:g}$" if label else None)
+                       color=color_for_l(l), ls="-", lw=1.0 if label else 0.7, mfc="none",
+                       elinewidth=0.8 if label else 0.6, ms=4.5 if label else 2.8,
+                       mew=0.9 if label else 0.7, label=rf"$l/d={l:g}$" if label else None)
     bars.lines[0].set_gid(f"{gid} l={float(l):g}")
 
 
