@@ -1,12 +1,12 @@
 """Scripted legibility checks of a drawn figure (display coordinates after a draw).
 
-:func:`problems` lists what a reader would object to, each check also a function of its
-own that a figure's tests can call:
+:func:`talk_problems` lists what a reader (or an audience) would object to, each check
+also a function of its own that a figure's tests can call:
 
 - :func:`small_fonts`: a text smaller than 8 pt where the figure is printed at the
   journal's column width (:func:`printed_scale`);
-- :func:`covered_data`: a legend, an inset or a text written on the axes (a guide's
-  label, a panel label) over plotted data, a legend over an inset;
+- :func:`covered_data`: a legend, an inset or (``texts=True``) a text written on the
+  axes (a guide's label, a panel label) over plotted data, a legend over an inset;
 - :func:`insets_at_frame`: an inset whose labels reach its panel's frame (its inward
   ticks, spines or labels);
 - :func:`texts_on_other_axes`: a text lying on the area of an axes it does not belong
@@ -14,6 +14,10 @@ own that a figure's tests can call:
 - :func:`text_overlaps`: two pieces of text that overlap;
 - :func:`unlabelled_guides`: a guide line (``gid == "guide"``) with no text next to it
   that states its slope (``∝ x^-1/2``).
+
+:func:`problems` is the layout part alone (legends and insets over data, insets at the
+frame, overlapping texts): what the figures' tests asserted before the print and slide
+checks; a new figure's tests should assert :func:`talk_problems`.
 
 Data are the vertices of every line except the guides, sampled along their segments,
 inside the axes. Two checks for particular figures: :func:`duplicate_symbols` (series
@@ -217,8 +221,9 @@ def small_fonts(fig: Figure, min_pt: float = style.MIN_FONT_PT) -> list[str]:
     return found
 
 
-def covered_data(fig: Figure) -> list[str]:
-    """Legends, insets and texts on the axes over the data; legends over an inset."""
+def covered_data(fig: Figure, texts: bool = True) -> list[str]:
+    """Legends and insets over the data (of any axes), legends over an inset; with
+    ``texts``, also the texts written on the axes over the data."""
     renderer = fig.canvas.get_renderer()
     found = []
     all_axes = _all_axes(fig)
@@ -238,7 +243,7 @@ def covered_data(fig: Figure) -> list[str]:
             n = _inside(points[ax], sub.get_tightbbox(renderer))
             if n:
                 found.append(f"{_name(fig, ax)}: an inset covers {n} data point(s)")
-        for t in ax.texts:
+        for t in ax.texts if texts else []:
             if not _shown(t):
                 continue
             box = t.get_window_extent(renderer)
@@ -361,8 +366,17 @@ def unlabelled_guides(fig: Figure, gap_pt: float = GUIDE_LABEL_GAP_PT) -> list[s
 
 
 def problems(fig: Figure, dpi: float = DPI) -> list[str]:
-    """Everything illegible in ``fig`` drawn at ``dpi`` (that of the saved figures): see
-    the module docstring. Empty when legible."""
+    """The layout problems of ``fig`` drawn at ``dpi`` (that of the saved figures):
+    legends or insets over data, insets at the frame, overlapping texts. Empty when
+    none."""
+    draw(fig, dpi)
+    return covered_data(fig, texts=False) + insets_at_frame(fig) + text_overlaps(fig)
+
+
+def talk_problems(fig: Figure, dpi: float = DPI) -> list[str]:
+    """Everything illegible in ``fig`` drawn at ``dpi``, in print or on a slide: the
+    layout (:func:`problems`), fonts under 8 pt at the column width, texts over data or
+    on other axes, guides without their slope. Empty when legible."""
     draw(fig, dpi)
     return (small_fonts(fig) + covered_data(fig) + insets_at_frame(fig)
             + texts_on_other_axes(fig) + text_overlaps(fig) + unlabelled_guides(fig))

@@ -24,6 +24,7 @@ from legibility import (
     small_fonts,
     stated_slope,
     symbols,
+    talk_problems,
     text_artists,
     texts_on_other_axes,
     thin_series,
@@ -67,7 +68,7 @@ def _draw(number, full_summary, campaign):
 @pytest.mark.parametrize("number", [1, 2, 3, 4, 5, 6])
 def test_figure_is_legible_at_full_data(number, full_summary, campaign):
     fig = _draw(number, full_summary, campaign)
-    assert problems(fig) == []
+    assert talk_problems(fig) == []
     # drawn at a column's width, and saved within it: printed at its nominal size
     assert fig.get_figwidth() in (style.SINGLE_COLUMN, style.DOUBLE_COLUMN)
     assert saved_width(fig) <= fig.get_figwidth()
@@ -120,11 +121,11 @@ def test_slope_text_writes_fractions_and_decimals():
 def test_the_checker_sees_small_fonts_and_a_figure_printed_shrunk(full_summary):
     fig, ax = fig4_rotation.draw(full_summary)
     ax.child_axes[0].tick_params(labelsize=6)  # the old inset ticks
-    found = small_fonts(problems_drawn(fig))
+    found = small_fonts(_drawn(fig))
     assert found and all("inset" in p and "6.00 pt" in p for p in found)
     fig, _ = fig4_rotation.draw(full_summary)
     fig.set_figwidth(5.0)  # wider than a column: printed at 3.375 / 5 (well, two columns)
-    assert small_fonts(problems_drawn(fig)) == []  # a double-column figure, 5 in wide
+    assert small_fonts(_drawn(fig)) == []  # a double-column figure, 5 in wide
     fig.set_figwidth(9.0)
     draw(fig)
     assert printed_scale(fig) < 0.8
@@ -132,7 +133,7 @@ def test_the_checker_sees_small_fonts_and_a_figure_printed_shrunk(full_summary):
     assert found[0].startswith("figure 9.00 in wide") and len(found) > 10
 
 
-def problems_drawn(fig):
+def _drawn(fig):
     draw(fig)
     return fig
 
@@ -181,7 +182,7 @@ def test_fig5a_gives_every_series_its_own_symbol_and_colour(full_summary):
     each density one symbol (the legend's) across the lengths, each length one colour."""
     records = _many_density_records()
     fig, axes = fig5_trapping.draw(records, full_summary)
-    assert problems(fig) == []
+    assert talk_problems(fig) == []
     ax = axes[0]
     drawn = symbols(ax, "survival l=")
     assert len(drawn) == 50 and duplicate_symbols(ax, "survival l=") == []
@@ -236,10 +237,16 @@ def test_the_checker_sees_a_legend_over_data_and_colliding_labels(full_summary):
     ax.legend(loc="center")  # over the collapse
     ax.text(0.1, -0.02, "a note on the tick labels", transform=ax.transAxes, va="top")
     ax.child_axes[0].yaxis.labelpad = 40  # the Fig. 4 problem: into the main axis label
-    found = problems(fig)
+    found = talk_problems(fig)
     assert any("legend covers" in p for p in found)
     assert any("inset's labels reach the panel's frame" in p for p in found)
     assert any(p.startswith("text overlap") for p in found)
+    # the layout part alone sees the same, and nothing of the print checks
+    layout = problems(fig)
+    assert layout and set(layout) <= set(found)
+    ax.child_axes[0].tick_params(labelsize=5)
+    assert not any("small font" in p for p in problems(fig))
+    assert any("small font" in p for p in talk_problems(fig))
 
 
 def test_the_agreement_figure_is_legible_at_full_data(full_summary):
@@ -249,7 +256,7 @@ def test_the_agreement_figure_is_legible_at_full_data(full_summary):
 
     other = paper_like_summary(seed=5)
     fig, axes = agreement.draw(compare_summaries(full_summary, other))
-    assert problems(fig) == []
+    assert talk_problems(fig) == []
     gids = {str(artist.get_gid()) for ax in axes.flat for artist in ax.get_children()}
     assert len({g for g in gids if g.startswith("plateau_speed l=")}) == 7  # one per length
 
@@ -266,7 +273,7 @@ def test_the_agreement_figure_says_so_where_an_observable_has_no_values(full_sum
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an empty density histogram divides by zero
         fig, axes = agreement.draw(compare_summaries(dense, paper_like_summary(seed=5)))
-    assert problems(fig) == []
+    assert talk_problems(fig) == []
     gids = {str(a.get_gid()) for ax in axes.flat for a in ax.get_children()}
     assert "no values" in gids and "z tau_rot" not in gids
     assert "z plateau_speed" in gids
@@ -282,7 +289,7 @@ def test_the_agreement_figure_marks_each_friction_coefficient():
     exact = paper_like_summary(seed=1, mus=mus, a_by_mu={1.0: 0.1})
     fast = paper_like_summary(seed=2, mus=mus, a_by_mu={1.0: 0.1})
     fig, axes = agreement.draw(compare_summaries(exact, fast))
-    assert problems(fig) == []
+    assert talk_problems(fig) == []
     assert _markers_by_mu(axes) == {"0.1": "o", "0.3": "s", "1": "^"}
     legends = [c for c in axes.flat[5].get_children() if c.__class__.__name__ == "Legend"]
     assert sorted(leg.get_title().get_text() for leg in legends) == ["$\\mu$", "$l/d$",

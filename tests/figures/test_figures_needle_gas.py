@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from legibility import problems
+from legibility import talk_problems
 from matplotlib.collections import PatchCollection
 
 from rodfall import Params, Trajectory
@@ -76,7 +76,7 @@ def test_draw_has_both_panels_with_data_and_the_published_guides():
                         for x, y in (g.get_data() for g in guides))
         assert slopes == pytest.approx(sorted(s for s, _, _ in needle_gas.GUIDES[key]))
     # each guide's exponent written beside it (in rho l^2), every text at least 8 pt
-    assert problems(ax_cm.figure) == []
+    assert talk_problems(ax_cm.figure) == []
     assert sorted(t.get_text() for t in ax_cm.texts) == [
         r"$\propto (\rho l^2)^{-1}$", r"$\propto (\rho l^2)^{0.8}$"]
 
