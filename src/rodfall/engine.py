@@ -23,7 +23,7 @@ from ._kernels.workspace import HISTORY_CAPACITY, Workspace, kernel_params
 from ._version import __version__
 from .checkpoint import Checkpoint, capture, field_digest
 from .methods import METHODS, Method, algorithm_version
-from .obstacles import ObstacleField, random_obstacles
+from .obstacles import ObstacleField, field_obstacles
 from .params import (
     MAX_MOVE_PER_DT,
     ParameterError,
@@ -286,7 +286,7 @@ def _prepare(params: Params, seed: int | None, obstacles: np.ndarray | None,
         field, state, counts = draw_start(params, seed, vx_std, omega_std)
     else:
         if obstacles is None:
-            obstacles = random_obstacles(params, np.random.default_rng(seed_sequences(seed)[0]))
+            obstacles = field_obstacles(params, np.random.default_rng(seed_sequences(seed)[0]))
         field = ObstacleField(obstacles, params.box)
     if state is None:
         state, counts["theta_redraws"] = initial_state(

@@ -28,6 +28,8 @@ MAX_BOX = 2.0**40
 MAX_MOVE_PER_DT = 0.1
 #: Most obstacles in a field (``N = rho_l2 box_factor^2``); 1e8 take ~5 GB with the grid.
 MAX_OBSTACLES = 10**8
+#: Kinds of obstacle field (:attr:`Params.field`): Poisson points and two lattices.
+FIELDS = ("poisson", "square", "triangular")
 #: Bytes of memory one sample of a run takes (the trajectory's 8 columns and the
 #: engine's sample buffer).
 SAMPLE_BYTES = 112
@@ -69,6 +71,19 @@ class Params:
         Radius ``a >= 0`` of the obstacles (fixed disks; 0, the paper's, for points). The
         contact distance becomes ``d/2 + a`` (:attr:`contact_radius`) and the cut
         ``rho (d + 2a) l <= 1``; nothing else changes.
+    field : {"poisson", "square", "triangular"}
+        Kind of obstacle field (:func:`rodfall.obstacles.field_obstacles`): independent
+        uniform points (the paper's), or a square or triangular lattice of the same number
+        density ``rho`` (spacing ``1/sqrt(rho)``, ``sqrt(2 / (sqrt(3) rho))``), made
+        commensurate with the periodic box.
+    field_angle : float
+        Angle (radians, counterclockwise) of the lattice's first row against the box's
+        x axis, i.e. against the normal to gravity; 0 puts rows along both x and gravity
+        (square) or along x (triangular). Must be 0 for a Poisson field.
+    field_disorder : float
+        Standard deviation ``sigma >= 0`` of the Gaussian displacement of each lattice
+        point, in units of the lattice spacing (``sigma -> inf`` tends to Poisson). Must
+        be 0 for a Poisson field.
     """
 
     l: float
@@ -85,10 +100,13 @@ class Params:
     allow_dense: bool = False
     force_dt: bool = False
     obstacle_radius: float = 0.0
+    field: str = "poisson"
+    field_angle: float = 0.0
+    field_disorder: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("l", "rho_l2", "d", "m", "g", "k", "eps", "dt", "mu", "box_factor",
-                     "obstacle_radius"):
+                     "obstacle_radius", "field_angle", "field_disorder"):
             value = getattr(self, name)
             if not is_real(value):
                 raise ParameterError(f"{name} must be a real number, got {value!r}")
@@ -106,6 +124,7 @@ class Params:
             raise ParameterError(f"mu must be >= 0, got {self.mu!r}")
         if self.obstacle_radius < 0:
             raise ParameterError(f"obstacle_radius must be >= 0, got {self.obstacle_radius!r}")
+        self._check_field()
         blame = "box_factor" if self.box_factor > 1e4 else None  # the paper's is 100
         if self.box_factor * self.l > MAX_BOX:
             name = blame or "l"
@@ -149,6 +168,24 @@ class Params:
                 f"{self.l / width:g} for l = {self.l:g}; got rho {name} l = "
                 f"{self.rho * width * self.l:.3g} (pass allow_dense=True to override)"
             )
+
+    def _check_field(self) -> None:
+        if not isinstance(self.field, str) or self.field not in FIELDS:
+            raise ParameterError(f"field must be one of {', '.join(map(repr, FIELDS))}, "
+                                 f"got {self.field!r}")
+        if self.field_disorder < 0:
+            raise ParameterError(f"field_disorder must be >= 0 (a standard deviation in "
+                                 f"lattice spacings), got {self.field_disorder!r}")
+        if abs(self.field_angle) > 1e3:
+            raise ParameterError(f"field_angle must be an angle in radians with "
+                                 f"|field_angle| <= 1000, got {self.field_angle!r}")
+        if self.field == "poisson":
+            for name in ("field_angle", "field_disorder"):
+                if getattr(self, name) != 0.0:
+                    raise ParameterError(
+                        f"{name} must be 0 for field = 'poisson' (it turns or displaces a "
+                        f"lattice; Poisson points are isotropic and stay Poisson when "
+                        f"displaced), got {name} = {getattr(self, name)!r}")
 
     # -- derived quantities ---------------------------------------------------------
     @property
@@ -207,12 +244,15 @@ class Params:
     def to_dict(self) -> dict[str, Any]:
         """Plain dict of the fields (JSON/HDF5 friendly).
 
-        ``obstacle_radius`` is left out at its default 0, so point-obstacle runs keep the
-        form (and the campaign run ids, which hash it) they had before the field existed.
+        ``obstacle_radius``, ``field``, ``field_angle`` and ``field_disorder`` are left out
+        at their defaults (0, ``"poisson"``, 0, 0), so point-obstacle Poisson runs keep the
+        form (and the campaign run ids, which hash it) they had before those fields existed;
+        a dict without ``field`` is a Poisson field.
         """
         out = asdict(self)
-        if out["obstacle_radius"] == 0.0:
-            del out["obstacle_radius"]
+        for name, default in _OMITTED_AT_DEFAULT.items():
+            if out[name] == default and type(out[name]) is type(default):
+                del out[name]
         return out
 
     @classmethod
@@ -223,6 +263,12 @@ class Params:
         if unknown:
             raise ParameterError(f"unknown Params field(s): {sorted(unknown)}")
         return cls(**data)
+
+
+#: Fields :meth:`Params.to_dict` leaves out at these defaults (added after campaigns
+#: had hashed the rest).
+_OMITTED_AT_DEFAULT: dict[str, Any] = {"obstacle_radius": 0.0, "field": "poisson",
+                                       "field_angle": 0.0, "field_disorder": 0.0}
 
 
 def paper_run_time(l: float) -> float:

@@ -3,7 +3,9 @@
 ``SeedSequence(seed).spawn(2)`` gives the obstacle field and the initial state of run
 ``seed``. The paper's start puts the rod at the box center with ``theta ~ U[0, pi)``
 redrawn until it overlaps no obstacle; a field that leaves no free orientation is
-redrawn from the next child seed (:func:`draw_start`).
+redrawn from the next child seed (:func:`draw_start`). The field is of the kind
+``params.field`` (:func:`rodfall.obstacles.field_obstacles`): a lattice is drawn with a
+random offset (and its points' displacements), Poisson points as they always were.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import math
 
 import numpy as np
 
-from .obstacles import ObstacleField, random_obstacles
+from .obstacles import ObstacleField, field_obstacles
 from .params import Params, State
 
 __all__ = ["SimulationError", "draw_start", "initial_state", "overlapping", "run_obstacles",
@@ -96,7 +98,7 @@ def draw_start(params: Params, seed: int, vx_std: float = 1.0, omega_std: float 
     obstacle_seq, state_seq = seed_sequences(seed)
     rng = np.random.default_rng(state_seq)
     for attempt in range(MAX_FIELD_REDRAWS):
-        xy = random_obstacles(params, np.random.default_rng(_field_seed(obstacle_seq, attempt)))
+        xy = field_obstacles(params, np.random.default_rng(_field_seed(obstacle_seq, attempt)))
         field = ObstacleField(xy, params.box)
         try:
             state, redraws = initial_state(params, field, rng, vx_std, omega_std)
@@ -107,5 +109,6 @@ def draw_start(params: Params, seed: int, vx_std: float = 1.0, omega_std: float 
 
 
 def run_obstacles(params: Params, seed: int) -> np.ndarray:
-    """The obstacle positions (N, 2) that run ``seed`` of ``params`` used."""
+    """The obstacle positions (N, 2) that run ``seed`` of ``params`` used (any
+    ``params.field``: Poisson points or a lattice)."""
     return draw_start(params, seed)[0].xy

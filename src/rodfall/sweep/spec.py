@@ -35,6 +35,7 @@ from typing import Any, NamedTuple
 
 from ..methods import METHODS
 from ..params import (
+    FIELDS,
     MAX_BOX,
     MAX_MOVE_PER_DT,
     ParameterError,
@@ -57,11 +58,11 @@ from .condition import Condition
 __all__ = ["AXIS_DEFAULTS", "AXIS_KEYS", "PHYSICS_KEYS", "CampaignSpec", "Condition",
            "RunPoint", "SpecError", "load_spec", "parse_spec"]
 
-#: Params fields a campaign may set or take as an axis (numbers with a default; ``l``,
-#: ``rho_l2``, ``mu`` are the core axes, ``T`` a run setting).
+#: Params fields a campaign may set or take as an axis (numbers with a default, and the
+#: string ``field``; ``l``, ``rho_l2``, ``mu`` are the core axes, ``T`` a run setting).
 PHYSICS_KEYS = tuple(f.name for f in fields(Params)
                      if f.name not in ("l", "rho_l2", "mu", "T")
-                     and isinstance(f.default, float))
+                     and isinstance(f.default, float | str))
 #: Run settings that may also be axes.
 RUN_KEYS = ("method", "vx_std", "omega_std", "T")
 #: Keys that may be an axis besides ``l``, ``rho_l2``, ``mu``.
@@ -135,7 +136,7 @@ class CampaignSpec:
     omega_std: float | None = None
     coarse_dt: float = 1.0
     max_lag: float | None = None
-    physics: dict[str, float] = field(default_factory=dict)
+    physics: dict[str, float | str] = field(default_factory=dict)
     allow_dense: bool = False
     name: str = ""
     description: str = ""
@@ -265,10 +266,16 @@ def _method(value: Any, key: str) -> str:
     return str(value)
 
 
+def _field(value: Any, key: str) -> str:
+    if value not in FIELDS:
+        raise SpecError(f"{key}: must be one of {FIELDS}, got {value!r}")
+    return str(value)
+
+
 #: Check of each key that may be an axis.
 _AXIS_CHECKS: dict[str, Any] = {
     **dict.fromkeys(PHYSICS_KEYS, number), "method": _method, "vx_std": non_negative,
-    "omega_std": non_negative, "T": positive,
+    "omega_std": non_negative, "T": positive, "field": _field,
 }
 
 
@@ -332,7 +339,7 @@ def _parse(data: dict[str, Any]) -> CampaignSpec:
             raise SpecError(f"sweep.allow_dense: must be true or false, "
                             f"got {sweep['allow_dense']!r}")
         kw["allow_dense"] = sweep["allow_dense"]
-    kw["physics"] = {k: number(sweep[k], f"sweep.{k}") for k in PHYSICS_KEYS
+    kw["physics"] = {k: _AXIS_CHECKS[k](sweep[k], f"sweep.{k}") for k in PHYSICS_KEYS
                      if k in sweep and k not in axes}
     spec = CampaignSpec(**kw)
     _check_runs(spec, frozenset(sweep))
