@@ -4,13 +4,16 @@ Obstacles are not stored in a run file; they are regenerated from the run's para
 and seed (:func:`rodfall.figures.fig1_model.obstacles_of`) and, in each frame, those near
 the rod are picked with :meth:`rodfall.ObstacleField.near_segment`. The view follows the
 rod (a square of side about ``1.4 (l + d)``) and a grey trail shows the path of its
-centre. MP4 needs ffmpeg; without it the animation is written as a GIF (Pillow) next to
-the requested name, and the returned note says so.
+centre. Obstacles of radius ``a > 0`` (``Params.obstacle_radius``) are drawn as disks of
+that radius, to scale; point obstacles as dots. MP4 needs ffmpeg; without it the
+animation is written as a GIF (Pillow) next to the requested name, and the returned note
+says so.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +21,7 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib import animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import Collection, EllipseCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
@@ -25,7 +29,7 @@ from ..obstacles import ObstacleField
 from . import style
 from .fig1_model import capsule, obstacles_of
 
-__all__ = ["FORMATS", "animate", "frame_indices", "resolve_output"]
+__all__ = ["FORMATS", "animate", "frame_indices", "resolve_output", "scene"]
 
 #: Suffixes accepted for the output.
 FORMATS = (".mp4", ".gif")
@@ -80,14 +84,33 @@ def animate(trajectory: Any, out: str | Path, fps: int = 25, max_frames: int = 3
         The file written and a note (empty, or why the format changed).
     """
     path, writer_name, note = resolve_output(out)
+    frames = frame_indices(np.asarray(trajectory.t, dtype=float), max_frames, t_max)
+    fig, update = scene(trajectory)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    writer = (animation.PillowWriter(fps=fps) if writer_name == "pillow"
+              else animation.FFMpegWriter(fps=fps))
+    with writer.saving(fig, str(path), dpi):  # one draw per frame
+        for i in frames:
+            update(int(i))
+            writer.grab_frame()
+    return path, note
+
+
+def scene(trajectory: Any) -> tuple[Figure, Callable[[int], None]]:
+    """The animation's figure and ``update(i)``, which draws sample ``i`` into it.
+
+    The obstacles are the artist of ``gid = "obstacles"``: an
+    :class:`~matplotlib.collections.EllipseCollection` of disks of diameter ``2a`` in data
+    units when ``a = obstacle_radius > 0``, else a scatter of dots.
+    """
     p = trajectory.params
     field = ObstacleField(obstacles_of(trajectory), p.box)
     t = np.asarray(trajectory.t, dtype=float)
     x, y, theta = (np.asarray(a, dtype=float) for a in (trajectory.x, trajectory.y,
                                                          trajectory.theta))
-    frames = frame_indices(t, max_frames, t_max)
+    a = p.obstacle_radius
     half = 0.7 * (p.l + p.d)
-    radius = math.sqrt(2.0) * half + p.d
+    radius = math.sqrt(2.0) * half + p.d + a
 
     with mpl.rc_context(style.RC):
         fig = Figure(figsize=(4.0, 4.2))  # fixed margins: no layout solve per frame
@@ -98,7 +121,15 @@ def animate(trajectory: Any, out: str | Path, fps: int = 25, max_frames: int = 3
         ax.set_xlabel(style.LABELS["x"])
         ax.set_ylabel(style.LABELS["y"])
         (trail,) = ax.plot([], [], color="0.6", lw=0.8, zorder=1)
-        dots = ax.scatter(np.zeros(0), np.zeros(0), s=8, color="k", zorder=3)
+        dots: Collection
+        if a > 0:
+            dots = EllipseCollection(np.zeros(0), np.zeros(0), np.zeros(0), units="xy",
+                                     offsets=np.zeros((0, 2)), offset_transform=ax.transData,
+                                     fc="k", ec="none", zorder=3)
+            ax.add_collection(dots)
+        else:
+            dots = ax.scatter(np.zeros(0), np.zeros(0), s=8, color="k", zorder=3)
+        dots.set_gid("obstacles")
         rod = Polygon(capsule(x[0], y[0], theta[0], p.l, p.d), closed=True, fc="tab:orange",
                       ec="k", lw=0.8, zorder=2)
         ax.add_patch(rod)
@@ -108,12 +139,19 @@ def animate(trajectory: Any, out: str | Path, fps: int = 25, max_frames: int = 3
         label = ax.text(0.03, 0.96, "", transform=ax.transAxes, va="top", fontsize=8,
                         bbox=dict(fc="white", ec="none", alpha=0.8))
         ax.set_title(rf"$l/d={p.l:g}$, $\rho l^2={p.rho_l2:g}$"
-                     + (rf", $\mu={p.mu:g}$" if p.mu else "") + f", seed {trajectory.seed}",
-                     fontsize=8)
+                     + (rf", $\mu={p.mu:g}$" if p.mu else "")
+                     + (rf", $a/d={a:g}$" if a else "")
+                     + (f", {p.field}" if p.field != "poisson" else "")
+                     + f", seed {trajectory.seed}", fontsize=8)
 
     def update(i: int) -> None:
         near, _ = field.near_segment(x[i], y[i], theta[i], 0.5 * p.l, radius)
         dots.set_offsets(near if len(near) else np.zeros((0, 2)))
+        if isinstance(dots, EllipseCollection):
+            n = len(near)
+            dots.set_widths(np.full(n, 2.0 * a))
+            dots.set_heights(np.full(n, 2.0 * a))
+            dots.set_angles(np.zeros(n))
         rod.set_xy(capsule(x[i], y[i], theta[i], p.l, p.d))
         ux, uy = 0.5 * p.l * math.cos(theta[i]), 0.5 * p.l * math.sin(theta[i])
         axis_line.set_data([x[i] - ux, x[i] + ux], [y[i] - uy, y[i] + uy])
@@ -125,11 +163,4 @@ def animate(trajectory: Any, out: str | Path, fps: int = 25, max_frames: int = 3
             status = "  trapped"
         label.set_text(rf"$t\sqrt{{g/d}}={t[i]:.1f}$" + status)
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    writer = (animation.PillowWriter(fps=fps) if writer_name == "pillow"
-              else animation.FFMpegWriter(fps=fps))
-    with writer.saving(fig, str(path), dpi):  # one draw per frame
-        for i in frames:
-            update(int(i))
-            writer.grab_frame()
-    return path, note
+    return fig, update
