@@ -1,7 +1,8 @@
 """Built-in campaigns (TOML files here): ``paper``, ``paper-fast``, ``fig2``, ``friction``,
 ``friction-fast``,
 ``demo``, ``convergence`` (dt and box size at three conditions), ``needle-gas`` (rod
-diffusion without gravity, beyond the paper)."""
+diffusion without gravity, beyond the paper), ``long-rods``, ``lattice`` (square and
+triangular obstacle lattices) and ``obstacle-size`` (obstacles of finite radius)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from pathlib import Path
 
 NAMES = ("paper", "paper-fast", "fig2", "friction", "friction-fast", "demo", "convergence",
          "long-rods",
-         "needle-gas")
+         "needle-gas", "lattice", "obstacle-size")
 
 
 def path(name: str) -> Path:
