@@ -261,3 +261,26 @@ def test_a_centered_lattice_point_is_redrawn_with_another_offset():
     p = lattice("square", 0.0, rho_l2=30.0, l=30.0)  # spacing 5.5 d: often within d/2
     redrawn = [draw_start(p, seed)[2]["field_redraws"] for seed in range(200)]
     assert max(redrawn) >= 1
+
+
+def test_presets_lattice_and_obstacle_size_and_their_poisson_runs():
+    """The lattice preset's fields are every kind x angle x disorder; obstacle-size's
+    a = 0 runs, and the Poisson field the lattice preset is read beside, are paper-fast's
+    runs (the same seeds and files)."""
+    lat = load_spec("lattice")
+    assert lat.method == "fast" and lat.l == (100.0, 1000.0) and lat.seed == 2026
+    assert lat.axes == {"field": ("square", "triangular"),
+                        "field_angle": (0.0, 0.392699081699),
+                        "field_disorder": (0.0, 0.1, 1.0)}
+    paper_fast = load_spec("paper-fast")
+    assert lat.rho_l2 == paper_fast.rho_l2
+    size = load_spec("obstacle-size")
+    assert size.axes == {"obstacle_radius": (0.0, 0.5, 2.0, 5.0)}
+    for c in size.conditions():  # the cut counts d + 2a
+        assert c.rho_l2 <= c.l / (1.0 + 2.0 * c.get("obstacle_radius")) * (1 + 1e-12)
+    ids = {t.run_id: t.seed for t in plan_tasks(paper_fast, "/nonexistent-dir")
+           if t.point.l in (100.0, 1000.0)}
+    points = [t for t in plan_tasks(size, "/nonexistent-dir")
+              if t.point.condition.get("obstacle_radius") == 0.0]
+    assert len(points) == len(ids) == (20 + 25) * 32
+    assert {t.run_id: t.seed for t in points} == ids
