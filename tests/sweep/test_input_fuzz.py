@@ -43,7 +43,8 @@ def test_params_field_refused_with_its_name_or_accepted(name, value):
         assert "\n" not in text and text.split(" ", 1)[0] == name, text
         return
     assert name in ("g", "mu", "T") or (name == "eps" and value is True) or (
-        name == "obstacle_radius" and value == 0.0), (name, value)
+        name in ("obstacle_radius", "field_angle", "field_disorder") and value == 0.0), (
+        name, value)
     try:  # an accepted Params: its run fits in memory, or check_run_size names T
         check_run_size(p)
     except ParameterError as exc:
