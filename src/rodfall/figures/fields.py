@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import cast
 
 from matplotlib.figure import Figure
 
@@ -70,4 +69,4 @@ def draw_fields(panels: tuple[Panel, ...] = PANELS, columns: int = 3) -> Figure:
         ax.set_title(rf"{panel.title}: $l/d={p.l:g}$, $\rho l^2={p.rho_l2:g}$", fontsize=7)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    return cast(Figure, fig)
+    return fig
