@@ -284,3 +284,28 @@ def test_presets_lattice_and_obstacle_size_and_their_poisson_runs():
               if t.point.condition.get("obstacle_radius") == 0.0]
     assert len(points) == len(ids) == (20 + 25) * 32
     assert {t.run_id: t.seed for t in points} == ids
+
+
+def test_the_committed_lattice_l100_campaign_is_the_presets_l100_part():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "validation" / "fields" / "lattice-l100.toml"
+    part = {(t.run_id, t.seed) for t in plan_tasks(load_spec(str(path)), "/nonexistent-dir")}
+    preset = {(t.run_id, t.seed) for t in plan_tasks(load_spec("lattice"), "/nonexistent-dir")
+              if t.point.l == 100.0}
+    assert part == preset and len(part) == 12 * 20 * 32
+
+
+def test_the_fast_validation_runs_on_lattices_are_the_lattice_presets():
+    """fields-fast.toml and fields-exact.toml share seeds; their lattice conditions are
+    conditions of the lattice preset, with the same fast runs."""
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parents[2] / "validation" / "fields"
+    fast = plan_tasks(load_spec(str(here / "fields-fast.toml")), "/nonexistent-dir")
+    exact = plan_tasks(load_spec(str(here / "fields-exact.toml")), "/nonexistent-dir")
+    assert [t.seed for t in fast] == [t.seed for t in exact] and len(fast) == 11 * 32
+    assert {t.method for t in fast} == {"fast"} and {t.method for t in exact} == {"exact"}
+    preset = {t.run_id for t in plan_tasks(load_spec("lattice"), "/nonexistent-dir")}
+    on_lattices = [t for t in fast if t.params.get("field", "poisson") != "poisson"]
+    assert len(on_lattices) == 8 * 32 and {t.run_id for t in on_lattices} <= preset
