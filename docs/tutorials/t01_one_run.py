@@ -36,8 +36,9 @@ fig.savefig("trajectory.png", dpi=80)
 print(f"-vbar_y(T) = {-vbar[-1]:.3f} sqrt(gd)")
 
 # %% [markdown]
-# `C(t)` averages over every time origin of the run, summed directly at log-spaced lags; {func}`rodfall.analysis.tau_rot` finds where it reaches `1/e`
-# (NaN, with the reason, when it does not within the lag window).
+# `C(t)` averages over every time origin of the run, summed directly at log-spaced lags;
+# {func}`rodfall.analysis.tau_rot` finds where it reaches `1/e` (NaN,
+# with the reason, when it does not within the lag window).
 
 # %%
 lags, C = orientation_correlation(traj.theta, traj.sample_dt, max_lag=10.0)
