@@ -391,5 +391,8 @@ prepare_run = _prepare
 #: ``finish_run(run, wall, cpu) -> Trajectory``: the trajectory of a run whose kernels
 #: ended (raises its SimulationError if it broke); ``wall``, ``cpu`` its seconds.
 finish_run = _trajectory
+#: ``run_to_end(run, progress, checkpoint, checkpoint_every) -> Trajectory``: drive a
+#: prepared (or restored) run to its end, as :func:`simulate` does.
+run_to_end = _finish
 #: ``anchor_mode(run, n_stop) -> int``: the ``anchor`` of the chunk that ends at ``n_stop``.
 anchor_mode = _anchor_mode

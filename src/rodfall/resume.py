@@ -129,7 +129,7 @@ def resume(run: Trajectory | str | os.PathLike[str], T: float,
                           f"seed: pass them again (obstacles=...)")
 
     stats = traj.stats
-    prepared = _engine._prepare(
+    prepared = _engine.prepare_run(
         traj.params, traj.seed, obstacles if c.field_from == "obstacles" else None,
         State(*(float(v) for v in c.start)) if c.start_from == "state" else None, T,
         traj.sample_dt, method, float(stats["vx_std"]), float(stats["omega_std"]))  # type: ignore[arg-type]
@@ -148,4 +148,4 @@ def resume(run: Trajectory | str | os.PathLike[str], T: float,
     ws.out_nc[:n] = traj.n_contacts[:n]
     prepared.seconds = (float(stats.get("wall_seconds", 0.0)),
                         float(stats.get("cpu_seconds", 0.0)))
-    return _engine._finish(prepared, progress, checkpoint, checkpoint_every)
+    return _engine.run_to_end(prepared, progress, checkpoint, checkpoint_every)

@@ -11,9 +11,10 @@ from rodfall import _kernels
 
 #: Kernels that allocate arrays or take typed lists, so need numba's runtime: the cell
 #: grid's sort, and the batch driver around the lanes (its counts come once a run
-#: enters or leaves the lanes, not per step: ``lanes_step`` is compiled without them).
+#: enters or leaves the lanes, not per step: ``lanes_step`` is compiled without them;
+#: ``_drive`` takes one lane's arrays, not the typed lists, and needs none).
 ALLOCATING = {"rodfall._kernels.neighbors.build_cell_grid",
-              "rodfall._kernels.batch.run_lanes", "rodfall._kernels.batch._drive"}
+              "rodfall._kernels.batch.run_lanes"}
 
 
 def _kernels_by_name() -> dict[str, CPUDispatcher]:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from .run import _check_writable
+from .run import check_writable
 
 __all__ = ["resume"]
 
@@ -46,7 +46,7 @@ def resume(run_file, T, out, obstacles_file, checkpoint_every, quiet) -> None:
                                    f"{traj.t_end:g})")
         T = traj.checkpoint.T  # type: ignore[union-attr]
     out = out or run_file
-    _check_writable(out)
+    check_writable(out)
     obstacles = np.load(obstacles_file) if obstacles_file else None
     saving = checkpoint_every != float("inf")
     try:

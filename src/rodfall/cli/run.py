@@ -13,7 +13,7 @@ import click
 from ..params import ParameterError, Params, check_run_size
 
 
-def _check_writable(out: str) -> None:
+def check_writable(out: str) -> None:
     """Refuse an output path that cannot be written, before simulating (a probe file)."""
     path = Path(out)
     if path.is_dir():
@@ -77,7 +77,7 @@ def run(seed, sample_dt, method, out, force, checkpoint_every, quiet, **fields) 
     if out:
         if Path(out).exists() and not force:
             raise click.ClickException(f"--out {out} exists; give --force to overwrite it")
-        _check_writable(out)
+        check_writable(out)
     try:
         saving = bool(out) and checkpoint_every != float("inf")
         traj = simulate(params, seed=seed, sample_dt=sample_dt, method=method,
