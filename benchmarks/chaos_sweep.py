@@ -137,11 +137,9 @@ class Chaos:
                 time.sleep(0.1)
             self.worker_shortfalls += len(self.workers(0)) < 2
         self.sessions += 1
-        log = open(out.with_suffix(".log"), "ab")
-        proc = subprocess.Popen(self.command(out), stdout=log, stderr=subprocess.STDOUT,
-                                start_new_session=True)
-        log.close()
-        return proc
+        with open(out.with_suffix(".log"), "ab") as log:  # the child keeps its own copy
+            return subprocess.Popen(self.command(out), stdout=log, stderr=subprocess.STDOUT,
+                                    start_new_session=True)
 
     def workers(self, driver: int) -> list[int]:
         if self.backend == "pool":
@@ -274,7 +272,8 @@ def main() -> None:
         spec = parse_spec({"sweep": dict(SWEEP)})
         reference = root / "clean"
         clean = run_campaign(spec, reference, workers=2)
-        assert clean.complete and clean.n_done == len(plan_tasks(spec, reference))
+        assert clean.complete
+        assert clean.n_done == len(plan_tasks(spec, reference))
         results = [chaos(b, args.kills, spec_file, reference, root, rng)
                    for b in args.backends.split(",")]
         report = {

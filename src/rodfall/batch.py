@@ -138,7 +138,8 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], *, tally: np.ndarray | None
     for i in range(LANES):
         yield from take(i)
     while busy.any():
-        assert arrays is not None and params is not None
+        assert arrays is not None
+        assert params is not None
         n_busy = int(busy.sum())
         before = counters["steps_integrated"].copy()
         wall, cpu = time.perf_counter(), time.thread_time()

@@ -74,7 +74,8 @@ def test_conditions_keep_their_friction_coefficient_and_empty_comparisons_are_em
     dist = z_distribution(compare_summaries(a, b))["plateau_speed"]
     assert dist["worst"][0] == {"l": 30.0, "rho_l2": 1.0, "mu": 1.0,
                                 "z": pytest.approx(3 / math.hypot(0.3, 0.3))}
-    assert dist["by_mu"]["0.1"]["mean"] == 0.0 and dist["by_mu"]["1"]["n"] == 1
+    assert dist["by_mu"]["0.1"]["mean"] == 0.0
+    assert dist["by_mu"]["1"]["n"] == 1
     other = _table([(100.0, 5.0, 0, 0, 1.0, 0.1, 1.0, 0.1, math.nan, math.nan)])
     empty = compare_summaries(_table(rows), other)
     assert len(empty) == 0
@@ -105,10 +106,12 @@ def test_paired_trapping_counts_the_common_seeds_only():
     assert counts == {"trapped_pairs": 4, "trapped_both": 1, "trapped_a_only": 1,
                       "trapped_b_only": 1}
     z, p = paired_test(0, 6)  # six discordant seeds, all b: p = 2 / 2^6
-    assert z == pytest.approx(6 / math.sqrt(6)) and p == pytest.approx(2 / 64)
+    assert z == pytest.approx(6 / math.sqrt(6))
+    assert p == pytest.approx(2 / 64)
     assert paired_test(3, 3) == (0.0, 1.0)
     z, p = paired_test(0, 0)
-    assert math.isnan(z) and p == 1.0
+    assert math.isnan(z)
+    assert p == 1.0
 
 
 def _shared_field_outcomes(rng, n_conditions, n_seeds, bias):
@@ -134,13 +137,16 @@ def _pooled_z(table):
 def test_the_paired_test_is_calibrated_and_finds_a_bias_the_unpaired_z_misses():
     rng = np.random.default_rng(8)
     null = pooled_paired(_shared_field_outcomes(rng, 30, 32, 0.0))
-    assert null["all"]["trapped_pairs"] == 960 and null["all"]["conditions"] == 30
-    assert abs(null["all"]["z"]) < 2 and null["all"]["p"] > 0.05
+    assert null["all"]["trapped_pairs"] == 960
+    assert null["all"]["conditions"] == 30
+    assert abs(null["all"]["z"]) < 2
+    assert null["all"]["p"] > 0.05
     assert set(null) == {"30", "300", "all"}
     assert null["30"]["trapped_pairs"] + null["300"]["trapped_pairs"] == 960
     # over many such grids the pooled z is a unit normal
     zs = [_pooled_z(_shared_field_outcomes(rng, 10, 32, 0.0)) for _ in range(200)]
-    assert abs(np.mean(zs)) < 0.2 and 0.8 < np.std(zs) < 1.2
+    assert abs(np.mean(zs)) < 0.2
+    assert 0.8 < np.std(zs) < 1.2
     # b traps 3% more often: over such grids the pairs see it at about twice the z
     paired, unpaired = [], []
     for _ in range(50):
@@ -149,7 +155,8 @@ def test_the_paired_test_is_calibrated_and_finds_a_bias_the_unpaired_z_misses():
         fa, fb = biased["n_a"].sum() / 960, biased["n_b"].sum() / 960
         pooled = (fa + fb) / 2
         unpaired.append((fb - fa) / math.sqrt(pooled * (1 - pooled) * 2 / 960))
-    assert np.mean(paired) > 2.2 and np.mean(unpaired) < 1.6
+    assert np.mean(paired) > 2.2
+    assert np.mean(unpaired) < 1.6
     assert np.mean(paired) > 1.8 * np.mean(unpaired)
 
 

@@ -57,7 +57,8 @@ def test_se_grows_with_the_birge_ratio_when_errors_are_too_small():
 
 def test_fit_without_enough_points_is_nan():
     fit = loglog_fit([1.0, 2.0], [1.0, 2.0], [0.1, 0.1], groups=[1, 2])
-    assert math.isnan(fit.slope) and fit.n == 2
+    assert math.isnan(fit.slope)
+    assert fit.n == 2
 
 
 def test_two_exponents_at_once():
@@ -83,7 +84,9 @@ def test_usable_skips_nan_missing_se_and_few_runs_and_says_so():
 def test_upturn_finds_the_dip_and_peak_and_ignores_noise():
     v = np.array([5.0, 3.0, 2.0, 2.5, 4.0, 6.0, 4.0, 3.0])
     up = upturn(v, 0.05 * v)
-    assert (up.i_dip, up.i_peak) == (2, 5) and up.significant and up.peak_interior
+    assert (up.i_dip, up.i_peak) == (2, 5)
+    assert up.significant
+    assert up.peak_interior
     assert up.ratio == pytest.approx(3.0)
     rng = np.random.default_rng(1)
     falling = np.geomspace(10, 1, 25) * (1 + 0.02 * rng.standard_normal(25))
@@ -98,7 +101,8 @@ def claims():
 
 def test_synthetic_grid_has_the_paper_shape():
     table = paper_like_summary(0)
-    assert sorted(table["l"].unique()) == list(LS) and len(RHOS) == 25
+    assert sorted(table["l"].unique()) == list(LS)
+    assert len(RHOS) == 25
     assert len(table) == sum(1 for l in LS for r in RHOS if r <= l)
 
 
@@ -107,7 +111,8 @@ def test_slopes_of_the_synthetic_grid_come_back_within_their_se(claims, key):
     claim = claims[key]
     assert claim.expected == EXPECTED[key]
     assert abs(claim.value - EXPECTED[key]) <= 2 * claim.se, claim.measured
-    assert claim.se < 0.05 and claim.n_points >= 10
+    assert claim.se < 0.05
+    assert claim.n_points >= 10
     assert claim.verdict == "agrees"
 
 
@@ -127,9 +132,11 @@ def test_crossovers_and_lengths_with_an_upturn(claims):
     assert claims["upturn_lengths"].verdict == "agrees"
     assert "l/d = 30, 100, 300, 1000, 3000, 10000" in claims["upturn_lengths"].measured
     onset, cross = claims["upturn_onset"], claims["speed_crossover"]
-    assert 0.7 < onset.value < 1.6 and onset.verdict == "agrees"
+    assert 0.7 < onset.value < 1.6
+    assert onset.verdict == "agrees"
     # the model's crossover is at a^(2/3) = 0.45 in rho d^(1/3) l^(5/3)
-    assert 0.3 < cross.value < 0.7 and cross.verdict == "agrees"
+    assert 0.3 < cross.value < 0.7
+    assert cross.verdict == "agrees"
 
 
 def test_a_different_dilute_slope_differs_and_skipped_conditions_are_named():
@@ -139,7 +146,8 @@ def test_a_different_dilute_slope_differs_and_skipped_conditions_are_named():
     table.loc[dilute, "plateau_speed_se"] *= table.loc[dilute, "rho_l2"] ** 0.3
     table.loc[table.index[:3], "n_plateau"] = 1
     claim = {c.key: c for c in paper_claims(table)}["speed_dilute"]
-    assert claim.verdict == "differs" and claim.value == pytest.approx(-0.2, abs=0.03)
+    assert claim.verdict == "differs"
+    assert claim.value == pytest.approx(-0.2, abs=0.03)
     assert abs(claim.z) > Z_AGREE
     assert "left out in range: 3 condition(s) fewer than 3 runs" in claim.notes
 
@@ -147,7 +155,8 @@ def test_a_different_dilute_slope_differs_and_skipped_conditions_are_named():
 def test_friction_claims_agree_when_mu_1_weakens_the_upturn():
     table = paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0), a_by_mu={1.0: 0.1})
     moderate, strong = friction_claims(table)
-    assert moderate.verdict == "agrees" and strong.verdict == "agrees"
+    assert moderate.verdict == "agrees"
+    assert strong.verdict == "agrees"
     assert strong.value < 0
     same = paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0))
     assert friction_claims(same)[1].verdict == "differs"
@@ -229,7 +238,8 @@ def test_friction_weakening_where_most_mu_1_rods_trap_is_read_as_the_paper_reads
         assert f"at {len(rows) - 1} of its {len(rows)} conditions" in strong.measured
         strict = friction_claims(paper_like_summary(seed=5, mus=(0.1, 0.3, 1.0),
                                                     a_by_mu=a_mu1))[1]
-        assert strict.verdict == verdict and "paper's reading" not in strict.measured
+        assert strict.verdict == verdict
+        assert "paper's reading" not in strict.measured
 
 
 # -- local slopes and stationarity --------------------------------------------------------
@@ -239,7 +249,8 @@ def test_every_straight_fit_has_its_local_slopes_beside_it(claims):
                 "tau_rot_intermediate"):
         assert keys.index(key + "_local") == keys.index(key) + 1
         local = claims[key + "_local"]
-        assert local.expected == claims[key].expected and "local slopes" in local.claim
+        assert local.expected == claims[key].expected
+        assert "local slopes" in local.claim
         assert "straight fit" in claims[key].fit_range
 
 
@@ -255,7 +266,8 @@ def test_local_slopes_of_the_synthetic_rising_branch_reach_one():
         # the steepest sits inside the branch: between the dip (~1) and the peak
         assert 1.0 < d["rho_l2_mid"] < 0.45 ** 1.5 * float(l) ** (1 / 2) * 1.5
         assert d["slope"] == max(d["slopes"])
-    assert local.value == per["10000"]["slope"] and local.verdict == "agrees"
+    assert local.value == per["10000"]["slope"]
+    assert local.verdict == "agrees"
     dense = {c.key: c for c in paper_claims(paper_like_summary(seed=1))}["speed_dense_local"]
     for d in dense.detail["per_length"].values():
         assert d["slope"] == min(d["slopes"])  # most negative for a negative guide
@@ -276,10 +288,12 @@ def test_a_curved_branch_differs_in_its_fit_but_reaches_the_guide_locally():
                        "plateau_speed_se", "rho_l2", every, "straight fit", "n_plateau")
     local = local_slope_claim(fit, table, "plateau_speed", "plateau_speed_se", every,
                               "n_plateau")
-    assert fit.verdict == "differs" and fit.value == pytest.approx(0.65, abs=0.02)
+    assert fit.verdict == "differs"
+    assert fit.value == pytest.approx(0.65, abs=0.02)
     # the last pair's secant is the log-derivative at its midpoint, u = 17/18
     assert local.value == pytest.approx(0.3 + 0.7 * 17 / 18, abs=1e-9)
-    assert local.verdict == "agrees" and local.detail["per_length"]["1000"]["rho_l2_mid"] \
+    assert local.verdict == "agrees"
+    assert local.detail["per_length"]["1000"]["rho_l2_mid"] \
         == pytest.approx(math.sqrt(rho[-1] * rho[-2]))
 
 
@@ -300,7 +314,8 @@ def test_non_stationary_conditions_are_counted_and_named_in_the_speed_rows():
     out = {c.key: c for c in paper_claims(table, stationarity=_stationarity(
         table, [(10000.0, dense_rho)]))}
     st = out["speed_stationary"]
-    assert st.verdict == "differs" and st.value == 1.0
+    assert st.verdict == "differs"
+    assert st.value == 1.0
     assert f"10000/{dense_rho:.3g}: +20%" in st.measured
     for key in ("speed_dense", "speed_dense_local"):
         assert any(n.startswith("not stationary at T") and f"10000/{dense_rho:.3g}" in n

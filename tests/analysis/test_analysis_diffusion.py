@@ -51,7 +51,8 @@ def test_msd_of_ballistic_motion_is_v2_t2_at_every_lag():
     t = np.arange(5000) * dt
     xy = 1e4 + t[:, None] * v  # far from the origin: the FFT must keep the precision
     lags, msd = mean_square_displacement(xy, dt, 20.0)
-    assert lags[0] == pytest.approx(dt) and lags[-1] == pytest.approx(20.0)
+    assert lags[0] == pytest.approx(dt)
+    assert lags[-1] == pytest.approx(20.0)
     np.testing.assert_allclose(msd, lags**2, rtol=1e-8)
 
 
@@ -75,7 +76,8 @@ def test_brownian_msd_gives_D_within_its_standard_error_across_realizations():
     assert abs(D - D_true) < 4 * se
     lags1, msd1 = mean_square_displacement(_brownian(rng, 100_000, D_true, dt), dt, 40.0)
     D1, se1 = diffusion_coefficient(lags1, msd1, fit_from=1.0)  # one long curve
-    assert D1 == pytest.approx(D_true, rel=0.2) and se1 > 0
+    assert pytest.approx(D_true, rel=0.2) == D1
+    assert se1 > 0
 
 
 def test_persistent_walk_msd_and_velocity_autocorrelation_match_ornstein_uhlenbeck():
@@ -90,7 +92,7 @@ def test_persistent_walk_msd_and_velocity_autocorrelation_match_ornstein_uhlenbe
     np.testing.assert_allclose(msd[lags < 50], exact[lags < 50], rtol=0.1)
     # the intercept absorbs the ballistic start: the slope gives D = s^2 tau, not less
     D, _ = diffusion_coefficient(lags, msd, fit_from=10 * tau, fit_to=100.0)
-    assert D == pytest.approx(s**2 * tau, rel=0.1)
+    assert pytest.approx(s**2 * tau, rel=0.1) == D
 
 
 def test_frame_parts_add_up_and_follow_the_rod_axis():
@@ -129,7 +131,8 @@ def test_rotational_msd_and_D_rot():
               for _ in range(16)]
     D, se = diffusion_coefficient(curves[0][0], np.array([m for _, m in curves]),
                                   fit_from=0.1, dim=1)
-    assert abs(D - D_rot) < 4 * se and se < 0.1 * D_rot
+    assert abs(D - D_rot) < 4 * se
+    assert se < 0.1 * D_rot
 
 
 def test_non_gaussian_parameter_vanishes_for_brownian_and_is_minus_half_ballistic():
@@ -144,7 +147,8 @@ def test_non_gaussian_parameter_vanishes_for_brownian_and_is_minus_half_ballisti
 def test_fit_window_and_errors():
     lags = np.arange(1, 11, dtype=float)
     D, se = diffusion_coefficient(lags, 4 * 0.3 * lags + 2.0, fit_from=3.0)
-    assert D == pytest.approx(0.3) and se == pytest.approx(0.0, abs=1e-12)
+    assert pytest.approx(0.3) == D
+    assert se == pytest.approx(0.0, abs=1e-12)
     assert all(math.isnan(x) for x in diffusion_coefficient(lags, lags, fit_from=10.0))
     with pytest.raises(ValueError, match="msd"):
         diffusion_coefficient(lags, np.ones(3), fit_from=1.0)
@@ -166,8 +170,10 @@ def test_ensemble_diffusion_removes_the_speed_of_each_realization():
     est = analysis_diffusion.ensemble_diffusion(xy, theta, dt, 1.0, 100.0, speeds=speeds,
                                                 length=l)
     assert est.n == 12
-    assert abs(est.D_cm - D0) < 4 * est.D_cm_se and est.D_cm_se < 0.1 * D0
-    assert abs(est.D_rot - R0) < 4 * est.D_rot_se and est.D_rot_se < 0.1 * R0
+    assert abs(est.D_cm - D0) < 4 * est.D_cm_se
+    assert est.D_cm_se < 0.1 * D0
+    assert abs(est.D_rot - R0) < 4 * est.D_rot_se
+    assert est.D_rot_se < 0.1 * R0
     assert est.D_cm_early == pytest.approx(D0, rel=0.15)
 
 

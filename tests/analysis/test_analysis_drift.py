@@ -57,9 +57,11 @@ def test_untrapped_run_without_data_is_left_out_of_both_averages():
     t, y, t_trap = _three_runs()
     y[0, t > 8] = np.nan
     ens = ensemble_descent_speed(t, y, t_trap)
-    assert ens.n_untrap[-1] == 1 and ens.n_all[-1] == 2
+    assert ens.n_untrap[-1] == 1
+    assert ens.n_all[-1] == 2
     assert math.isnan(ens.se_untrap[-1])
-    assert math.isnan(ens.mean_untrap[0]) and ens.n_all[0] == 0
+    assert math.isnan(ens.mean_untrap[0])
+    assert ens.n_all[0] == 0
 
 
 def test_required_untrapped_is_23_of_32_without_rounding_slips():
@@ -67,7 +69,7 @@ def test_required_untrapped_is_23_of_32_without_rounding_slips():
     assert required_untrapped(33) == 24
     assert required_untrapped(10) == 7
     assert required_untrapped(32, 1.0) == 32
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"fraction must be in \(0, 1\]"):
         required_untrapped(32, 0.0)
 
 
@@ -111,7 +113,10 @@ def test_plateau_fewer_than_70_percent_from_the_start_gives_nan():
     t_trap[:10] = 0.5  # trapped before the first positive sample time
     t, y, _ = _ensemble(t_trap, t_end=100.0)
     p = plateau_speed(t, y, t_trap)
-    assert math.isnan(p.speed) and math.isnan(p.se) and math.isnan(p.t) and p.n == 0
+    assert math.isnan(p.speed)
+    assert math.isnan(p.se)
+    assert math.isnan(p.t)
+    assert p.n == 0
 
 
 def test_plateau_of_accelerating_runs_is_vbar_at_the_chosen_time():
@@ -120,6 +125,7 @@ def test_plateau_of_accelerating_runs_is_vbar_at_the_chosen_time():
     t_trap[:12] = np.linspace(20.2, 40.2, 12)  # 10th trap at ~36.56
     y = -0.5 * 0.1 * t[None, :] ** 2 * np.ones((32, 1))
     p = plateau_speed(t, y, t_trap, t_max=100.0)
-    assert p.t == 36.5 and p.n == 23
+    assert p.t == 36.5
+    assert p.n == 23
     assert p.speed == pytest.approx(0.05 * 36.5, rel=1e-12)
     assert p.se == pytest.approx(0.0, abs=1e-12)

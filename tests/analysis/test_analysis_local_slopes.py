@@ -90,7 +90,8 @@ def test_nan_points_make_only_their_two_slopes_nan():
     _, slope, slope_se = local_slopes(x, y, se)
     assert np.isnan(slope[[1, 2]]).all()
     np.testing.assert_allclose(slope[[0, 3, 4]], 2.0)
-    assert np.isnan(slope_se[[1, 2, 3, 4]]).all() and np.isfinite(slope_se[0])
+    assert np.isnan(slope_se[[1, 2, 3, 4]]).all()
+    assert np.isfinite(slope_se[0])
 
 
 @pytest.mark.parametrize(("x", "y", "se", "match"), [

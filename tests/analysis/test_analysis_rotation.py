@@ -24,7 +24,8 @@ def test_constant_omega_gives_cos_2_omega_t():
     theta = 0.4 + omega * np.arange(20000) * dt
     lags, c = orientation_correlation(theta, dt, max_lag=100.0)
     np.testing.assert_allclose(c, np.cos(2 * omega * lags), atol=1e-10)
-    assert lags[0] == dt and lags[-1] == pytest.approx(100.0)
+    assert lags[0] == dt
+    assert lags[-1] == pytest.approx(100.0)
 
 
 def test_estimator_equals_brute_force_all_pairs_average():
@@ -44,10 +45,13 @@ def test_estimator_equals_brute_force_all_pairs_average():
 def test_lag_grid_is_canonical_so_short_runs_give_a_prefix():
     long = lag_indices(10**6, max_index=250000)
     short = lag_indices(300, max_index=250000)
-    assert long[-1] == 250000 and np.all(np.diff(long) > 0)
+    assert long[-1] == 250000
+    assert np.all(np.diff(long) > 0)
     np.testing.assert_array_equal(short, long[: short.size])
-    assert short[-1] <= 299 and 40 <= long.size <= 70
-    assert lag_window(300.0) == 2500.0 and lag_window(10000.0) == 5000.0
+    assert short[-1] <= 299
+    assert 40 <= long.size <= 70
+    assert lag_window(300.0) == 2500.0
+    assert lag_window(10000.0) == 5000.0
 
 
 def test_rotational_random_walk_recovers_exp_decay_and_tau():
@@ -61,7 +65,8 @@ def test_rotational_random_walk_recovers_exp_decay_and_tau():
     z = (ens.C[early] - np.exp(-4 * D_r * ens.lags[early])) / ens.se[early]
     assert np.all(np.abs(z) < 4.0)
     tr = tau_rot(ens.lags, ens.C, ens.se)
-    assert tr.reason == "" and 0 < tr.err < 0.02
+    assert tr.reason == ""
+    assert 0 < tr.err < 0.02
     assert abs(tr.tau - 1.0) < 3 * tr.err
 
 
@@ -82,7 +87,8 @@ def test_tau_rot_interpolation_is_exact_for_an_exponential():
     lags = lag_indices(10**5, 10**5) * 0.01
     tr = tau_rot(lags, np.exp(-lags / 3.7))
     assert tr.tau == pytest.approx(3.7, rel=1e-12)
-    assert math.isnan(tr.err) and tr.reason == ""
+    assert math.isnan(tr.err)
+    assert tr.reason == ""
 
 
 def test_tau_rot_error_is_se_over_slope_and_first_lag_bracket_uses_c0_1():
@@ -98,11 +104,14 @@ def test_tau_rot_error_is_se_over_slope_and_first_lag_bracket_uses_c0_1():
 def test_no_crossing_within_the_window_gives_nan_and_a_reason():
     lags = lag_indices(10**4, 10**4) * 1.0
     tr = tau_rot(lags, np.exp(-lags / 5000.0), max_lag=2500.0)
-    assert math.isnan(tr.tau) and math.isnan(tr.err)
-    assert "above 1/e" in tr.reason and "window 2500" in tr.reason
+    assert math.isnan(tr.tau)
+    assert math.isnan(tr.err)
+    assert "above 1/e" in tr.reason
+    assert "window 2500" in tr.reason
     assert tau_rot(lags, np.exp(-lags / 50.0), max_lag=2500.0).tau == pytest.approx(50.0)
     empty = tau_rot([1.0, 2.0], [np.nan, np.nan])
-    assert math.isnan(empty.tau) and empty.reason
+    assert math.isnan(empty.tau)
+    assert empty.reason
 
 
 def test_ensemble_averages_each_lag_over_the_realizations_that_reach_it():
@@ -120,4 +129,5 @@ def test_half_a_million_samples_give_every_lag_up_to_the_window():
     """(Its speed is measured in benchmarks/bench_analysis.py, not asserted here.)"""
     theta = np.cumsum(np.random.default_rng(0).normal(0, 0.01, 500_000))
     lags, c = orientation_correlation(theta, 0.01, 2500.0)
-    assert lags[-1] == pytest.approx(2500.0) and np.all(np.abs(c) <= 1 + 1e-12)
+    assert lags[-1] == pytest.approx(2500.0)
+    assert np.all(np.abs(c) <= 1 + 1e-12)

@@ -25,7 +25,8 @@ from rodfall.analysis import (
 def test_exact_power_laws_come_back_exact(exponent):
     x = np.geomspace(0.05, 500, 25)
     slope, se = power_law_slope(x, 2.7 * x**exponent)
-    assert slope == pytest.approx(exponent, abs=1e-12) and se < 1e-12
+    assert slope == pytest.approx(exponent, abs=1e-12)
+    assert se < 1e-12
     weighted = power_law_slope(x, 2.7 * x**exponent, y_se=0.1 * 2.7 * x**exponent)
     assert weighted.slope == pytest.approx(exponent, abs=1e-12)
     # errors of 10% in y are 0.1 in ln y: se = 0.1 / sqrt(sum (ln x - mean ln x)^2)
@@ -49,7 +50,8 @@ def test_unweighted_se_matches_linregress_on_noisy_data():
     y = x**1.3 * np.exp(rng.normal(0, 0.1, x.size))
     ref = scipy.stats.linregress(np.log(x), np.log(y))
     fit = power_law_slope(x, y)
-    assert fit.slope == pytest.approx(ref.slope) and fit.se == pytest.approx(ref.stderr)
+    assert fit.slope == pytest.approx(ref.slope)
+    assert fit.se == pytest.approx(ref.stderr)
 
 
 def test_scaled_variables_match_hand_computation():

@@ -19,7 +19,8 @@ def _summary():
 
 def test_slopes_per_length_with_both_abscissae():
     table = local_slope_table(_summary())
-    assert tuple(table.columns) == LOCAL_SLOPE_COLUMNS and len(table) == 8
+    assert tuple(table.columns) == LOCAL_SLOPE_COLUMNS
+    assert len(table) == 8
     for l, b in ((100.0, 1.0), (1000.0, -0.5)):
         rows = table[table["l"] == l]
         np.testing.assert_allclose(rows["slope"], b, atol=1e-12)

@@ -18,7 +18,7 @@ GRID = np.geomspace(0.01, T, 43)  # an export's thinned record grid: log-spaced,
 
 
 def _record(fall_of_t, trapped=False, t_end=T):
-    t = GRID[GRID <= t_end]
+    t = GRID[t_end >= GRID]
     return {"t_coarse": t, "vbar_y": -fall_of_t(t) / t, "trapped": trapped,
             "t_end": float(t[-1])}
 
@@ -35,7 +35,9 @@ def _runs(rng, n, speed, accel=0.0, noise=0.05):
 def test_constant_speeds_are_stationary_and_exact():
     rng = np.random.default_rng(2)
     s = condition_stationarity(_runs(rng, 32, 50.0))
-    assert s.stationary == "yes" and s.n == 32 and (s.t_half, s.t_end) == (T / 2, T)
+    assert s.stationary == "yes"
+    assert s.n == 32
+    assert (s.t_half, s.t_end) == (T / 2, T)
     # each run falls at a constant speed: both cumulative speeds and the late one agree
     assert s.speed_half == pytest.approx(s.speed_end, rel=1e-9)
     assert s.speed_late == pytest.approx(s.speed_end, rel=1e-9)
@@ -56,7 +58,8 @@ def test_a_steady_acceleration_is_measured_and_flagged_rising():
     # the late half's mean speed is the speed at 3T/4
     assert s.speed_late == pytest.approx(base + accel * 3 * T / 4, abs=2 * off)
     assert s.rise == pytest.approx(2.5 / (base + 2.5), abs=2 * off / base)
-    assert s.stationary == "rising" and s.rise_z > STATIONARY_Z
+    assert s.stationary == "rising"
+    assert s.rise_z > STATIONARY_Z
 
 
 def test_paired_error_is_the_scatter_of_per_run_rises():
@@ -94,7 +97,9 @@ def test_trapped_and_short_runs_do_not_count():
     s = condition_stationarity(runs, t_end=T)
     assert s.n == 8
     few = condition_stationarity(runs[:4], t_end=T)
-    assert few.n == 2 and few.stationary == "not measured" and math.isnan(few.rise_z)
+    assert few.n == 2
+    assert few.stationary == "not measured"
+    assert math.isnan(few.rise_z)
 
 
 def test_run_displacement_interpolates_the_fall_and_refuses_outside():
@@ -110,7 +115,8 @@ def test_table_has_one_row_per_condition_with_labels():
     rows = stationarity_table([({"l": 10.0, "rho_l2": 1.0}, _runs(rng, 8, 5.0)),
                                ({"l": 10.0, "rho_l2": 2.0}, _runs(rng, 8, 5.0, accel=0.01))])
     assert list(rows["stationary"]) == ["yes", "rising"]
-    assert list(rows["rho_l2"]) == [1.0, 2.0] and (rows["n_stationarity"] == 8).all()
+    assert list(rows["rho_l2"]) == [1.0, 2.0]
+    assert (rows["n_stationarity"] == 8).all()
 
 
 @pytest.mark.parametrize(("args", "match"), [
@@ -145,4 +151,5 @@ def test_records_plateau_reads_the_70_percent_rule_across_different_grids():
     expected = np.mean([-r["vbar_y"][0] for r in runs[3:]])  # constant speeds
     assert p.speed == pytest.approx(expected, rel=1e-9)
     late = records_plateau(runs[4:], fraction=0.7)
-    assert late.t == pytest.approx(T) and late.n == 6
+    assert late.t == pytest.approx(T)
+    assert late.n == 6

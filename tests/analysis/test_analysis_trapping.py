@@ -26,7 +26,8 @@ def test_survival_with_censoring_is_kaplan_meier_by_hand():
     curve = trap_survival([1.0, 2.0, 3.0, 4.0], [True, False, True, False])
     np.testing.assert_allclose(curve.distance, [0, 1, 3, 4])
     np.testing.assert_allclose(curve.survival, [1, 0.75, 0.75 * 0.5, 0.375])
-    assert list(curve.n_at_risk) == [4, 4, 2, 1] and list(curve.n_events) == [0, 1, 1, 0]
+    assert list(curve.n_at_risk) == [4, 4, 2, 1]
+    assert list(curve.n_events) == [0, 1, 1, 0]
     untrapped = trap_survival([5.0, 7.0], [False, False])
     np.testing.assert_allclose(untrapped.distance, [0, 7])
     np.testing.assert_allclose(untrapped.survival, [1, 1])
@@ -34,14 +35,16 @@ def test_survival_with_censoring_is_kaplan_meier_by_hand():
 
 def test_mle_by_hand():
     mean, se = mean_trap_distance([1.0, 2.0, 3.0, 4.0], [True, True, True, False])
-    assert mean == pytest.approx(10 / 3) and se == pytest.approx(10 / 3 / math.sqrt(3))
+    assert mean == pytest.approx(10 / 3)
+    assert se == pytest.approx(10 / 3 / math.sqrt(3))
 
 
 def test_fewer_than_three_traps_gives_no_fit():
     fall, trapped = [10.0, 20.0, 30.0, 40.0], [True, True, False, False]
     for method in ("mle", "lsq"):
         mean, se = mean_trap_distance(fall, trapped, method=method)
-        assert math.isnan(mean) and math.isnan(se)
+        assert math.isnan(mean)
+        assert math.isnan(se)
     assert math.isfinite(mean_trap_distance(fall, trapped, min_traps=2).mean)
 
 
@@ -66,7 +69,8 @@ def test_lsq_fit_recovers_the_mean_and_its_jackknife_error_covers():
     fall, trapped = _censored_sample(rng, n=2000, censor_max=1000.0)
     mean, se = mean_trap_distance(fall, trapped, method="lsq")
     # the estimate scatters by 2.7% at this size (200 seeds); the fit's own se is ~0.06
-    assert mean == pytest.approx(100.0, rel=0.1) and 0 < se < 1.0
+    assert mean == pytest.approx(100.0, rel=0.1)
+    assert 0 < se < 1.0
     z_jack, fit_over_jack = [], []
     for _ in range(60):
         fall, trapped = _censored_sample(rng)

@@ -33,7 +33,8 @@ def test_the_page_includes_the_tables_and_its_figures_exist(report):
     assert report.FIG_T.is_file()
     if report.find("paper-fast-3T.h5") is not None:
         assert report.FIG_3T.is_file()
-    assert "## Rods ten times longer" in page and "validation/long-rods/" in page
+    assert "## Rods ten times longer" in page
+    assert "validation/long-rods/" in page
 
 
 def test_the_tables_carry_the_claims_tables_numbers(report):

@@ -253,9 +253,8 @@ def broken_links(page: Path) -> list[str]:
             continue
         file, _, anchor = target.partition("#")
         dest = (page.parent / file).resolve() if file else page
-        if not dest.exists():
-            bad.append(target)
-        elif anchor and dest.suffix == ".md" and anchor not in anchors(dest):
+        if not dest.exists() or (anchor and dest.suffix == ".md"
+                                 and anchor not in anchors(dest)):
             bad.append(target)
     return bad
 

@@ -57,7 +57,8 @@ def test_every_data_file_in_the_tree_has_one_entry(manifest):
 def test_every_entry_names_a_file_that_exists_and_says_what_made_it_and_what_reads_it(manifest):
     for e in manifest["file"]:
         assert (ROOT / e["path"]).is_file(), e["path"]
-        assert e["made_by"].strip() and e["backs"], e["path"]
+        assert e["made_by"].strip(), e["path"]
+        assert e["backs"], e["path"]
         assert e["status"] == "current" or e["status"].startswith("superseded by "), e["path"]
         assert isinstance(e["algorithm_versions"], dict), e["path"]
         if not e["algorithm_versions"]:

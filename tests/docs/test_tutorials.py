@@ -33,7 +33,8 @@ def run_tutorial(name: str, tmp_path: Path) -> tuple[Path, str]:
                            str(out)], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, f"{name} failed:\n{proc.stdout}\n{proc.stderr}"
     cells = json.loads((out / "cells.json").read_text())
-    assert cells and all(c["figures"] is not None for c in cells)
+    assert cells
+    assert all(c["figures"] is not None for c in cells)
     return out, proc.stdout
 
 
@@ -44,8 +45,8 @@ def numbers(pattern: str, text: str) -> list[float]:
 
 
 def test_every_tutorial_has_a_test_and_is_listed_in_the_index():
-    assert NAMES == [n.removeprefix("test_") for n in sorted(
-        k for k in globals() if k.startswith("test_t0"))]
+    assert [n.removeprefix("test_") for n in sorted(
+        k for k in globals() if k.startswith("test_t0"))] == NAMES
     index = (TUTORIALS / "index.md").read_text()
     assert all(name in index for name in NAMES)
 
@@ -62,9 +63,11 @@ def test_t01_one_run(tmp_path):
 
 def test_t02_own_obstacles(tmp_path):
     out, text = run_tutorial("t02_own_obstacles", tmp_path)
-    assert (out / "lattice.png").exists() and (out / "cluster.png").exists()
+    assert (out / "lattice.png").exists()
+    assert (out / "cluster.png").exists()
     falls = numbers(r"fell ([\d.]+) d", text)
-    assert len(falls) == 2 and all(f > 0 for f in falls)
+    assert len(falls) == 2
+    assert all(f > 0 for f in falls)
     (t_first,) = numbers(r"first contact at t = ([\d.]+)", text)
     assert t_first == pytest.approx(9.0, abs=0.5)  # free fall to the cluster's top
 
@@ -75,7 +78,8 @@ def test_t03_small_campaign(tmp_path):
     assert "second call: 0 done, 12 skipped" in text
     assert (out / "fig3-small.png").stat().st_size > 0
     summary = pd.read_csv(out / "small-campaign" / "summary.csv")
-    assert len(summary) == 4 and (summary["n_runs"] == 3).all()
+    assert len(summary) == 4
+    assert (summary["n_runs"] == 3).all()
     assert ((summary["plateau_speed"] > 0) & (summary["plateau_speed"] <= 2.5)).all()
 
 

@@ -80,9 +80,12 @@ def test_a_blown_up_run_ends_as_left_domain_not_in_nan_samples():
     x, y = center(p)
     traj = rodfall.simulate(p, obstacles=obstacles((x, y - 0.6), (x, y + 0.6)),
                             state=rodfall.State(x, y, 0, 0, -20.0, 0), T=0.4, sample_dt=2e-4)
-    assert traj.outcome == "left_domain" and traj.t_end < 0.4
-    assert traj.stats["exit_overlap"] > 0.25 and traj.stats["exit_normal_speed"] > 20.0
-    assert np.isfinite(traj.final_state).all() and np.isfinite(traj.y).all()
+    assert traj.outcome == "left_domain"
+    assert traj.t_end < 0.4
+    assert traj.stats["exit_overlap"] > 0.25
+    assert traj.stats["exit_normal_speed"] > 20.0
+    assert np.isfinite(traj.final_state).all()
+    assert np.isfinite(traj.y).all()
 
 
 def test_simulate_refuses_bad_arguments_naming_them():
@@ -145,7 +148,9 @@ def test_trajectory_round_trips_through_hdf5(tmp_path):
     path = traj.save(tmp_path / "run.h5")
     assert not list(tmp_path.glob(".*tmp*"))
     back = rodfall.Trajectory.load(path)
-    assert back.params == p and back.seed == 5 and back.version == rodfall.__version__
+    assert back.params == p
+    assert back.seed == 5
+    assert back.version == rodfall.__version__
     for name in ("t", "x", "y", "theta", "vx", "vy", "omega", "n_contacts", "final_state"):
         np.testing.assert_array_equal(getattr(back, name), getattr(traj, name))
     assert back.stats == traj.stats

@@ -92,7 +92,8 @@ def test_trapped_runs_end_in_the_batch_and_free_their_lanes(monkeypatch):
     seeds = [1, 2, *range(60, 60 + LANES)]  # 1 and 2 trap (the pinned cases)
     got = simulate_batch(p, seeds, T=300.0)
     assert [t.seed for t in got] == seeds
-    assert got[0].trapped and got[1].trapped
+    assert got[0].trapped
+    assert got[1].trapped
     for traj in got[:4]:
         assert traj.stats["lane_steps"] > 0.9 * traj.stats["contact_steps"]
         assert_same_run(traj, rodfall.simulate(p, traj.seed, T=300.0))
@@ -117,7 +118,8 @@ def test_what_the_lanes_do_not_take_runs_alone_with_the_same_results():
     assert not batchable(fast["params"], "fast")
     assert not batchable(friction["params"], "exact")
     got = dict(simulate_many([fast, friction, *dense_runs(MIN_BUSY)]))
-    assert "batch" not in got[0].stats and "batch" not in got[1].stats
+    assert "batch" not in got[0].stats
+    assert "batch" not in got[1].stats
     assert_same_run(got[0], rodfall.simulate(**fast))
     assert_same_run(got[1], rodfall.simulate(**friction))
 

@@ -29,7 +29,8 @@ def test_head_on_restitution_matches_clamped_dashpot():
     assert expected == pytest.approx(0.7182, abs=1e-4)
     # velocity Verlet with a velocity-dependent force is first order in eta dt / m
     assert vy == pytest.approx(expected, abs=0.5 * p.eta * p.dt / p.m)
-    assert abs(vx) < 1e-12 and abs(omega) < 1e-12
+    assert abs(vx) < 1e-12
+    assert abs(omega) < 1e-12
     assert traj.stats["contact_episodes"] == 1
 
 

@@ -95,8 +95,10 @@ def test_an_impact_past_a_quarter_d_ends_the_run_as_left_domain(method):
     first step past d/4, with that contact's overlap and approach speed."""
     v0 = 8000.0
     p, traj = head_on(v0, method=method)
-    assert traj.outcome == "left_domain" and not traj.trapped
-    assert math.isnan(traj.t_trap) and math.isnan(traj.y_trap)
+    assert traj.outcome == "left_domain"
+    assert not traj.trapped
+    assert math.isnan(traj.t_trap)
+    assert math.isnan(traj.y_trap)
     # the contact began when the rod crossed the gap; the run ends within the step that
     # passed d/4
     gamma, omega = spring(p)
@@ -124,7 +126,8 @@ def test_a_left_domain_run_round_trips_through_its_file(tmp_path):
     _, traj = head_on(8000.0)
     back = Trajectory.load(traj.save(tmp_path / "run.h5"))
     assert back.outcome == "left_domain"
-    assert back.stats == traj.stats and back.t_end == traj.t_end
+    assert back.stats == traj.stats
+    assert back.t_end == traj.t_end
     np.testing.assert_array_equal(back.final_state, traj.final_state)
 
 
@@ -139,7 +142,8 @@ def test_a_run_file_of_format_1_loads_with_its_outcome_and_nan_contact_stats(tmp
         f.attrs["stats"] = json.dumps(stats)
     back = Trajectory.load(path)
     assert back.outcome == "ran_to_T"
-    assert math.isnan(back.stats["max_overlap"]) and math.isnan(back.stats["max_normal_speed"])
+    assert math.isnan(back.stats["max_overlap"])
+    assert math.isnan(back.stats["max_normal_speed"])
 
 
 def blowing_up(n):

@@ -52,7 +52,8 @@ def test_fast_settles_into_the_cradle_like_exact():
     p, xy, state = cradle()
     exact = rodfall.simulate(p, obstacles=xy, state=state, T=2.0, method="exact")
     fast = rodfall.simulate(p, obstacles=xy, state=state, T=2.0, method="fast")
-    assert exact.trapped and fast.trapped
+    assert exact.trapped
+    assert fast.trapped
     # The settling oscillation is damped by the dashpot from GENTLE_SPEED down to the
     # trapping speed over ~8000 steps (exact: t_trap = 0.514); backward Euler removes
     # that residue within a step, so fast traps up to 0.01 earlier, at the same place.

@@ -82,7 +82,8 @@ def test_a_field_axis_keeps_the_poisson_runs_seeds_and_ids():
     poisson = [t for t in both if t.point.condition.get("field") == "poisson"]
     assert [(t.seed, t.run_id) for t in poisson] == [(t.seed, t.run_id) for t in plain]
     square = [t for t in both if t.point.condition.get("field") == "square"]
-    assert len(square) == 6 and not {t.seed for t in square} & {t.seed for t in plain}
+    assert len(square) == 6
+    assert not {t.seed for t in square} & {t.seed for t in plain}
     assert all(t.params["field"] == "square" for t in square)
 
 
@@ -129,7 +130,8 @@ def test_lattice_density_and_its_stated_errors(kind, angle, l, rho_l2, box_facto
     p = lattice(kind, angle, l=l, rho_l2=rho_l2, box_factor=box_factor)
     g = lattice_geometry(p)
     xy = lattice_points(g)
-    assert xy.shape == (g.n_points, 2) and g.n_points == round(np.linalg.det(g.counts)) > 0
+    assert xy.shape == (g.n_points, 2)
+    assert g.n_points == round(np.linalg.det(g.counts)) > 0
     assert np.all((xy >= 0) & (xy < p.box))
     assert len(np.unique(np.round(xy, 6), axis=0)) == g.n_points  # no point twice
     density = g.n_points / p.box**2
@@ -170,17 +172,19 @@ def test_lattice_has_no_seam_at_the_box_edge(kind, angle):
 def test_lattice_rows_at_angle_zero_lie_exactly_along_the_box_axes(kind):
     p = lattice(kind, 0.0, rho_l2=3.4064, box_factor=100.0)  # N ~ 34000
     g = lattice_geometry(p)
-    assert g.angle_error == 0.0 and g.angle == 0.0
+    assert g.angle_error == 0.0
+    assert g.angle == 0.0
     xy = lattice_points(g)
     rows = np.unique(xy[:, 1])
     assert len(rows) * len(np.unique(np.round(xy[xy[:, 1] == rows[0], 0], 9))) == g.n_points
     if kind == "square":  # columns along gravity too
-        assert g.shape_error == 0.0 and g.counts[0, 1] == g.counts[1, 0] == 0
+        assert g.shape_error == 0.0
+        assert g.counts[0, 1] == g.counts[1, 0] == 0
         assert len(np.unique(xy[:, 0])) ** 2 == g.n_points
 
 
 @pytest.mark.parametrize("kind", KINDS)
-@pytest.mark.parametrize("angle", (math.pi / 8, 0.3, 1.0, -0.7))
+@pytest.mark.parametrize("angle", [math.pi / 8, 0.3, 1.0, -0.7])
 def test_lattice_bonds_are_turned_by_the_field_angle(kind, angle):
     """The nearest-neighbour bonds of the field drawn point at ``angle`` modulo the
     lattice's symmetry (90 or 60 degrees), to the stated angle error."""
@@ -200,7 +204,7 @@ def test_lattice_bonds_are_turned_by_the_field_angle(kind, angle):
 
 
 @pytest.mark.parametrize("kind", KINDS)
-@pytest.mark.parametrize("sigma", (0.05, 0.3))
+@pytest.mark.parametrize("sigma", [0.05, 0.3])
 def test_disorder_displaces_each_point_by_a_gaussian_of_sigma_spacings(kind, sigma):
     p = lattice(kind, 0.4, sigma, rho_l2=1.0)  # N ~ 1e4
     ordered = field_obstacles(lattice(kind, 0.4, 0.0, rho_l2=1.0), np.random.default_rng(11))
@@ -231,7 +235,8 @@ def test_large_disorder_tends_to_poisson():
                                                 abs=0.015)
     ordered = field_obstacles(lattice("square", rho_l2=rho_l2), np.random.default_rng(2))
     nn0 = periodic_distances(ordered, p.box, 1)[:, 0]
-    assert nn0.std() < 1e-9 * nn0.mean() and nn0.mean() > 1.9 * mean
+    assert nn0.std() < 1e-9 * nn0.mean()
+    assert nn0.mean() > 1.9 * mean
 
 
 # -- runs in lattice fields -----------------------------------------------------------------
@@ -268,7 +273,9 @@ def test_presets_lattice_and_obstacle_size_and_their_poisson_runs():
     a = 0 runs, and the Poisson field the lattice preset is read beside, are paper-fast's
     runs (the same seeds and files)."""
     lat = load_spec("lattice")
-    assert lat.method == "fast" and lat.l == (100.0, 1000.0) and lat.seed == 2026
+    assert lat.method == "fast"
+    assert lat.l == (100.0, 1000.0)
+    assert lat.seed == 2026
     assert lat.axes == {"field": ("square", "triangular"),
                         "field_angle": (0.0, 0.392699081699),
                         "field_disorder": (0.0, 0.1, 1.0)}
@@ -293,7 +300,8 @@ def test_the_committed_lattice_l100_campaign_is_the_presets_l100_part():
     part = {(t.run_id, t.seed) for t in plan_tasks(load_spec(str(path)), "/nonexistent-dir")}
     preset = {(t.run_id, t.seed) for t in plan_tasks(load_spec("lattice"), "/nonexistent-dir")
               if t.point.l == 100.0}
-    assert part == preset and len(part) == 12 * 20 * 32
+    assert part == preset
+    assert len(part) == 12 * 20 * 32
 
 
 def test_the_fast_validation_runs_on_lattices_are_the_lattice_presets():
@@ -304,8 +312,11 @@ def test_the_fast_validation_runs_on_lattices_are_the_lattice_presets():
     here = Path(__file__).resolve().parents[2] / "validation" / "fields"
     fast = plan_tasks(load_spec(str(here / "fields-fast.toml")), "/nonexistent-dir")
     exact = plan_tasks(load_spec(str(here / "fields-exact.toml")), "/nonexistent-dir")
-    assert [t.seed for t in fast] == [t.seed for t in exact] and len(fast) == 11 * 32
-    assert {t.method for t in fast} == {"fast"} and {t.method for t in exact} == {"exact"}
+    assert [t.seed for t in fast] == [t.seed for t in exact]
+    assert len(fast) == 11 * 32
+    assert {t.method for t in fast} == {"fast"}
+    assert {t.method for t in exact} == {"exact"}
     preset = {t.run_id for t in plan_tasks(load_spec("lattice"), "/nonexistent-dir")}
     on_lattices = [t for t in fast if t.params.get("field", "poisson") != "poisson"]
-    assert len(on_lattices) == 8 * 32 and {t.run_id for t in on_lattices} <= preset
+    assert len(on_lattices) == 8 * 32
+    assert {t.run_id for t in on_lattices} <= preset

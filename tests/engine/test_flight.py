@@ -54,5 +54,5 @@ def test_the_line_bound_lets_a_rod_slide_along_its_axis_past_close_obstacles():
                           xy[:, 1].copy(), 2, h, r, g, dt, 5.0)
     generic = safe_free_steps(1e-3, 10.0, 0.0, h, g, dt)
     assert generic == 100  # a gap of 1e-3 closed at speed 10: 1e-4 time units
-    assert K > 1000 * generic  # limited by the 5.0 margin instead: 5 / 10 = 0.5 time units
+    assert 1000 * generic < K  # limited by the 5.0 margin instead: 5 / 10 = 0.5 time units
     assert _min_distance_along_flight((0, 0, 0, 10.0, 0, 0), xy, K, dt, h, g) > r

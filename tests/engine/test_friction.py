@@ -100,7 +100,8 @@ def test_tangential_impulse_never_exceeds_mu_times_the_normal_one(method):
         p, traj = _oblique_impact(mu, method)
         vx, vy = traj.final_state[3], traj.final_state[4]
         j_t, j_n = p.m * (vx - 1.0), p.m * (vy + 1.0)
-        assert j_n > 0 and abs(j_t) <= mu * j_n * (1 + 1e-9)
+        assert j_n > 0
+        assert abs(j_t) <= mu * j_n * (1 + 1e-9)
     _, sliding = _oblique_impact(0.05)  # small mu: slides all through, |J_t| = mu J_n
     vx, vy = sliding.final_state[3:5]
     assert abs(vx - 1.0) == pytest.approx(0.05 * (vy + 1.0), rel=1e-3)

@@ -55,7 +55,8 @@ def test_exact_matches_verlet_on_a_run_that_ends_trapped():
     few tens of steps."""
     p, xy, state = cradle()
     exact, verlet = _both(p, obstacles=xy, state=state, T=2.0, sample_dt=1e-3)
-    assert exact.trapped and verlet.trapped
+    assert exact.trapped
+    assert verlet.trapped
     assert exact.t_trap == pytest.approx(verlet.t_trap, abs=1e-4)
     assert exact.y_trap == pytest.approx(verlet.y_trap, abs=1e-9)
     assert_same_samples(exact, verlet, rtol=1e-9, columns=("x", "y", "theta"))

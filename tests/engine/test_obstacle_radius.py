@@ -16,7 +16,9 @@ from .scenes import center, obstacles
 
 def test_default_is_point_obstacles_and_the_dict_form_is_unchanged():
     p = rodfall.Params(l=30.0, rho_l2=5.0)
-    assert p.obstacle_radius == 0.0 and p.contact_radius == 0.5 and p.excluded_width == 1.0
+    assert p.obstacle_radius == 0.0
+    assert p.contact_radius == 0.5
+    assert p.excluded_width == 1.0
     assert "obstacle_radius" not in p.to_dict()  # run ids hash this dict: they stay
     assert kernel_params(p, 10, "exact", 1).radius == 0.5 * p.d
     q = rodfall.Params(l=30.0, rho_l2=5.0, obstacle_radius=0.25)

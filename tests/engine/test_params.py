@@ -18,7 +18,8 @@ def test_defaults_follow_the_paper():
     assert p.run_time == 5000.0
     assert rodfall.Params(l=10000.0, rho_l2=5.0).run_time == 10000.0
     assert rodfall.Params(l=30.0, rho_l2=5.0, T=600).run_time == 600.0
-    assert p.k_t == pytest.approx(2 * p.k / 7) and p.eta_t == pytest.approx(2 * p.eta / 7)
+    assert p.k_t == pytest.approx(2 * p.k / 7)
+    assert p.eta_t == pytest.approx(2 * p.eta / 7)
 
 
 @pytest.mark.parametrize("l", [0.0, 1.0, 10.0, 300.0])

@@ -84,20 +84,23 @@ def test_a_run_that_traps_after_the_old_T_traps_where_the_one_run_does():
              (rodfall.Params(**DENSE, mu=0.3), 4, "fast", 66.8, 100.0)]
     for p, seed, method, t_short, t_long in cases:
         one = rodfall.simulate(p, seed, T=t_long, method=method)
-        assert one.trapped and t_short < one.t_trap < t_long
+        assert one.trapped
+        assert t_short < one.t_trap < t_long
         short = rodfall.simulate(p, seed, T=t_short, method=method)
         assert not short.trapped
         rod = short.checkpoint.kernel["state"][0]
-        assert rod["n_overlap"] > 0 and rod["trap_count"] > 0
+        assert rod["n_overlap"] > 0
+        assert rod["trap_count"] > 0
         assert (rod["n_hist"] > 0) == (p.mu > 0)
         if method == "fast":
-            assert rod["n_con"] > 0 and short.stats["coarse_steps"] > 0
+            assert rod["n_con"] > 0
+            assert short.stats["coarse_steps"] > 0
         got = rodfall.resume(short, t_long)
         assert_same_run(got, one)
         # a run that trapped stays what it was
         again = rodfall.resume(got, 2 * t_long)
         assert_same_run(again, one)
-        assert again.checkpoint.T == 2 * t_long
+        assert 2 * t_long == again.checkpoint.T
         with pytest.raises(rodfall.ParameterError, match=f"ran to T = {2 * t_long:g}"):
             rodfall.resume(again, t_long)
 
@@ -176,7 +179,8 @@ def test_what_cannot_be_resumed_is_refused_saying_why(tmp_path):
         del f["checkpoint"]
         f.attrs["format_version"] = 1
     loaded = rodfall.Trajectory.load(old)
-    assert loaded.checkpoint is None and len(loaded) == len(short)
+    assert loaded.checkpoint is None
+    assert len(loaded) == len(short)
     with pytest.raises(rodfall.ResumeError, match=r"run file format 1.*cannot be resumed"):
         rodfall.resume(old, 2.0)
     # T equal to the run's gives the run
@@ -192,9 +196,11 @@ def test_the_command_line_resumes_a_file(tmp_path):
     assert_same_run(rodfall.Trajectory.load(tmp_path / "out.h5"),
                     rodfall.simulate(p, 47, T=2.0))
     result = CliRunner().invoke(main, ["resume", str(path), "--T", "0.5", "--quiet"])
-    assert result.exit_code == 1 and "ran to T = 1" in result.output
+    assert result.exit_code == 1
+    assert "ran to T = 1" in result.output
     result = CliRunner().invoke(main, ["resume", str(path), "--quiet"])
-    assert result.exit_code == 2 and "give --T" in result.output
+    assert result.exit_code == 2
+    assert "give --T" in result.output
 
 
 KILLED_RUN = """
@@ -226,7 +232,8 @@ def test_a_run_killed_with_sigkill_resumes_from_its_checkpoint_to_the_same_file(
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
     partial = rodfall.Trajectory.load(path)
-    assert partial.partial and 0 < partial.t_end < T
+    assert partial.partial
+    assert 0 < partial.t_end < T
     assert math.isclose(partial.t_end / 0.02, round(partial.t_end / 0.02))
     monkeypatch.setattr(engine, "CHUNK_STEPS", 20_000)
     result = CliRunner().invoke(main, ["resume", str(path), "--quiet"])  # to its own T

@@ -100,7 +100,8 @@ def test_same_seed_same_run_and_different_seeds_differ():
     c = rodfall.simulate(p, seed=8, T=2.0)
     for name in ("x", "y", "theta", "vx", "vy", "omega"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
-    assert a.theta[0] != c.theta[0] and a.vx[0] != c.vx[0]
+    assert a.theta[0] != c.theta[0]
+    assert a.vx[0] != c.vx[0]
 
 
 def test_random_start_follows_the_paper():
@@ -111,7 +112,8 @@ def test_random_start_follows_the_paper():
     assert all(t.x[0] == t.y[0] == 0.5 * p.box and t.vy[0] == 0.0 for t in starts)
     vx = np.array([t.vx[0] for t in starts])
     omega = np.array([t.omega[0] for t in starts])
-    assert 0.5 < vx.std() < 1.5 and 0.5 / p.l < omega.std() < 1.5 / p.l
+    assert 0.5 < vx.std() < 1.5
+    assert 0.5 / p.l < omega.std() < 1.5 / p.l
     assert all(t.n_contacts[0] == 0 for t in starts)
 
 
@@ -123,7 +125,8 @@ def test_a_field_with_no_free_start_is_redrawn_from_the_next_child_seed():
     c = 0.5 * p.box
     assert np.min(np.hypot(first[:, 0] - c, first[:, 1] - c)) < 0.5 * p.d
     traj = rodfall.simulate(p, seed=seed, T=1.0)
-    assert traj.stats["field_redraws"] >= 1 and traj.n_contacts[0] == 0
+    assert traj.stats["field_redraws"] >= 1
+    assert traj.n_contacts[0] == 0
     xy = run_obstacles(p, seed)
     assert np.min(np.hypot(xy[:, 0] - c, xy[:, 1] - c)) >= 0.5 * p.d
     start = rodfall.State(traj.x[0], traj.y[0], traj.theta[0], traj.vx[0], 0.0, traj.omega[0])

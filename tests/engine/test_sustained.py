@@ -48,7 +48,8 @@ def test_a_side_contact_slides_to_the_end_of_the_side_and_barely_onto_the_cap():
     con = _contact(HALF - 0.005 * 2 * R, q, 0.0, -1.0)
     span = geometric_step_time(con, 1, -10.0, 0.0, 0.0, 1.0, 0.0, HALF, R, LONGEST)
     past_end = 10.0 * span - 0.005 * 2 * R
-    assert 0.0 < past_end and past_end**2 / (2 * q) == pytest.approx(OVERLAP_TOL * 2 * R)
+    assert past_end > 0.0
+    assert past_end**2 / (2 * q) == pytest.approx(OVERLAP_TOL * 2 * R)
 
 
 def test_touching_without_pushing_keeps_implicit_steps_short():
@@ -60,7 +61,8 @@ def test_touching_without_pushing_keeps_implicit_steps_short():
     assert sustained_step_length(True, *args) == FAST_MAX_STEPS
     moving = (*args[:6], 300.0, *args[7:])  # vx = 300: the move cap binds
     n = sustained_step_length(True, *moving)
-    assert n < FAST_MAX_STEPS and n * DT * 300.0 <= FAST_MOVE * 2 * R
+    assert n < FAST_MAX_STEPS
+    assert n * DT * 300.0 <= FAST_MOVE * 2 * R
     pushing = (con, 1, 1, *args[3:])  # every touching obstacle pushes: the geometry rules
     assert sustained_step_length(True, *pushing) == IMPLICIT_MAX_STEPS
 
@@ -75,4 +77,5 @@ def test_pushing_rows_keep_their_bounds_while_another_obstacle_touches_without_p
             math.inf)
     n = sustained_step_length(True, *args)
     span = geometric_step_time(con, 1, -10.0, 0.0, 0.0, 1.0, 0.0, HALF, R, LONGEST)
-    assert n == max(int(span / DT), 1) and n < 5
+    assert n == max(int(span / DT), 1)
+    assert n < 5

@@ -21,7 +21,7 @@ def _rodfall_without_samples(path):
         f.attrs["format"] = "rodfall-trajectory"
 
 
-@pytest.mark.parametrize("make, says", [
+@pytest.mark.parametrize(("make", "says"), [
     (_foreign_hdf5, "is not a rodfall run file (an HDF5 file without rodfall's 'format'"),
     (lambda p: p.write_bytes(b"just text\n"), "is not a readable HDF5 file"),
     (_rodfall_without_samples, "damaged rodfall run file"),
@@ -31,7 +31,9 @@ def test_animate_on_a_file_that_is_no_rodfall_run_says_so_in_one_line(tmp_path, 
     make(run_file)
     result = CliRunner().invoke(animate, [str(run_file), "--out", str(tmp_path / "a.gif")])
     assert result.exit_code == 1, result.output
-    assert result.output.count("\n") == 1 and result.output.startswith("Error: "), (
-        result.output)
-    assert says in result.output and str(run_file) in result.output
-    assert "Traceback" not in result.output and not (tmp_path / "a.gif").exists()
+    assert result.output.count("\n") == 1, result.output
+    assert result.output.startswith("Error: "), result.output
+    assert says in result.output
+    assert str(run_file) in result.output
+    assert "Traceback" not in result.output
+    assert not (tmp_path / "a.gif").exists()

@@ -52,7 +52,8 @@ def test_animation_draws_finite_obstacles_at_their_size(radius):
     i = len(traj.t) - 1
     expect, _ = rodfall.ObstacleField(rodfall.start.run_obstacles(p, traj.seed), p.box) \
         .near_segment(traj.x[i], traj.y[i], traj.theta[i], 0.5 * p.l, 1.0)
-    assert len(near) > 0 and {tuple(o) for o in expect} <= {tuple(o) for o in near}
+    assert len(near) > 0
+    assert {tuple(o) for o in expect} <= {tuple(o) for o in near}
     if radius:
         assert isinstance(coll, EllipseCollection)
         np.testing.assert_array_equal(coll.get_widths(), np.full(len(near), 2 * radius))

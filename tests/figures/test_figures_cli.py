@@ -34,8 +34,10 @@ def test_figure_on_a_campaign_without_its_data_names_what_is_missing(tiny_campai
     result = CliRunner().invoke(figure, ["6", str(tiny_campaign), "--out",
                                          str(tiny_campaign / "f6.png")])
     assert result.exit_code != 0
-    assert "Fig. 6 has no data" in result.output and "'friction'" in result.output
-    assert "mu=0.1" in result.output and "mu=1" in result.output
+    assert "Fig. 6 has no data" in result.output
+    assert "'friction'" in result.output
+    assert "mu=0.1" in result.output
+    assert "mu=1" in result.output
     result = CliRunner().invoke(figure, ["2", str(tiny_campaign), "--out",
                                          str(tiny_campaign / "f2.png")])
     assert result.exit_code != 0
@@ -44,7 +46,7 @@ def test_figure_on_a_campaign_without_its_data_names_what_is_missing(tiny_campai
     assert not (tiny_campaign / "f2.png").exists()
 
 
-@pytest.mark.parametrize("number,suffix", [(1, "svg"), (3, "pdf"), (4, "png"), (5, "svg")])
+@pytest.mark.parametrize(("number", "suffix"), [(1, "svg"), (3, "pdf"), (4, "png"), (5, "svg")])
 def test_figure_draws_partial_data_and_says_what_is_missing(tiny_campaign, number, suffix):
     out = tiny_campaign / f"fig{number}.{suffix}"
     result = CliRunner().invoke(figure, [str(number), str(tiny_campaign), "--out", str(out)])
@@ -60,9 +62,11 @@ def test_figure_refuses_bad_arguments(tiny_campaign, tmp_path):
     runner = CliRunner()
     assert runner.invoke(figure, ["7", str(tiny_campaign)]).exit_code == 2
     result = runner.invoke(figure, ["3", str(tiny_campaign), "--out", "x.jpg"])
-    assert result.exit_code == 2 and ".pdf, .png or .svg" in result.output
+    assert result.exit_code == 2
+    assert ".pdf, .png or .svg" in result.output
     result = runner.invoke(figure, ["3", str(tmp_path)])
-    assert result.exit_code == 1 and "not a campaign directory" in result.output
+    assert result.exit_code == 1
+    assert "not a campaign directory" in result.output
 
 
 def test_demo_runs_end_to_end_and_its_directory_is_a_campaign(demo_dir):
@@ -92,4 +96,5 @@ def test_animate_writes_a_movie_of_one_run(demo_dir, tmp_path):
     if written.suffix == ".gif":
         assert "ffmpeg is not installed" in result.output
     result = CliRunner().invoke(animate, [str(run_file), "--out", str(tmp_path / "a.avi")])
-    assert result.exit_code == 2 and ".mp4 or .gif" in result.output
+    assert result.exit_code == 2
+    assert ".mp4 or .gif" in result.output

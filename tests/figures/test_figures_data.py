@@ -12,7 +12,8 @@ from rodfall.figures import data
 def test_requirement_splits_present_and_missing_conditions_within_tolerance():
     req = data.Requirement("Fig. X", "fig2", ((30.0, 0.1, 0.0), (30.0, 0.7, 0.0)))
     present, missing = req.split([(30.0, 0.1 * (1 + 1e-10), 0.0), (300.0, 0.7, 0.0)])
-    assert present == [(30.0, 0.1, 0.0)] and missing == [(30.0, 0.7, 0.0)]
+    assert present == [(30.0, 0.1, 0.0)]
+    assert missing == [(30.0, 0.7, 0.0)]
     with pytest.raises(data.MissingDataError, match=r"needs l/d=30 at rho l\^2 = 0.1, 0.7"):
         data.check(req, [])
 

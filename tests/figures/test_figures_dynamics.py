@@ -75,7 +75,8 @@ def test_fig2_speeds_are_single_untrapped_and_all_averages(campaign, fig2):
                 np.testing.assert_allclose(xy(line)[1], ey)
             assert thick.get_linewidth() > 3 * line_by_gid(ax, f"single rho_l2={r:g} i=0"
                                                            ).get_linewidth()
-            assert dashed.get_linestyle() == "--" and thick.get_linestyle() == "-"
+            assert dashed.get_linestyle() == "--"
+            assert thick.get_linestyle() == "-"
             assert thick.get_color() == dashed.get_color() == style.color_for_rho(r, RHOS)
 
 
@@ -84,7 +85,9 @@ def test_fig2_draws_what_exists_and_says_what_is_missing():
 
     partial = FakeCampaign([(30.0, 0.1, 0.0), (300.0, 5.0, 0.0)])
     fig, notes = fig2_dynamics.from_campaign(partial)
-    assert len(notes) == 1 and "missing 6 of the 8" in notes[0] and "'fig2'" in notes[0]
+    assert len(notes) == 1
+    assert "missing 6 of the 8" in notes[0]
+    assert "'fig2'" in notes[0]
     assert "l/d=30 at rho l^2 = 0.7, 5, 30" in notes[0]
     line_by_gid(fig.axes[0], "trajectory rho_l2=0.1")
     line_by_gid(fig.axes[1], "trajectory rho_l2=5")

@@ -74,7 +74,8 @@ def test_figure_is_legible_at_full_data(number, full_summary, campaign):
     assert saved_width(fig) <= fig.get_figwidth()
     assert printed_scale(fig) == 1.0
     sizes = [t.get_fontsize() for _, _, t in text_artists(fig)]
-    assert len(sizes) > 10 and min(sizes) >= style.MIN_FONT_PT
+    assert len(sizes) > 10
+    assert min(sizes) >= style.MIN_FONT_PT
 
 
 @pytest.mark.parametrize("number", [3, 4, 5])
@@ -122,7 +123,8 @@ def test_the_checker_sees_small_fonts_and_a_figure_printed_shrunk(full_summary):
     fig, ax = fig4_rotation.draw(full_summary)
     ax.child_axes[0].tick_params(labelsize=6)  # the old inset ticks
     found = small_fonts(_drawn(fig))
-    assert found and all("inset" in p and "6.00 pt" in p for p in found)
+    assert found
+    assert all("inset" in p and "6.00 pt" in p for p in found)
     fig, _ = fig4_rotation.draw(full_summary)
     fig.set_figwidth(5.0)  # wider than a column: printed at 3.375 / 5 (well, two columns)
     assert small_fonts(_drawn(fig)) == []  # a double-column figure, 5 in wide
@@ -130,7 +132,8 @@ def test_the_checker_sees_small_fonts_and_a_figure_printed_shrunk(full_summary):
     draw(fig)
     assert printed_scale(fig) < 0.8
     found = small_fonts(fig)
-    assert found[0].startswith("figure 9.00 in wide") and len(found) > 10
+    assert found[0].startswith("figure 9.00 in wide")
+    assert len(found) > 10
 
 
 def _drawn(fig):
@@ -185,15 +188,18 @@ def test_fig5a_gives_every_series_its_own_symbol_and_colour(full_summary):
     assert talk_problems(fig) == []
     ax = axes[0]
     drawn = symbols(ax, "survival l=")
-    assert len(drawn) == 50 and duplicate_symbols(ax, "survival l=") == []
+    assert len(drawn) == 50
+    assert duplicate_symbols(ax, "survival l=") == []
     by_rho, by_l = {}, {}
     for gid, (marker, filled, colour) in drawn.items():
         l, rho = (part.split("=")[1] for part in gid.split()[1:])
         by_rho.setdefault(rho, set()).add((marker, filled))
         by_l.setdefault(l, set()).add(colour)
-    assert all(len(v) == 1 for v in by_rho.values()) and len(by_rho) == 25
+    assert all(len(v) == 1 for v in by_rho.values())
+    assert len(by_rho) == 25
     assert len({next(iter(v)) for v in by_rho.values()}) == 25  # 13 open, 12 filled
-    assert all(len(v) == 1 for v in by_l.values()) and len(by_l) == 2
+    assert all(len(v) == 1 for v in by_l.values())
+    assert len(by_l) == 2
     legend = ax.get_legend()  # the densities' symbols
     entries = {t.get_text(): (h.get_marker(), h.get_markerfacecolor() != "none")
                for t, h in zip(legend.get_texts(), legend.legend_handles, strict=True)}
@@ -229,7 +235,8 @@ def test_fig3_reads_on_a_slide(full_summary):
     for ax in axes:
         ax.get_lines()[0].set_linewidth(0.6)  # the old width
     found = thin_series(fig, "speed l=")
-    assert len(found) == 3 and all("line 0.60 pt" in p for p in found)
+    assert len(found) == 3
+    assert all("line 0.60 pt" in p for p in found)
 
 
 def test_the_checker_sees_a_legend_over_data_and_colliding_labels(full_summary):
@@ -243,7 +250,8 @@ def test_the_checker_sees_a_legend_over_data_and_colliding_labels(full_summary):
     assert any(p.startswith("text overlap") for p in found)
     # the layout part alone sees the same, and nothing of the print checks
     layout = problems(fig)
-    assert layout and set(layout) <= set(found)
+    assert layout
+    assert set(layout) <= set(found)
     ax.child_axes[0].tick_params(labelsize=5)
     assert not any("small font" in p for p in problems(fig))
     assert any("small font" in p for p in talk_problems(fig))
@@ -275,7 +283,8 @@ def test_the_agreement_figure_says_so_where_an_observable_has_no_values(full_sum
         fig, axes = agreement.draw(compare_summaries(dense, paper_like_summary(seed=5)))
     assert talk_problems(fig) == []
     gids = {str(a.get_gid()) for ax in axes.flat for a in ax.get_children()}
-    assert "no values" in gids and "z tau_rot" not in gids
+    assert "no values" in gids
+    assert "z tau_rot" not in gids
     assert "z plateau_speed" in gids
 
 

@@ -59,7 +59,8 @@ def test_slopes_touching_a_non_stationary_condition_are_open(tables):
     _, axes = local_slopes.draw(speed, tau)
     x, _ = xy(line_by_gid(axes[0], "speed l=10000 not stationary"))
     last = speed[speed["l"] == 10000.0].iloc[-1]
-    assert last["rho_l2_hi"] == dense and x.tolist() == [last["rho_l2_mid"]]
+    assert last["rho_l2_hi"] == dense
+    assert x.tolist() == [last["rho_l2_mid"]]
     opened = line_by_gid(axes[0], "speed l=10000 not stationary")
     assert opened.get_markerfacecolor() == "white"
     # the other lengths are all stationary

@@ -51,7 +51,8 @@ class GasCampaign:
 def test_table_is_the_analysis_of_the_stored_trajectories():
     camp = GasCampaign()
     table = needle_gas.diffusion_table(camp)
-    assert list(table.columns) == list(needle_gas.COLUMNS) and len(table) == 3
+    assert list(table.columns) == list(needle_gas.COLUMNS)
+    assert len(table) == 3
     trajs = camp.trajectories(L, 10.0)
     p = trajs[0].params
     expected = ensemble_diffusion(
@@ -92,7 +93,8 @@ def test_render_by_name_and_a_campaign_without_trajectories():
 
 def test_cli_refuses_an_unknown_figure_name():
     result = CliRunner().invoke(main, ["figure", "needle", "."])
-    assert result.exit_code == 2 and "1-6 or needle-gas" in result.output
+    assert result.exit_code == 2
+    assert "1-6 or needle-gas" in result.output
 
 
 def test_fig1_draws_obstacles_of_radius_a_as_disks_to_scale():
@@ -101,7 +103,8 @@ def test_fig1_draws_obstacles_of_radius_a_as_disks_to_scale():
                                       obstacle_radius=0.5)
     _, ax = fig1_model.draw(config)
     (disks,) = [a for a in ax.get_children() if a.get_gid() == "obstacles"]
-    assert isinstance(disks, PatchCollection) and len(disks.get_paths()) == 2
+    assert isinstance(disks, PatchCollection)
+    assert len(disks.get_paths()) == 2
     assert "a/d=0.5" in ax.get_title()
     _, ax = fig1_model.draw(fig1_model.Configuration(10.0, 1.0, 10.0, 10.0, 0.0, obs))
     (points,) = [a for a in ax.get_children() if a.get_gid() == "obstacles"]

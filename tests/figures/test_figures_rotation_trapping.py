@@ -60,7 +60,8 @@ def test_fig5a_survival_curves_are_kaplan_meier_in_both_abscissae(campaign, summ
     records = {(l, r): campaign.records(l, r) for l, r, mu in campaign.conditions() if mu == 0}
     _, axes = fig5_trapping.draw(records, summary)
     ax, inset = axes[0], axes[0].child_axes[0]
-    assert ax.get_xscale() == "log" and ax.get_yscale() == "linear"
+    assert ax.get_xscale() == "log"
+    assert ax.get_yscale() == "linear"
     assert (ax.get_xlabel(), ax.get_ylabel()) == (r"$-y\rho^3 l^2 d^3$",
                                                   r"$P(-y_\mathrm{trap}>-y)$")
     assert inset.get_xlabel() == r"$-y/d$"

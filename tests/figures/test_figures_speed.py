@@ -84,7 +84,8 @@ def test_fig3_guides_have_the_stated_slopes_and_styles(summary):
 def test_fig6_has_one_panel_per_friction_coefficient(campaign):
     fig, notes = fig6_friction.from_campaign(campaign)
     axes = [ax for ax in fig.axes if ax.get_lines()]
-    assert len(axes) == 3 and notes  # the synthetic campaign is not the full grid
+    assert len(axes) == 3
+    assert notes
     table = campaign.summary()
     for ax, mu in zip(axes, MUS, strict=True):
         assert ax.get_xscale() == ax.get_yscale() == "log"

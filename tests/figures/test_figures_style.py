@@ -26,7 +26,8 @@ def test_guide_has_the_stated_slope_and_passes_through_its_anchor(ax, slope):
     x, y = xy(line)
     assert x.tolist() == [0.1, 40.0]
     assert y[0] * (2.0 / 0.1) ** slope == pytest.approx(5.0)
-    assert line.get_linestyle() == "--" and line.get_gid() == "guide"
+    assert line.get_linestyle() == "--"
+    assert line.get_gid() == "guide"
 
 
 def test_guide_through_data_sits_beside_the_data_inside_its_range(ax):
@@ -42,7 +43,8 @@ def test_guide_through_data_sits_beside_the_data_inside_its_range(ax):
 def test_guide_through_sparse_data_is_widened_but_kept_in_its_range(ax):
     line = style.guide_through_data(ax, 1.0, [1.0, 50.0], [2.0, 3.0], (0.05, 1.0))
     gx, _ = xy(line)
-    assert gx[0] >= 0.05 and gx[1] <= 1.0 * (1 + 1e-12)
+    assert gx[0] >= 0.05
+    assert gx[1] <= 1.0 * (1 + 1e-12)
     assert gx[1] / gx[0] == pytest.approx(3.0)
 
 
@@ -64,7 +66,8 @@ def test_density_colours_by_rank_are_distinct():
 
 def test_positive_keeps_what_a_log_axis_can_show():
     x, y = style.positive([1, 2, 3, np.nan, 5], [1, -1, 0, 2, 4])
-    assert x.tolist() == [1, 5] and y.tolist() == [1, 4]
+    assert x.tolist() == [1, 5]
+    assert y.tolist() == [1, 4]
 
 
 def test_save_figure_refuses_an_unknown_format(tmp_path):
@@ -114,5 +117,6 @@ def test_inset_style_keeps_few_labelled_decades(ax):
     style.inset_style(ax, max_xticks=2)
     lo, hi = ax.get_xlim()
     ticks = [t for t in ax.xaxis.get_majorticklocs() if lo <= t <= hi]
-    assert len(ticks) == 2 and ticks[0] > 1e-9  # the first away from the corner
+    assert len(ticks) == 2
+    assert ticks[0] > 1e-9
     assert all(t.get_fontsize() >= style.MIN_FONT_PT for t in ax.get_xticklabels())

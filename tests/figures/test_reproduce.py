@@ -56,9 +56,11 @@ def test_plan_takes_each_figures_campaign_fast_only_where_validated(tmp_path):
     assert [(s.role, s.name, s.figures) for s in steps] == [
         ("fig2", "fig2", (1, 2)), ("paper", "paper-fast", (3, 4, 5)),
         ("friction", "friction-fast" if validated else "friction", (6,))]
-    assert steps[0].spec.method == "exact" and steps[1].spec.method == "fast"
+    assert steps[0].spec.method == "exact"
+    assert steps[1].spec.method == "fast"
     if validated:
-        assert steps[2].spec.method == "fast" and "validated" in steps[2].note
+        assert steps[2].spec.method == "fast"
+        assert "validated" in steps[2].note
     else:
         assert steps[2].spec.method == "exact"
         assert "no validated fast method with friction" in steps[2].note
@@ -78,7 +80,8 @@ def test_dry_run_prints_the_estimate_and_runs_nothing(tmp_path):
     assert result.exit_code == 0, result.output
     assert "fig2: campaign fig2 (method exact; Fig. 2)" in result.output
     assert "paper: campaign paper (method exact; Fig. 3)" in result.output
-    assert "4768 runs, 0 already done" in result.output and "total still to run" in result.output
+    assert "4768 runs, 0 already done" in result.output
+    assert "total still to run" in result.output
     assert "friction" not in result.output
     assert not out.exists()
 
@@ -91,11 +94,13 @@ def test_reproduce_runs_draws_every_figure_and_writes_the_claims(reproduced):
     for name in ("tiny-fig2", "tiny-paper", "tiny-friction"):
         assert (out / "campaigns" / name / "manifest.json").is_file()
     text = (out / "claims.md").read_text()
-    assert "| 3(b) | dilute" in text and "tiny-paper: measured ± SE" in text
+    assert "| 3(b) | dilute" in text
+    assert "tiny-paper: measured ± SE" in text
     assert "friction_moderate" not in text  # keys stay in the JSON, claims in words here
     assert "nonmonotonic drift remains pronounced" in text
     data = json.loads((out / "claims.json").read_text())
-    assert data[0]["label"] == "tiny-paper" and data[0]["friction_source"] == "tiny-friction"
+    assert data[0]["label"] == "tiny-paper"
+    assert data[0]["friction_source"] == "tiny-friction"
     keys = {c["key"] for c in data[0]["claims"]}
     assert {"speed_dilute", "speed_dense", "tau_rot_dilute", "trap_distance",
             "friction_moderate", "friction_strong"} <= keys
@@ -121,7 +126,8 @@ def test_claims_and_figures_from_an_export_without_running(reproduced, tmp_path)
     assert result.exit_code == 0, result.output
     assert f"paper: read from {export} (Figs. 3, 4); nothing to run" in result.output
     assert not (new / "campaigns").exists()
-    assert (new / "figures" / "fig3.png").is_file() and (new / "figures" / "fig4.png").is_file()
+    assert (new / "figures" / "fig3.png").is_file()
+    assert (new / "figures" / "fig4.png").is_file()
     data = json.loads((new / "claims.json").read_text())
     assert [c["label"] for c in data] == ["paper", "copy"]
     same = [{k: c[k] for k in ("key", "value", "verdict")} for c in data[0]["claims"]]
@@ -131,13 +137,17 @@ def test_claims_and_figures_from_an_export_without_running(reproduced, tmp_path)
 def test_bad_options_are_refused(tmp_path):
     runner = CliRunner()
     result = runner.invoke(reproduce, ["--out", str(tmp_path), "--from", "paper"])
-    assert result.exit_code != 0 and "ROLE=PATH" in result.output
+    assert result.exit_code != 0
+    assert "ROLE=PATH" in result.output
     result = runner.invoke(reproduce, ["--out", str(tmp_path), "--from", "paper=/no/such"])
-    assert result.exit_code != 0 and "no such campaign" in result.output
+    assert result.exit_code != 0
+    assert "no such campaign" in result.output
     result = runner.invoke(reproduce, ["--out", str(tmp_path), "--only", "2,x"])
-    assert result.exit_code != 0 and "figure numbers" in result.output
+    assert result.exit_code != 0
+    assert "figure numbers" in result.output
     result = runner.invoke(reproduce, ["--out", str(tmp_path), "--only", "9", "--dry-run"])
-    assert result.exit_code != 0 and "no figure 9" in result.output
+    assert result.exit_code != 0
+    assert "no figure 9" in result.output
 
 
 def test_reproduce_with_lanes_runs_the_same_exact_campaign(reproduced, tiny_specs, tmp_path):
@@ -156,7 +166,8 @@ def test_reproduce_with_lanes_runs_the_same_exact_campaign(reproduced, tiny_spec
     manifest = json.loads((lanes_dir / "manifest.json").read_text())
     assert manifest["sessions"][-1]["lanes"] is True
     files = sorted(p.name for p in (alone_dir / "runs").glob("*.h5"))
-    assert files == sorted(p.name for p in (lanes_dir / "runs").glob("*.h5")) and files
+    assert files == sorted(p.name for p in (lanes_dir / "runs").glob("*.h5"))
+    assert files
     for name in files:
         with h5py.File(alone_dir / "runs" / name) as a, h5py.File(lanes_dir / "runs" / name) as b:
             for key in ("x", "y", "theta", "vx", "vy", "omega"):

@@ -46,6 +46,6 @@ def assert_same_runs(a: Path, b: Path, names: list[str] | None = None) -> int:
         x, y = run_arrays(a / "runs" / name), run_arrays(b / "runs" / name)
         assert x.keys() == y.keys(), name
         for key in x:
-            assert x[key].dtype == y[key].dtype and x[key].tobytes() == y[key].tobytes(), (
-                f"{name}: {key} differs")
+            assert x[key].dtype == y[key].dtype, f"{name}: {key} differs"
+            assert x[key].tobytes() == y[key].tobytes(), f"{name}: {key} differs"
     return len(names)

@@ -40,7 +40,8 @@ def test_params_field_refused_with_its_name_or_accepted(name, value):
         p = Params(**kwargs)
     except ParameterError as exc:
         text = str(exc)
-        assert "\n" not in text and text.split(" ", 1)[0] == name, text
+        assert "\n" not in text, text
+        assert text.split(" ", 1)[0] == name, text
         return
     assert name in ("g", "mu", "T") or (name == "eps" and value is True) or (
         name in ("obstacle_radius", "field_angle", "field_disorder") and value == 0.0), (
@@ -48,7 +49,11 @@ def test_params_field_refused_with_its_name_or_accepted(name, value):
     try:  # an accepted Params: its run fits in memory, or check_run_size names T
         check_run_size(p)
     except ParameterError as exc:
-        assert name == "T" and str(exc).startswith("T = "), str(exc)
+        refused = str(exc)
+    else:
+        return
+    assert name == "T", refused
+    assert refused.startswith("T = "), refused
 
 
 def _run(*args):
@@ -73,7 +78,8 @@ def test_run_option_gives_one_line_naming_it(no_simulation, tmp_path, option, va
     assert not isinstance(result.exception, Exception) or isinstance(
         result.exception, SystemExit), repr(result.exception)
     lines = [s for s in result.output.splitlines() if s.startswith("Error")]
-    assert len(lines) == 1 and "Traceback" not in result.output, result.output
+    assert len(lines) == 1, result.output
+    assert "Traceback" not in result.output, result.output
     named = option.lstrip("-").replace("-", "_")
     # the field, or a constraint that involves it (``k`` in "dt must be <= 0.05 sqrt(m/k)")
     assert option in lines[0] or named in lines[0], lines[0]
@@ -85,22 +91,25 @@ def test_run_option_gives_one_line_naming_it(no_simulation, tmp_path, option, va
                                   ("--l", "30", "--rho-l2", "5", "--out", "/proc/x.h5")])
 def test_reported_cli_tracebacks_are_now_messages(no_simulation, args):
     result = _run(*args)
-    assert result.exit_code in (1, 2) and result.output.startswith(("Error", "Usage")), \
-        result.output
+    assert result.exit_code in (1, 2), result.output
+    assert result.output.startswith(("Error", "Usage")), result.output
     if "1e12" in args:
-        assert "PiB of memory" in result.output and "raise sample_dt" in result.output
+        assert "PiB of memory" in result.output
+        assert "raise sample_dt" in result.output
 
 
 def test_run_keeps_an_existing_out_file_unless_forced(no_simulation, tmp_path):
     kept = tmp_path / "kept.h5"
     kept.write_bytes(b"an export")
     result = _run("--l", "30", "--rho-l2", "5", "--T", "1", "--out", kept)
-    assert result.exit_code == 1 and "--force" in result.output
+    assert result.exit_code == 1
+    assert "--force" in result.output
     assert kept.read_bytes() == b"an export"
     forced = _run("--l", "30", "--rho-l2", "5", "--T", "1", "--out", kept, "--force")
     assert isinstance(forced.exception, WouldSimulate)
     text = _run("--l", "30", "--rho-l2", "5", "--T", "1", "--out", tmp_path / "run.txt")
-    assert text.exit_code == 2 and ".h5" in text.output
+    assert text.exit_code == 2
+    assert ".h5" in text.output
 
 
 KEYS = ["l", "rho_l2", "mu", "realizations", "seed", "T", "sample_dt", "store_dt", "method",
@@ -121,8 +130,9 @@ def test_campaign_key_refused_naming_it_or_accepted(key, value):
     except SpecError as exc:
         text = str(exc)
         # the key, or the cut rho (d + 2a) l <= 1 that a huge d or a applies to every condition
-        assert "\n" not in text and (f"sweep.{key}" in text or (
-            key in ("d", "obstacle_radius") and "cut by rho d l" in text)), text
+        assert "\n" not in text, text
+        assert f"sweep.{key}" in text or (
+            key in ("d", "obstacle_radius") and "cut by rho d l" in text), text
         return
     assert value == "missing" or key in ("mu", "g", "vx_std", "omega_std") or (
         key == "obstacle_radius" and value == 0.0) or (

@@ -55,10 +55,12 @@ def test_axes_take_numbers_lists_and_ranges_and_name_the_conditions():
                          "method": ("exact", "fast")}
     assert spec.axis_names == ("l", "rho_l2", "mu", "box_factor", "dt", "method")
     conds = spec.conditions()
-    assert len(conds) == 3 * 2 * 2 * 4 and len(set(conds)) == len(conds)
+    assert len(conds) == 3 * 2 * 2 * 4
+    assert len(set(conds)) == len(conds)
     c = conds[-1]
     assert (c.get("method"), c.get("dt"), c.get("box_factor")) == ("fast", 2e-6, 200.0)
-    assert spec.params(c).dt == 2e-6 and spec.params(c).box_factor == 200.0
+    assert spec.params(c).dt == 2e-6
+    assert spec.params(c).box_factor == 200.0
     assert "axis dt = 1e-06, 2e-06" in describe_spec(spec)
     assert CampaignSpec.from_dict(spec.to_dict()) == spec
     tasks = plan_tasks(spec, "/nonexistent")
@@ -67,19 +69,22 @@ def test_axes_take_numbers_lists_and_ranges_and_name_the_conditions():
 
 def test_condition_is_one_type_with_one_tolerance():
     c = Condition(30.0, 5.0, 0.0, (("eps", 0.9),))
-    assert tuple(c) == (30.0, 5.0, 0.0) and c != (30.0, 5.0, 0.0)
+    assert tuple(c) == (30.0, 5.0, 0.0)
+    assert c != (30.0, 5.0, 0.0)
     assert Condition(30.0, 5.0) == (30.0, 5.0, 0.0)
     assert hash(Condition(30.0, 5.0)) == hash((30.0, 5.0, 0.0))
     assert pickle.loads(pickle.dumps(c)) == c
     assert Condition(30.0, 5.0 * (1 + 1e-10)).matches(c)
     assert not Condition(30.0, 5.0 * (1 + 1e-7)).matches(c)
-    assert data.Condition is Condition and data.REL_TOL == 1e-9
+    assert data.Condition is Condition
+    assert data.REL_TOL == 1e-9
     assert data.paper_grid() == tuple(load_spec("paper").conditions())
 
 
 def test_points_list_conditions_one_by_one():
     spec = load_spec("convergence")
-    assert len(spec.conditions()) == 15 and spec.n_runs == 480
+    assert len(spec.conditions()) == 15
+    assert spec.n_runs == 480
     assert spec.axes == {"box_factor": (100.0, 50.0, 200.0), "dt": (2e-6, 1e-6, 5e-7)}
     assert CampaignSpec.from_dict(spec.to_dict()) == spec
     # the paper's own numerics at each condition: the seeds of a three-axis campaign
@@ -149,18 +154,21 @@ def test_figure_cli_selects_with_where_and_refuses_to_mix(tmp_path):
     run_campaign(spec, out, workers=1)
     runner = CliRunner()
     mixed = runner.invoke(figure, ["3", str(out), "--out", str(tmp_path / "a.png")])
-    assert mixed.exit_code == 1 and "differ in box_factor = 50, 100" in mixed.output
+    assert mixed.exit_code == 1
+    assert "differ in box_factor = 50, 100" in mixed.output
     assert "--where box_factor=50" in mixed.output
     ok = runner.invoke(figure, ["3", str(out), "--where", "box_factor=100",
                                 "--out", str(tmp_path / "b.png")])
     assert ok.exit_code == 0, ok.output
     assert (tmp_path / "b.png").is_file()
     bad = runner.invoke(figure, ["3", str(out), "--where", "eps"])
-    assert bad.exit_code == 2 and "use AXIS=VALUE" in bad.output
+    assert bad.exit_code == 2
+    assert "use AXIS=VALUE" in bad.output
     from rodfall.cli.sweep import analyze, sweep
 
     summary = runner.invoke(analyze, [str(out)])
-    assert summary.exit_code == 0 and summary.output.splitlines()[1].split()[:4] == [
+    assert summary.exit_code == 0
+    assert summary.output.splitlines()[1].split()[:4] == [
         "l", "rho_l2", "mu", "box_factor"]
     status = runner.invoke(sweep, ["status", str(out)])
     header = next(line for line in status.output.splitlines() if line.split()[:1] == ["l"])
@@ -172,7 +180,8 @@ def test_a_method_axis_is_not_reported_stale(tmp_path):
     out = tmp_path / "methods"
     run_campaign(spec, out, workers=1)
     camp = load_campaign(out)
-    assert camp.stale() == [] and camp.algorithm_versions().keys() == {"exact", "fast"}
+    assert camp.stale() == []
+    assert camp.algorithm_versions().keys() == {"exact", "fast"}
     report = run_campaign(spec, out, workers=1)  # refuses stale runs: none here
     assert report.n_stale_rerun == 0
 
@@ -195,4 +204,5 @@ def test_exports_keep_fig2_trajectories_at_every_value_of_another_axis():
     conds = [Condition(30.0, 5.0, 0.0, (("eps", e),)) for e in (0.5, 0.9)]
     conds.append(Condition(30.0, 3.0, 0.0, (("eps", 0.5),)))
     trajectories, full = figures.export_needs(conds)
-    assert full == conds[:2] and trajectories[:2] == conds[:2]
+    assert full == conds[:2]
+    assert trajectories[:2] == conds[:2]

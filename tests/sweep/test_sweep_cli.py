@@ -18,7 +18,8 @@ def test_show_prints_runs_cpu_disk_and_cut_conditions():
     result = _invoke(sweep, "show", "paper", "--workers", 64)
     assert result.exit_code == 0, result.output
     assert "runs: 4768 (32 realizations per condition)" in result.output
-    assert "estimated CPU time:" in result.output and "on 64 worker(s)" in result.output
+    assert "estimated CPU time:" in result.output
+    assert "on 64 worker(s)" in result.output
     assert "estimated disk:" in result.output
     assert "26 cut by rho d l <= 1" in result.output
     assert "l = 10: rho_l2 = 10.7722, 15.8114" in result.output
@@ -48,7 +49,8 @@ def test_bad_campaign_files_exit_nonzero_and_write_nothing(tmp_path, text, messa
     for args in (("run", spec, "--out", out), ("show", spec)):
         result = _invoke(sweep, *args)
         assert result.exit_code != 0
-        assert message in result.output and str(spec) in result.output
+        assert message in result.output
+        assert str(spec) in result.output
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["campaign.toml"]
 
@@ -61,7 +63,8 @@ def test_run_status_analyze_round_trip(tmp_path):
     assert result.exit_code == 0, result.output
     assert "12 run, 0 already done, 0 failed, of 12" in result.output
     again = _invoke(sweep, "run", spec, "--out", out, "--workers", 1, "--no-progress")
-    assert "0 run, 12 already done" in again.output and "note:" not in again.output
+    assert "0 run, 12 already done" in again.output
+    assert "note:" not in again.output
     status = _invoke(sweep, "status", out, "--missing")
     assert status.exit_code == 0
     assert "12 done, 0 failed, 0 missing of 12 planned" in status.output

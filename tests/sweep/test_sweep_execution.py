@@ -38,16 +38,19 @@ def serial_dir(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("serial")
     report = run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1)
-    assert report.complete and report.n_done == 12
+    assert report.complete
+    assert report.n_done == 12
     return out
 
 
 def test_pool_and_dask_cluster_give_byte_identical_runs(serial_dir, tiny_spec, tmp_path,
                                                         cluster):
     pool = run_campaign(tiny_spec, tmp_path / "pool", workers=2)
-    assert pool.complete and pool.n_done == 12
+    assert pool.complete
+    assert pool.n_done == 12
     dask = run_campaign(tiny_spec, tmp_path / "dask", scheduler=cluster.scheduler_address)
-    assert dask.complete and dask.n_done == 12
+    assert dask.complete
+    assert dask.n_done == 12
     assert assert_same_runs(serial_dir, tmp_path / "pool") == 12
     assert assert_same_runs(serial_dir, tmp_path / "dask") == 12
 
@@ -59,19 +62,24 @@ def test_campaign_reads_back_records_trajectories_summary(serial_dir, tiny_spec)
     records = campaign.records(30, 8.0)
     assert [r["realization"] for r in records] == [0, 1, 2]
     # the record is computed at full resolution, the stored trajectory decimated
-    assert records[0]["sample_dt"] == pytest.approx(0.01) and records[0]["n_samples"] == 301
+    assert records[0]["sample_dt"] == pytest.approx(0.01)
+    assert records[0]["n_samples"] == 301
     trajs = campaign.trajectories(30, 8.0, n=2)
-    assert len(trajs) == 2 and trajs[0].sample_dt == pytest.approx(0.1)
+    assert len(trajs) == 2
+    assert trajs[0].sample_dt == pytest.approx(0.1)
     np.testing.assert_allclose(np.diff(trajs[0].t), 0.1)
-    assert trajs[0].seed == records[0]["seed"] and trajs[0].params.l == 30
+    assert trajs[0].seed == records[0]["seed"]
+    assert trajs[0].params.l == 30
     summary = campaign.summary()
     assert list(summary.columns) == list(SUMMARY_COLUMNS)
-    assert set(SUMMARY_KEYS) | {"mu"} <= set(summary.columns) and len(summary) == 4
+    assert set(SUMMARY_KEYS) | {"mu"} <= set(summary.columns)
+    assert len(summary) == 4
     assert (summary["n_runs"] == 3).all()
     on_disk = pd.read_parquet(serial_dir / "summary.parquet")
     pd.testing.assert_frame_equal(on_disk, summary)
     assert len(pd.read_csv(serial_dir / "summary.csv")) == 4
-    assert campaign.missing() == [] and campaign.status()["done"] == 12
+    assert campaign.missing() == []
+    assert campaign.status()["done"] == 12
     with pytest.raises(KeyError, match="no condition"):
         campaign.records(30, 3.0)
 
@@ -106,7 +114,9 @@ def test_a_temporary_file_left_during_the_campaign_is_removed_at_its_end(tiny_sp
             stale[0].write_bytes(b"partial")
 
     report = run_campaign(tiny_spec, out, workers=1, on_outcome=leave_temp)
-    assert report.complete and stale and not stale[0].exists()
+    assert report.complete
+    assert stale
+    assert not stale[0].exists()
     assert load_campaign(out).status()["temporary"] == 0
 
 
@@ -139,7 +149,8 @@ def test_the_summary_at_the_end_rereads_only_the_runs_of_earlier_sessions(
     read.clear()
     assert run_campaign(tiny_spec, resumed, workers=1).complete
     condition = tasks[0].point.condition
-    assert len(read) == 3 and all(t.point.condition == condition for t in tasks[:3])
+    assert len(read) == 3
+    assert all(t.point.condition == condition for t in tasks[:3])
     pd.testing.assert_frame_equal(pd.read_parquet(resumed / "summary.parquet"), from_files)
 
 
@@ -159,7 +170,8 @@ def test_failing_run_is_recorded_and_the_rest_finish(serial_dir, tiny_spec, tmp_
                                  "temporary": 0, "unplanned": 0}
     info = campaign.failed()[bad.run_id]
     assert info["error"].startswith("ParameterError: l must be > 0")
-    assert "Traceback" in info["traceback"] and info["realization"] == bad.point.realization
+    assert "Traceback" in info["traceback"]
+    assert info["realization"] == bad.point.realization
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["failures"][bad.run_id]["error"] == info["error"]
     assert [m["failed"] for m in campaign.missing()] == [True]
@@ -167,7 +179,8 @@ def test_failing_run_is_recorded_and_the_rest_finish(serial_dir, tiny_spec, tmp_
     result = CliRunner().invoke(sweep, ["status", str(out), "-v"])
     assert result.exit_code == 0, result.output
     assert "11 done, 1 failed, 0 missing of 12" in result.output
-    assert bad.run_id in result.output and "l must be > 0" in result.output
+    assert bad.run_id in result.output
+    assert "l must be > 0" in result.output
     assert "Traceback" in result.output
     # the plain campaign reruns the failed run and clears its failure
     again = run_campaign(tiny_spec, out, workers=1)
@@ -192,7 +205,9 @@ def test_dask_worker_killed_mid_campaign_still_completes(tiny_spec, tmp_path, cl
                 killed.append(pids[0])
 
         report = run_campaign(spec, tmp_path / "dask", scheduler=client, on_outcome=kill_one)
-    assert killed and report.complete and report.n_failed == 0, report
+    assert killed
+    assert report.complete, report
+    assert report.n_failed == 0, report
     # a kill during a write leaves a temporary file: the driver removes it at the end
     assert load_campaign(tmp_path / "dask").status()["temporary"] == 0
     assert assert_same_runs(tmp_path / "ref", tmp_path / "dask") == 12
@@ -207,10 +222,12 @@ def test_extending_a_campaign_reuses_its_runs(serial_dir, tiny_spec, tmp_path):
     shutil.copytree(serial_dir, out)
     more = replace(tiny_spec, realizations=4, rho_l2=(2.0, 8.0, 4.0))
     report = run_campaign(more, out, workers=1)
-    assert report.spec_changed and report.complete
+    assert report.spec_changed
+    assert report.complete
     assert (report.n_skipped, report.n_done) == (12, 24 - 12)
     campaign = load_campaign(out)
-    assert campaign.spec == more and len(campaign.summary()) == 6
+    assert campaign.spec == more
+    assert len(campaign.summary()) == 6
     assert [r["realization"] for r in campaign.records(10, 2.0)] == [0, 1, 2, 3]
     # the spec it replaced is kept in the manifest
     assert [h["spec"]["realizations"] for h in campaign.manifest["spec_history"]] == [
@@ -234,7 +251,9 @@ def test_a_campaign_of_another_name_is_refused_unless_replaced(serial_dir, tiny_
         run_campaign(other, out, workers=1)
     assert (out / "manifest.json").read_bytes() == before  # nothing written
     report = run_campaign(other, out, workers=1, replace_spec=True)
-    assert report.spec_changed and report.complete and report.n_skipped == 0
+    assert report.spec_changed
+    assert report.complete
+    assert report.n_skipped == 0
     history = load_campaign(out).manifest["spec_history"]
     assert [h["spec"]["name"] for h in history] == ["", "first"]
 

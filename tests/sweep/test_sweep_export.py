@@ -45,9 +45,11 @@ def _same_record(a, b):
     assert a.keys() == b.keys()
     for key in a:
         if isinstance(a[key], np.ndarray):
-            assert a[key].dtype == b[key].dtype and a[key].tobytes() == b[key].tobytes(), key
+            assert a[key].dtype == b[key].dtype, key
+            assert a[key].tobytes() == b[key].tobytes(), key
         else:
-            assert type(a[key]) is type(b[key]) and (a[key] == b[key] or a[key] != a[key]), key
+            assert type(a[key]) is type(b[key]), key
+            assert a[key] == b[key] or a[key] != a[key], key  # equal, or both NaN
 
 
 def _figure_data(fig):
@@ -64,7 +66,8 @@ def test_export_reads_like_the_directory(campaigns):
     _, whole, out, _ = campaigns
     d, e = load_campaign(whole), load_campaign(out)
     assert isinstance(e, ExportedCampaign)
-    assert e.conditions() == d.conditions() and e.status()["done"] == d.status()["done"] == 22
+    assert e.conditions() == d.conditions()
+    assert e.status()["done"] == d.status()["done"] == 22
     pd.testing.assert_frame_equal(e.summary(), d.summary())
     thinned = 0
     for c in d.conditions():
@@ -81,12 +84,15 @@ def test_export_reads_like_the_directory(campaigns):
     assert thinned == 6
     first = d.trajectories(30, 5.0, 0.0, n=1)[0]
     stored = e.trajectories(30, 5.0, 0.0, n=5)
-    assert len(stored) == 1 and np.array_equal(stored[0].y, first.y)
-    assert stored[0].params == first.params and stored[0].stats == first.stats
+    assert len(stored) == 1
+    assert np.array_equal(stored[0].y, first.y)
+    assert stored[0].params == first.params
+    assert stored[0].stats == first.stats
     meta = e.manifest
     assert meta["parts"][0]["spec"] == d.spec.to_dict()
     assert meta["parts"][0]["spec_hash"] == d.spec_hash == e.spec_hash
-    assert meta["counts"]["records"] == 22 and meta["rodfall_version"]
+    assert meta["counts"]["records"] == 22
+    assert meta["rodfall_version"]
     versions = {"exact": ALGORITHM_VERSIONS["exact"]}
     assert e.algorithm_versions() == d.algorithm_versions() == versions
 
@@ -99,7 +105,8 @@ def test_figures_from_export_and_directory_draw_the_same_data(campaigns, number)
     fig_d, notes_d = figures.render(number, load_campaign(whole))
     fig_e, notes_e = figures.render(number, load_campaign(out))
     a, b = _figure_data(fig_d), _figure_data(fig_e)
-    assert len(a) == len(b) and (number in (4, 5) or len(a) > 2)  # T = 3: no tau, no trap
+    assert len(a) == len(b)
+    assert (number in (4, 5) or len(a) > 2)
     for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(x, y)
     assert notes_d == notes_e
@@ -115,7 +122,8 @@ def test_parts_combine_into_the_whole_campaign(campaigns, tmp_path):
     assert "2 part(s), 22 records of 22 planned runs in 11 conditions" in result.output
     d, e = load_campaign(whole), load_campaign(out)
     assert sorted(map(tuple, e.conditions())) == sorted(map(tuple, d.conditions()))
-    assert e.spec.l == (10.0, 30.0, 300.0) and e.name == "whole"
+    assert e.spec.l == (10.0, 30.0, 300.0)
+    assert e.name == "whole"
     for c in d.conditions():
         for a, b in zip(d.records(*c), e.records(*c), strict=True):
             _same_record(a, b)
@@ -156,27 +164,33 @@ def test_export_is_self_describing_and_figure_cli_reads_it(campaigns, tmp_path):
     assert result.exit_code == 0, result.output
     assert (tmp_path / "f2.png").stat().st_size > 1000
     status = CliRunner().invoke(main, ["sweep", "status", str(out)])
-    assert status.exit_code == 0 and "22 done, 0 failed, 0 missing of 22" in status.output
+    assert status.exit_code == 0
+    assert "22 done, 0 failed, 0 missing of 22" in status.output
 
 
 def test_export_cli_refuses_bad_arguments(tmp_path):
     runner = CliRunner()
     r = runner.invoke(main, ["sweep", "export", str(tmp_path / "nope"), str(tmp_path / "o.h5")])
-    assert r.exit_code == 2 and "no such campaign" in r.output
+    assert r.exit_code == 2
+    assert "no such campaign" in r.output
     r = runner.invoke(main, ["sweep", "export", str(tmp_path)])
     assert r.exit_code == 2
     r = runner.invoke(main, ["sweep", "export", str(tmp_path), str(tmp_path / "o.txt")])
-    assert r.exit_code == 2 and ".h5" in r.output
+    assert r.exit_code == 2
+    assert ".h5" in r.output
     r = runner.invoke(main, ["sweep", "export", str(tmp_path), str(tmp_path),
                              str(tmp_path / "o.h5")])
-    assert r.exit_code == 2 and "twice" in r.output
+    assert r.exit_code == 2
+    assert "twice" in r.output
     (tmp_path / "kept.h5").write_bytes(b"someone's file")
     r = runner.invoke(main, ["sweep", "export", str(tmp_path), str(tmp_path / "kept.h5")])
-    assert r.exit_code == 1 and "--force" in r.output
+    assert r.exit_code == 1
+    assert "--force" in r.output
     assert (tmp_path / "kept.h5").read_bytes() == b"someone's file"
     (tmp_path / "x.h5").write_bytes(b"not hdf5")
     r = runner.invoke(main, ["figure", "3", str(tmp_path / "x.h5")])
-    assert r.exit_code == 1 and "not a readable HDF5" in r.output
+    assert r.exit_code == 1
+    assert "not a readable HDF5" in r.output
 
 
 def test_export_keeps_each_runs_cost_and_reads_older_exports_without_it(campaigns, tmp_path):
@@ -225,7 +239,8 @@ def test_complete_only_leaves_out_the_conditions_still_running(campaigns, tmp_pa
     assert result.exit_code == 0, result.output
     assert "1 incomplete condition(s) left out" in result.output
     e = load_campaign(out)
-    assert cut not in e.conditions() and len(e.conditions()) == len(d.conditions()) - 1
+    assert cut not in e.conditions()
+    assert len(e.conditions()) == len(d.conditions()) - 1
     assert len(e.summary()) == len(d.summary()) - 1
     for c in e.conditions():
         for a, b in zip(d.records(c), e.records(c), strict=True):
@@ -245,4 +260,5 @@ def test_complete_only_leaves_out_the_conditions_still_running(campaigns, tmp_pa
         export_campaign([out, running], tmp_path / "both.h5", complete_only=True)
     # without the flag the condition is there, on its one run
     everything = load_campaign(export_campaign(running, tmp_path / "all.h5").path)
-    assert cut in everything.conditions() and len(everything.records(cut)) == 1
+    assert cut in everything.conditions()
+    assert len(everything.records(cut)) == 1

@@ -34,28 +34,27 @@ def test_driver_killed_then_rerun_gives_the_uninterrupted_campaign(tmp_path):
     spec_file = tmp_path / "campaign.toml"
     spec_file.write_text(toml_text(SLOW))
     out = tmp_path / "out"
-    log = open(tmp_path / "driver.log", "w")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
-         str(out), "--workers", "2", "--no-progress"],
-        stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 120
-        while len(list((out / "runs").glob("*.h5"))) < 3:
-            assert proc.poll() is None, (tmp_path / "driver.log").read_text()
-            assert time.monotonic() < deadline
-            time.sleep(0.02)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
-        # the pool's workers notice their driver is gone and exit
-        deadline = time.monotonic() + 15
-        while _group_alive(proc.pid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not _group_alive(proc.pid), "worker processes outlived the killed driver"
-    finally:
-        if _group_alive(proc.pid):
-            os.killpg(proc.pid, signal.SIGKILL)
-        log.close()
+    with open(tmp_path / "driver.log", "w") as log:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "rodfall.cli", "sweep", "run", str(spec_file), "--out",
+             str(out), "--workers", "2", "--no-progress"],
+            stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            deadline = time.monotonic() + 120
+            while len(list((out / "runs").glob("*.h5"))) < 3:
+                assert proc.poll() is None, (tmp_path / "driver.log").read_text()
+                assert time.monotonic() < deadline
+                time.sleep(0.02)
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+            # the pool's workers notice their driver is gone and exit
+            deadline = time.monotonic() + 15
+            while _group_alive(proc.pid) and time.monotonic() < deadline:
+                time.sleep(0.1)
+            assert not _group_alive(proc.pid), "worker processes outlived the killed driver"
+        finally:
+            if _group_alive(proc.pid):
+                os.killpg(proc.pid, signal.SIGKILL)
     campaign = load_campaign(out)
     before = campaign.status()
     assert 3 <= before["done"] < 12, before
@@ -63,7 +62,8 @@ def test_driver_killed_then_rerun_gives_the_uninterrupted_campaign(tmp_path):
     assert manifest["sessions"][-1]["status"] == "running"  # never got to record its end
 
     report = run_campaign(spec, out, workers=2)
-    assert report.complete and report.n_skipped == before["done"]
+    assert report.complete
+    assert report.n_skipped == before["done"]
     assert report.n_done == 12 - before["done"]
     names = sorted(p.name for p in (out / "runs").iterdir())
     assert names == sorted(f"{t.run_id}.h5" for t in plan_tasks(spec, out))  # no temp files
@@ -82,7 +82,10 @@ def test_pool_worker_killed_mid_campaign_still_completes(tmp_path):
             killed.append(outcome.pid)
 
     report = run_campaign(spec, tmp_path / "pool", workers=2, on_outcome=kill_worker)
-    assert killed and killed[0] != os.getpid()
-    assert report.complete and report.n_failed == 0 and report.n_done == 12, report
+    assert killed
+    assert killed[0] != os.getpid()
+    assert report.complete, report
+    assert report.n_failed == 0, report
+    assert report.n_done == 12, report
     assert load_campaign(tmp_path / "pool").status()["temporary"] == 0  # removed at the end
     assert assert_same_runs(tmp_path / "ref", tmp_path / "pool") == 12

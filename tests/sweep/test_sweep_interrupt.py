@@ -60,21 +60,26 @@ def test_ctrl_c_stops_cleanly_says_what_is_done_and_the_rerun_completes(
         if _group_alive(proc.pid):
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, output
-    assert "Traceback" not in output and "KeyboardInterrupt" not in output, output
+    assert "Traceback" not in output, output
+    assert "KeyboardInterrupt" not in output, output
     (line,) = [x for x in output.splitlines() if "interrupted" in x]
     m = re.search(r"(\d+) of 12 runs done \((\d+) in this session\), (\d+) failed, (\d+) in "
                   r"flight \(discarded\), (\d+) not started", line)
     assert m, line
     done, _session, failed, in_flight, left = map(int, m.groups())
-    assert failed == 0 and 3 <= done < 12 and done + in_flight + left == 12, line
+    assert failed == 0, line
+    assert 3 <= done < 12, line
+    assert done + in_flight + left == 12, line
     # one run per worker in flight, or in lanes up to 16 (a batch's runs in hand)
-    assert in_flight <= (16 if lanes else 1) * workers and "rerun the same command" in line
+    assert in_flight <= (16 if lanes else 1) * workers
+    assert "rerun the same command" in line
     deadline = time.monotonic() + 15
     while _group_alive(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not _group_alive(proc.pid), "worker processes outlived the interrupted driver"
     campaign = load_campaign(out)
-    assert campaign.status()["done"] == done and campaign.status()["temporary"] == 0
+    assert campaign.status()["done"] == done
+    assert campaign.status()["temporary"] == 0
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["sessions"][-1]["status"] == "interrupted"
     assert manifest["sessions"][-1]["n_done"] == _session
@@ -105,7 +110,9 @@ def test_a_ctrl_c_while_a_finished_run_is_booked_still_counts_it(tmp_path, monke
         run_campaign(parse_spec({"sweep": dict(TINY)}), out, workers=1, lanes=False)
     report = info.value.report
     on_disk = load_campaign(out).status()["done"]
-    assert on_disk == 2 and report.n_done == 2 and report.n_in_flight == 0
+    assert on_disk == 2
+    assert report.n_done == 2
+    assert report.n_in_flight == 0
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["sessions"][-1]["status"] == "interrupted"
     assert manifest["sessions"][-1]["n_done"] == 2

@@ -37,7 +37,8 @@ def _lane_steps(out) -> int:
 def one_by_one(tmp_path_factory):
     out = tmp_path_factory.mktemp("alone")
     report = run_campaign(parse_spec({"sweep": dict(DENSE)}), out, workers=1, lanes=False)
-    assert report.complete and report.n_done == 24
+    assert report.complete
+    assert report.n_done == 24
     assert json.loads((out / "manifest.json").read_text())["sessions"][-1]["lanes"] is False
     return out
 
@@ -47,7 +48,8 @@ def test_a_campaign_in_lanes_writes_the_same_run_files(one_by_one, tmp_path, wor
     out = tmp_path / "lanes"
     report = run_campaign(parse_spec({"sweep": dict(DENSE)}), out, workers=workers,
                           lanes=True)
-    assert report.complete and report.n_done == 24
+    assert report.complete
+    assert report.n_done == 24
     assert assert_same_runs(one_by_one, out) == 24
     assert _lane_steps(out) > 0
     manifest = json.loads((out / "manifest.json").read_text())
@@ -58,7 +60,8 @@ def test_a_campaign_in_lanes_writes_the_same_run_files(one_by_one, tmp_path, wor
 def test_a_campaign_in_lanes_on_a_dask_cluster(one_by_one, tmp_path, cluster):  # noqa: F811
     report = run_campaign(parse_spec({"sweep": dict(DENSE)}), tmp_path / "dask",
                           scheduler=cluster.scheduler_address, lanes=True)
-    assert report.complete and report.n_done == 24
+    assert report.complete
+    assert report.n_done == 24
     assert assert_same_runs(one_by_one, tmp_path / "dask") == 24
     assert _lane_steps(tmp_path / "dask") > 0
     manifest = json.loads((tmp_path / "dask" / "manifest.json").read_text())
@@ -88,7 +91,8 @@ def test_a_gate_closing_inside_a_batch_pauses_the_session(tmp_path, monkeypatch)
     assert not list(tmp_path.glob(".stop-starting*"))
     monkeypatch.setattr(Gate, "open", real)
     again = run_campaign(spec, tmp_path, workers=1, lanes=True)
-    assert again.complete and again.n_skipped == report.n_done
+    assert again.complete
+    assert again.n_skipped == report.n_done
 
 
 def test_the_fast_method_ignores_lanes(tmp_path):
@@ -120,7 +124,8 @@ def test_sweep_show_gives_the_lanes_estimate_where_they_apply():
 
     paper = load_spec("paper")
     assert lanes_apply(paper)
-    assert not lanes_apply(load_spec("paper-fast")) and not lanes_apply(load_spec("friction"))
+    assert not lanes_apply(load_spec("paper-fast"))
+    assert not lanes_apply(load_spec("friction"))
     text = describe_spec(paper, workers=2)
     cpu = human_seconds(LANES_FACTOR * estimate(paper).cpu_seconds)
     assert (f"in lanes (the default; 16 runs' contact steps at once, the same files; the "
@@ -156,7 +161,8 @@ def test_lanes_are_the_default_and_no_lanes_runs_one_by_one(one_by_one, tmp_path
     report = run_campaign(parse_spec({"sweep": dict(DENSE)}), tmp_path / "d", workers=1)
     assert report.complete
     assert json.loads((tmp_path / "d" / "manifest.json").read_text())["sessions"][-1]["lanes"]
-    assert _lane_steps(tmp_path / "d") > 0 and assert_same_runs(one_by_one, tmp_path / "d") == 24
+    assert _lane_steps(tmp_path / "d") > 0
+    assert assert_same_runs(one_by_one, tmp_path / "d") == 24
     spec = tmp_path / "dense.toml"
     spec.write_text(toml_text(DENSE))
     for flag, lanes in (("--no-lanes", False), ("--lanes", True)):
@@ -180,7 +186,11 @@ def test_a_run_of_a_batch_that_cannot_start_fails_alone(tmp_path):
     bad = dataclasses.replace(tasks[1], params={**tasks[1].params, "l": -1.0})
     bad_t = dataclasses.replace(tasks[2], T=-1.0)
     outcomes = {o.run_id: o for o in execute_batch([bad, tasks[0], bad_t])}
-    assert not outcomes[bad.run_id].ok and "l" in outcomes[bad.run_id].error
-    assert not outcomes[bad_t.run_id].ok and "T" in outcomes[bad_t.run_id].error
-    assert outcomes[tasks[0].run_id].ok and os.path.exists(tasks[0].path)
-    assert not os.path.exists(bad.path) and not os.path.exists(bad_t.path)
+    assert not outcomes[bad.run_id].ok
+    assert "l" in outcomes[bad.run_id].error
+    assert not outcomes[bad_t.run_id].ok
+    assert "T" in outcomes[bad_t.run_id].error
+    assert outcomes[tasks[0].run_id].ok
+    assert os.path.exists(tasks[0].path)
+    assert not os.path.exists(bad.path)
+    assert not os.path.exists(bad_t.path)

@@ -39,19 +39,23 @@ def soft(tmp_path_factory):
 
 def test_a_run_that_left_the_domain_is_finished_and_recorded(soft, tmp_path):
     out, report = soft
-    assert report.complete and report.n_failed == 0 and report.n_done == 12
+    assert report.complete
+    assert report.n_failed == 0
+    assert report.n_done == 12
     campaign = load_campaign(out)
     trajs = [Trajectory.load(campaign.path(r["run_id"])) for r in campaign.runs()]
     left = [t for t in trajs if t.outcome == "left_domain"]
     assert 0 < len(left) < 12
     for t in left:  # ended where the overlap passed d/4, before T
-        assert t.stats["exit_overlap"] > 0.25 * t.params.d and t.t_end < 3.0
+        assert t.stats["exit_overlap"] > 0.25 * t.params.d
+        assert t.t_end < 3.0
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["sessions"][-1]["lanes"] is True
     # one by one: the same files, to the byte
     alone = run_campaign(parse_spec({"sweep": dict(SOFT)}), tmp_path / "alone", workers=1,
                          lanes=False)
-    assert alone.complete and assert_same_runs(out, tmp_path / "alone") == 12
+    assert alone.complete
+    assert assert_same_runs(out, tmp_path / "alone") == 12
 
 
 def _same(a: float, b: float) -> bool:
@@ -83,7 +87,8 @@ def test_status_and_export_name_the_conditions(soft, tmp_path):
     line = f"l=10 rho_l2=8 mu=0: {n_left} of 12 finished runs, largest overlap"
     status = CliRunner().invoke(main, ["sweep", "status", str(out)])
     assert status.exit_code == 0
-    assert f"{n_left} run(s) in 1 condition(s)" in status.output and line in status.output
+    assert f"{n_left} run(s) in 1 condition(s)" in status.output
+    assert line in status.output
     assert "12 done, 0 failed, 0 missing of 12 planned" in status.output
     report = export_campaign(out, tmp_path / "soft.h5")
     assert any("1 condition(s) hold runs that left the contact's domain" in n

@@ -56,8 +56,10 @@ def test_stop_starting_finishes_the_runs_in_flight_and_the_rerun_completes(
     # no run starts once the third has ended: serially none, on 2 workers the one in
     # flight beside it finishes
     assert 3 <= report.n_done <= 3 + (workers - 1)
-    assert report.paused == "asked to start no more runs" and not report.complete
-    assert report.n_in_flight == 0 and report.n_left == 12 - report.n_done
+    assert report.paused == "asked to start no more runs"
+    assert not report.complete
+    assert report.n_in_flight == 0
+    assert report.n_left == 12 - report.n_done
     assert len(list((out / "runs").glob("*.h5"))) == report.n_done  # nothing half-written
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["sessions"][-1]["status"] == "paused"
@@ -65,20 +67,25 @@ def test_stop_starting_finishes_the_runs_in_flight_and_the_rerun_completes(
     assert load_campaign(out).status()["done"] == report.n_done
     status = CliRunner().invoke(main, ["sweep", "status", str(out)])
     assert ("last session: paused (asked to start no more runs), started "
-            in status.output and f"{report.n_done} runs done, 0 failed" in status.output)
+            in status.output)
+    assert (f"{report.n_done} runs done, 0 failed" in status.output)
 
     rest = run_campaign(tiny_spec, out, workers=workers)
-    assert rest.complete and rest.n_skipped == report.n_done and not rest.paused
+    assert rest.complete
+    assert rest.n_skipped == report.n_done
+    assert not rest.paused
     assert assert_same_runs(reference, out) == 12
 
 
 def test_time_limit_starts_nothing_after_it_and_is_not_a_pause_when_all_done(
         tiny_spec, tmp_path):
     report = run_campaign(tiny_spec, tmp_path / "a", workers=2, time_limit=1e-6)
-    assert report.n_done == 0 and report.paused == "time limit of 1e-06s reached"
+    assert report.n_done == 0
+    assert report.paused == "time limit of 1e-06s reached"
     assert report.n_left == 12
     full = run_campaign(tiny_spec, tmp_path / "b", workers=2, time_limit=3600)
-    assert full.complete and full.paused == ""
+    assert full.complete
+    assert full.paused == ""
     with pytest.raises(ValueError, match="time_limit"):
         run_campaign(tiny_spec, tmp_path / "c", time_limit=0)
 
@@ -91,10 +98,13 @@ def test_dask_stop_starting_cancels_the_queued_runs(tmp_path, cluster):  # noqa:
                           stop_starting=stop, on_outcome=on_outcome)
     # the runs a worker was processing when the gate closed may finish (2 workers of
     # one thread, each perhaps with one more assigned): never the whole campaign
-    assert 2 <= report.n_done <= 8 and report.paused and report.n_in_flight == 0
+    assert 2 <= report.n_done <= 8
+    assert report.paused
+    assert report.n_in_flight == 0
     assert len(list((out / "runs").glob("*.h5"))) == report.n_done
     rest = run_campaign(spec, out, scheduler=cluster.scheduler_address)
-    assert rest.complete and rest.n_skipped == report.n_done
+    assert rest.complete
+    assert rest.n_skipped == report.n_done
     assert len(list((out / "runs").glob("*.h5"))) == 12
 
 
@@ -125,13 +135,15 @@ def test_cli_time_limit(tmp_path):
     runner = CliRunner()
     bad = runner.invoke(main, ["sweep", "run", str(spec_file), "--out", str(tmp_path / "x"),
                                "--time-limit", "soon"])
-    assert bad.exit_code == 2 and "not a duration" in bad.output
+    assert bad.exit_code == 2
+    assert "not a duration" in bad.output
     # planning alone takes longer than a microsecond: nothing starts, exit 3
     paused = runner.invoke(main, ["sweep", "run", str(spec_file), "--out",
                                   str(tmp_path / "y"), "-j", "1", "--no-progress",
                                   "--time-limit", "0.000001s"])
     assert paused.exit_code == 3, paused.output
-    assert "time limit of 1e-06s reached" in paused.output and "12 left" in paused.output
+    assert "time limit of 1e-06s reached" in paused.output
+    assert "12 left" in paused.output
 
 
 def _start_slow_campaign(tmp_path, out):
@@ -162,7 +174,8 @@ def test_sigusr1_to_the_process_group_drains_and_the_rerun_completes(tmp_path):
         if _group_alive(proc.pid):
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 3, output
-    assert "asked to start no more runs" in output and "rerun the same command" in output
+    assert "asked to start no more runs" in output
+    assert "rerun the same command" in output
     done = len(list((out / "runs").glob("*.h5")))
     assert 2 <= done < 12, output
     assert load_campaign(out).status()["temporary"] == 0
@@ -253,7 +266,8 @@ def test_drive_requeues_lost_units_and_fails_them_when_the_backend_gives_up(
     executor, seen = _FlakyExecutor(recoveries), []
     assert drive(executor, OneByOne(), tasks, seen.append, Gate(0.0, None, None)) == 0
     ids = [t.run_id for t in tasks]
-    assert executor.lost == 1 and sorted(o.run_id for o in seen) == sorted(ids)
+    assert executor.lost == 1
+    assert sorted(o.run_id for o in seen) == sorted(ids)
     if recoveries:  # the lost unit (the first) is run again, first in the new queue
         assert executor.submitted == [[i] for i in (ids[0], ids[1], ids[0], ids[2], ids[3])]
         assert all(o.ok for o in seen)
@@ -328,7 +342,9 @@ def test_sigusr1_while_workers_start_kills_neither_them_nor_the_resource_tracker
     finally:
         if _group_alive(proc.pid):
             os.killpg(proc.pid, signal.SIGKILL)
-    assert len(signalled) >= 2 and len(alive) == len(signalled), (signalled, alive, output)
+    assert len(signalled) >= 2, (signalled, alive, output)
+    assert len(alive) == len(signalled), (signalled, alive, output)
     assert proc.returncode == 0, output
-    assert "Traceback" not in output and "12 run, 0 already done, 0 failed" in output, output
+    assert "Traceback" not in output, output
+    assert "12 run, 0 already done, 0 failed" in output, output
     assert load_campaign(out).status()["done"] == 12

@@ -26,10 +26,12 @@ def campaign_dir(tmp_path_factory):
 
 
 def _check(prov, c):
-    assert prov["runs"] == 12 and prov["conditions"] == 4
+    assert prov["runs"] == 12
+    assert prov["conditions"] == 4
     assert prov["rodfall_version"] == __version__
     assert prov["algorithm_versions"] == {"exact": ALGORITHM_VERSIONS["exact"]}
-    assert prov["spec_hash"] == c.spec_hash and prov["campaign"] == "tiny"
+    assert prov["spec_hash"] == c.spec_hash
+    assert prov["campaign"] == "tiny"
 
 
 def test_png_figure_has_source_and_rodfall_text_chunks(campaign_dir, tmp_path):
@@ -41,7 +43,8 @@ def test_png_figure_has_source_and_rodfall_text_chunks(campaign_dir, tmp_path):
     assert text["Source"] == f"rodfall campaign tiny (spec {c.spec_hash})"
     _check(json.loads(text["rodfall"]), c)
     line = next(s for s in result.output.splitlines() if s.startswith("provenance:"))
-    assert c.spec_hash in line and "12 runs, 4 conditions" in line
+    assert c.spec_hash in line
+    assert "12 runs, 4 conditions" in line
     assert f"exact v{ALGORITHM_VERSIONS['exact']}" in line
 
 
@@ -73,7 +76,8 @@ def test_a_figure_drawn_from_part_of_its_campaign_says_so_in_its_metadata(campai
     assert result.exit_code == 0, result.output
     printed = [s.removeprefix("note: ") for s in result.output.splitlines()
                if s.startswith("note: ")]
-    assert printed and "missing" in printed[0]  # the tiny campaign is not the paper grid
+    assert printed
+    assert "missing" in printed[0]
     assert json.loads(Image.open(out).text["rodfall"])["notes"] == printed
 
 

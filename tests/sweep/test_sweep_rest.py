@@ -52,7 +52,8 @@ def test_rest_runs_exactly_the_missing_conditions_and_closes_the_campaign(whole,
     assert result.exit_code == 0, result.output
     assert "2 condition(s), 4 runs left (2 of 4 complete" in result.output
     rest = load_spec(str(out))
-    assert rest.name == "tiny-rest" and rest.points
+    assert rest.name == "tiny-rest"
+    assert rest.points
     assert [(c.l, c.rho_l2) for c in rest.conditions()] == [(30, 2.0), (30, 8.0)]
     # the same runs (state points, so seeds and files) as the whole campaign's
     ids = {t.run_id for t in plan_tasks(spec, tmp_path) if t.point.condition.l == 30}
@@ -91,7 +92,8 @@ def test_rest_runs_exactly_the_missing_conditions_and_closes_the_campaign(whole,
     # the export and the rest's directory together leave nothing
     again = CliRunner().invoke(main, ["sweep", "rest", str(_toml(spec, tmp_path)), str(part),
                                       str(fresh), str(tmp_path / "none.toml")])
-    assert again.exit_code == 0 and "nothing left: all 4 conditions" in again.output
+    assert again.exit_code == 0
+    assert "nothing left: all 4 conditions" in again.output
     assert not (tmp_path / "none.toml").exists()
     # in either order each condition's records are the whole campaign's, and every row
     # carries its run's own cost
@@ -137,7 +139,8 @@ def test_an_export_counts_as_the_directory_it_came_from(whole, tmp_path):
     from_dir = rest_spec(spec, [load_campaign(partial)])
     exported = export_campaign(partial, tmp_path / "p.h5").path  # (30, 2) in it, incomplete
     from_export = rest_spec(spec, [load_campaign(exported)])
-    assert from_dir.spec is not None and from_export.spec is not None
+    assert from_dir.spec is not None
+    assert from_export.spec is not None
     assert from_export.spec.conditions() == from_dir.spec.conditions()
     assert str(exported) in from_export.spec.description  # says what it rests on
     assert (from_dir.complete, from_dir.rest, from_dir.runs) == (2, 2, 4)
@@ -159,7 +162,8 @@ def test_runs_of_another_seed_or_algorithm_version_do_not_count(whole, tmp_path)
     # are the only ones of it when the two are exported together
     part = load_campaign(export_campaign(stale, tmp_path / "s.h5", complete_only=True).path)
     assert (10, 8.0) not in [(x.l, x.rho_l2) for x in part.conditions()]
-    assert len(part.conditions()) == 3 and not [r for r in part.stale() if r["done"]]
+    assert len(part.conditions()) == 3
+    assert not [r for r in part.stale() if r["done"]]
 
 
 def test_a_condition_split_between_two_sources_is_not_complete(whole, tmp_path):
@@ -172,7 +176,8 @@ def test_a_condition_split_between_two_sources_is_not_complete(whole, tmp_path):
     ca.path(second).unlink()  # a holds realization 0 of (30, 2), b realization 1
     cb.path(first).unlink()
     report = rest_spec(spec, [load_campaign(a), load_campaign(b)])
-    assert report.spec is not None and report.rest == 1
+    assert report.spec is not None
+    assert report.rest == 1
     assert [(x.l, x.rho_l2) for x in report.spec.conditions()] == [(30, 2.0)]
 
 
@@ -191,7 +196,9 @@ def test_other_axes_and_a_method_axis_through_an_export(tmp_path):
     assert len(e.conditions()) == 3
     for source in (load_campaign(out), e):
         report = rest_spec(spec, [source])
-        assert report.spec is not None and report.rest == 1 and report.runs == 2
+        assert report.spec is not None
+        assert report.rest == 1
+        assert report.runs == 2
         (left,) = report.spec.conditions()
         assert dict(left.axes) == {"eps": 0.9, "method": "verlet"}
         back = load_spec(_write(report.spec, tmp_path))
@@ -226,10 +233,13 @@ def test_cli_refuses_to_overwrite_or_to_write_elsewhere_than_toml(whole, tmp_pat
     existing.write_text("keep me")
     runner = CliRunner()
     r = runner.invoke(main, ["sweep", "rest", src, str(tmp_path / "nowhere"), str(existing)])
-    assert r.exit_code != 0 and "exists; give --force" in r.output
+    assert r.exit_code != 0
+    assert "exists; give --force" in r.output
     assert existing.read_text() == "keep me"
     r = runner.invoke(main, ["sweep", "rest", src, str(whole_dir), str(tmp_path / "x.h5")])
-    assert r.exit_code != 0 and "must be a .toml file" in r.output
+    assert r.exit_code != 0
+    assert "must be a .toml file" in r.output
     r = runner.invoke(main, ["sweep", "rest", src, str(tmp_path / "nowhere"),
                              str(tmp_path / "y.toml")])
-    assert r.exit_code != 0 and "nowhere" in r.output
+    assert r.exit_code != 0
+    assert "nowhere" in r.output

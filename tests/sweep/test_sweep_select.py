@@ -35,10 +35,12 @@ def test_where_compares_numbers_to_a_relative_tolerance_and_bounds_as_written():
     rho = 0.158113883008  # a logspace value, as the paper preset has it
     assert parse_where("rho_l2=0.158113883").matches(rho)  # 5e-11 relative
     assert not parse_where("rho_l2=0.1581138").matches(rho)  # 5e-7 relative
-    assert parse_where("l=10,30").matches(30.0) and not parse_where("l=10,30").matches(100)
+    assert parse_where("l=10,30").matches(30.0)
+    assert not parse_where("l=10,30").matches(100)
     assert parse_where("rho_l2>=0.158113883").matches(rho)  # equal within tolerance
     assert not parse_where("rho_l2>0.158113883").matches(rho)  # ... is not greater
-    assert parse_where("rho_l2<0.2").matches(rho) and not parse_where("rho_l2<0.1").matches(rho)
+    assert parse_where("rho_l2<0.2").matches(rho)
+    assert not parse_where("rho_l2<0.1").matches(rho)
     assert parse_where("rho_l2<=0.158113883").matches(rho)
     assert parse_where(" method = exact ").matches("exact")
     assert not parse_where("method=exact").matches("fast")
@@ -89,7 +91,8 @@ def test_parts_run_into_one_directory_make_the_whole_campaign(whole_dir, tiny_sp
     second = run_campaign(tiny_spec, out, workers=1, select=Selection.parse(["l=10"]))
     assert (second.n_planned, second.n_skipped, second.n_done) == (6, 3, 3)
     rest = run_campaign(tiny_spec, out, workers=2, select=Selection.parse(["l>10"]))
-    assert rest.complete and rest.n_done == 6
+    assert rest.complete
+    assert rest.n_done == 6
     assert load_campaign(out).status()["done"] == 12
     assert assert_same_runs(whole_dir, out) == 12
     sessions = json.loads((out / "manifest.json").read_text())["sessions"]
@@ -126,7 +129,8 @@ def test_parts_in_separate_directories_export_as_the_whole(whole_dir, tiny_spec,
     # export --where: the selected part only
     part = load_campaign(export_campaign(whole_dir, tmp_path / "l30.h5",
                                          select=Selection.parse(["l=30"])).path)
-    assert {c.l for c in part.conditions()} == {30.0} and part.status()["planned"] == 6
+    assert {c.l for c in part.conditions()} == {30.0}
+    assert part.status()["planned"] == 6
 
 
 def test_split_condition_from_thinned_exports_is_refused(tmp_path):
@@ -173,10 +177,12 @@ def test_cli_where_and_shard_on_run_status_show_export(whole_dir, tmp_path):
                        (["--shard", "3/2"], "I must be 1 to N")):
         bad = cli.invoke(main, ["sweep", "run", str(spec), "--out", str(tmp_path / "bad"),
                                 "--no-progress", *args])
-        assert bad.exit_code != 0 and says in bad.output, bad.output
+        assert bad.exit_code != 0, bad.output
+        assert says in bad.output, bad.output
         assert not (tmp_path / "bad").exists()
     bad = cli.invoke(main, ["sweep", "status", str(out), "--where", "eps=1"])
-    assert bad.exit_code == 1 and "eps: no such key" in bad.output
+    assert bad.exit_code == 1
+    assert "eps: no such key" in bad.output
 
 
 def test_show_says_t_comes_from_the_points():
@@ -187,6 +193,7 @@ def test_show_says_t_comes_from_the_points():
     from rodfall.sweep.text import describe_spec
 
     text = describe_spec(spec)
-    assert "T = per condition (axis T)" in text and "paper rule" not in text
+    assert "T = per condition (axis T)" in text
+    assert "paper rule" not in text
     part = describe_spec(spec, selection=Selection.parse(["T>3"]))
     assert "selected (T>3): 2 runs in 1 conditions" in part

@@ -48,16 +48,24 @@ def test_presets_load_and_match_the_paper_grid():
     assert all(load_spec(name).n_runs > 0 for name in PRESETS)
     paper = load_spec("paper")
     assert paper.l == (10, 30, 100, 300, 1000, 3000, 10000)
-    assert len(paper.rho_l2) == 25 and paper.rho_l2[0] == 0.05 and paper.rho_l2[-1] == 500
-    assert paper.realizations == 32 and paper.T is None and paper.mu == (0.0,)
+    assert len(paper.rho_l2) == 25
+    assert paper.rho_l2[0] == 0.05
+    assert paper.rho_l2[-1] == 500
+    assert paper.realizations == 32
+    assert paper.T is None
+    assert paper.mu == (0.0,)
     # rho d l <= 1 keeps rho l^2 <= l: 14, 17, 20, 23 of 25 values for l = 10 ... 300
-    assert len(paper.conditions()) == 14 + 17 + 20 + 23 + 3 * 25 and paper.n_runs == 149 * 32
+    assert len(paper.conditions()) == 14 + 17 + 20 + 23 + 3 * 25
+    assert paper.n_runs == 149 * 32
     assert all(c.rho_l2 > c.l for c in paper.cut())
     fast = load_spec("paper-fast")
-    assert fast.method == "fast" and fast.conditions() == paper.conditions()
+    assert fast.method == "fast"
+    assert fast.conditions() == paper.conditions()
     assert (fast.seed, fast.realizations) == (paper.seed, paper.realizations)
     fig2 = load_spec("fig2")
-    assert fig2.T == 600 and fig2.rho_l2 == (0.1, 0.7, 5, 30) and fig2.l == (30, 300)
+    assert fig2.T == 600
+    assert fig2.rho_l2 == (0.1, 0.7, 5, 30)
+    assert fig2.l == (30, 300)
     assert load_spec("friction").mu == (0.1, 0.3, 1.0)
     assert load_spec("demo").n_runs <= 128
 
@@ -134,22 +142,27 @@ def test_seeds_depend_only_on_condition_and_realization(tmp_path):
                              tmp_path / "elsewhere")}
     assert a <= b
     seeds = [t.seed for t in plan_tasks(_spec(), tmp_path)]
-    assert len(set(seeds)) == len(seeds) and all(0 <= s < 2**63 for s in seeds)
+    assert len(set(seeds)) == len(seeds)
+    assert all(0 <= s < 2**63 for s in seeds)
     assert run_seed(11, 10, 2.0, 0.0, 0) == run_seed(11, 10.0, 2, 0, 0)
     assert run_seed(11, 10, 2.0, 0.0, 0) != run_seed(12, 10, 2.0, 0.0, 0)
 
 
 def test_run_length_changes_the_run_id_but_not_the_seed(tmp_path):
     short, long = plan_tasks(_spec(), tmp_path)[0], plan_tasks(_spec(T=6.0), tmp_path)[0]
-    assert short.seed == long.seed and short.run_id != long.run_id
+    assert short.seed == long.seed
+    assert short.run_id != long.run_id
 
 
 def test_estimate_scales_with_runs_and_length():
     small, big = estimate(_spec()), estimate(_spec(T=30.0, realizations=6))
-    assert small.n_runs == 12 and big.n_runs == 24
-    assert big.cpu_seconds > 2 * small.cpu_seconds and big.disk_bytes > 2 * small.disk_bytes
+    assert small.n_runs == 12
+    assert big.n_runs == 24
+    assert big.cpu_seconds > 2 * small.cpu_seconds
+    assert big.disk_bytes > 2 * small.disk_bytes
     paper = estimate(load_spec("paper"))
-    assert 1e4 < paper.cpu_seconds < 1e6 and 1e8 < paper.disk_bytes < 1e10
+    assert 1e4 < paper.cpu_seconds < 1e6
+    assert 1e8 < paper.disk_bytes < 1e10
 
 
 def test_the_exact_estimate_is_within_1_5x_of_the_measured_paper_grid_at_every_length():
@@ -216,7 +229,8 @@ def test_the_exact_estimate_follows_the_run_length_through_trapping_and_the_firs
     assert mean_run_time(0.0, 500.0) == 500.0
     assert mean_run_time(1e-9, 500.0) == pytest.approx(500.0, rel=1e-6)
     assert mean_run_time(0.01, 1e6) == pytest.approx(100.0, rel=1e-9)
-    assert trap_rate(*dense) > 100 * trap_rate(*dilute) and transient_time(10000) < 1000
+    assert trap_rate(*dense) > 100 * trap_rate(*dilute)
+    assert transient_time(10000) < 1000
 
 
 def test_the_exact_friction_estimate_is_within_1_6x_of_each_measured_part():
@@ -230,7 +244,8 @@ def test_the_exact_friction_estimate_is_within_1_6x_of_each_measured_part():
         t = parts.setdefault((r["l"], r["mu"]), [0.0, 0.0])
         t[0] += r["n"] * exact_kernel_seconds(r["rho_l2"], r["l"], r["T"], r["dt"], r["mu"])
         t[1] += r["n"] * r["kernel_seconds"]
-    assert {mu for _, mu in parts} == {0.1, 0.3, 1.0} and len(parts) >= 17
+    assert {mu for _, mu in parts} == {0.1, 0.3, 1.0}
+    assert len(parts) >= 17
     for key, (est, got) in parts.items():
         bound = 1.6 if got >= 3600 else 2.0
         assert 1 / bound < est / got < bound, (key, est / got)
@@ -262,7 +277,8 @@ def test_the_fast_friction_estimate_is_within_1_5x_of_the_measured_friction_fast
         t[0] += r["n"] * r["T"] * fast_kernel_rate(r["rho_l2"], r["l"]) * friction_factor(
             r["mu"], r["l"], "fast")
         t[1] += r["n"] * r["kernel_seconds"]
-    assert len(parts) == 21 and sum(r["n"] for r in costs["conditions"]) == 14304
+    assert len(parts) == 21
+    assert sum(r["n"] for r in costs["conditions"]) == 14304
     for key, (est, got) in parts.items():
         assert 1 / 1.5 < est / got < 1.5, (key, est / got)
     assert friction_factor(1.0, 1000, "fast") < 0.5  # sticking rods trap: runs end early
@@ -330,7 +346,8 @@ def test_the_fast_estimate_is_within_1_5x_of_the_measured_paper_fast_campaign():
                if not 1 / 3 < ratio < 3]
     assert len(outside) <= 2
     assert all(row["t_end"] < 0.5 * row["T"] for row in outside)
-    assert 1 / 4 < min(ratios) and max(ratios) < 5
+    assert min(ratios) > 1 / 4
+    assert max(ratios) < 5
     assert abs(np.mean(np.log10(ratios))) < 0.05  # and no bias over the grid
 
 
@@ -346,7 +363,8 @@ def test_every_part_of_an_exact_grid_runs_its_presets_runs_and_the_fast_presets_
     assert any(f.name.startswith("friction-") for f in files)
     for preset in ("paper", "friction"):
         exact, fast = load_spec(preset), load_spec(f"{preset}-fast")
-        assert fast.seed == exact.seed and set(fast.conditions()) == set(exact.conditions())
+        assert fast.seed == exact.seed
+        assert set(fast.conditions()) == set(exact.conditions())
         runs = {t.run_id for t in plan_tasks(exact, tmp_path)}
         for f in (f for f in files if f.name.startswith(f"{preset}-")):
             tasks = plan_tasks(load_spec(str(f)), tmp_path)

@@ -41,9 +41,11 @@ def test_status_reports_stale_runs_with_count_and_condition(campaign_with_stale)
     result = _invoke("sweep", "status", out)
     assert result.exit_code == 0, result.output
     line = next(s for s in result.output.splitlines() if "stale run(s)" in s)
-    assert "2 stale run(s)" in line and "exact v0" in line
+    assert "2 stale run(s)" in line
+    assert "exact v0" in line
     assert "l=30 rho_l2=8 mu=0 (2 runs)" in line
-    assert "--rerun-stale" in result.output and "--keep-stale" in result.output
+    assert "--rerun-stale" in result.output
+    assert "--keep-stale" in result.output
 
 
 def test_run_over_stale_runs_exits_2_naming_them_and_runs_nothing(campaign_with_stale):
@@ -52,8 +54,10 @@ def test_run_over_stale_runs_exits_2_naming_them_and_runs_nothing(campaign_with_
     manifest = (out / "manifest.json").read_text()
     result = _invoke("sweep", "run", spec_file, "--out", out, "-j", 1, "--no-progress")
     assert result.exit_code == 2
-    assert "2 finished run(s) are stale" in result.output and old[0] in result.output
-    assert "--rerun-stale" in result.output and "--keep-stale" in result.output
+    assert "2 finished run(s) are stale" in result.output
+    assert old[0] in result.output
+    assert "--rerun-stale" in result.output
+    assert "--keep-stale" in result.output
     assert {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()} == before
     assert (out / "manifest.json").read_text() == manifest
     with pytest.raises(StaleRunsError) as info:
@@ -68,11 +72,13 @@ def test_keep_stale_records_them_and_later_runs_accept_them(campaign_with_stale)
     assert result.exit_code == 0, result.output
     assert "0 run, 12 already done" in result.output
     kept = json.loads((out / "manifest.json").read_text())["kept_stale"]
-    assert sorted(kept) == sorted(old) and all(v["algorithm_version"] == 0 for v in kept.values())
+    assert sorted(kept) == sorted(old)
+    assert all(v["algorithm_version"] == 0 for v in kept.values())
     again = _invoke("sweep", "run", spec_file, "--out", out, "-j", 1, "--no-progress")
     assert again.exit_code == 0, again.output
     status = _invoke("sweep", "status", out).output
-    assert "2 kept with --keep-stale" in status and "refuses them" not in status
+    assert "2 kept with --keep-stale" in status
+    assert "refuses them" not in status
 
 
 def test_rerun_stale_redoes_exactly_the_stale_runs(campaign_with_stale):
@@ -82,7 +88,8 @@ def test_rerun_stale_redoes_exactly_the_stale_runs(campaign_with_stale):
     assert result.exit_code == 0, result.output
     assert "2 run, 10 already done" in result.output
     c = load_campaign(out)
-    assert c.stale() == [] and c.algorithm_versions() == {"exact": ALGORITHM_VERSIONS["exact"]}
+    assert c.stale() == []
+    assert c.algorithm_versions() == {"exact": ALGORITHM_VERSIONS["exact"]}
     for rid in old:
         with h5py.File(out / "runs" / f"{rid}.h5") as f:
             assert f.attrs["algorithm_version"] == ALGORITHM_VERSIONS["exact"]
@@ -96,13 +103,15 @@ def test_analyze_and_figure_note_stale_runs(campaign_with_stale, tmp_path):
     assert "note: 2 stale run(s)" in result.output
     fig = _invoke("figure", 1, out, "--out", tmp_path / "f1.png")
     assert fig.exit_code == 0, fig.output
-    assert "note: 2 stale run(s)" in fig.output and "mix algorithms" in fig.output
+    assert "note: 2 stale run(s)" in fig.output
+    assert "mix algorithms" in fig.output
 
 
 def test_both_stale_flags_are_refused(campaign_with_stale):
     spec_file, out, _ = campaign_with_stale
     result = _invoke("sweep", "run", spec_file, "--out", out, "--rerun-stale", "--keep-stale")
-    assert result.exit_code == 2 and "not both" in result.output
+    assert result.exit_code == 2
+    assert "not both" in result.output
 
 
 def test_newer_campaign_format_is_refused_naming_both_versions(tmp_path):
@@ -115,12 +124,14 @@ def test_newer_campaign_format_is_refused_naming_both_versions(tmp_path):
     for args in (("sweep", "status", out), ("analyze", out)):
         result = _invoke(*args)
         assert result.exit_code == 1
-        assert "format version 99" in result.output and "reads format version 1" in result.output
+        assert "format version 99" in result.output
+        assert "reads format version 1" in result.output
         assert "Traceback" not in result.output
     spec_file = tmp_path / "c.toml"
     spec_file.write_text(toml_text({**TINY, "realizations": 1, "l": [10], "rho_l2": [2.0]}))
     result = _invoke("sweep", "run", spec_file, "--out", out, "-j", 1, "--no-progress")
-    assert result.exit_code == 1 and "format version 99" in result.output
+    assert result.exit_code == 1
+    assert "format version 99" in result.output
 
 
 def test_run_infos_are_cached_by_file_size_and_time_and_a_changed_file_is_read_again(
@@ -137,7 +148,8 @@ def test_run_infos_are_cached_by_file_size_and_time_and_a_changed_file_is_read_a
     opened = []
     real = storage.run_info
     monkeypatch.setattr(storage, "run_info", lambda path: opened.append(path) or real(path))
-    assert storage.cached_run_infos(out, ids) == first and opened == []
+    assert storage.cached_run_infos(out, ids) == first
+    assert opened == []
     with h5py.File(out / "runs" / f"{old[0]}.h5", "a") as f:  # rewritten: read again
         f.attrs["algorithm_version"] = ALGORITHM_VERSIONS["exact"]
     again = storage.cached_run_infos(out, ids)
@@ -147,7 +159,9 @@ def test_run_infos_are_cached_by_file_size_and_time_and_a_changed_file_is_read_a
     (out / storage.INFO_CACHE).write_text("{not json")  # a corrupt cache is ignored
     opened.clear()
     rest = storage.cached_run_infos(out, ids)
-    assert old[1] not in rest and len(rest) == len(ids) - 1 and len(opened) == len(ids) - 1
+    assert old[1] not in rest
+    assert len(rest) == len(ids) - 1
+    assert len(opened) == len(ids) - 1
     assert old[1] not in json.loads((out / storage.INFO_CACHE).read_text())
     assert "stale" not in _invoke("sweep", "status", out).output  # status agrees: none left
 

@@ -77,18 +77,23 @@ def test_disk_full_records_the_run_failed_stops_and_the_rerun_completes(
     report = run_campaign(tiny_spec, out, workers=1)
     assert (report.n_done, report.n_failed, report.n_in_flight) == (3, 1, 0), report
     assert len(calls) == 4  # stopped at the first full-disk error: nothing else attempted
-    assert "No space left on device" in report.stopped and "stopped" in report.stopped
-    assert not report.complete and report.n_left == 12 - 4
+    assert "No space left on device" in report.stopped
+    assert "stopped" in report.stopped
+    assert not report.complete
+    assert report.n_left == 12 - 4
     runs = sorted(p.name for p in (out / "runs").iterdir())
-    assert len(runs) == 3 and all(not n.startswith(".") for n in runs)  # no partial file
+    assert len(runs) == 3
+    assert all(not n.startswith(".") for n in runs)
     campaign = load_campaign(out)
-    assert campaign.status()["done"] == 3 and campaign.status()["temporary"] == 0
+    assert campaign.status()["done"] == 3
+    assert campaign.status()["temporary"] == 0
     (failure,) = campaign.failed().values()
     assert "No space left on device" in failure["error"]
     assert campaign.manifest["sessions"][-1]["status"] == "stopped"
     monkeypatch.undo()  # space freed
     again = run_campaign(tiny_spec, out, workers=1)
-    assert again.complete and (again.n_skipped, again.n_done) == (3, 9)
+    assert again.complete
+    assert (again.n_skipped, again.n_done) == (3, 9)
     assert load_campaign(out).failed() == {}
     assert assert_same_runs(reference, out) == 12
 
@@ -104,8 +109,11 @@ def test_cli_says_why_it_stopped_in_one_line(tmp_path, monkeypatch):
     assert result.exit_code == 1, result.output
     assert "Traceback" not in result.output
     (line,) = [x for x in result.output.splitlines() if x.startswith("Error:")]
-    assert "No space left on device" in line and "campaign stopped" in line
-    assert "2 of 12 runs done" in line and "1 failed" in line and "rerun" in line
+    assert "No space left on device" in line
+    assert "campaign stopped" in line
+    assert "2 of 12 runs done" in line
+    assert "1 failed" in line
+    assert "rerun" in line
 
 
 def _immutable(path, on: bool) -> bool:
@@ -132,12 +140,15 @@ def test_read_only_runs_directory_stops_the_pool_campaign(tiny_spec, tmp_path, r
         report = run_campaign(tiny_spec, out, workers=2)
     finally:
         _immutable(out / "runs", False)
-    assert report.n_done == 0 and report.n_failed >= 1 and not report.complete
+    assert report.n_done == 0
+    assert report.n_failed >= 1
+    assert not report.complete
     assert "Operation not permitted" in report.stopped or "denied" in report.stopped
     assert list((out / "runs").iterdir()) == []
     assert len(load_campaign(out).failed()) == report.n_failed
     again = run_campaign(tiny_spec, out, workers=2)
-    assert again.complete and again.n_done == 12
+    assert again.complete
+    assert again.n_done == 12
     assert assert_same_runs(reference, out) == 12
 
 
@@ -167,6 +178,8 @@ def test_cli_on_an_unusable_directory_says_so_in_one_line(tmp_path):
     blocker.write_text("")
     result = CliRunner().invoke(sweep, ["run", str(spec_file), "--out", str(blocker / "c"),
                                         "--no-progress"])
-    assert result.exit_code == 1 and "Traceback" not in result.output, result.output
-    assert result.output.startswith("Error: cannot use ") and result.output.count("\n") == 1
+    assert result.exit_code == 1, result.output
+    assert "Traceback" not in result.output, result.output
+    assert result.output.startswith("Error: cannot use ")
+    assert result.output.count("\n") == 1
     assert "Not a directory" in result.output

@@ -88,10 +88,7 @@ def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_len
             b = g + 2.0 * om_abs * v_max + om_abs * om_abs * w_max
             gap_line *= 1.0 - 1e-9
             t = 2.0 * gap_line / (a + math.sqrt(a * a + 2.0 * b * gap_line))
-            if t >= t_cap:
-                n_steps = best
-            else:
-                n_steps = max(n_steps, math.floor(t / dt))
+            n_steps = best if t >= t_cap else max(n_steps, math.floor(t / dt))
         best = min(best, n_steps)
     return best
 

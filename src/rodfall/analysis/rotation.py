@@ -279,10 +279,7 @@ def tau_rot(
     else:
         t1, c1, s1 = lag_arr[i - 1], c[i - 1], se[i - 1]
     t2, c2, s2 = lag_arr[i], c[i], se[i]
-    if c2 > 0:
-        frac = math.log(c1 / THRESHOLD) / math.log(c1 / c2)
-    else:
-        frac = (c1 - THRESHOLD) / (c1 - c2)
+    frac = math.log(c1 / THRESHOLD) / math.log(c1 / c2) if c2 > 0 else (c1 - THRESHOLD) / (c1 - c2)
     tau = t1 + frac * (t2 - t1)
     slope = (c1 - c2) / (t2 - t1)
     err = ((1 - frac) * s1 + frac * s2) / slope

@@ -12,6 +12,7 @@ batch in lanes) is the policy's (:mod:`.batching`); what came back is the sessio
 
 from __future__ import annotations
 
+import contextlib
 import math
 import multiprocessing
 import os
@@ -313,10 +314,8 @@ class DaskExecutor:
     def stop(self) -> None:
         """Cancel the tasks not taken (a batch already running cannot be stopped: its
         session's stop file tells it to start no more runs)."""
-        try:
+        with contextlib.suppress(Exception):  # the scheduler is gone: nothing to cancel
             self.client.cancel(list(self.live))
-        except Exception:  # the scheduler is gone: nothing to cancel
-            pass
         self.live.clear()
 
     def close(self) -> None:

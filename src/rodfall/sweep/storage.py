@@ -25,7 +25,7 @@ import re
 import socket
 import time
 from collections.abc import Iterable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Any
 
@@ -268,10 +268,8 @@ def cached_run_infos(out: str | Path, run_ids: Iterable[str]) -> dict[str, dict[
         infos[rid] = info
         fresh[rid] = {"file": key, "info": info}
     if changed or fresh.keys() != cache.keys():
-        try:
+        with suppress(OSError):
             atomic_write_text(cache_path, json.dumps(fresh, sort_keys=True))
-        except OSError:
-            pass
     return infos
 
 
