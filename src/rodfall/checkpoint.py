@@ -117,6 +117,11 @@ def capture(ws: Workspace, state: np.ndarray, counters: np.ndarray) -> dict[str,
     workspace's or a batch lane's) and the used part of ``ws``'s buffers."""
     rod = state[0]
     kernel = {"state": state[:1].copy(), "counters": counters[:1].copy()}
+    # how the run was driven, not where it is: the lanes' step limit (set afresh whenever
+    # a run enters them) and their step count, so that a run's checkpoint is the same
+    # whether it ran alone or in lanes
+    kernel["state"]["n_limit"] = 0
+    kernel["counters"]["lane_steps"] = 0
     for name, count in KERNEL_ARRAYS.items():
         buffer = getattr(ws, name)
         kernel[name] = buffer[:min(int(rod[count]), buffer.shape[0])].copy()

@@ -22,7 +22,7 @@ def test_subpackages_load_on_attribute_access_only():
                "print('matplotlib' in sys.modules, 'sweep' in dir(rodfall))")
     lines = out.splitlines()
     assert lines[0] == "[]"
-    assert lines[1] == "rodfall.sweep.campaign render run_record"
+    assert lines[1] == "rodfall.sweep.load render run_record"
     assert lines[2] == "True True"
 
 
