@@ -99,7 +99,7 @@ SCRIPT_FLAGS = {f for g in ("scripts/*.sh", "benchmarks/*.py", "docs/_ext/*.py")
                 for p in ROOT.glob(g) for f in re.findall(r"--[a-z][a-z0-9-]*", p.read_text())}
 ALL_FLAGS = set().union(*(flags(c) for c in COMMANDS.values()))
 CODE = re.compile(r"```[^\n]*\n(.*?)```|`([^`\n]+)`", re.S)
-FLAG = re.compile(r"(?<![\w-])--[a-z][a-z0-9-]*")
+FLAG = re.compile(r"(?<![\w-])--[a-zA-Z][a-zA-Z0-9-]*")
 
 
 def command_lines(text: str) -> list[str]:
