@@ -10,7 +10,7 @@ between two markers::
 ``python docs/_ext/generated.py`` rewrites every such block from the data in
 ``validation/``; ``--check`` only reports the blocks that differ (exit status 1). The
 blocks are committed, so the pages read the same on GitHub, where nothing is included
-when the page is shown, and ``tests/docs/test_generated.py`` and the docs build (this
+when the page is shown, and ``tests/docs/test_docs_text.py`` and the docs build (this
 module is also a Sphinx extension) fail when a block no longer matches its data: no
 measured number in them is typed by hand.
 """
@@ -244,8 +244,8 @@ def worker_memory() -> str:
         f"with the cell grid, {field_mib:.0f} MiB; a run of `T = {t_max:g}` sampled every "
         f"{spec.sample_dt:g} keeps {samples_mib:.0f} MiB of samples. A worker running one "
         f"run at a time needs about {one:.0f} MiB beyond the interpreter with numba "
-        f"loaded; with `--lanes` up to {LANES} runs are in hand at once, "
-        f"{LANES * one / 1024:.1f} GiB. (Computed from the code when the docs are built.)"]) + "\n"
+        f"loaded; in lanes (the default for exact campaigns) up to {LANES} runs are in "
+        f"hand at once, {LANES * one / 1024:.1f} GiB. (Computed from the code when the docs are built.)"]) + "\n"
 
 
 def presets() -> str:
