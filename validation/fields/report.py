@@ -7,7 +7,7 @@ Run from the repository root::
 
     python validation/fields/report.py [--exact validation/fields/fields-exact.h5]
         [--fast validation/fields/fields-fast.h5] [--lattice validation/fields/lattice-l100.h5]
-        [--poisson benchmarks/results/paper-fast.h5] [--out validation/fields/report.md]
+        [--poisson validation/paper/paper-fast.h5] [--out validation/fields/report.md]
 
 Inputs that do not exist are skipped (their section says so). The comparison uses
 :mod:`rodfall.analysis.agreement` one condition at a time (the conditions differ in field
@@ -208,7 +208,7 @@ def main() -> None:
     ap.add_argument("--exact", type=Path, default=here / "fields-exact.h5")
     ap.add_argument("--fast", type=Path, default=here / "fields-fast.h5")
     ap.add_argument("--lattice", type=Path, default=here / "lattice-l100.h5")
-    ap.add_argument("--poisson", type=Path, default=ROOT / "benchmarks/results/paper-fast.h5")
+    ap.add_argument("--poisson", type=Path, default=ROOT / "validation/paper/paper-fast.h5")
     ap.add_argument("--out", type=Path, default=here / "report.md")
     ap.add_argument("--json", type=Path, default=here / "fast_vs_exact_fields.json")
     args = ap.parse_args()
