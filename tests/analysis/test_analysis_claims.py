@@ -342,3 +342,28 @@ def test_a_straight_fit_that_differs_where_the_local_slopes_agree_says_so():
     assert out["speed_intermediate_local"].verdict == "agrees"
     assert any("asymptotically" in n for n in out["speed_intermediate"].notes)
     assert not any("asymptotically" in n for n in out["speed_dilute"].notes)
+
+
+def test_the_contact_domain_row_names_conditions_where_runs_left_or_came_near():
+    from rodfall.analysis.claims import NEAR_GUARD, domain_claim
+
+    table = paper_like_summary(seed=2)
+    assert domain_claim(table) is None  # a summary that does not record the contact
+    assert "contact_domain" not in {c.key for c in paper_claims(table)}
+    table["n_left_domain"], table["frac_left_domain"] = 0, 0.0
+    table["max_overlap"] = 0.05
+    clean = domain_claim(table)
+    assert clean is not None and clean.verdict == "agrees" and clean.value == 0
+    dense = table.index[(table["l"] == table["l"].max()) & (table["rho_l2"] == RHOS[-1])]
+    near = table.index[(table["l"] == table["l"].max()) & (table["rho_l2"] == RHOS[-2])]
+    table.loc[dense, ["n_left_domain", "frac_left_domain", "max_overlap"]] = [8, 0.25, 0.26]
+    table.loc[near, "max_overlap"] = NEAR_GUARD + 0.01
+    row = domain_claim(table)
+    assert row is not None and row.verdict == "differs" and row.value == 1
+    assert row.detail["left"] == [[table["l"].max(), RHOS[-1], 0.25]]
+    assert row.detail["near"] == [[table["l"].max(), RHOS[-2]]]
+    rows = {c.key: c for c in paper_claims(table)}
+    assert rows["contact_domain"].verdict == "differs"
+    # the dense speed row, whose range holds the condition, names it; the dilute one not
+    assert any("left the contact's domain" in n for n in rows["speed_dense"].notes)
+    assert not any("left the contact's domain" in n for n in rows["speed_dilute"].notes)

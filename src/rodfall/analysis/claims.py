@@ -23,7 +23,11 @@ points used and why, and a verdict. Conventions (all stated in each row):
 - with a ``stationarity`` table (:func:`~.stationarity.stationarity_table`), the
   conditions whose cumulative speed still rises (or falls) from ``T/2`` to ``T`` beyond
   :data:`~.stationarity.STATIONARY_Z` SE are named in the notes of every speed row whose
-  range holds them, and row ``speed_stationary`` counts them.
+  range holds them, and row ``speed_stationary`` counts them;
+- with the contact's record in the summary (``n_left_domain``, ``max_overlap``: campaigns
+  run since runs record it), row ``contact_domain`` counts the conditions where a run left
+  the soft contact's domain (an overlap past ``d/4``) or came near it (past
+  :data:`NEAR_GUARD`), and the speed rows name the conditions where runs left.
 
 Units ``d = g = 1`` (the campaigns'); the table's ``rho = rho_l2 / l^2``.
 """
@@ -42,9 +46,9 @@ from . import scaling
 from .fits import MIN_RUNS, UPTURN_Z, loglog_fit, power_law_exponents, upturn, usable
 from .stationarity import STATIONARY_Z
 
-__all__ = ["CROSSOVER_FACTOR", "DENSE_MIN", "DILUTE_MAX", "Z_AGREE", "Claim",
-           "friction_claims", "local_slope_claim", "paper_claims", "speed_upturns",
-           "stationarity_claim", "trap_length_claim"]
+__all__ = ["CROSSOVER_FACTOR", "DENSE_MIN", "DILUTE_MAX", "NEAR_GUARD", "Z_AGREE", "Claim",
+           "domain_claim", "friction_claims", "local_slope_claim", "paper_claims",
+           "speed_upturns", "stationarity_claim", "trap_length_claim"]
 
 #: A slope agrees with the paper's when within this many standard errors of it.
 Z_AGREE = 2.0
@@ -56,6 +60,10 @@ FRICTION_MIN_UNTRAPPED = 0.5
 DILUTE_MAX = 0.5
 #: Dense fits use ``rho d^(1/3) l^(5/3) >= DENSE_MIN``: a factor 3 past the crossover.
 DENSE_MIN = 3.0
+#: An overlap past this (in d) came near the domain's guard d/4: a head-on impact overlaps
+#: by about ``v sqrt(m/k)``, linear in the impact speed, so such a contact is one impact
+#: 25% faster away from leaving the domain.
+NEAR_GUARD = 0.2
 #: Intermediate ``tau_rot`` fits start at ``rho l^2 = INTERMEDIATE_MIN``, twice the onset.
 INTERMEDIATE_MIN = 2.0
 
@@ -251,6 +259,36 @@ def stationarity_claim(stationarity: pd.DataFrame, min_l: float = 0.0) -> Claim:
                  "agrees" if bad.empty else "differs", crit, [],
                  {"not_stationary": [[float(r.l), float(r.rho_l2), r.stationary]
                                      for r in bad.itertuples()]})
+
+
+def domain_claim(summary: pd.DataFrame) -> Claim | None:
+    """Row ``contact_domain``: the conditions where a run left the soft contact's domain
+    (``n_left_domain > 0``) or came near it (``max_overlap > NEAR_GUARD``); None when the
+    summary does not record the contact (exports of runs made before runs recorded it)."""
+    if "max_overlap" not in summary.columns or not np.isfinite(
+            summary["max_overlap"].to_numpy(dtype=float)).any():
+        return None
+    left = summary[summary["n_left_domain"].fillna(0).to_numpy(dtype=float) > 0]
+    near = summary[(summary["max_overlap"].to_numpy(dtype=float) > NEAR_GUARD)
+                   & ~summary.index.isin(left.index)]
+
+    def names(rows: pd.DataFrame, frac: bool) -> str:
+        return ", ".join(f"{r.l:g}/{r.rho_l2:.3g}"
+                         + (f" ({r.frac_left_domain:.0%})" if frac else "")
+                         for r in rows.itertuples())
+
+    text = (f"{len(left)} of {len(summary)} conditions with runs that left (l/d / rho l^2, "
+            f"fraction of runs){': ' + names(left, True) if len(left) else ''}; "
+            f"{len(near)} more with an overlap past {NEAR_GUARD:g} d"
+            + (f": {names(near, False)}" if len(near) else ""))
+    crit = f"no run's overlap past d/4, none past {NEAR_GUARD:g} d"
+    return Claim("contact_domain", "-", "the soft contact stays in its domain (model)",
+                 "overlap << d/4", "every condition: the largest overlap of its runs",
+                 text, float(len(left)), math.nan, 0.0, len(summary),
+                 "agrees" if left.empty and near.empty else "differs", crit, [],
+                 {"left": [[float(r.l), float(r.rho_l2), float(r.frac_left_domain)]
+                           for r in left.itertuples()],
+                  "near": [[float(r.l), float(r.rho_l2)] for r in near.itertuples()]})
 
 
 def speed_upturns(summary: pd.DataFrame, mu: float = 0.0, min_untrapped: float = 0.0
@@ -456,6 +494,16 @@ def paper_claims(summary: pd.DataFrame, mu: float = 0.0,
                                     (dense_local, table, xd >= DENSE_MIN)):
             _flag_unsteady(claim, rows, window, unsteady)
         claims.append(stationarity_claim(st))
+    domain = domain_claim(table)
+    if domain is not None:
+        gone = table["n_left_domain"].fillna(0).to_numpy(dtype=float) > 0
+        for claim, window in ((dilute, rl2 <= DILUTE_MAX), (dense, xd >= DENSE_MIN),
+                              (inter, _among(table, branch))):
+            hits = [f"{r.l:g}/{r.rho_l2:.3g}" for r in table[window & gone].itertuples()]
+            if hits:
+                claim.notes.append("runs left the contact's domain (observables read from "
+                                   f"the others) at l/d / rho l^2: {', '.join(hits)}")
+        claims.append(domain)
     table["y_trap_mean_pos"] = -table["y_trap_mean"]
     claims.append(_slope_claim(
         "trap_distance", "5(b)", "-<y_trap> l^2/d^3 ~ (rho d^2)^-3", -3.0, table,
@@ -463,6 +511,13 @@ def paper_claims(summary: pd.DataFrame, mu: float = 0.0,
         "every condition with >= 3 traps (the paper's fits); slope within each l/d"))
     claims.append(trap_length_claim(table))
     return claims
+
+
+def _among(table: pd.DataFrame, rows: pd.DataFrame) -> np.ndarray:
+    """Whether each condition (``l``, ``rho_l2``) of ``table`` is one of ``rows``."""
+    return np.array([bool((np.isclose(rows["l"], r.l, rtol=1e-9)
+                           & np.isclose(rows["rho_l2"], r.rho_l2, rtol=1e-9)).any())
+                     for r in table.itertuples()], dtype=bool)
 
 
 def _holds(rho: np.ndarray, ends: Sequence[float]) -> bool:
