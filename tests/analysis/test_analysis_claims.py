@@ -353,13 +353,15 @@ def test_the_contact_domain_row_names_conditions_where_runs_left_or_came_near():
     table["n_left_domain"], table["frac_left_domain"] = 0, 0.0
     table["max_overlap"] = 0.05
     clean = domain_claim(table)
-    assert clean is not None and clean.verdict == "agrees" and clean.value == 0
+    assert clean is not None
+    assert (clean.verdict, clean.value) == ("agrees", 0)
     dense = table.index[(table["l"] == table["l"].max()) & (table["rho_l2"] == RHOS[-1])]
     near = table.index[(table["l"] == table["l"].max()) & (table["rho_l2"] == RHOS[-2])]
     table.loc[dense, ["n_left_domain", "frac_left_domain", "max_overlap"]] = [8, 0.25, 0.26]
     table.loc[near, "max_overlap"] = NEAR_GUARD + 0.01
     row = domain_claim(table)
-    assert row is not None and row.verdict == "differs" and row.value == 1
+    assert row is not None
+    assert (row.verdict, row.value) == ("differs", 1)
     assert row.detail["left"] == [[table["l"].max(), RHOS[-1], 0.25]]
     assert row.detail["near"] == [[table["l"].max(), RHOS[-2]]]
     rows = {c.key: c for c in paper_claims(table)}
