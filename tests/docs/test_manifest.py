@@ -1,4 +1,4 @@
-"""validation/manifest.toml indexes every committed data file, and nothing else."""
+"""validation/manifest.toml indexes every committed data file and every file under validation/."""
 
 from __future__ import annotations
 
@@ -18,6 +18,9 @@ DATA_SUFFIXES = {".h5", ".hdf5", ".json", ".csv", ".parquet", ".npz", ".npy", ".
 DATA_DIRS = ("benchmarks/results/", "validation/", "src/rodfall/sweep/data/")
 ANYWHERE = {".h5", ".hdf5", ".csv", ".parquet", ".npz", ".npy"}
 SKIP = ("tests/", "docs/_build/", ".venv/", "runs/", "rodfall-demo/")
+# kinds of entry: data (the default), and the campaign files, report scripts, generated
+# reports and hand-written pages of validation/
+KINDS = {"data", "campaign", "script", "report", "page"}
 
 
 def _tree_files() -> list[str]:
@@ -54,6 +57,17 @@ def test_every_data_file_in_the_tree_has_one_entry(manifest):
     assert not missing, f"data files without an entry in validation/manifest.toml: {missing}"
 
 
+def validation_files() -> set[str]:
+    """Every file under validation/ (campaign files, report scripts, pages, data) but the
+    manifest itself."""
+    return {f for f in _tree_files() if f.startswith("validation/")} - {"validation/manifest.toml"}
+
+
+def test_every_file_under_validation_has_one_entry(manifest):
+    missing = sorted(validation_files() - {e["path"] for e in manifest["file"]})
+    assert not missing, f"files under validation/ without an entry in its manifest.toml: {missing}"
+
+
 def test_every_entry_names_a_file_that_exists_and_says_what_made_it_and_what_reads_it(manifest):
     for e in manifest["file"]:
         assert (ROOT / e["path"]).is_file(), e["path"]
@@ -61,8 +75,40 @@ def test_every_entry_names_a_file_that_exists_and_says_what_made_it_and_what_rea
         assert e["backs"], e["path"]
         assert e["status"] == "current" or e["status"].startswith("superseded by "), e["path"]
         assert isinstance(e["algorithm_versions"], dict), e["path"]
-        if not e["algorithm_versions"]:
+        kind = e.get("kind", "data")
+        assert kind in KINDS, f"{e['path']}: kind {kind!r} is none of {sorted(KINDS)}"
+        if kind in ("data", "campaign") and not e["algorithm_versions"]:
             assert "installed_at" in e, f"{e['path']}: no versions recorded and no commit named"
+
+
+def unlisted_products(manifest: dict) -> list[str]:
+    """``campaign: data`` for each data entry whose made_by names a campaign file of
+    validation/ that does not list it in its backs."""
+    campaigns = {e["path"]: e for e in manifest["file"] if e.get("kind") == "campaign"}
+    bad = []
+    for e in manifest["file"]:
+        if e.get("kind", "data") != "data":
+            continue
+        for path, c in campaigns.items():
+            if re.search(rf"(?<![\w./-]){re.escape(path)}(?![\w.-])", e["made_by"]) \
+                    and e["path"] not in c["backs"]:
+                bad.append(f"{path}: {e['path']}")
+    return bad
+
+
+def test_a_campaign_backs_every_data_file_it_made(manifest):
+    """The entry of a campaign file lists in its backs every data file made by it."""
+    bad = unlisted_products(manifest)
+    assert not bad, f"campaign entries whose backs leave out a data file that names them: {bad}"
+
+
+def test_the_products_check_catches_an_unlisted_export():
+    c = {"path": "validation/x/c.toml", "kind": "campaign", "backs": ["docs/x.md"]}
+    d = {"path": "validation/x/c.h5", "made_by": "rodfall sweep run validation/x/c.toml --out D"}
+    other = {"path": "validation/x/d.h5", "made_by": "rodfall sweep run validation/x/c.toml2"}
+    assert unlisted_products({"file": [c, d, other]}) == ["validation/x/c.toml: validation/x/c.h5"]
+    c["backs"].append("validation/x/c.h5")
+    assert not unlisted_products({"file": [c, d, other]})
 
 
 def test_the_campaign_files_and_scripts_an_entry_names_exist(manifest):
@@ -87,3 +133,11 @@ def test_a_data_file_outside_the_manifest_is_found(monkeypatch):
         "validation/new/x.h5", "tests/data/fixture.h5", "docs/index.md", "src/rodfall/a.py",
         "benchmarks/results/t.txt", "validation/README.md"])
     assert data_files() == {"validation/new/x.h5", "benchmarks/results/t.txt"}
+
+
+def test_a_campaign_file_outside_the_manifest_is_found(monkeypatch):
+    """The check itself: a campaign file or page under validation/ needs an entry too."""
+    monkeypatch.setattr(sys.modules[__name__], "_tree_files", lambda: [
+        "validation/new/c.toml", "validation/new/report.md", "validation/manifest.toml",
+        "docs/index.md"])
+    assert validation_files() == {"validation/new/c.toml", "validation/new/report.md"}
