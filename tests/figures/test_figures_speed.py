@@ -124,3 +124,19 @@ def test_fig6_legend_leaves_out_a_length_with_no_speed_drawn(campaign):
     (legend,) = axes[0].figure.legends
     assert [t.get_text() for t in legend.get_texts()] == [
         f"{l:g}" for l in sorted(LS) if l != longest]
+
+
+def test_fig3_crosses_out_the_conditions_where_runs_left_the_contact_domain(summary):
+    table = summary.copy()
+    table["frac_left_domain"] = 0.0
+    gone = table.index[(table["l"] == LS[-1]) & np.isfinite(table["plateau_speed"])][-2:]
+    table.loc[gone, "frac_left_domain"] = 0.5
+    _, axes = fig3_speed.draw(table)
+    for ax, panel in zip(axes, ("d", "l", "dense"), strict=True):
+        x, y = xy(line_by_gid(ax, "left domain"))
+        rows = table.loc[gone]
+        fx, fy = SCALED[panel]
+        np.testing.assert_allclose(x, fx(rows["rho_l2"].to_numpy() / LS[-1] ** 2, LS[-1]))
+        np.testing.assert_allclose(y, fy(rows["plateau_speed"].to_numpy(), LS[-1]))
+    _, axes = fig3_speed.draw(summary)  # a summary without the column: no crosses
+    assert not [ln for ln in axes[0].get_lines() if ln.get_gid() == "left domain"]

@@ -6,6 +6,8 @@ vs ``rho d^(1/3) l^(5/3)`` with guides of slopes 1 (solid) and -1/2 (dotted). Th
 the plateau speed of :func:`rodfall.analysis.summarize_condition` (the ``plateau_speed``
 and ``plateau_speed_se`` columns of a campaign summary), the error bars its standard
 error across the untrapped realizations; scaled with :mod:`rodfall.analysis.scaling`.
+A condition where runs left the soft contact's domain (the summary's ``frac_left_domain``
+above 0; its speed is read from the other runs) is crossed out with a black ``x``.
 Units ``d = g = 1``.
 """
 
@@ -86,6 +88,15 @@ def draw_panel(
         series.append((float(l), fx(rho, l), fy(rows["plateau_speed"].to_numpy(dtype=float), l),
                        fy(rows["plateau_speed_se"].to_numpy(dtype=float), l)))
     x, y = style.loglog_series(ax, series, "speed", label=True)
+    if "frac_left_domain" in table.columns:
+        gone = table[table["frac_left_domain"].fillna(0).to_numpy(dtype=float) > 0]
+        if len(gone):
+            rho = gone["rho_l2"].to_numpy(dtype=float) / gone["l"].to_numpy(dtype=float) ** 2
+            ax.plot(fx(rho, gone["l"].to_numpy(dtype=float)),
+                    fy(gone["plateau_speed"].to_numpy(dtype=float),
+                       gone["l"].to_numpy(dtype=float)),
+                    ls="none", marker="x", color="k", ms=5, mew=0.9, zorder=6,
+                    gid="left domain")
     ax.set_xlabel(style.LABELS[xlabel])
     ax.set_ylabel(style.LABELS[ylabel])
     if guides and x.size:
@@ -130,5 +141,11 @@ def from_campaign(campaign: data.CampaignLike, mu: float = 0.0,
     _, notes = data.check_any(REQUIREMENT, data.conditions_of(table))
     if not np.isfinite(table["plateau_speed"].to_numpy(dtype=float)).any():
         notes.append("Fig. 3: no condition has a plateau speed (all trap too early?)")
+    if "frac_left_domain" in table.columns:
+        n = int((table["frac_left_domain"].fillna(0).to_numpy(dtype=float) > 0).sum())
+        if n:
+            notes.append(f"Fig. 3: x marks {n} condition(s) where runs left the soft "
+                         "contact's domain (an overlap past d/4); their speed is read from "
+                         "the other runs")
     fig, _ = draw(table, panels=panels)
     return cast(Figure, fig), notes  # no axes given: draw made a Figure
