@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import h5py
 import numpy as np
@@ -150,3 +150,80 @@ def restore(ws: Workspace, kernel: dict[str, np.ndarray]) -> None:
     for name in KERNEL_ARRAYS:
         data = kernel[name]
         getattr(ws, name)[:data.shape[0]] = data
+
+
+# -- a run's end in a campaign export -----------------------------------------------------
+#: The ``format`` attribute of a campaign export (``rodfall sweep export``), whose group
+#: :data:`EXPORT_ENDS` keeps each finished run's end (from export format 2 on): datasets
+#: ``run_id`` and ``data/values``, ``data/offsets`` (each run's :func:`end_bytes`,
+#: concatenated), a few hundred bytes a run once compressed.
+EXPORT_FORMAT = "rodfall-campaign-export"
+EXPORT_ENDS = "checkpoints"
+#: The run file's attributes an export keeps of each run.
+_END_ATTRS = ("format_version", "rodfall_version", "method", "algorithm_version", "outcome",
+              "params", "seed", "stats", "trapped", "t_trap", "y_trap", "t_end", "run_id",
+              "state_point")
+
+
+def _plain(value: object) -> object:
+    """An HDF5 attribute's value as JSON takes it."""
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def end_bytes(run_file: h5py.Group) -> bytes:
+    """What continuing the campaign run of the open ``run_file`` needs, as bytes (an
+    uncompressed ``.npz``): its attributes but the samples, the run's own ``sample_dt``
+    and number of samples (the record's: a campaign's file keeps every ``store_dt``-th
+    sample), ``final_state`` and the checkpoint (none in a file written before them)."""
+    import io
+    import json
+
+    meta = {key: _plain(run_file.attrs[key]) for key in _END_ATTRS if key in run_file.attrs}
+    record = run_file["record"].attrs
+    meta["sample_dt"] = float(record["sample_dt"])
+    meta["n_samples"] = int(record["n_samples"])
+    arrays = {"final_state": run_file["final_state"][()]}
+    if "checkpoint" in run_file:
+        c = Checkpoint.from_group(run_file["checkpoint"])
+        meta["checkpoint"] = {"T": c.T, "start_from": c.start_from, "field_from": c.field_from,
+                              "field_digest": c.field_digest, "chunk_steps": c.chunk_steps,
+                              "version": CHECKPOINT_VERSION}
+        arrays["start"] = c.start
+        arrays.update({f"kernel.{name}": data for name, data in c.kernel.items()})
+    buffer = io.BytesIO()
+    np.savez(buffer, meta=np.frombuffer(json.dumps(meta, sort_keys=True).encode(), np.uint8),
+             **arrays)
+    return buffer.getvalue()
+
+
+def read_end(data: bytes) -> tuple[dict[str, Any], np.ndarray, Checkpoint | None]:
+    """``(attributes, final_state, checkpoint)`` of a run's :func:`end_bytes`."""
+    import io
+    import json
+
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        meta = json.loads(z["meta"].tobytes().decode())
+        arrays = {name: z[name] for name in z.files if name != "meta"}
+    c = meta.pop("checkpoint", None)
+    if c is None:
+        return meta, arrays["final_state"], None
+    if int(c["version"]) > CHECKPOINT_VERSION:
+        raise ValueError(f"checkpoint version {c['version']} is newer than this rodfall's "
+                         f"({CHECKPOINT_VERSION}): upgrade rodfall")
+    kernel = {name[len("kernel."):]: a for name, a in arrays.items()
+              if name.startswith("kernel.")}
+    return meta, arrays["final_state"], Checkpoint(
+        T=float(c["T"]), start=arrays["start"], start_from=str(c["start_from"]),
+        field_from=str(c["field_from"]), field_digest=str(c["field_digest"]),
+        chunk_steps=int(c["chunk_steps"]), kernel=kernel)
+
+
+def read_ends(f: h5py.File, run_ids: list[str]) -> dict[str, bytes]:
+    """The ends (:func:`end_bytes`) kept in the open export ``f`` of those of ``run_ids``
+    it holds, by run id."""
+    g = f[EXPORT_ENDS]
+    index = {rid.decode(): i for i, rid in enumerate(g["run_id"][()])}
+    offsets = g["data/offsets"][()]
+    values = g["data/values"]
+    return {rid: values[offsets[index[rid]]:offsets[index[rid] + 1]].tobytes()
+            for rid in run_ids if rid in index}

@@ -13,19 +13,21 @@ state before it (the checkpoint's anchor), with the samples after it.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 
+import h5py
 import numpy as np
 
 from . import engine as _engine
-from .checkpoint import field_digest, restore
+from .checkpoint import EXPORT_ENDS, EXPORT_FORMAT, field_digest, read_end, read_ends, restore
 from .methods import algorithm_version
 from .obstacles import ObstacleField
-from .params import ParameterError, State, is_real
+from .params import ParameterError, Params, State, is_real
 from .trajectory import COLUMNS, FORMAT_VERSION, Trajectory
 
-__all__ = ["ResumeError", "resume"]
+__all__ = ["ResumeError", "exported_run", "is_export", "resume"]
 
 
 class ResumeError(ValueError):
@@ -41,8 +43,66 @@ def _format_of(path: str | os.PathLike[str]) -> str:
                 f"{f.attrs.get('rodfall_version', '?')}")
 
 
+def is_export(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a campaign export (``rodfall sweep export``), not a run file."""
+    try:
+        with h5py.File(path, "r") as f:
+            return bool(f.attrs.get("format") == EXPORT_FORMAT)
+    except OSError:
+        return False
+
+
+def exported_run(export: str | os.PathLike[str], run_id: str) -> Trajectory:
+    """The run ``run_id`` of a campaign export, as far as the export keeps it: its
+    parameters, seed, outcome, ``final_state``, ``stats`` and checkpoint, and NaN samples
+    (an export keeps none of them; the samples' grid is the run's ``sample_dt``).
+
+    :func:`resume` continues it: the samples after the export's end are the one run's.
+
+    Raises
+    ------
+    ResumeError
+        The export keeps no end of that run (an export of format 1, made before exports
+        kept them; a run not in it or not finished).
+    """
+    with h5py.File(export, "r") as f:
+        if f.attrs.get("format") != EXPORT_FORMAT:
+            raise ResumeError(f"{export} is not a campaign export")
+        version = int(f.attrs.get("format_version", 1))
+        if EXPORT_ENDS not in f:
+            raise ResumeError(
+                f"{export} keeps no run ends (export format {version}, written by rodfall "
+                f"{f.attrs.get('rodfall_version', '?')}, before exports kept each run's "
+                f"checkpoint): its runs cannot be continued from it; resume the campaign's "
+                f"run files instead, or export it again from them")
+        ends = read_ends(f, [run_id])
+        if not ends:
+            ids = {i.decode() for i in f["runs"]["run_id"][()]}
+            why = "is not finished there" if run_id in ids else "is not one of its runs"
+            raise ResumeError(f"{export}: the run {run_id!r} {why} "
+                              f"({len(f[EXPORT_ENDS]['run_id'])} runs can be continued; "
+                              f"rodfall.sweep.load_campaign(export).runs() lists them)")
+    a, final_state, c = read_end(ends[run_id])
+    sample_dt = float(a["sample_dt"])
+    n = int(c.kernel["state"][0]["next_sample"]) if c and c.kernel else int(a["n_samples"])
+    nan = np.full(n, np.nan)
+    seed = int(a["seed"])
+    return Trajectory(
+        t=np.arange(n) * sample_dt, **{col: nan.copy() for col in COLUMNS},
+        n_contacts=np.zeros(n, dtype=np.int32), trapped=bool(a["trapped"]),
+        t_trap=float(a["t_trap"]), y_trap=float(a["y_trap"]),
+        params=Params.from_dict(json.loads(str(a["params"]))),
+        seed=None if seed < 0 else seed, sample_dt=sample_dt,
+        t_end=float(a["t_end"]),
+        final_state=final_state, stats=json.loads(str(a["stats"])),
+        version=str(a["rodfall_version"]),
+        algorithm_version=int(a.get("algorithm_version", 0)),
+        outcome=str(a.get("outcome", "")), checkpoint=c)
+
+
 def resume(run: Trajectory | str | os.PathLike[str], T: float,
-           obstacles: np.ndarray | None = None, *, progress: bool = False,
+           obstacles: np.ndarray | None = None, *, run_id: str | None = None,
+           progress: bool = False,
            checkpoint: str | os.PathLike[str] | None = None,
            checkpoint_every: float = _engine.CHECKPOINT_EVERY) -> Trajectory:
     """Continue a run to ``T``: the whole run from ``t = 0``, equal to one run to ``T``.
@@ -51,13 +111,17 @@ def resume(run: Trajectory | str | os.PathLike[str], T: float,
     ----------
     run : Trajectory or path
         A run (``simulate``'s result) or its run file (``Trajectory.save``,
-        ``rodfall run --out``, a campaign's run file, a periodic checkpoint's file).
+        ``rodfall run --out``, a campaign's run file, a periodic checkpoint's file), or a
+        campaign export (``rodfall sweep export``) with ``run_id``.
     T : float
         The new end; not shorter than the run's (for a periodic checkpoint's file of a
         run still going, not before where it stopped).
     obstacles : ndarray, shape (N, 2), optional
         The run's own obstacles, for a run on obstacles the user gave (refused unless
         equal to the run's, to the last bit).
+    run_id : str, optional
+        With an export: which of its runs (:func:`exported_run`); the samples before the
+        export's end are NaN in the result (the export keeps none), the rest as one run.
     progress, checkpoint, checkpoint_every
         As in :func:`rodfall.simulate` (``checkpoint``: a run file that holds the run so
         far while it goes, and the whole run at the end).
@@ -81,7 +145,14 @@ def resume(run: Trajectory | str | os.PathLike[str], T: float,
         ``T`` shorter than the run's, or not a multiple of ``dt``.
     """
     name = "the run" if isinstance(run, Trajectory) else str(run)
-    traj = run if isinstance(run, Trajectory) else Trajectory.load(run)
+    if run_id is not None or (not isinstance(run, Trajectory) and is_export(run)):
+        if isinstance(run, Trajectory) or run_id is None:
+            raise ResumeError(f"{name}: run_id goes with a campaign export, and an export "
+                              f"needs one (which run to continue)")
+        traj, name = exported_run(run, run_id), f"{run}:{run_id}"
+        run = traj  # (a run file written before checkpoints: "written before checkpoints")
+    else:
+        traj = run if isinstance(run, Trajectory) else Trajectory.load(run)
     c = traj.checkpoint
     if c is None:
         what = "written before checkpoints" if isinstance(run, Trajectory) else _format_of(run)

@@ -157,7 +157,7 @@ def test_export_is_self_describing_and_figure_cli_reads_it(campaigns, tmp_path):
     with h5py.File(out) as f:
         assert f.attrs["format"] == "rodfall-campaign-export"
         manifest = json.loads(f.attrs["manifest"])
-        assert set(f) == {"runs", "records", "summary", "trajectories"}
+        assert set(f) == {"runs", "records", "summary", "trajectories", "checkpoints"}
     assert manifest["parts"][0]["counts"]["done"] == 22
     result = CliRunner().invoke(main, ["figure", "2", str(out), "--out",
                                        str(tmp_path / "f2.png")])

@@ -25,20 +25,32 @@ __all__ = ["resume"]
 @click.option("--checkpoint-every", type=float, default=300.0, show_default=True,
               help="Wall seconds between checkpoints written to the output while it "
                    "runs (inf: none).")
+@click.option("--run-id", default=None,
+              help="With a campaign export (rodfall sweep export) as RUN_FILE: the run to "
+                   "continue from the end the export keeps (give --out).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def resume(run_file, T, out, obstacles_file, checkpoint_every, quiet) -> None:
-    """Continue RUN_FILE to T: the same file as one run to T from the start."""
+def resume(run_file, T, out, obstacles_file, checkpoint_every, run_id, quiet) -> None:
+    """Continue RUN_FILE to T: the same file as one run to T from the start.
+
+    RUN_FILE may be a campaign export, with --run-id and --out: the run is continued from
+    the end the export keeps (its samples before that end are NaN in OUT)."""
     import numpy as np
 
     from ..engine import SimulationError
     from ..params import ParameterError
-    from ..resume import ResumeError
+    from ..resume import ResumeError, exported_run, is_export
     from ..resume import resume as _resume
     from ..trajectory import Trajectory
 
+    export = is_export(run_file)
+    if export and (run_id is None or out is None):
+        raise click.UsageError(f"{run_file} is a campaign export: give --run-id (which run) "
+                               f"and --out (where to write it)")
+    if run_id is not None and not export:
+        raise click.UsageError(f"--run-id goes with a campaign export; {run_file} is not one")
     try:
-        traj = Trajectory.load(run_file)
-    except ValueError as err:
+        traj = exported_run(run_file, run_id) if export else Trajectory.load(run_file)
+    except (ValueError, OSError) as err:  # ResumeError is a ValueError
         raise click.ClickException(str(err)) from None
     if T is None:
         if not traj.partial:
@@ -54,9 +66,11 @@ def resume(run_file, T, out, obstacles_file, checkpoint_every, quiet) -> None:
                          checkpoint=out if saving else None,
                          checkpoint_every=checkpoint_every if saving else 0.0)
     except (ResumeError, ParameterError, SimulationError) as err:
-        raise click.ClickException(f"{run_file}: {err}") from None
+        raise click.ClickException(f"{run_file}{':' + run_id if export else ''}: {err}") \
+            from None
     if not saving:
         result.save(out)
     outcome = f"trapped at t = {result.t_trap:.6g}" if result.trapped else \
         f"ran to t = {result.t_end:.6g}"
-    click.echo(f"{run_file}: from t = {traj.t_end:.6g}, {outcome}; written {Path(out)}")
+    name = f"{run_file}:{run_id}" if export else run_file
+    click.echo(f"{name}: from t = {traj.t_end:.6g}, {outcome}; written {Path(out)}")

@@ -291,6 +291,7 @@ def export(sources: tuple[str, ...], trajectories: int, full_records: bool,
                f"{report.records} records of {report.runs} planned runs in "
                f"{report.conditions} conditions, {report.trajectories} trajectories"
                + (f", {report.thinned} records with vbar_y thinned" if report.thinned else "")
+               + f", {report.ends} run ends to continue from (rodfall resume)"
                + (f"; {report.left_out} incomplete condition(s) left out" if complete_only
                   else ""))
 

@@ -34,6 +34,13 @@ Layout::
     /records/<key>/values, /offsets   array fields, concatenated (offsets: n + 1)
     /summary/<column>      the summary table (SUMMARY_COLUMNS)
     /trajectories/<run_id> a stored trajectory (Trajectory.to_group)
+    /checkpoints/run_id, /checkpoints/data/values, /offsets
+                           (format 2) each finished run's end: its checkpoint, final
+                           state, parameters, seed, stats and own sample_dt, as bytes
+                           (rodfall.checkpoint.end_bytes, concatenated), from which
+                           rodfall.resume(EXPORT, T, run_id=...) continues it
+
+Format 1 exports (before the run ends) load as before; their runs cannot be continued.
 
 The reader is :mod:`.export_read` (:class:`ExportedCampaign`), the writer
 :mod:`.export_write` (:func:`export_campaign`); this module gathers both.

@@ -15,6 +15,7 @@ import h5py
 import numpy as np
 
 from .._version import __version__
+from ..checkpoint import EXPORT_ENDS, EXPORT_FORMAT, read_ends
 from ..methods import ALGORITHM_VERSIONS
 from ..trajectory import Trajectory
 from .campaign import (
@@ -42,8 +43,9 @@ if TYPE_CHECKING:
 __all__ = ["EXPORT_FORMAT", "EXPORT_VERSION", "THIN_POINTS", "ExportedCampaign",
            "thin_indices"]
 
-EXPORT_FORMAT = "rodfall-campaign-export"
-EXPORT_VERSION = 1
+#: 2: each finished run's end (``/checkpoints/<run_id>``), from which it can be
+#: continued (:func:`rodfall.resume`); format 1 exports load, and cannot be continued.
+EXPORT_VERSION = 2
 #: Points of a thinned ``vbar_y`` (log-spaced over the coarse grid).
 THIN_POINTS = 48
 #: The array fields of a record (stored concatenated, with offsets).
@@ -87,6 +89,9 @@ class ExportedCampaign:
             self._records = _read_records(f["records"], self._runs)
             self._summary = _read_summary(f["summary"])
             self._stored = set(f["trajectories"]) if "trajectories" in f else set()
+            #: the runs whose end the export keeps (none before format 2)
+            self.ends = ({rid.decode() for rid in f[EXPORT_ENDS]["run_id"][()]}
+                         if EXPORT_ENDS in f else set())
         self.parts = self.manifest["parts"]
         self.specs = [CampaignSpec.from_dict(p["spec"]) for p in self.parts]
         self.spec = _merged_spec(self.specs, self.manifest["name"])
@@ -168,6 +173,12 @@ class ExportedCampaign:
         with h5py.File(self.out, "r") as f:
             return [Trajectory.from_group(f["trajectories"][rid], f"{self.out}:{rid}")
                     for rid in ids[:n]]
+
+    def run_ends(self, run_ids: list[str]) -> dict[str, bytes]:
+        """The ends the export keeps of ``run_ids`` (:func:`rodfall.checkpoint.end_bytes`),
+        by run id; :func:`rodfall.resume.exported_run` reads one as a run."""
+        with h5py.File(self.out, "r") as f:
+            return read_ends(f, run_ids)
 
     def failed(self) -> dict[str, dict[str, Any]]:
         done = {r["run_id"] for r in self._runs if r["done"]}

@@ -18,6 +18,7 @@ import h5py
 import numpy as np
 
 from .._version import __version__
+from ..checkpoint import EXPORT_ENDS, end_bytes
 from ..methods import ALGORITHM_VERSIONS
 from .campaign import Campaign, run_condition, select_view, summary_row, summary_table
 from .condition import Condition, same_value
@@ -33,7 +34,7 @@ from .export_read import (
 )
 from .plan import canonical_json
 from .select import Selection
-from .storage import COST_FIELDS
+from .storage import COST_FIELDS, run_path
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -55,6 +56,8 @@ class ExportReport:
     conditions: int
     trajectories: int
     thinned: int
+    #: finished runs whose end (checkpoint) the export keeps, to be continued from
+    ends: int = 0
     #: planned conditions the export holds no runs of, where it holds complete ones only
     left_out: int = 0
     #: which part of its campaign each incomplete source holds (:func:`part_note`)
@@ -146,7 +149,8 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
             body = _write_conditions(f, campaigns, chosen, table, trajectories, full_records,
                                      traj_conds, full_conds)
             counts = {"planned": len(table.runs), "done": sum(r["done"] for r in table.runs),
-                      "records": body.records, "conditions": len(conditions),
+                      "records": body.records, "ends": body.ends,
+                      "conditions": len(conditions),
                       "trajectories": body.trajectories, "thinned_records": body.thinned}
             parts = table.parts
             manifest = {
@@ -182,7 +186,7 @@ def export_campaign(sources: Sequence[str | Path] | str | Path, out: str | Path,
                      f"and how deep; their observables are read from the other runs")
     return ExportReport(out, out.stat().st_size, len(table.parts), len(table.runs),
                         body.records, len(conditions), body.trajectories, body.thinned,
-                        left_out, notes)
+                        body.ends, left_out, notes)
 
 
 def part_note(src: Any) -> str:
@@ -269,6 +273,7 @@ class _Written:
     records: int = 0
     trajectories: int = 0
     thinned: int = 0
+    ends: int = 0
     left_domain: int = 0  # conditions with runs that left the contact's domain
 
 
@@ -311,6 +316,7 @@ def _write_conditions(f: h5py.File, campaigns: list[Any], chosen: list[list[Cond
     """Write ``/trajectories``, ``/runs``, ``/records`` and ``/summary``."""
     axes = tuple(dict.fromkeys(k for src in campaigns for k in src.axes))
     tg = f.create_group("trajectories")
+    ends: dict[str, bytes] = {}
     written = _Written()
     summary_rows: list[pd.DataFrame] = []
     scalars: dict[str, list[Any]] = {}
@@ -334,13 +340,43 @@ def _write_conditions(f: h5py.File, campaigns: list[Any], chosen: list[list[Cond
                     tr.to_group(tg.create_group(rid))
                     stored.add(rid)
         written.trajectories += len(stored)
+        for src, part in held:
+            ends.update(_run_ends(src, [rec["run_id"] for rec in part]))
     written.records = len(record_rows)
+    written.ends = len(ends)
+    _write_ends(f.create_group(EXPORT_ENDS), ends)
     _write_runs(f.create_group("runs"), table.runs, axes)
     _write_records(f.create_group("records"), record_rows, scalars, arrays)
     summary = _concat(summary_rows, axes)
     _write_summary(f.create_group("summary"), summary)
     written.left_domain = int((summary["n_left_domain"].fillna(0) > 0).sum())
     return written
+
+
+def _run_ends(src: Any, run_ids: list[str]) -> dict[str, bytes]:
+    """Each run's end (:func:`rodfall.checkpoint.end_bytes`: its checkpoint and what
+    continuing it needs), from its run file or the source export (one of format 1 keeps
+    none; a run file written before checkpoints gives its end without one)."""
+    if isinstance(src, ExportedCampaign):
+        return src.run_ends([rid for rid in run_ids if rid in src.ends])
+    ends = {}
+    for rid in run_ids:
+        with h5py.File(run_path(src.out, rid), "r") as f:
+            ends[rid] = end_bytes(f)
+    return ends
+
+
+def _write_ends(g: h5py.Group, ends: dict[str, bytes]) -> None:
+    """``run_id`` and the ends concatenated (``data/values``, ``data/offsets``)."""
+    ids = list(ends)
+    data = np.array([rid.encode("ascii") for rid in ids] or [b""])
+    g.create_dataset("run_id", data=data[:len(ids)], **_GZIP)
+    blobs = [np.frombuffer(ends[rid], np.uint8) for rid in ids]
+    offsets = np.concatenate([[0], np.cumsum([b.size for b in blobs])]).astype(np.int64)
+    d = g.create_group("data")
+    d.create_dataset("values", data=np.concatenate(blobs) if blobs else np.zeros(0, np.uint8),
+                     compression="gzip", compression_opts=9)
+    d.create_dataset("offsets", data=offsets, **_GZIP)
 
 
 def _exported_conditions(src: Any, complete_only: bool) -> list[Condition]:
