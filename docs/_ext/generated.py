@@ -182,9 +182,51 @@ def costs() -> str:
     return "\n".join(lines) + "\n"
 
 
+DATA = ROOT / "src" / "rodfall" / "sweep" / "data"
+#: Whole campaigns timed on the reference machine: (label, source, how to read the wall
+#: seconds from it).
+WALL_SOURCES = (
+    ("paper (exact, in lanes)", ROOT / "benchmarks" / "results"
+     / "lanes_paper_grid_similar_cost_20261224.txt",
+     lambda text: float(re.search(r"^wall: .*?([\d.]+) s similar", text, re.M).group(1))),
+    ("paper-fast", V / "costs" / "paper_fast_fresh_timing_fast9.json",
+     lambda text: float(json.loads(text)["campaign_wall_seconds"])),
+    ("friction-fast", DATA / "friction_fast_costs.json",
+     lambda text: float(re.search(r"in ([\d.]+) s wall", json.loads(text)["what"]).group(1))),
+)
+
+
+def _duration(seconds: float) -> str:
+    if seconds >= 3600:
+        return f"{int(seconds // 3600)} h {round(seconds % 3600 / 60):d} min"
+    return f"{seconds / 60:.1f} min" if seconds < 600 else f"{seconds / 60:.0f} min"
+
+
+@cache
+def _walls() -> dict[str, tuple[float, Path]]:
+    return {label: (read(path.read_text()), path) for label, path, read in WALL_SOURCES}
+
+
+def machine() -> str:
+    """The reference machine, as the calibration data records it."""
+    what = json.loads((DATA / "paper_exact_costs.json").read_text())["machine"]
+    return (f"The reference machine of every timing here, as the cost data records it "
+            f"(`src/rodfall/sweep/data/paper_exact_costs.json`): {what}.\n")
+
+
+def wall_times() -> str:
+    """Whole campaigns run fresh on the reference machine, wall-clock."""
+    lines = ["| campaign | wall time, 2 workers | source |", "|---|---|---|"]
+    for label, (seconds, path) in _walls().items():
+        lines.append(f"| {label} | {_duration(seconds)} ({seconds:.0f} s) | "
+                     f"`{path.relative_to(ROOT)}` |")
+    return "\n".join(lines) + "\n"
+
+
 def paper_ways() -> str:
     """The three ways to the paper's Figs. 3-5, side by side, with measured costs."""
     exact, fast = _costs(PAPER_EXACT), _costs(PAPER_FAST)
+    wall = {k: _duration(s) for k, (s, _) in _walls().items()}
     return "\n".join([
         "| way | command (Figs. 3-5 and their claims) | what runs | measured cost |",
         "|---|---|---|---|",
@@ -192,10 +234,11 @@ def paper_ways() -> str:
         "paper=validation/paper/paper-exact2.h5` | nothing: the committed export | seconds |",
         f"| fast | `rodfall reproduce --out DIR --only 3,4,5 --fast` | the `paper-fast` "
         f"grid, {fast['runs']} runs, fast {fast['versions'].get('fast')} | "
-        f"{60 * fast['cpu_h']:.0f} CPU-min of kernels |",
+        f"{wall['paper-fast']} on 2 cores ({60 * fast['cpu_h']:.0f} CPU-min of kernels) |",
         f"| exact | `rodfall reproduce --out DIR --only 3,4,5` | the `paper` grid, "
         f"{exact['runs']} runs, exact {exact['versions'].get('exact')} | "
-        f"{exact['cpu_h']:.1f} CPU-h of kernels |"]) + "\n"
+        f"{wall['paper (exact, in lanes)']} on 2 cores ({exact['cpu_h']:.1f} CPU-h of "
+        f"kernels) |"]) + "\n"
 
 
 def methods_table() -> str:
@@ -245,7 +288,8 @@ def worker_memory() -> str:
         f"{spec.sample_dt:g} keeps {samples_mib:.0f} MiB of samples. A worker running one "
         f"run at a time needs about {one:.0f} MiB beyond the interpreter with numba "
         f"loaded; in lanes (the default for exact campaigns) up to {LANES} runs are in "
-        f"hand at once, {LANES * one / 1024:.1f} GiB. (Computed from the code when the docs are built.)"]) + "\n"
+        f"hand at once, {LANES * one / 1024:.1f} GiB. (Computed from the code when the docs "
+        f"are built.)"]) + "\n"
 
 
 def presets() -> str:
@@ -334,7 +378,8 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "claims-verdicts": claims_verdicts, "claims-full": claims_full,
     "fast-vs-exact-paper": fast_vs_exact_paper, "exact2-vs-exact1-paper": exact2_vs_exact1_paper,
     "friction-fast-vs-exact": friction_fast_vs_exact, "costs": costs, "paper-ways": paper_ways,
-    "methods-table": methods_table, "worker-memory": worker_memory,
+    "methods-table": methods_table, "machine": machine, "wall-times": wall_times,
+    "worker-memory": worker_memory,
     "presets": presets, "convergence-restitution": convergence_restitution,
     "convergence-observables": convergence_observables, "chaos": chaos}
 
