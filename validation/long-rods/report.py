@@ -46,7 +46,8 @@ def run_row(path: Path) -> dict[str, Any]:
     traj = Trajectory.load(path)
     p, stats = traj.params, traj.stats
     row: dict[str, Any] = {
-        "method": stats["method"], "l": p.l, "rho_l2": p.rho_l2, "seed": traj.seed,
+        "method": stats["method"], "l": p.l, "rho_l2": p.rho_l2, "k": p.k, "dt": p.dt,
+        "seed": traj.seed,
         "outcome": traj.outcome, "t_end": float(traj.t_end),
         "max_overlap": float(stats["max_overlap"]),
         "max_normal_speed": float(stats["max_normal_speed"]),
@@ -111,10 +112,18 @@ def _fmt(m: float, se: float) -> str:
     return f"{m:.4g} ± {se:.2g}" if math.isfinite(se) else f"{m:.4g}"
 
 
+def _label(row: dict[str, Any]) -> str:
+    """The method, with the contact's stiffness where it is not the paper's."""
+    from rodfall import Params
+
+    k = row.get("k", Params.k)
+    return row["method"] if k == Params.k else f"{row['method']}, k = {k:.2g}"
+
+
 def conditions(data: dict[str, Any]) -> dict[tuple[str, float, float], list[dict[str, Any]]]:
     groups: dict[tuple[str, float, float], list[dict[str, Any]]] = defaultdict(list)
     for r in data["runs"]:
-        groups[(r["method"], r["l"], r["rho_l2"])].append(r)
+        groups[(_label(r), r["l"], r["rho_l2"])].append(r)
     return dict(sorted(groups.items(), key=lambda kv: (kv[0][0] != "fast", kv[0][1], kv[0][2])))
 
 
@@ -179,15 +188,19 @@ def render(data: dict[str, Any]) -> str:
             "Runs that left the domain, per condition, with the impact speed at exit (a "
             f"head-on impact overlaps by about v sqrt(m/k): d/4 at v = {guard:.0f} sqrt(g d) "
             "at the paper's k).", "",
-            "| method | l/d | ρl² | left / runs | t at exit (median) | exit speed (median) |",
-            "|---|---|---|---|---|---|"]
+            "| method | l/d | ρl² | left / runs | t at exit (median) | exit speed (median) "
+            "| d/4 impact speed at this k | largest impact speed (median over runs) |",
+            "|---|---|---|---|---|---|---|---|"]
     for (method, l, rho), rows in conditions(data).items():
         gone = [r for r in rows if r["outcome"] == "left_domain"]
-        if not gone:
+        if not gone and not method.startswith("fast, k"):
             continue
+        k = rows[0].get("k", guard ** 2 * 16.0)
+        exits = [f"{float(np.median([r[key] for r in gone])):.4g}" if gone else "-"
+                 for key in ("t_end", "exit_normal_speed")]
         out.append(f"| {method} | {l:g} | {rho:.3g} | {len(gone)} / {len(rows)} | "
-                   f"{float(np.median([r['t_end'] for r in gone])):.4g} | "
-                   f"{float(np.median([r['exit_normal_speed'] for r in gone])):.4g} |")
+                   f"{exits[0]} | {exits[1]} | {0.25 * math.sqrt(k):.4g} | "
+                   f"{float(np.median([r['max_normal_speed'] for r in rows])):.4g} |")
     out += ["", "## Exact against fast at the spot checks", "",
             "Same seeds (the exact spot checks take the preset's first realizations); z is "
             "the difference of the mean v(T) over the combined SE.", "",

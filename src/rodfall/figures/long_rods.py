@@ -27,8 +27,9 @@ def draw(speeds: pd.DataFrame, left: pd.DataFrame, orientation: pd.DataFrame,
     Parameters
     ----------
     speeds : DataFrame
-        Columns ``source`` ("paper", "fast" or "exact"), ``l``, ``rho_l2``, ``v``, ``v_se``
-        (sqrt(g d)); one row per condition with runs that ran to ``T``.
+        Columns ``source`` ("paper", "fast", "exact" or another label, e.g. a stiffer
+        contact's, drawn as grey diamonds), ``l``, ``rho_l2``, ``v``, ``v_se`` (sqrt(g d));
+        one row per condition with runs that ran to ``T``.
     left : DataFrame
         Columns ``l``, ``rho_l2``, ``frac_left`` (0-1), ``n`` (runs): the fast runs.
     orientation : DataFrame
@@ -53,14 +54,19 @@ def draw(speeds: pd.DataFrame, left: pd.DataFrame, orientation: pd.DataFrame,
         ax_v.errorbar(exact["rho_l2"], exact["v"], yerr=exact["v_se"], ls="none", marker="s",
                       ms=7, mfc="none", mec="k", ecolor="k", mew=0.9, zorder=5,
                       label="exact, same seeds").lines[0].set_gid("exact spot")
+    others = speeds[~speeds["source"].isin(["paper", "fast", "exact"])]
+    for (source, _), rows in others.groupby(["source", "l"], sort=True):
+        ax_v.errorbar(rows["rho_l2"], rows["v"], yerr=rows["v_se"], ls="none", marker="D",
+                      ms=4, color="0.3", zorder=5, label=str(source)
+                      ).lines[0].set_gid(f"speed {source}")
     ax_v.axhline(v_guard, color="0.35", lw=0.8, ls=":", zorder=1).set_gid("guard speed")
     ax_v.annotate(rf"overlap $d/4$ head-on: $v={v_guard:.0f}$", (0.02, v_guard),
                   xycoords=("axes fraction", "data"), xytext=(0, 2),
                   textcoords="offset points", fontsize=7, color="0.25", va="bottom")
     ax_v.set(xscale="log", yscale="log", xlabel=r"$\rho l^2$", xlim=style.RHO_RANGE,
              ylabel=r"$-\Delta y / T$ $[\sqrt{gd}]$", ylim=(10.0, 3.0 * v_guard))
-    if len(exact):
-        ax_v.legend(fontsize=7, loc="lower right", frameon=False)
+    if len(exact) or len(others):
+        ax_v.legend(fontsize=6, loc="lower right", frameon=False)
     style.l_figure_legend(fig, sorted({float(x) for x in speeds["l"]}), ncols=5, fontsize=7,
                           title_fontsize=7)
     for l, rows in left.groupby("l", sort=True):
