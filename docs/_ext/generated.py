@@ -353,6 +353,52 @@ def convergence_observables() -> str:
     return "\n".join(lines) + "\n"
 
 
+def convergence_summary() -> str:
+    """The numbers the convergence page reads off its table: how far any setting is from
+    the paper's, what the ensembles resolve, the closest call, the restitution's offset."""
+    d = _convergence()
+    conds = d["conditions"]
+
+    def is_paper(c: dict[str, Any]) -> bool:
+        return c["dt"] == 1e-6 and c["box_factor"] == 100.0
+
+    def finite(x: Any) -> bool:
+        return x is not None and math.isfinite(x)
+
+    zs = [abs(c[k]) for c in conds if not is_paper(c) for k in ("z_plateau_speed", "z_tau_rot")
+          if finite(c[k])]
+    paper = [c for c in conds if is_paper(c)]
+    where = [f"({c['l']:g}, {c['rho_l2']:g})" for c in paper]
+    speed = [f"{100 * c['plateau_speed_se'] / c['plateau_speed']:.0f}% at {w}"
+             for c, w in zip(paper, where, strict=True)]
+    tau = []
+    for c, w in zip(paper, where, strict=True):
+        rel = [100 * o["tau_rot_err"] / o["tau_rot"] for o in conds
+               if (o["l"], o["rho_l2"]) == (c["l"], c["rho_l2"]) and finite(o["tau_rot"])]
+        if rel:
+            lo, hi = round(min(rel)), round(max(rel))
+            tau.append(f"{lo}-{hi}% at {w}" if lo != hi else f"{lo}% at {w}")
+    first = paper[0]
+    others = [o["plateau_speed"] for o in conds if not is_paper(o)
+              and (o["l"], o["rho_l2"]) == (first["l"], first["rho_l2"])]
+    p_dt = next(r["p"] for r in d["consistency"] if r["observable"] == "plateau_speed"
+                and r["axis"] == "dt" and (r["l"], r["rho_l2"]) == (first["l"], first["rho_l2"]))
+    e = next(r for r in d["restitution"] if r["dt"] == 1e-6)
+    trapped = sum(c["n_trapped"] for c in conds)
+    runs = sum(c["n_runs"] for c in conds)
+    return "\n".join([
+        f"- Largest difference from the paper's setting: {max(zs):.1f} standard errors "
+        f"({sum(z > 2 for z in zs)} of {len(zs)} comparisons above 2). The ensembles resolve "
+        f"the plateau speed to {', '.join(speed)}, and `tau_rot` to {', '.join(tau)}.",
+        f"- Closest call: the plateau speed at {where[0]}, where the paper's setting gives "
+        f"{first['plateau_speed']:.3g} against {min(others):.3g}-{max(others):.3g} for the "
+        f"others (over `dt`, p = {p_dt:.2f}).",
+        f"- Restitution at `dt = 1e-6`: {100 * (e['formula'] - e['measured']) / e['formula']:.2f}% "
+        f"below the formula. Trapped by `t = 500`: {trapped} of {runs} runs.",
+        "",
+        "Source: `validation/convergence/convergence.json`."]) + "\n"
+
+
 def chaos() -> str:
     """The chaos test's outcome, from benchmarks/results/chaos_sweep.json."""
     path = ROOT / "benchmarks" / "results" / "chaos_sweep.json"
@@ -381,7 +427,8 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "methods-table": methods_table, "machine": machine, "wall-times": wall_times,
     "worker-memory": worker_memory,
     "presets": presets, "convergence-restitution": convergence_restitution,
-    "convergence-observables": convergence_observables, "chaos": chaos}
+    "convergence-observables": convergence_observables,
+    "convergence-summary": convergence_summary, "chaos": chaos}
 
 
 def pages() -> list[Path]:
