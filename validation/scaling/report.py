@@ -63,11 +63,24 @@ def stationarity(name: str) -> pd.DataFrame:
 
 @cache
 def summary(name: str, window: str = "paper") -> pd.DataFrame:
-    """The stored summary (the paper's reading, t <= 5000), or with ``window="T"`` the
-    70% rule over the whole run (the latest time with 70% untrapped, up to T), from the
-    export's records."""
+    """The stored summary (the paper's reading, t <= 5000), or with ``window="T"`` its
+    plateau columns read by the 70% rule over the whole run (the latest time with 70%
+    untrapped, up to T) from the export's thinned records
+    (:func:`~rodfall.analysis.stationarity.records_plateau`)."""
+    from rodfall.analysis.stationarity import records_plateau
+
     ex = campaign(name)
-    return ex.summary() if window == "paper" else ex.summary(t_max=math.inf)
+    table = ex.summary()
+    if window == "paper":
+        return table
+    for i, row in table.iterrows():
+        match = [c for c in ex.conditions() if np.isclose(c.l, row["l"], rtol=1e-9)
+                 and np.isclose(c.rho_l2, row["rho_l2"], rtol=1e-9)
+                 and np.isclose(c.mu, row["mu"], atol=1e-12)]
+        p = records_plateau(ex.records(match[0]))
+        table.loc[i, ["plateau_speed", "plateau_speed_se", "t_plateau", "n_plateau"]] = \
+            [p.speed, p.se, p.t, p.n]
+    return table
 
 
 def _pm(v: float, se: float, digits: int = 2) -> str:
@@ -124,7 +137,7 @@ def slopes_table(names: dict[str, str], window: str = "paper") -> list[str]:
                 f"| {label} | {key} | {_pm(inter.get('slope', math.nan), inter.get('se', 0))} "
                 f"| {rise} | {_pm(dense.get('slope', math.nan), dense.get('se', 0))} | "
                 f"{steep} | {_pm(last['slope'], last['slope_se'])}{flag} | "
-                f"{_peak(table, l)[0]:.3g} |")
+                f"{_g(_peak(table, l)[0])} |")
     return lines
 
 
@@ -190,6 +203,10 @@ def three_t_table(paper: str, long: str) -> list[str]:
     return lines
 
 
+def _g(v: float) -> str:
+    return f"{v:.3g}" if math.isfinite(v) else "– (no upturn)"
+
+
 def _z(v: float, se: float, target: float) -> float:
     return (v - target) / se if se > 0 else math.nan
 
@@ -206,21 +223,25 @@ def findings(name: str, label: str, window: str = "paper") -> list[str]:
     inter, inter_l = c["speed_intermediate"], c["speed_intermediate_local"]
     fits = _per_l(inter)
     locs = _per_l(inter_l)
-    longest = max(locs, key=float)
-    best = locs[longest]
-    out.append(
-        f"- **Rising branch ({label})**: the straight fit over every length gives "
-        f"{inter.measured} ({inter.verdict}); one l/d at a time it is "
-        + ", ".join(f"{_pm(d['slope'], d['se'])} (l/d = {l})" for l, d in fits.items())
-        + ". The steepest local slope is "
-        + ", ".join(f"{_pm(d['slope'], d['se'])} ({l})" for l, d in locs.items())
-        + f": at l/d = {longest}, {_z(best['slope'], best['se'], 1.0):+.1f} SE from 1.")
+    if not locs:
+        out.append(f"- **Rising branch ({label})**: no upturn in these conditions.")
+    else:
+        longest = max(locs, key=float)
+        best = locs[longest]
+        out.append(
+            f"- **Rising branch ({label})**: the straight fit over every length gives "
+            f"{inter.measured} ({inter.verdict}); one l/d at a time it is "
+            + ", ".join(f"{_pm(d['slope'], d['se'])} (l/d = {l})" for l, d in fits.items())
+            + ". The steepest local slope is "
+            + ", ".join(f"{_pm(d['slope'], d['se'])} ({l})" for l, d in locs.items())
+            + f": at l/d = {longest}, {_z(best['slope'], best['se'], 1.0):+.1f} SE from 1.")
     dense, dense_l = c["speed_dense"], c["speed_dense_local"]
     fits = _per_l(dense)
     long_z = [abs(_z(d["slope"], d["se"], -0.5)) for l, d in fits.items() if float(l) >= 1000]
     ends = [(d["slopes"][0], d["slopes"][-1]) for l, d in _per_l(dense_l).items()
             if float(l) >= 1000]
-    first, last = (float(np.mean([e[i] for e in ends])) for i in (0, 1))
+    first, last = (float(np.mean([e[i] for e in ends])) if ends else math.nan
+                   for i in (0, 1))
     out.append(
         f"- **Dense branch ({label})**: the straight fit over every length gives "
         f"{dense.measured} ({dense.verdict}); one l/d at a time it is "
@@ -234,7 +255,7 @@ def findings(name: str, label: str, window: str = "paper") -> list[str]:
     xd = {l: r * l ** (-1 / 3) for l, r in peaks.items() if math.isfinite(r)}
     out.append(
         f"- **Crossover and onset ({label})**: the speed peaks at rho l^2 = "
-        + ", ".join(f"{r:.3g} ({l:g})" for l, r in peaks.items())
+        + ", ".join(f"{_g(r)} ({l:g})" for l, r in peaks.items())
         + ", i.e. at rho d^(1/3) l^(5/3) = "
         + ", ".join(f"{x:.2g}" for x in xd.values())
         + f"; the claims table's crossover: {c['speed_crossover'].measured} "
@@ -249,6 +270,42 @@ def findings(name: str, label: str, window: str = "paper") -> list[str]:
     return out
 
 
+def longer_window(paper: str, long: str) -> list[str]:
+    """How the dense slope, the peak and the dense speeds move from the paper's T to 3T."""
+    c_t, c_3t = _claims(paper), _claims(long, "T")
+    s_t, s_3t = summary(paper), summary(long, "T")
+    d_t, d_3t = _per_l(c_t["speed_dense"]), _per_l(c_3t["speed_dense"])
+    l_t, l_3t = _per_l(c_t["speed_dense_local"]), _per_l(c_3t["speed_dense_local"])
+    ls = [f"{l:g}" for l in LONG if f"{l:g}" in d_3t and f"{l:g}" in d_t]
+    fits = "; ".join(f"{l}: {_pm(d_t[l]['slope'], d_t[l]['se'])} → "
+                     f"{_pm(d_3t[l]['slope'], d_3t[l]['se'])}" for l in ls)
+    last = "; ".join(f"{l}: {l_t[l]['slopes'][-1]:.2f} → {l_3t[l]['slopes'][-1]:.2f}"
+                     for l in ls if l in l_t and l in l_3t)
+    peaks = "; ".join(f"{l:g}: {_g(_peak(s_t, l)[0])} → {_g(_peak(s_3t, l)[0])}" for l in LONG)
+    ratios = []
+    for l in LONG:
+        a = s_t[(s_t["l"] == l) & (s_t["rho_l2"] >= DENSE_RHO_L2)].set_index("rho_l2")
+        b = s_3t[(s_3t["l"] == l) & (s_3t["rho_l2"] >= DENSE_RHO_L2)].set_index("rho_l2")
+        common = a.index.intersection(b.index)
+        if len(common):
+            r = b.loc[common, "plateau_speed"] / a.loc[common, "plateau_speed"]
+            ratios.append(f"{l:g}: ×{float(np.median(r)):.2f} ({len(common)} conditions)")
+    r_t, r_3t = _per_l(c_t["speed_intermediate_local"]), _per_l(c_3t["speed_intermediate_local"])
+    steep = "; ".join(
+        f"{l:g}: {_pm(r_t[k]['slope'], r_t[k]['se'])} at {r_t[k]['rho_l2_mid']:.3g} → "
+        f"{_pm(r_3t[k]['slope'], r_3t[k]['se'])} at {r_3t[k]['rho_l2_mid']:.3g}"
+        for l in LONG if (k := f"{l:g}") in r_t and k in r_3t)
+    st = c_3t.get("speed_stationary")
+    return [
+        f"- **Paper's T → 3 x T (fast)**: the dense straight fit per l/d goes {fits}; the "
+        f"densest local slope {last}. The steepest local slope of the rising branch (at "
+        f"rho l^2) {steep or '– (no rising branch at 3T yet)'}. The speed peaks at "
+        f"rho l^2 = {peaks}. The dense speeds "
+        f"(rho l^2 >= {DENSE_RHO_L2:g}, median ratio of the plateau read over the whole 3T "
+        f"window to the paper's reading) change by {'; '.join(ratios)}."
+        + (f" Over the 3T window: {st.measured}." if st is not None else "")]
+
+
 def render() -> str:
     """The whole of scaling-tables.md."""
     src = {"exact": "paper-exact2.h5", "fast": "paper-fast.h5"}
@@ -258,6 +315,7 @@ def render() -> str:
            *findings("paper-exact2.h5", "exact, paper's T"),
            *findings("paper-fast.h5", "fast, paper's T"),
            *(findings("paper-fast-3T.h5", "fast, 3 x the paper's T", "T")
+             + longer_window("paper-fast.h5", "paper-fast-3T.h5")
              if find("paper-fast-3T.h5") is not None else []), "",
            "### Local slopes at the paper's T", "",
            "Straight fits per l/d (the claims table's `speed_intermediate`, `speed_dense` "
