@@ -1,5 +1,5 @@
 """The documentation's text against the code and the tree: algorithm versions, CLI flags,
-file paths, relative links and generated tables.
+file paths, relative links, the `rodfall.*` names they give and generated tables.
 
 Every check is a function of a page's text, so each is also tried on a made-up page that
 must fail it (a check that cannot fail checks nothing). The pages: README.md,
@@ -10,6 +10,7 @@ history: it may name flags and files that no longer exist).
 from __future__ import annotations
 
 import glob
+import importlib
 import itertools
 import re
 import sys
@@ -179,6 +180,41 @@ def test_every_flag_of_every_command_is_documented():
 TOP = ("src/", "tests/", "docs/", "benchmarks/", "validation/", "scripts/", "campaigns/",
        ".ci/")
 PATH = re.compile(r"(?<![\w./:-])((?:" + "|".join(map(re.escape, TOP)) + r")[\w./*{},@-]*[\w*}])")
+
+
+DOTTED = re.compile(r"(?<![\w./-])rodfall(?:\.[A-Za-z_]\w*)+")
+
+
+def _resolves(name: str) -> bool:
+    parts = name.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        for attr in parts[k:]:
+            if not hasattr(obj, attr):
+                return False
+            obj = getattr(obj, attr)
+        return True
+    return False
+
+
+def unresolved_names(text: str) -> list[str]:
+    """Dotted ``rodfall.module.name`` references of a page that do not import: a module
+    moved or a function renamed."""
+    return sorted({m.group(0) for m in DOTTED.finditer(text) if not _resolves(m.group(0))})
+
+
+def test_the_name_check_catches_a_moved_function():
+    assert unresolved_names("`rodfall.engine.run_obstacles(params, seed)`") == [
+        "rodfall.engine.run_obstacles"]
+    assert not unresolved_names("`rodfall.start.run_obstacles(p, seed)`, rodfall-demo/")
+
+
+def test_every_rodfall_name_the_pages_give_resolves():
+    bad = {rel(p): names for p in pages() if (names := unresolved_names(p.read_text()))}
+    assert not bad, f"names that do not import: {bad}"
 
 
 def expand(pattern: str) -> list[str]:
