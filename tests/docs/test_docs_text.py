@@ -325,3 +325,19 @@ def test_the_readme_is_short_and_has_no_dates(page):
     text = (ROOT / page).read_text()
     assert len(text.splitlines()) <= 160
     assert not re.search(r"\b20\d\d-\d\d-\d\d\b", text)
+
+
+def unindexed_scripts(readme: str, scripts: list[str]) -> list[str]:
+    """The benchmark scripts a README does not link (``[`name.py`](name.py)``)."""
+    return [s for s in scripts if f"]({s})" not in readme]
+
+
+def test_the_index_check_catches_a_script_left_out():
+    assert unindexed_scripts("[`a.py`](a.py)", ["a.py", "b.py"]) == ["b.py"]
+
+
+def test_every_benchmark_script_is_in_the_benchmarks_index():
+    scripts = sorted(p.name for p in (ROOT / "benchmarks").glob("*.py"))
+    assert scripts
+    readme = (ROOT / "benchmarks" / "README.md").read_text()
+    assert not unindexed_scripts(readme, scripts), "name it in benchmarks/README.md"
