@@ -1,16 +1,21 @@
 """Wall time of two source trees of rodfall side by side, alternating run by run.
 
 Run: ``.venv/bin/python benchmarks/compare_trees.py OLD_SRC [--repeats 5] [--long |
---friction | --paper-row L [--realizations N] | --step-costs | --lane-steps] [--end-to-end]``
+--friction | --paper-row L [--realizations N] | --paper-sample K | --step-costs |
+--lane-steps] [--end-to-end] [--cpu]``
 where
 ``OLD_SRC`` is the ``src`` directory of another checkout (``git worktree add /tmp/old REV``;
 its ``benchmarks/`` beside it for ``--lane-steps``); ``--long`` times the paper's long rods,
 ``--friction`` frictional runs, ``--paper-row L`` the ``paper-fast`` preset's runs at ``l/d
-= L`` (its first ``N`` realizations of every condition, its seeds and T), ``--step-costs``
+= L`` (its first ``N`` realizations of every condition, its seeds and T), ``--paper-sample
+K`` every ``K``-th run of the exact paper sample (``paper-sample-exact``: one run per
+condition, paper T; sorted by ``l`` then ``rho l^2``, from the ``(K - 1) // 2``-th; ``K =
+1`` all 149, one by one through ``simulate``), ``--step-costs``
 the ns per velocity-Verlet step of ``bench_engine.py`` (free flight and a two-point rest),
 and ``--lane-steps`` the ns per run-step of ``lane_steps.py`` (16 and 8 runs in lanes and
 the engine's stepping loop on the same runs, each tree timed with its own copy of the
-script), instead of the default cases. ``--end-to-end`` (implied by ``--paper-row``) times
+script), instead of the default cases. ``--end-to-end`` (implied by ``--paper-row`` and
+``--paper-sample``) times
 the whole ``simulate`` call, the field's draw and the start included, not only the
 integration (``stats["wall_seconds"]``; with ``--cpu`` its thread CPU time, which a loaded
 machine inflates less). Each tree lives in its own worker process (the old
@@ -156,10 +161,12 @@ def compare_step_costs(trees: dict[str, ProcessPoolExecutor], repeats: int,
 
 def _run(method: str, fields: dict[str, float], seed: int, T: float,
          end_to_end: bool = False, cpu: bool = False) -> tuple[float, str]:
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.thread_time()
     traj = _TREE.simulate(_TREE.Params(**fields), seed=seed, T=T, method=method)
-    wall = (time.perf_counter() - start if end_to_end
-            else traj.stats["cpu_seconds" if cpu else "wall_seconds"])
+    if end_to_end:
+        wall = time.thread_time() - start_cpu if cpu else time.perf_counter() - start
+    else:
+        wall = traj.stats["cpu_seconds" if cpu else "wall_seconds"]
     return wall, _digest(traj)
 
 
@@ -176,6 +183,24 @@ def paper_row(l: float, realizations: int) -> list[tuple[str, dict[str, float], 
             for t in tasks if t.point.l == l and t.point.realization < realizations]
 
 
+#: The exact paper sample: one run per condition of the paper grid at the paper's T.
+PAPER_SAMPLE = (Path(__file__).resolve().parents[1] / "validation" / "costs" / "campaigns"
+                / "paper-sample-exact.toml")
+
+
+def paper_sample(every: int) -> list[tuple[str, dict[str, float], int, float]]:
+    """Every ``every``-th run of the exact paper sample (sorted by ``l``, then ``rho
+    l^2``), with its method, seed and duration."""
+    from rodfall.sweep import load_spec, plan_tasks
+
+    spec = load_spec(str(PAPER_SAMPLE))
+    assert not spec.physics, "paper_sample passes only l and rho_l2 to Params"
+    with tempfile.TemporaryDirectory() as out:  # planning writes nothing there
+        tasks = sorted(plan_tasks(spec, out), key=lambda t: (t.point.l, t.point.rho_l2))
+    return [(t.method, {"l": t.point.l, "rho_l2": t.point.rho_l2}, t.seed, t.T)
+            for t in tasks[(every - 1) // 2::every]]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old_src", type=Path, help="the src/ directory of the other tree")
@@ -187,6 +212,8 @@ def main() -> None:
                        help="frictional runs (mu = 0.1-1) instead of the default cases")
     cases.add_argument("--paper-row", type=float, metavar="L",
                        help="the paper-fast preset's runs at l/d = L (implies --end-to-end)")
+    cases.add_argument("--paper-sample", type=int, metavar="K",
+                       help="every K-th run of the exact paper sample (implies --end-to-end)")
     cases.add_argument("--step-costs", action="store_true",
                        help="ns per verlet step (free flight, two-point rest) instead")
     cases.add_argument("--lane-steps", action="store_true",
@@ -202,10 +229,11 @@ def main() -> None:
         ap.error("--realizations goes with --paper-row")
     chosen = ([] if args.step_costs or args.lane_steps
               else paper_row(args.paper_row, args.realizations) if args.paper_row is not None
+              else paper_sample(args.paper_sample) if args.paper_sample is not None
               else LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES)
     if not chosen and args.paper_row is not None:
         ap.error(f"paper-fast has no runs at l/d = {args.paper_row:g}")
-    end_to_end = args.end_to_end or args.paper_row is not None
+    end_to_end = args.end_to_end or args.paper_row is not None or args.paper_sample is not None
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(args.old_src / "rodfall", tmp / "rodfall_old")
     old_script = args.old_src.parent / "benchmarks" / "lane_steps.py"

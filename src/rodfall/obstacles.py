@@ -25,6 +25,7 @@ import numpy as np
 
 from ._kernels.geometry import closest_point
 from ._kernels.neighbors import build_cell_grid, query_capsule
+from ._kernels.records import CellGrid
 from .params import ParameterError, Params, check_random_field
 
 __all__ = ["LatticeGeometry", "ObstacleField", "closest_points", "field_obstacles",
@@ -296,12 +297,12 @@ class ObstacleField:
         ox = math.floor(x / self.box) * self.box
         oy = math.floor(y / self.box) * self.box
         capacity = 16
+        grid = CellGrid(self.sorted_xy, self.sorted_ids, self.cell_start, self.n_cells)
         while True:
             px, py, ids = np.empty(capacity), np.empty(capacity), np.empty(capacity, np.int64)
             count = query_capsule(
-                x - ox, y - oy, 0.0, 0.0, math.cos(theta), math.sin(theta), half_length,
-                radius, self.sorted_xy, self.sorted_ids, self.cell_start, self.n_cells,
-                self.box, px, py, ids)
+                (x - ox, y - oy, math.cos(theta), math.sin(theta), half_length, radius),
+                (0.0, 0.0), grid, self.box, px, py, ids)
             if count <= capacity:
                 break
             capacity = count  # the buffers held only the first ones: query again

@@ -38,7 +38,7 @@ def test_no_obstacle_is_reached_within_the_allowed_steps(r):
         ux, uy = math.cos(state[2]), math.sin(state[2])
         xy = np.c_[s * ux - off * uy, s * uy + off * ux]
         xy = xy[[_min_distance_along_flight(state, [p], 0, dt, h, g) > r for p in xy]]
-        K = free_flight_steps(*state[:2], ux, uy, *state[3:], xy[:, 0].copy(),
+        K = free_flight_steps((*state[:2], ux, uy, *state[3:]), xy[:, 0].copy(),
                               xy[:, 1].copy(), len(xy), h, r, g, dt, 5.0)
         if K > 0:
             assert _min_distance_along_flight(state, xy, K, dt, h, g) > r
@@ -50,7 +50,7 @@ def test_the_line_bound_lets_a_rod_slide_along_its_axis_past_close_obstacles():
     """Tube regime: moving along the axis barely changes the distance to side obstacles."""
     dt, g, r, h = 1e-6, 0.0, 0.5, 150.0
     xy = np.array([[0.0, r + 1e-3], [40.0, -(r + 1e-3)]])
-    K = free_flight_steps(0.0, 0.0, 1.0, 0.0, 10.0, 0.0, 0.0, xy[:, 0].copy(),
+    K = free_flight_steps((0.0, 0.0, 1.0, 0.0, 10.0, 0.0, 0.0), xy[:, 0].copy(),
                           xy[:, 1].copy(), 2, h, r, g, dt, 5.0)
     generic = safe_free_steps(1e-3, 10.0, 0.0, h, g, dt)
     assert generic == 100  # a gap of 1e-3 closed at speed 10: 1e-4 time units

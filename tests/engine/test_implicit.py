@@ -28,7 +28,8 @@ def _kick(con, n, v, h):
     fx = -sum(con[i]["f_n"] * con[i]["gx"] for i in range(n))
     fy = -sum(con[i]["f_n"] * con[i]["gy"] for i in range(n))
     tau = -sum(con[i]["f_n"] * con[i]["gtheta"] for i in range(n))
-    return np.array(implicit_contact_kick(con, n, fx, fy, tau, *v, M, INERTIA, G, K, ETA, h))
+    return np.array(implicit_contact_kick(con, n, (fx, fy, tau), tuple(v), M, INERTIA, G, K,
+                                          ETA, h))
 
 
 @pytest.mark.parametrize("h", [1e-6, 1e-4, 1e-2])

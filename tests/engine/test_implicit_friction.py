@@ -78,7 +78,8 @@ def test_accepted_steps_push_and_stay_inside_the_coulomb_cone(mu):
             _set(con, i, _row(rng, mu, end_cap=bool(rng.random() < 0.3)))
         v = rng.normal(size=3) * 10 ** rng.uniform(-6, -2)
         h = int(rng.integers(1, 1025)) * P.dt
-        ok, *kick = implicit_friction_kick(con, n, *v, M, INERTIA, G, K, ETA, KT, ETAT, mu, h)
+        ok, *kick = implicit_friction_kick(con, n, tuple(v), M, INERTIA, G,
+                                           (K, ETA, KT, ETAT, mu), h)
         if not ok:
             refused += 1
             continue
@@ -105,8 +106,8 @@ def test_a_slip_that_makes_the_step_singular_is_refused():
             row["f_t"] = mu * row["f_n"] * (1 if rng.random() < 0.5 else -1)  # start slipping
             _set(con, 0, row)
             v = rng.normal(size=3) * 1e-3
-            ok, *_ = implicit_friction_kick(con, 1, *v, M, INERTIA, G, K, ETA, KT, ETAT, mu,
-                                            1024 * P.dt)
+            ok, *_ = implicit_friction_kick(con, 1, tuple(v), M, INERTIA, G,
+                                            (K, ETA, KT, ETAT, mu), 1024 * P.dt)
             refused[mu] += not ok
     assert refused[0.5] == 0
     assert refused[2.0] > 0

@@ -56,10 +56,11 @@ def test_touching_without_pushing_keeps_implicit_steps_short():
     """An obstacle that touches but does not push has no row: the step may not run
     thousands of dt towards it (nor move farther than FAST_MOVE d)."""
     con = _contact(0.0, R - 1e-9, 0.0, -1.0)
-    args = (con, 1, 2, 0.0, DT, 10**6, 0.0, 0.0, 0.0, 1.0, 0.0, HALF, 1.0, R, math.inf,
-            math.inf)
+    # motion (vx, vy, om, ux, uy), body (half_length, g, r), room (min_q2, near_left)
+    args = (con, 1, 2, 0.0, DT, 10**6, (0.0, 0.0, 0.0, 1.0, 0.0), (HALF, 1.0, R),
+            (math.inf, math.inf))
     assert sustained_step_length(True, *args) == FAST_MAX_STEPS
-    moving = (*args[:6], 300.0, *args[7:])  # vx = 300: the move cap binds
+    moving = (*args[:6], (300.0, *args[6][1:]), *args[7:])  # vx = 300: the move cap binds
     n = sustained_step_length(True, *moving)
     assert n < FAST_MAX_STEPS
     assert n * DT * 300.0 <= FAST_MOVE * 2 * R
@@ -73,8 +74,8 @@ def test_pushing_rows_keep_their_bounds_while_another_obstacle_touches_without_p
     onto the cap)."""
     q = R - 1e-9
     con = _contact(HALF - 1e-5 * 2 * R, q, 0.0, -1.0)
-    args = (con, 1, 2, 0.0, DT, 10**6, -10.0, 0.0, 0.0, 1.0, 0.0, HALF, 1.0, R, math.inf,
-            math.inf)
+    args = (con, 1, 2, 0.0, DT, 10**6, (-10.0, 0.0, 0.0, 1.0, 0.0), (HALF, 1.0, R),
+            (math.inf, math.inf))
     n = sustained_step_length(True, *args)
     span = geometric_step_time(con, 1, -10.0, 0.0, 0.0, 1.0, 0.0, HALF, R, LONGEST)
     assert n == max(int(span / DT), 1)

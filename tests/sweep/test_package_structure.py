@@ -1,7 +1,9 @@
 """The package's shape, read from its source (no import): short functions, one-way imports.
 
 - No function (or method) of ``src/rodfall`` over :data:`MAX_LINES` lines, from its
-  ``def`` to its last line, docstring included.
+  ``def`` to its last line, docstring included; no kernel (``rodfall._kernels``) with
+  more than :data:`MAX_KERNEL_ARGS` arguments (their state travels packed: records,
+  NamedTuples of arrays, tuples of scalars).
 - No import cycle among the package's modules, counting the imports inside functions
   (those under ``if TYPE_CHECKING:`` do not run and are not counted); ``rodfall``'s own
   lazy subpackages (``importlib`` on attribute access) are no import statement.
@@ -18,10 +20,7 @@ from pathlib import Path
 SRC = Path(__file__).resolve().parents[2] / "src"
 PACKAGE = SRC / "rodfall"
 MAX_LINES = 120
-#: Functions still over :data:`MAX_LINES` whose split is under way elsewhere: the kernel
-#: loop as named phases over packed state (issue 41 item 3). Delete an entry once its
-#: function is short; nothing else may be long.
-PENDING = {"rodfall._kernels.stepping.integrate_steps", "rodfall._kernels.driver.run_chunk"}
+MAX_KERNEL_ARGS = 12
 
 
 def _modules() -> dict[str, Path]:
@@ -128,9 +127,33 @@ def test_no_function_is_longer_than_120_lines():
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 n = (node.end_lineno or node.lineno) - node.lineno + 1
-                if n > MAX_LINES and f"{name}.{node.name}" not in PENDING:
+                if n > MAX_LINES:
                     long.append(f"{name}.{node.name} ({n} lines, line {node.lineno})")
     assert not long, f"functions over {MAX_LINES} lines: {long}"
+
+
+def _n_args(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    a = node.args
+    return (len(a.posonlyargs) + len(a.args) + len(a.kwonlyargs) + (a.vararg is not None)
+            + (a.kwarg is not None))
+
+
+def test_no_kernel_takes_more_than_12_arguments():
+    many = []
+    for name, path in MODULES.items():
+        if not name.startswith("rodfall._kernels"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+                    and _n_args(node) > MAX_KERNEL_ARGS):
+                many.append(f"{name}.{node.name} ({_n_args(node)} arguments)")
+    assert not many, f"kernels with more than {MAX_KERNEL_ARGS} arguments: {many}"
+
+
+def test_the_argument_count_counts_every_kind_of_argument():
+    (node,) = ast.parse("def f(a, /, b, *c, d, e=1, **f): pass").body
+    assert isinstance(node, ast.FunctionDef)
+    assert _n_args(node) == 6
 
 
 def test_no_import_cycle_among_the_modules():

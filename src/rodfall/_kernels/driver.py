@@ -190,11 +190,11 @@ def keep_lists_exact(rod, ctr, p, grid, lists, planning):
             rod.status = STATUS_NONFINITE
             return 0
         kx, ky = _origin_shift(rod)
-        n_far = query_capsule(
-            rod.x - kx, rod.y - ky, _wrap(rod.shift_x + kx, p.box),
-            _wrap(rod.shift_y + ky, p.box), rod.ux, rod.uy, p.half_length,
-            p.radius + p.margin_far, grid.xy_sorted, grid.ids_sorted, grid.cell_start,
-            grid.n_cells, p.box, lists.far_x, lists.far_y, lists.far_id)
+        segment = (rod.x - kx, rod.y - ky, rod.ux, rod.uy, p.half_length,
+                   p.radius + p.margin_far)
+        origin = (_wrap(rod.shift_x + kx, p.box), _wrap(rod.shift_y + ky, p.box))
+        n_far = query_capsule(segment, origin, grid, p.box, lists.far_x, lists.far_y,
+                              lists.far_id)
         if n_far > lists.far_x.shape[0]:
             rod.resume = RESUME_PLANNING if planning else RESUME_STEPPING
             return n_far
@@ -220,9 +220,9 @@ def jump_ahead(rod, ctr, p, lists, samples, n_stop):
     jump of ``K_MIN`` steps is safe (stepping takes over), or ``AT_ANCHOR`` (nothing
     done) before a jump that ``n_stop`` cuts short in a chunk that watches for it."""
     n = rod.step
-    n_jump = free_flight_steps(rod.x, rod.y, rod.ux, rod.uy, rod.vx, rod.vy, rod.omega,
-                               lists.far_x, lists.far_y, rod.n_far, p.half_length, p.radius,
-                               p.g, p.dt, p.margin_far - rod.disp_far)
+    motion = (rod.x, rod.y, rod.ux, rod.uy, rod.vx, rod.vy, rod.omega)
+    n_jump = free_flight_steps(motion, lists.far_x, lists.far_y, rod.n_far, p.half_length,
+                               p.radius, p.g, p.dt, p.margin_far - rod.disp_far)
     if n_jump > n_stop - n:
         if rod.anchor == ANCHOR_WATCH:  # a longer run would jump farther: hand over
             rod.anchor = ANCHOR_TAKEN

@@ -36,11 +36,12 @@ def safe_free_steps(gap, speed, omega_abs, half_length, g, dt):
 
 
 @jit
-def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_length,
-                      radius, g, dt, margin_left, skip_touching=False):
+def free_flight_steps(motion, cand_x, cand_y, n_cand, half_length, radius, g, dt,
+                      margin_left, skip_touching=False):
     """Steps ``K`` of free flight (gravity only) during which no candidate touches the rod
     (with ``skip_touching``: no candidate not touching it now; the fast method's bound on
-    a sustained step's straight path, ``g = 0``).
+    a sustained step's straight path, ``g = 0``), the rod's ``motion = (x, y, ux, uy, vx,
+    vy, omega)``.
 
     Two lower bounds on each obstacle's distance are combined, and the larger wins:
 
@@ -58,6 +59,7 @@ def free_flight_steps(x, y, ux, uy, vx, vy, om, cand_x, cand_y, n_cand, half_len
     Obstacles not in the list are at least ``margin_left`` away. Returns 0 when even
     one step is not provably safe.
     """
+    x, y, ux, uy, vx, vy, om = motion
     speed = math.sqrt(vx * vx + vy * vy)
     om_abs = abs(om)
     n_cap = safe_free_steps(margin_left * (1.0 - 1e-9), speed, om_abs, half_length, g, dt)

@@ -95,7 +95,7 @@ def _solve_sym3(s11, s12, s13, s22, s23, s33, b1, b2, b3):
 
 
 @jit
-def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k, eta, step):
+def implicit_contact_kick(con, n_con, force, vel, m, inertia, g, k, eta, step):
     """Velocity change and position lag of one backward-Euler step of length ``step``.
 
     Parameters
@@ -103,9 +103,9 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
     con : ndarray of :data:`~.records.CONTACT`, shape (MAX_CONTACTS,)
         Rows ``(gx, gy, gtheta, f_n, kappa)`` of the ``n_con <= MAX_CONTACTS``
         contacts pushing now.
-    fx, fy, tau : float
+    force : (fx, fy, tau), floats
         Their total force and torque (``-sum f_i G_i``), gravity excluded.
-    vx, vy, om : float
+    vel : (vx, vy, om), floats
         Velocity at the start of the step.
     m, inertia, g, k, eta, step : float
         Mass, moment of inertia, gravity, normal stiffness and damping, step.
@@ -115,6 +115,8 @@ def implicit_contact_kick(con, n_con, fx, fy, tau, vx, vy, om, m, inertia, g, k,
     (dvx, dvy, dom, lag_x, lag_y, lag_theta) : the velocity change ``dv`` and
         ``dv_f / 2 - sum_i (step kappa_i / 2) w_i``: the position moves by ``step (v' - lag)``.
     """
+    fx, fy, tau = force
+    vx, vy, om = vel
     inv_m = 1.0 / m
     inv_i = 1.0 / inertia
     c = step * eta + step * step * k

@@ -78,22 +78,28 @@ def _normal_force0(row, vx, vy, om, k, eta, step):
 
 
 @jit(inline="always")
-def _add_outer(a00, a01, a02, a10, a11, a12, a20, a21, a22, c, u0, u1, u2, v0, v1, v2):
-    """The 3x3 matrix ``a`` plus ``c u v^T``, row by row (``(c u_r) v_k`` each)."""
+def _add_outer(a, c, u, v):
+    """The 3x3 matrix ``a`` (a 9-tuple, row by row) plus ``c u v^T`` (``(c u_r) v_k``
+    each)."""
+    a00, a01, a02, a10, a11, a12, a20, a21, a22 = a
+    u0, u1, u2 = u
+    v0, v1, v2 = v
     return (a00 + c * u0 * v0, a01 + c * u0 * v1, a02 + c * u0 * v2,
             a10 + c * u1 * v0, a11 + c * u1 * v1, a12 + c * u1 * v2,
             a20 + c * u2 * v0, a21 + c * u2 * v1, a22 + c * u2 * v2)
 
 
 @jit
-def _solve_states(con, n_con, states, vx, vy, om, m, inertia, g, k, eta, k_t, eta_t, mu,
-                  step):
-    """``dv`` of the step for the contact ``states`` (packed), and ``det a / det M`` (not
+def _solve_states(con, n_con, states, vel, m, inertia, g, law, step):
+    """``dv`` of the step for the contact ``states`` (packed) from velocity ``vel = (vx,
+    vy, om)``, the contact ``law = (k, eta, k_t, eta_t, mu)``, and ``det a / det M`` (not
     positive: a slipping contact makes the step unsolvable, the Painlevé case of ``mu``
     above about 4/3)."""
-    a00, a01, a02 = m, 0.0, 0.0
-    a10, a11, a12 = 0.0, m, 0.0
-    a20, a21, a22 = 0.0, 0.0, inertia
+    vx, vy, om = vel
+    k, eta, k_t, eta_t, mu = law
+    a = (m, 0.0, 0.0,
+         0.0, m, 0.0,
+         0.0, 0.0, inertia)
     b1, b2, b3 = 0.0, -step * m * g, 0.0
     cn = step * (step * k + eta)
     ct = step * (step * k_t + eta_t)
@@ -105,33 +111,33 @@ def _solve_states(con, n_con, states, vx, vy, om, m, inertia, g, k, eta, k_t, et
         g0, g1, g2 = row.gx, row.gy, row.gtheta
         t0, t1, t2 = row.tx, row.ty, row.ttheta
         fn0 = _normal_force0(row, vx, vy, om, k, eta, step)
-        a00, a01, a02, a10, a11, a12, a20, a21, a22 = _add_outer(
-            a00, a01, a02, a10, a11, a12, a20, a21, a22, cn, g0, g1, g2, g0, g1, g2)
+        a = _add_outer(a, cn, (g0, g1, g2), (g0, g1, g2))
         b1 -= step * fn0 * g0
         b2 -= step * fn0 * g1
         b3 -= step * fn0 * g2
         if state == STICK:
             ft0 = -k_t * row.xi - (step * k_t + eta_t) * (t0 * vx + t1 * vy + t2 * om)
-            a00, a01, a02, a10, a11, a12, a20, a21, a22 = _add_outer(
-                a00, a01, a02, a10, a11, a12, a20, a21, a22, ct, t0, t1, t2, t0, t1, t2)
+            a = _add_outer(a, ct, (t0, t1, t2), (t0, t1, t2))
         else:
             sigma = 1.0 if state == SLIP_POS else -1.0
             ft0 = sigma * mu * fn0
-            a00, a01, a02, a10, a11, a12, a20, a21, a22 = _add_outer(
-                a00, a01, a02, a10, a11, a12, a20, a21, a22, -(sigma * mu * cn), t0, t1, t2,
-                g0, g1, g2)
+            a = _add_outer(a, -(sigma * mu * cn), (t0, t1, t2), (g0, g1, g2))
         b1 += step * ft0 * t0
         b2 += step * ft0 * t1
         b3 += step * ft0 * t2
+    a00, a01, a02, a10, a11, a12, a20, a21, a22 = a
     dvx, dvy, dom, det = _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b1, b2, b3)
     return dvx, dvy, dom, det / (m * m * inertia)
 
 
 @jit
-def _update_states(con, n_con, states, vx, vy, om, dvx, dvy, dom, k, eta, k_t, eta_t, mu,
-                   step):
-    """The states each contact's forces after ``dv`` call for (packed), and whether any
+def _update_states(con, n_con, states, vel, dv, law, step):
+    """The states each contact's forces after ``dv = (dvx, dvy, dom)`` from ``vel = (vx,
+    vy, om)`` call for (packed; ``law = (k, eta, k_t, eta_t, mu)``), and whether any
     contact moved."""
+    vx, vy, om = vel
+    dvx, dvy, dom = dv
+    k, eta, k_t, eta_t, mu = law
     changed = False
     for i in range(n_con):
         state = _state(states, i)
@@ -166,8 +172,12 @@ def _project_out(e0, e1, e2, b0, b1, b2, norm, inv_m, inv_i):
 
 
 @jit(inline="always")
-def _take_out(lag_x, lag_y, lag_t, b0, b1, b2, norm, coef, dvx, dvy, dom, inv_m, inv_i):
-    """The lag less basis direction ``b``'s part: ``w M^-1 b``."""
+def _take_out(lag, b, norm, coef, dv, inv_m, inv_i):
+    """The ``lag = (lag_x, lag_y, lag_t)`` less basis direction ``b = (b0, b1, b2)``'s part:
+    ``w M^-1 b`` (``dv = (dvx, dvy, dom)``)."""
+    lag_x, lag_y, lag_t = lag
+    b0, b1, b2 = b
+    dvx, dvy, dom = dv
     w = 0.5 * (b0 * dvx + b1 * dvy + b2 * dom) / norm + coef
     return lag_x - w * b0 * inv_m, lag_y - w * b1 * inv_m, lag_t - w * b2 * inv_i
 
@@ -213,23 +223,21 @@ def _lag(con, n_con, states, step, dvx, dvy, dom, inv_m, inv_i):
         else:
             b20, b21, b22, n2, k2 = e0, e1, e2, norm, rest / norm
         n_basis += 1
-    lag_x, lag_y, lag_t = 0.5 * dvx, 0.5 * dvy, 0.5 * dom
+    dv = (dvx, dvy, dom)
+    lag = (0.5 * dvx, 0.5 * dvy, 0.5 * dom)
     if n_basis > 0:
-        lag_x, lag_y, lag_t = _take_out(lag_x, lag_y, lag_t, b00, b01, b02, n0, k0, dvx, dvy,
-                                        dom, inv_m, inv_i)
+        lag = _take_out(lag, (b00, b01, b02), n0, k0, dv, inv_m, inv_i)
     if n_basis > 1:
-        lag_x, lag_y, lag_t = _take_out(lag_x, lag_y, lag_t, b10, b11, b12, n1, k1, dvx, dvy,
-                                        dom, inv_m, inv_i)
+        lag = _take_out(lag, (b10, b11, b12), n1, k1, dv, inv_m, inv_i)
     if n_basis > 2:
-        lag_x, lag_y, lag_t = _take_out(lag_x, lag_y, lag_t, b20, b21, b22, n2, k2, dvx, dvy,
-                                        dom, inv_m, inv_i)
-    return lag_x, lag_y, lag_t
+        lag = _take_out(lag, (b20, b21, b22), n2, k2, dv, inv_m, inv_i)
+    return lag
 
 
 @jit
-def implicit_friction_kick(con, n_con, vx, vy, om, m, inertia, g, k, eta, k_t, eta_t, mu,
-                           step):
-    """Velocity change and position lag of one frictional backward-Euler step.
+def implicit_friction_kick(con, n_con, vel, m, inertia, g, law, step):
+    """Velocity change and position lag of one frictional backward-Euler step from
+    velocity ``vel = (vx, vy, om)``, with the contact ``law = (k, eta, k_t, eta_t, mu)``.
 
     ``con`` holds the :data:`~.records.CONTACT` rows of the ``n_con`` pushing contacts,
     with their tangential rows ``T``, springs ``xi`` and current ``f_t``. Returns
@@ -239,6 +247,7 @@ def implicit_friction_kick(con, n_con, vx, vy, om, m, inertia, g, k, eta, k_t, e
     system is singular: no state set then gives forces inside the Coulomb cone, and the
     caller takes the step at ``dt`` with velocity Verlet instead.
     """
+    mu = law[4]
     states = 0
     for i in range(n_con):
         row = con[i]
@@ -254,14 +263,14 @@ def implicit_friction_kick(con, n_con, vx, vy, om, m, inertia, g, k, eta, k_t, e
     n_solves = 0
     while solvable and not converged and n_solves < 2 * n_con + 2:
         used = states
-        dvx, dvy, dom, det_ratio = _solve_states(con, n_con, used, vx, vy, om, m, inertia, g,
-                                                 k, eta, k_t, eta_t, mu, step)
+        dvx, dvy, dom, det_ratio = _solve_states(con, n_con, used, vel, m, inertia, g, law,
+                                                 step)
         n_solves += 1
         if not det_ratio > 1e-12:
             solvable = False  # a slip with mu above ~4/3: the caller steps at dt
         else:
-            states, changed = _update_states(con, n_con, states, vx, vy, om, dvx, dvy, dom,
-                                             k, eta, k_t, eta_t, mu, step)
+            states, changed = _update_states(con, n_con, states, vel, (dvx, dvy, dom), law,
+                                             step)
             converged = not changed
     if not converged:  # the caller steps at dt: the forces of no state set are consistent
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

@@ -104,11 +104,12 @@ def _row(coordinate, cell, n_cells):
 
 
 @jit
-def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sorted,
-                  ids_sorted, cell_start, n_cells, box, out_x, out_y, out_id):
-    """Obstacles closer than ``radius`` to the segment of center ``(x, y)``.
+def query_capsule(segment, origin, grid, box, out_x, out_y, out_id):
+    """Obstacles closer than ``radius`` to the segment ``(x, y, ux, uy, half_length,
+    radius)`` (its center, axis, half length) of the field's cell grid ``grid``
+    (:class:`~.records.CellGrid`).
 
-    ``(x, y)`` is in a local frame whose origin sits at ``(origin_x, origin_y)`` in
+    ``(x, y)`` is in a local frame whose ``origin = (origin_x, origin_y)`` sits in
     ``[0, box)^2``; the positions written are in that frame, for the periodic image
     nearest the rod (the capsule spans less than half the box). Computing them as
     ``obstacle - (origin - image shift)`` keeps them exact when the origin lies on a
@@ -123,6 +124,9 @@ def query_capsule(x, y, origin_x, origin_y, ux, uy, half_length, radius, xy_sort
     be reassigned in the driver's loop: see the package docstring on reference counts).
     All three buffers must have one length.
     """
+    x, y, ux, uy, half_length, radius = segment
+    origin_x, origin_y = origin
+    xy_sorted, ids_sorted, cell_start, n_cells = grid
     cell = box / n_cells
     cx = origin_x + x
     cy = origin_y + y

@@ -197,14 +197,12 @@ def choose_step(rod, p, lists, contacts, motion, n_overlap, gentle, n_left, min_
     a backward-Euler step and its kick, and what :data:`FREE_STEP` ... :data:`TO_LANES`
     it is (``disp_near``: the near list's displacement bound; ``TO_LANES`` only with
     ``stop_at_contact``)."""
-    x, y, ux, uy, vx, vy, om = motion
     near_left = p.margin_near - disp_near
     if n_overlap == 0:
         n_sub = 1
         if p.mode != MODE_VERLET:  # exact and fast: force-free steps may span many dt
-            n_sub = free_flight_steps(x, y, ux, uy, vx, vy, om, lists.near_x, lists.near_y,
-                                      rod.n_near, p.half_length, p.radius, p.g, p.dt,
-                                      near_left)
+            n_sub = free_flight_steps(motion, lists.near_x, lists.near_y, rod.n_near,
+                                      p.half_length, p.radius, p.g, p.dt, near_left)
             n_sub = max(1, min(n_sub, n_left))
         return n_sub, False, NO_KICK, FREE_JUMP if n_sub > 1 else FREE_STEP
     if p.mode == MODE_FAST and gentle >= GENTLE_STEPS:

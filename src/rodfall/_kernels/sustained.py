@@ -57,10 +57,11 @@ PATH_TRIES = 4
 
 
 @jit
-def sustained_step_length(implicit, con, n_con, n_touch, stiffness, dt, n_left, vx, vy, om,
-                          ux, uy, half_length, g, r, min_q2, near_left):
+def sustained_step_length(implicit, con, n_con, n_touch, stiffness, dt, n_left, motion,
+                          body, room):
     """Number of dt in the next step of a sustained contact before its path is checked
-    (at least 1).
+    (at least 1), for the rod's ``motion = (vx, vy, om, ux, uy)``, ``body = (half_length,
+    g, r)`` and ``room = (min_q2, near_left)``.
 
     A backward-Euler step (``implicit``) is stable at any length and limited by the
     contacts' geometry (module docstring; ``con``: the ``n_con`` pushing contacts of the
@@ -71,6 +72,9 @@ def sustained_step_length(implicit, con, n_con, n_touch, stiffness, dt, n_left, 
     obstacle not yet touched (``min_q2``: the nearest one's squared distance;
     ``near_left``: the near list's remaining margin).
     """
+    vx, vy, om, ux, uy = motion
+    half_length, g, r = body
+    min_q2, near_left = room
     move = FAST_MOVE * 2.0 * r
     speed = abs(vx) + abs(vy) + half_length * abs(om)
     if implicit:
@@ -151,19 +155,18 @@ def sustained_step(rod, p, con, lists, motion, n_left, min_q2, near_left):
     list's margin; a path that would reach one is taken at half the safe length instead.
     A frictional step whose stick/slip states do not settle falls back to one step at dt.
     """
-    x, y, ux, uy, vx, vy, om = motion
+    _, _, ux, uy, vx, vy, om = motion
     n_con, near_x, near_y, n_near = rod.n_con, lists.near_x, lists.near_y, rod.n_near
     implicit = n_con <= MAX_CONTACTS
     n_sub = sustained_step_length(implicit, con, n_con, rod.n_touch, rod.stiffness, p.dt,
-                                  n_left, vx, vy, om, ux, uy, p.half_length, p.g, p.radius,
-                                  min_q2, near_left)
+                                  n_left, (vx, vy, om, ux, uy), (p.half_length, p.g, p.radius),
+                                  (min_q2, near_left))
     list_short = False
     kick = (True, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if implicit:
         reach = min(math.sqrt(min_q2) - p.radius, near_left)
-        n_sub, list_short, kick = _path_checked_kick(p, con, n_con, x, y, vx, vy, om, ux, uy,
-                                                     n_sub, near_x, near_y, n_near, reach,
-                                                     near_left)
+        n_sub, list_short, kick = _path_checked_kick(p, con, n_con, motion, n_sub, near_x,
+                                                     near_y, n_near, reach, near_left)
         if not kick[0]:  # no consistent stick/slip state: one velocity-Verlet step at dt
             n_sub = 1
             implicit = False
@@ -171,12 +174,14 @@ def sustained_step(rod, p, con, lists, motion, n_left, min_q2, near_left):
 
 
 @jit
-def _path_checked_kick(p, con, n_con, x, y, vx, vy, om, ux, uy, n_sub, near_x, near_y, n_near,
-                       reach, near_left):
-    """``(n_sub, list_short, kick)``: the backward-Euler kick of a step of at most ``n_sub``
-    dt whose straight path reaches no near obstacle not touched now (``reach``: a lower
-    bound on their distance and the list's margin), shortened at most ``PATH_TRIES``
-    times; ``kick[0]`` is False when that fails or no stick/slip state settles."""
+def _path_checked_kick(p, con, n_con, motion, n_sub, near_x, near_y, n_near, reach,
+                       near_left):
+    """``(n_sub, list_short, kick)``: the backward-Euler kick (``motion = (x, y, ux, uy, vx,
+    vy, omega)``) of a step of at most ``n_sub`` dt whose straight path reaches no near
+    obstacle not touched now (``reach``: a lower bound on their distance and the list's
+    margin), shortened at most ``PATH_TRIES`` times; ``kick[0]`` is False when that fails
+    or no stick/slip state settles."""
+    x, y, ux, uy, vx, vy, om = motion
     list_short = False
     kick = _sustained_kick(p, con, n_con, vx, vy, om, ux, uy, n_sub)
     for attempt in range(PATH_TRIES + 1):  # each shorter step's kick, so path, differs
@@ -186,7 +191,7 @@ def _path_checked_kick(p, con, n_con, x, y, vx, vy, om, ux, uy, n_sub, near_x, n
         w_speed = math.sqrt(wx * wx + wy * wy)
         if safe_free_steps(reach, w_speed, abs(wom), p.half_length, 0.0, p.dt) >= n_sub:
             return n_sub, list_short, kick
-        n_safe = free_flight_steps(x, y, ux, uy, wx, wy, wom, near_x, near_y, n_near,
+        n_safe = free_flight_steps((x, y, ux, uy, wx, wy, wom), near_x, near_y, n_near,
                                    p.half_length, p.radius, 0.0, p.dt, near_left, True)
         if n_safe >= n_sub:
             return n_sub, list_short, kick
@@ -221,7 +226,7 @@ def _kick_along(p, con, n_con, vx, vy, om, ux, uy, vx_path, vy_path, om_path, n_
                             p.radius, p.k, step)
     if p.mu == 0.0:
         dvx, dvy, dom, lag_x, lag_y, lag_t = implicit_contact_kick(
-            con, n_con, fx, fy, tau, vx, vy, om, p.m, p.inertia, p.g, p.k, p.eta, step)
+            con, n_con, (fx, fy, tau), (vx, vy, om), p.m, p.inertia, p.g, p.k, p.eta, step)
         return True, dvx, dvy, dom, lag_x, lag_y, lag_t
-    return implicit_friction_kick(con, n_con, vx, vy, om, p.m, p.inertia, p.g, p.k, p.eta,
-                                  p.k_t, p.eta_t, p.mu, step)
+    return implicit_friction_kick(con, n_con, (vx, vy, om), p.m, p.inertia, p.g,
+                                  (p.k, p.eta, p.k_t, p.eta_t, p.mu), step)
