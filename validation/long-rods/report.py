@@ -132,7 +132,7 @@ def render(data: dict[str, Any]) -> str:
     from rodfall.analysis import local_slopes
 
     out = ["<!-- written by validation/long-rods/report.py from runs.json: do not edit -->", ""]
-    out += ["## Per condition", "",
+    out += ["### Per condition", "",
             "Speeds are the cumulative fall speed -(y(t) - y(0))/t in sqrt(g d), mean ± SE "
             "over the runs that ran to T (runs that left the contact's domain are counted in "
             "*left*, not in the speeds); `|sin θ|` is the mean over the last quarter of T "
@@ -159,7 +159,7 @@ def render(data: dict[str, Any]) -> str:
                    f"| {max(ov):.3f} ({float(np.median(ov)):.3f}) |")
         if n >= 2 and math.isfinite(vt):
             curves[(method, l)].append((rho, vt, vt_se))
-    out += ["", "## Local slopes of v(T) against ρl²", "",
+    out += ["", "### Local slopes of v(T) against ρl²", "",
             "From `rodfall.analysis.local_slopes` between neighbouring densities with at "
             "least two runs that ran to T (the paper's guides: +1 on the rising branch, -1/2 "
             "on the dense one).", "",
@@ -171,7 +171,7 @@ def render(data: dict[str, Any]) -> str:
         xm, s, s_se = local_slopes(x, y, se)
         for a, b, c in zip(xm, s, s_se, strict=True):
             out.append(f"| {method} | {l:g} | {a:.3g} | {_fmt(float(b), float(c))} |")
-    out += ["", "## Orientation over time where the speed keeps rising", "",
+    out += ["", "### Orientation over time where the speed keeps rising", "",
             "Mean |sin θ| per quarter of T (runs that reached the quarter), fast runs, at the "
             "conditions whose v(T)/v(T/2) exceeds 1.05.", "",
             "| l/d | ρl² | Q1 | Q2 | Q3 | Q4 |", "|---|---|---|---|---|---|"]
@@ -184,7 +184,7 @@ def render(data: dict[str, Any]) -> str:
         cells = [_fmt(*_mean_se([r["sin_mean"][q] for r in rows])[:2]) for q in range(QUARTERS)]
         out.append(f"| {l:g} | {rho:.3g} | " + " | ".join(cells) + " |")
     guard = v_guard()
-    out += ["", "## Where the contact leaves its domain", "",
+    out += ["", "### Where the contact leaves its domain", "",
             "Runs that left the domain, per condition, with the impact speed at exit (a "
             f"head-on impact overlaps by about v sqrt(m/k): d/4 at v = {guard:.0f} sqrt(g d) "
             "at the paper's k).", "",
@@ -201,7 +201,7 @@ def render(data: dict[str, Any]) -> str:
         out.append(f"| {method} | {l:g} | {rho:.3g} | {len(gone)} / {len(rows)} | "
                    f"{exits[0]} | {exits[1]} | {0.25 * math.sqrt(k):.4g} | "
                    f"{float(np.median([r['max_normal_speed'] for r in rows])):.4g} |")
-    out += ["", "## Exact against fast at the spot checks", "",
+    out += ["", "### Exact against fast at the spot checks", "",
             "Same seeds (the exact spot checks take the preset's first realizations); z is "
             "the difference of the mean v(T) over the combined SE.", "",
             "| l/d | ρl² | exact: runs, left, v(T) | fast: runs, left, v(T) | z |",
@@ -223,13 +223,12 @@ def render(data: dict[str, Any]) -> str:
             if all(math.isfinite(v) for pair in ms for v in pair) else math.nan
         out.append(f"| {l:g} | {rho:.3g} | {cells[0]} | {cells[1]} | "
                    f"{'-' if not math.isfinite(z) else f'{z:+.2f}'} |")
-    cpu = defaultdict(float)
+    cpu: dict[tuple[str, float], list[float]] = defaultdict(list)
     for r in data["runs"]:
-        cpu[(r["method"], r["l"])] += r["cpu_seconds"]
-    out += ["", "## Cost", "", "| method | l/d | runs | CPU s (kernels) |", "|---|---|---|---|"]
-    for (method, l), s in sorted(cpu.items()):
-        n = sum(1 for r in data["runs"] if r["method"] == method and r["l"] == l)
-        out.append(f"| {method} | {l:g} | {n} | {s:.0f} |")
+        cpu[(_label(r), r["l"])].append(r["cpu_seconds"])
+    out += ["", "### Cost", "", "| method | l/d | runs | CPU s (kernels) |", "|---|---|---|---|"]
+    for (method, l), secs in sorted(cpu.items()):
+        out.append(f"| {method} | {l:g} | {len(secs)} | {sum(secs):.0f} |")
     return "\n".join(out) + "\n"
 
 
