@@ -399,6 +399,100 @@ def convergence_summary() -> str:
         "Source: `validation/convergence/convergence.json`."]) + "\n"
 
 
+NEEDLE = V / "needle-gas" / "needle-gas.h5"
+
+
+@cache
+def _needle() -> dict[str, Any]:
+    import numpy as np
+
+    from rodfall.figures.needle_gas import diffusion_table
+    from rodfall.sweep import load_campaign
+
+    c = load_campaign(NEEDLE)
+    drift: dict[float, float] = {}
+    v_t: list[float] = []
+    for cond in c.conditions():
+        l, rho_l2, mu = (float(v) for v in tuple(cond)[:3])
+        worst = 0.0
+        for tr in c.trajectories(l, rho_l2, mu):
+            p = tr.params
+            e = 0.5 * p.m * (tr.vx**2 + tr.vy**2) + 0.5 * p.inertia * tr.omega**2
+            worst = max(worst, float(np.max(np.abs(e / e[0] - 1.0))))
+            v_t.append(float(np.sqrt(2.0 * e.mean() / (3.0 * p.m))))
+        drift[rho_l2] = worst
+    return {"table": diffusion_table(c), "early": diffusion_table(c, window=(0.02, 0.1)),
+            "drift": drift, "v_t": float(np.mean(v_t)), "T": max(
+                float(tr.t[-1]) for tr in c.trajectories(*tuple(c.conditions()[0])[:3]))}
+
+
+def _pm(v: float, se: float) -> str:
+    """``v ± se`` to the second significant digit of ``se``, in powers of ten below 0.01."""
+    exp = math.floor(math.log10(abs(v))) if v < 0.01 else 0
+    v, se = v / 10.0**exp, se / 10.0**exp
+    digits = max(0, 1 - math.floor(math.log10(se))) if se > 0 else 2
+    text = f"{v:.{digits}f} ± {se:.{digits}f}"
+    return f"({text})e{exp}" if exp else text
+
+
+def needle_gas_table() -> str:
+    """D_cm and D_rot of the needle-gas campaign, per density, from its export."""
+    n = _needle()
+    lines = ["| `rho l^2` | `rho d l` | `D_cm / (l v_T)` | `D_rot l / v_T` | `D_cm`, window "
+             "`[0.02 T, 0.1 T]` | `D_cm`, first half of the window | energy drift, largest |",
+             "|---:|---:|---:|---:|---:|---:|---:|"]
+    for r, e in zip(n["table"].itertuples(), n["early"].itertuples(), strict=True):
+        lines.append(f"| {r.rho_l2:g} | {r.rho_l2 / r.l:g} | {_pm(r.D_cm, r.D_cm_se)} | "
+                     f"{_pm(r.D_rot, r.D_rot_se)} | {e.D_cm:.2f} | {r.D_cm_early:.2f} | "
+                     f"{100 * n['drift'][r.rho_l2]:.1f}% |")
+    lines += ["", "Source: `validation/needle-gas/needle-gas.h5` "
+              "(`rodfall.figures.needle_gas.diffusion_table`); the energy drift is the "
+              "largest `abs(E / E(0) - 1)` at the stored samples of any run."]
+    return "\n".join(lines) + "\n"
+
+
+def _sci(x: float, digits: int) -> str:
+    """``2.5e4`` rather than ``2.5e+04``."""
+    m, e = f"{x:.{digits - 1}e}".split("e")
+    return f"{m}e{int(e)}"
+
+
+def needle_gas_slopes() -> str:
+    """The power-law slopes the needle-gas page discusses, from the same table."""
+    from rodfall.analysis import power_law_slope
+
+    n = _needle()
+    tab = n["table"]
+    x = tab["rho_l2"].to_numpy()
+
+    def slope(col: str, lo: float, hi: float) -> str:
+        f = power_law_slope(x, tab[col].to_numpy(), tab[f"{col}_se"].to_numpy(), (lo, hi))
+        return f"`{f.slope:.2f} ± {f.se:.2f}` over {lo:g}-{hi:g}"
+
+    d = tab["D_cm"].to_numpy()
+    i_min = next(i for i in range(1, len(d) - 1) if d[i] < d[i - 1] and d[i] < d[i + 1])
+    i_max = next(i for i in range(i_min + 1, len(d) - 1) if d[i] > d[i - 1] and d[i] > d[i + 1])
+    lo, hi = tab.iloc[i_min], tab.iloc[i_max]
+    rel = (tab["D_cm_se"] / tab["D_cm"]).to_numpy()
+    last = tab.iloc[-1]
+    tau = 1.0 / last["D_rot"]
+    return "\n".join([
+        f"- `D_cm`: minimum at `rho l^2 = {lo.rho_l2:g}` ({_pm(lo.D_cm, lo.D_cm_se)}), "
+        f"maximum after it at `{hi.rho_l2:g}` ({_pm(hi.D_cm, hi.D_cm_se)}, "
+        f"{hi.D_cm / lo.D_cm:.1f} times the minimum); slopes {slope('D_cm', 5, 100)}, "
+        f"{slope('D_cm', 10, 100)}, {slope('D_cm', 5, 50)}; above the maximum "
+        f"{slope('D_cm', 200, 1000)}.",
+        f"- `D_rot`: slopes {slope('D_rot', 20, 1000)}, {slope('D_rot', 100, 1000)}, "
+        f"{slope('D_rot', 10, 1000)}.",
+        f"- Relative errors of `D_cm`: {100 * rel.min():.0f}-{100 * rel.max():.0f}% per "
+        f"point ({int(tab['n'].min())} realizations each). At `rho l^2 = {last.rho_l2:g}` "
+        f"the rotational time `1 / D_rot` is {_sci(tau, 2)} `l / v_T`, about "
+        f"{_sci(tau * last.l / n['v_t'], 1)} time units, against `T = {_sci(n['T'], 1)}`.",
+        "",
+        "Slopes: `rodfall.analysis.power_law_slope`, weighted by the standard "
+        "errors."]) + "\n"
+
+
 def chaos() -> str:
     """The chaos test's outcome, from benchmarks/results/chaos_sweep.json."""
     path = ROOT / "benchmarks" / "results" / "chaos_sweep.json"
@@ -428,7 +522,8 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "worker-memory": worker_memory,
     "presets": presets, "convergence-restitution": convergence_restitution,
     "convergence-observables": convergence_observables,
-    "convergence-summary": convergence_summary, "chaos": chaos}
+    "convergence-summary": convergence_summary, "needle-gas-table": needle_gas_table,
+    "needle-gas-slopes": needle_gas_slopes, "chaos": chaos}
 
 
 def pages() -> list[Path]:
