@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import h5py
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from sweep_helpers import TINY
+from sweep_helpers import TINY, assert_same_runs, toml_text
 
 import rodfall
 from rodfall.cli import main
 from rodfall.resume import ResumeError, exported_run
 from rodfall.sweep import parse_spec, run_campaign
 from rodfall.sweep.export import ExportedCampaign, export_campaign
+from rodfall.sweep.extend import LowerTError
 
 COUNTERS = ("steps_integrated", "steps_jumped", "n_jumps", "contact_steps",
             "contact_episodes", "max_overlap", "max_normal_speed")
@@ -116,3 +118,96 @@ def test_an_export_of_format_1_loads_and_says_it_cannot_be_continued(exported, t
     rid = next(r["run_id"] for r in camp.runs() if r["done"])
     with pytest.raises(ResumeError, match=r"export format 1.*cannot be continued"):
         rodfall.resume(old, 6.0, run_id=rid)
+
+
+# -- campaigns raised to a longer T -------------------------------------------------------
+
+#: Every sample kept (the record reads them all): runs of T = 40 continue to 80.
+LONG = {"l": [10, 30], "rho_l2": [2.0, 8.0], "realizations": 2, "T": 40.0,
+        "sample_dt": 0.01, "store_dt": 0.01, "coarse_dt": 1.0, "seed": 12}
+
+
+def _long(T, **more):
+    return parse_spec({"name": "long", "sweep": {**LONG, "T": T, **more}})
+
+
+@pytest.mark.parametrize(("method", "mu"), [("exact", 0.0), ("fast", 0.3)])
+def test_a_campaign_raised_from_T_40_to_80_equals_one_run_at_80(tmp_path, method, mu):
+    raised, fresh = tmp_path / "raised", tmp_path / "fresh"
+    run_campaign(_long(40.0, method=method, mu=[mu]), raised, workers=1)
+    shorter = sorted(p.name for p in (raised / "runs").glob("*.h5"))
+    report = run_campaign(_long(80.0, method=method, mu=[mu]), raised, workers=1)
+    assert report.n_continued == 8
+    assert report.n_done == 8
+    assert report.complete
+    run_campaign(_long(80.0, method=method, mu=[mu]), fresh, workers=1)
+    assert assert_same_runs(raised, fresh) == 8  # file for file, dataset for dataset
+    assert not set(shorter) & {p.name for p in (raised / "runs").glob("*.h5")}
+    manifest = json.loads((raised / "manifest.json").read_text())
+    assert [r["T_history"] for r in manifest["runs"]] == [[40.0, 80.0]] * 8
+    assert {r["T_history"][0] for r in json.loads(
+        (fresh / "manifest.json").read_text())["runs"]} == {80.0}
+    # a session after the continuation: nothing left to do, the history kept
+    again = run_campaign(_long(80.0, method=method, mu=[mu]), raised, workers=1)
+    assert (again.n_done, again.n_continued, again.n_skipped) == (0, 0, 8)
+    manifest = json.loads((raised / "manifest.json").read_text())
+    assert [r["T_history"] for r in manifest["runs"]] == [[40.0, 80.0]] * 8
+
+
+def test_lowering_T_is_refused_naming_the_runs_T(tmp_path):
+    out = tmp_path / "c"
+    run_campaign(_long(40.0, realizations=1, l=[10], rho_l2=[2.0]), out, workers=1)
+    with pytest.raises(LowerTError, match=r"ran to T = 40, longer than the spec's T = 20"):
+        run_campaign(_long(20.0, realizations=1, l=[10], rho_l2=[2.0]), out, workers=1)
+    assert len(list((out / "runs").glob("*.h5"))) == 1  # nothing run, nothing removed
+
+
+def test_the_command_line_raises_T_and_show_estimates_the_continuation(tmp_path):
+    spec = tmp_path / "long.toml"
+    spec.write_text('name = "long"\n' + toml_text({**LONG, "realizations": 1,
+                                                    "l": [10], "rho_l2": [2.0, 8.0]}))
+    out = tmp_path / "c"
+    result = CliRunner().invoke(main, ["sweep", "run", str(spec), "--out", str(out),
+                                       "-j", "1", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    result = CliRunner().invoke(main, ["sweep", "show", str(spec), "--T", "80", "--out",
+                                       str(out)])
+    assert result.exit_code == 0, result.output
+    assert "2 run(s) continue from their finished shorter runs" in result.output
+    result = CliRunner().invoke(main, ["sweep", "show", str(spec), "--T", "20", "--out",
+                                       str(out)])
+    assert result.exit_code == 1
+    assert "lowering T is refused" in result.output
+    result = CliRunner().invoke(main, ["sweep", "run", str(spec), "--out", str(out),
+                                       "-j", "1", "--no-progress", "--T", "80"])
+    assert result.exit_code == 0, result.output
+    assert "2 run(s) continued" in result.output
+
+
+def test_runs_whose_files_keep_every_store_dt_th_sample_run_afresh(tmp_path):
+    """The record's C reads every sample: a file that keeps one in ten cannot be continued
+    to the one run's file, so the longer runs are run from the start (the same files)."""
+    out, fresh = tmp_path / "c", tmp_path / "fresh"
+    spec = {**TINY, "realizations": 1}
+    run_campaign(parse_spec({"sweep": spec}), out, workers=1)
+    report = run_campaign(parse_spec({"sweep": {**spec, "T": 6.0}}), out, workers=1)
+    assert report.n_continued == 0
+    assert report.n_done == 4
+    run_campaign(parse_spec({"sweep": {**spec, "T": 6.0}}), fresh, workers=1)
+    names = sorted(p.name for p in (fresh / "runs").glob("*.h5"))
+    assert assert_same_runs(out, fresh, names) == 4
+
+
+def test_runs_in_lanes_continue_too(tmp_path, monkeypatch):
+    """A lanes session (batches through simulate_many) continues its shorter runs one by
+    one inside the batch: the same files."""
+    import rodfall.sweep.batching as batching
+
+    monkeypatch.setattr(batching, "MIN_BUSY", 1)  # batches even of a few runs
+    raised, fresh = tmp_path / "raised", tmp_path / "fresh"
+    run_campaign(_long(40.0), raised, workers=1, lanes=True)
+    report = run_campaign(_long(80.0), raised, workers=1, lanes=True)
+    assert report.n_continued == 8
+    assert report.complete
+    run_campaign(_long(80.0), fresh, workers=1, lanes=False)
+    assert assert_same_runs(raised, fresh) == 8

@@ -26,6 +26,24 @@ def _spec(source: str) -> CampaignSpec:
         raise click.ClickException(str(exc)) from None
 
 
+def _longer(campaign: CampaignSpec, T: float | None) -> CampaignSpec:
+    """``campaign`` with ``--T`` (its runs' length) applied."""
+    if T is None:
+        return campaign
+    from ..sweep.extend import with_T
+
+    try:
+        return with_T(campaign, T)
+    except SpecError as exc:
+        raise click.BadParameter(str(exc), param_hint="--T") from None
+
+
+_T_HELP = ("Run length of every run instead of SPEC's T. Raised in a campaign directory "
+           "whose runs are finished, it continues them from their ends (the same files as "
+           "runs to the new T from scratch; where the files keep every sample, store_dt "
+           "= sample_dt) instead of rerunning them; lowering it is refused.")
+
+
 def _campaign(directory: str) -> Any:  # what load_campaign returns
     from ..sweep import load_campaign
 
@@ -84,18 +102,28 @@ def list_presets() -> None:
 @click.argument("spec")
 @click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
               help="Workers for the wall-time estimate (default: CPUs here).")
+@click.option("--T", "T", type=float, default=None, help=_T_HELP)
+@click.option("--out", "-o", "out", type=click.Path(file_okay=False, path_type=Path),
+              default=None, help="A campaign directory of SPEC: estimate what continuing "
+                                 "its finished shorter runs costs (a raised T).")
 @_select_options
-def show(spec: str, workers: int | None, where: tuple[str, ...], shard: str | None) -> None:
+def show(spec: str, workers: int | None, T: float | None, out: Path | None,
+         where: tuple[str, ...], shard: str | None) -> None:
     """Print the run count, the grid, the cut conditions and CPU / disk estimates (of
-    the selected part with --where / --shard)."""
+    the selected part with --where / --shard); with --out, the cost of continuing its
+    finished shorter runs."""
     from ..sweep import default_workers
+    from ..sweep.extend import LowerTError
     from ..sweep.select import SelectionError
-    from ..sweep.text import describe_spec
+    from ..sweep.text import describe_continuation, describe_spec
 
+    campaign = _longer(_spec(spec), T)
+    n = workers or default_workers()
     try:
-        click.echo(describe_spec(_spec(spec), workers or default_workers(),
-                                 _selection(where, shard)))
-    except SelectionError as exc:
+        click.echo(describe_spec(campaign, n, _selection(where, shard)))
+        if out is not None:
+            click.echo(describe_continuation(campaign, out, n, _selection(where, shard)))
+    except (SelectionError, LowerTError) as exc:
         raise click.ClickException(str(exc)) from None
 
 
@@ -132,10 +160,11 @@ def show(spec: str, workers: int | None, where: tuple[str, ...], shard: str | No
                    "run one by one). Progress comes per batch; at --time-limit or SIGUSR1 "
                    "each worker's runs in hand (up to 16) finish first. --no-lanes: one "
                    "run per task.")
+@click.option("--T", "T", type=float, default=None, help=_T_HELP)
 @_select_options
 def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progress: bool,
         redo_failed: bool, rerun_stale: bool, keep_stale: bool,
-        time_limit: str | None, replace_spec: bool, lanes: bool,
+        time_limit: str | None, replace_spec: bool, lanes: bool, T: float | None,
         where: tuple[str, ...], shard: str | None) -> None:
     """Run the missing runs of SPEC into --out; finished runs are skipped.
 
@@ -158,7 +187,7 @@ def run(spec: str, out: Path, workers: int | None, scheduler: str | None, progre
         limit = None if time_limit is None else parse_duration(time_limit)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--time-limit") from None
-    campaign = _spec(spec)
+    campaign = _longer(_spec(spec), T)
     select = _selection(where, shard)
     stale = "rerun" if rerun_stale else ("keep" if keep_stale else "refuse")
     try:
@@ -200,6 +229,9 @@ def report_run(report: Any) -> int:
     if report.n_stale_rerun or report.n_stale_kept:
         click.echo(f"note: stale runs: {report.n_stale_rerun} redone, {report.n_stale_kept} "
                    f"kept", err=True)
+    if report.n_continued:
+        click.echo(f"note: {report.n_continued} run(s) continued from finished shorter runs "
+                   f"(a raised T; their shorter files replaced by the longer)", err=True)
     if report.spec_changed:
         click.echo(f"note: {report.out} held another campaign spec (kept in the manifest's "
                    f"spec_history); its finished runs that this spec shares were reused, the "

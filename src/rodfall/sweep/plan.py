@@ -46,6 +46,8 @@ class RunTask:
     coarse_dt: float
     max_lag: float
     state_point: str
+    #: The file of a finished shorter run this run continues (:mod:`.extend`), or "".
+    continue_from: str = ""
 
 
 def state_point(spec: CampaignSpec, point: RunPoint) -> dict[str, Any]:

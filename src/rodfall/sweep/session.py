@@ -14,6 +14,7 @@ file name follow from its state point alone.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import socket
 import time
@@ -27,6 +28,7 @@ from .._version import __version__
 from ..methods import ALGORITHM_VERSIONS, algorithm_version
 from .campaign import summary_row, write_summary
 from .estimate import run_seconds
+from .extend import continuations
 from .plan import RunTask, plan_tasks
 from .select import Selection, select_tasks
 from .spec import CampaignSpec
@@ -98,6 +100,8 @@ class CampaignReport:
     #: Stale runs redone (``stale="rerun"``) or kept (``stale="keep"``) by this call.
     n_stale_rerun: int = 0
     n_stale_kept: int = 0
+    #: Runs to do that continue a finished shorter run (a raised ``T``, :mod:`.extend`).
+    n_continued: int = 0
 
     #: Why the campaign stopped before its end (a run file could not be written: disk
     #: full, read-only; see :data:`~.storage.STORAGE_ERRNOS`); empty otherwise.
@@ -201,6 +205,9 @@ class Session:
             self.done_here.add(outcome.run_id)
             report.n_done = len(self.done_here)  # this session's; n_skipped the earlier
             clear_failure(self.out, outcome.run_id)
+            shorter = self.by_id[outcome.run_id].continue_from
+            if shorter:  # continued: its file is the new one's beginning
+                Path(shorter).unlink(missing_ok=True)
         else:
             self.failed_here.add(outcome.run_id)
             self._write_failure(self.by_id[outcome.run_id], outcome)
@@ -313,25 +320,50 @@ def open_session(spec: CampaignSpec, out: Path, *, tasks: Sequence[RunTask] | No
                      for rid, r in stale_runs.items() if rid not in kept})
     todo = [t for t in todo_all if t.run_id not in done
             and (redo_failed or t.run_id not in failed_before)]
+    todo, histories = _continue(spec, out, todo_all, todo, done, previous)
     cost = {c: run_seconds(spec, c) for c in spec.conditions()}
     todo.sort(key=lambda t: -cost.get(t.point.condition, 0.0))
     report = CampaignReport(out, len(todo_all), len(todo_all) - len(todo))
     report.n_stale_rerun = len(stale_runs) if stale == "rerun" else 0
     report.n_stale_kept = len(unresolved) if stale == "keep" else 0
+    report.n_continued = sum(1 for t in todo if t.continue_from)
     report.spec_changed = bool(previous) and previous.get("spec") != spec.to_dict()
     history = list(previous.get("spec_history", []))
     if report.spec_changed:
         history.append({"replaced": _now(), "spec": previous.get("spec")})
     manifest = _manifest(spec, plan, {**previous, "kept_stale": kept,
-                                      "spec_history": history}, out)
+                                      "spec_history": history}, out, histories)
     return Session(spec, out, plan, todo, report, manifest,
                    time.perf_counter() if start is None else start, select=select)
 
 
+def _continue(spec: CampaignSpec, out: Path, tasks: list[RunTask], todo: list[RunTask],
+              done: set[str], previous: dict[str, Any]
+              ) -> tuple[list[RunTask], dict[str, list[float]]]:
+    """The runs to do, those that continue a finished shorter run marked so
+    (:func:`.extend.continuations`; :class:`~.extend.LowerTError` for a lowered ``T``),
+    and each planned run's ``T`` history (the ``T`` of the runs it continues, then its
+    own). A shorter run whose continuation is finished (a session stopped between the
+    two) has its file removed."""
+    found = continuations(spec, out, tasks, previous)
+    for rid, c in found.items():
+        if rid in done:
+            Path(c.path).unlink(missing_ok=True)
+    before = {r["run_id"]: list(r.get("T_history", [])) for r in previous.get("runs", [])}
+    histories = {t.run_id: before.get(t.run_id) or [t.T] for t in tasks}
+    length = {t.run_id: t.T for t in tasks}
+    for rid, c in found.items():
+        histories[rid] = [*c.history, length[rid]]
+    todo = [dataclasses.replace(t, continue_from=found[t.run_id].path)
+            if t.run_id in found else t for t in todo]
+    return todo, histories
+
+
 def _manifest(spec: CampaignSpec, plan: Sequence[RunTask], previous: dict[str, Any],
-              out: Path) -> dict[str, Any]:
+              out: Path, histories: dict[str, list[float]] | None = None) -> dict[str, Any]:
     failures = read_failures(out)
     planned = {t.run_id for t in plan}
+    histories = histories or {}
     return {
         "format": "rodfall-campaign",
         "format_version": FORMAT_VERSION,
@@ -340,7 +372,8 @@ def _manifest(spec: CampaignSpec, plan: Sequence[RunTask], previous: dict[str, A
         "created": previous.get("created", _now()),
         "spec": spec.to_dict(),
         "runs": [{"run_id": t.run_id, "l": t.point.l, "rho_l2": t.point.rho_l2,
-                  "mu": t.point.mu, "realization": t.point.realization, "seed": t.seed}
+                  "mu": t.point.mu, "realization": t.point.realization, "seed": t.seed,
+                  "T": t.T, "T_history": histories.get(t.run_id, [t.T])}
                  for t in plan],
         "cut": [c._asdict() for c in spec.cut()],
         "failures": {k: v for k, v in failures.items() if k in planned},

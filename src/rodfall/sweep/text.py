@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .condition import run_condition
@@ -113,6 +114,27 @@ def describe_spec(spec: CampaignSpec, workers: int = 1,
                 if values:
                     lines.append(f"  mu = {mu:g}, l = {l:g}: rho_l2 = {_values(tuple(values))}")
     return "\n".join(lines)
+
+
+def describe_continuation(spec: CampaignSpec, out: Path, workers: int = 1,
+                          selection: Selection | None = None) -> str:
+    """What continuing the finished shorter runs in ``out`` to ``spec``'s ``T`` costs
+    (:func:`.extend.continuation_estimate`), against running them afresh."""
+    from .extend import continuation_estimate
+    from .plan import plan_tasks
+    from .select import select_tasks
+
+    tasks = plan_tasks(spec, out)
+    if selection:
+        tasks = select_tasks(spec, selection, tasks)
+    found = continuation_estimate(spec, Path(out), tasks)
+    if found is None:
+        return f"{out}: no finished shorter run of these runs to continue"
+    n, again, fresh = found
+    return (f"{out}: {n} run(s) continue from their finished shorter runs: estimated CPU "
+            f"time {human_seconds(again)} (wall on {workers} worker(s): "
+            f"{human_seconds(again / max(1, workers))}), against "
+            f"{human_seconds(fresh)} run afresh")
 
 
 def describe_time(campaign: Campaign, workers: int = 1) -> str | None:

@@ -23,6 +23,7 @@ from ..analysis import run_record
 from ..batch import simulate_many
 from ..engine import simulate
 from ..params import Params
+from ..resume import resume
 from ..trajectory import Trajectory
 from .plan import RunTask
 from .storage import STORAGE_ERRNOS, storage_errno, stored_record, write_run
@@ -63,13 +64,18 @@ def decimate(trajectory: Trajectory, store_dt: float) -> Trajectory:
 
 
 def execute_task(task: RunTask) -> RunOutcome:
-    """Run one task and write its file; failures come back as an outcome."""
+    """Run one task (or continue the shorter run it names, ``task.continue_from``) and
+    write its file; failures come back as an outcome."""
     start = time.perf_counter()
     try:
         params = Params.from_dict(task.params)
-        traj = simulate(params, seed=task.seed, T=task.T, sample_dt=task.sample_dt,
-                        method=task.method,  # type: ignore[arg-type]
-                        vx_std=task.vx_std, omega_std=task.omega_std, progress=False)
+        if task.continue_from:  # a shorter run of it, continued (sweep.extend)
+            shorter = replace(Trajectory.load(task.continue_from), params=params)
+            traj = resume(shorter, task.T)
+        else:
+            traj = simulate(params, seed=task.seed, T=task.T, sample_dt=task.sample_dt,
+                            method=task.method,  # type: ignore[arg-type]
+                            vx_std=task.vx_std, omega_std=task.omega_std, progress=False)
     except Exception as exc:
         return _failed(task, start, exc)
     return _write(task, traj, start)
@@ -85,7 +91,8 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
     ``stop()`` is true (the driver's time limit and SIGUSR1; ``stop`` in the driver's
     own process); those runs are left out of the outcomes, to run another time; the runs
     in hand (up to 16) finish first. A run's ``wall_seconds`` is its share of the
-    batch's time.
+    batch's time. A task continuing a shorter run (``continue_from``) is done alone, by
+    :func:`execute_task`.
     """
     outcomes: list[RunOutcome] = []
     started: list[RunTask] = []  # the tasks handed to simulate_many, by its index
@@ -96,6 +103,9 @@ def execute_batch(tasks: list[RunTask], deadline: float | None = None,
                     or (stop_file is not None and os.path.exists(stop_file))
                     or (stop is not None and stop())):
                 return
+            if task.continue_from:
+                outcomes.append(execute_task(task))
+                continue
             try:
                 params = Params.from_dict(task.params)
             except Exception as exc:  # this task's outcome; the others go on
