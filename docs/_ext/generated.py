@@ -76,12 +76,23 @@ def _verdict(claim: Any) -> str:
 
 
 def claims_verdicts() -> str:
-    """The paper's claims, one row each: the verdict on the exact and on the fast grids."""
+    """The paper's claims, one row each: the verdict on the exact and on the fast grids;
+    a straight fit's local-slope check (key ``..._local``) joins its row."""
     claims = _claims()
+    local = {a.key[: -len("_local")]: (a, b) for a, b in zip(claims["exact"], claims["fast"],
+                                                             strict=True)
+             if a.key.endswith("_local")}
     lines = ["| Fig. | the paper's claim | exact | fast |", "|---|---|---|---|"]
     for a, b in zip(claims["exact"], claims["fast"], strict=True):
         assert a.key == b.key
-        lines.append(f"| {a.figure} | {_cell(a.claim)} | {_verdict(a)} | {_verdict(b)} |")
+        if a.key.endswith("_local") and a.key[: -len("_local")] in {c.key for c in
+                                                                     claims["exact"]}:
+            continue
+        va, vb = _verdict(a), _verdict(b)
+        if a.key in local:
+            la, lb = local[a.key]
+            va, vb = f"{va}; local slopes: {la.verdict}", f"{vb}; local slopes: {lb.verdict}"
+        lines.append(f"| {a.figure} | {_cell(a.claim)} | {va} | {vb} |")
     return "\n".join(lines) + "\n"
 
 
