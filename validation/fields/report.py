@@ -202,6 +202,75 @@ def lattice_findings(lattice_path: Path, poisson_path: Path) -> str:
     return "\n".join(lines)
 
 
+def _trapped(r: dict[str, Any]) -> float:
+    return float(r["n_trapped"]) / float(r["n_runs"]) if r["n_runs"] else math.nan
+
+
+def size_table(size_path: Path, poisson_path: Path) -> pd.DataFrame:
+    """The obstacle-size preset's rows (a > 0) with paper-fast's at a = 0, same lengths,
+    and the gap between obstacle surfaces ``1/(2 sqrt(rho)) - 2a`` (in d)."""
+    size = load_campaign(size_path).summary()
+    poi = load_campaign(poisson_path).summary()
+    ls = sorted(float(x) for x in size["l"].unique())
+    poi = poi[np.isin(poi["l"].astype(float), ls)].copy()
+    poi["obstacle_radius"] = 0.0
+    table = pd.concat([poi, size[size["obstacle_radius"].astype(float) > 0]],
+                      ignore_index=True)
+    rho = table["rho_l2"].astype(float) / table["l"].astype(float) ** 2
+    table["gap"] = 1.0 / (2.0 * np.sqrt(rho)) - 2.0 * table["obstacle_radius"].astype(float)
+    return table
+
+
+def size_findings(table: pd.DataFrame) -> str:
+    """Per l/d and a/d: the upturn (dip and peak of the plateau speed, their ratio) and
+    where trapping sets in (the lowest density at which half the runs trap), with the gap
+    between obstacle surfaces and rho d^2 there."""
+    from rodfall.analysis.claims import speed_upturns
+
+    lines = ["| l/d | a/d | speed upturn: dip rho l^2 -> peak rho l^2, ratio (z) | "
+             "half the runs trap from rho l^2 | gap there (d) | rho d^2 there |",
+             "|---|---|---|---|---|---|"]
+    for (l, a), rows in table.groupby(["l", "obstacle_radius"], sort=True):
+        rows = rows.sort_values("rho_l2")
+        up = speed_upturns(rows.assign(mu=0.0)).get(float(l))
+        if up is None or up["upturn"].i_dip < 0:
+            turn = "none"
+        else:
+            u, r = up["upturn"], up["rows"]
+            turn = (f"{float(r['rho_l2'].iloc[u.i_dip]):.3g} -> "
+                    f"{float(r['rho_l2'].iloc[u.i_peak]):.3g}, x{u.ratio:.2f} ± "
+                    f"{u.ratio_se:.2f} ({u.z:.1f})"
+                    + ("" if u.significant else ", not significant"))
+        half = [r for r in rows.to_dict("records") if _trapped(r) >= 0.5]
+        if half:
+            r = half[0]
+            onset = (f"{float(r['rho_l2']):.3g} | {float(r['gap']):.3g} | "
+                     f"{float(r['rho_l2']) / float(l) ** 2:.3g}")
+        else:
+            onset = "none | - | -"
+        lines.append(f"| {l:g} | {a:g} | {turn} | {onset} |")
+    return "\n".join(lines)
+
+
+def figures(lattice_path: Path | None, size: pd.DataFrame | None,
+            poisson_path: Path) -> list[Path]:
+    """docs/images/fields_lattice.png and fields_obstacle_size.png from the exports."""
+    from rodfall.figures import field_speeds, style
+
+    written = []
+    if lattice_path is not None:
+        lat = load_campaign(lattice_path).summary()
+        lat = lat[np.isclose(lat["l"].astype(float), 100.0)]
+        poi = load_campaign(poisson_path).summary()
+        poi = poi[np.isclose(poi["l"].astype(float), 100.0)]
+        fig, _ = field_speeds.draw_lattice(lat, poi)
+        written.append(style.save_figure(fig, ROOT / "docs/images/fields_lattice.png"))
+    if size is not None:
+        fig, _ = field_speeds.draw_obstacle_size(size)
+        written.append(style.save_figure(fig, ROOT / "docs/images/fields_obstacle_size.png"))
+    return written
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     here = ROOT / "validation" / "fields"
@@ -209,6 +278,7 @@ def main() -> None:
     ap.add_argument("--fast", type=Path, default=here / "fields-fast.h5")
     ap.add_argument("--lattice", type=Path, default=here / "lattice-l100.h5")
     ap.add_argument("--poisson", type=Path, default=ROOT / "validation/paper/paper-fast.h5")
+    ap.add_argument("--size", type=Path, default=here / "obstacle-size.h5")
     ap.add_argument("--out", type=Path, default=here / "report.md")
     ap.add_argument("--json", type=Path, default=here / "fast_vs_exact_fields.json")
     args = ap.parse_args()
@@ -233,8 +303,20 @@ def main() -> None:
                   lattice_findings(args.lattice, args.poisson), ""]
     else:
         parts += ["Not run yet: no committed export.", ""]
+    parts += ["### The obstacle-size preset", ""]
+    size = None
+    if args.size.exists() and args.poisson.exists():
+        size = size_table(args.size, args.poisson)
+        parts += [f"From `{args.size.relative_to(ROOT)}` (a/d > 0) and "
+                  f"`{args.poisson.relative_to(ROOT)}` (a = 0, the same seeds): the upturn "
+                  "of the plateau speed as `rodfall.analysis.claims.speed_upturns` finds it "
+                  "(z: the rise in combined standard errors), and where trapping sets in.", "",
+                  size_findings(size), ""]
+    else:
+        parts += ["Not run yet: no committed export.", ""]
     args.out.write_text("\n".join(parts))
-    print(f"wrote {args.out}")
+    written = figures(args.lattice if args.lattice.exists() else None, size, args.poisson)
+    print(f"wrote {args.out}" + "".join(f", {p}" for p in written))
 
 
 if __name__ == "__main__":
