@@ -14,7 +14,7 @@ from sweep_helpers import TINY, assert_same_runs, toml_text
 import rodfall
 from rodfall.cli import main
 from rodfall.resume import ResumeError, exported_run
-from rodfall.sweep import parse_spec, run_campaign
+from rodfall.sweep import CampaignSpec, SpecError, parse_spec, run_campaign
 from rodfall.sweep.export import ExportedCampaign, export_campaign
 from rodfall.sweep.extend import LowerTError
 
@@ -211,3 +211,28 @@ def test_runs_in_lanes_continue_too(tmp_path, monkeypatch):
     assert report.complete
     run_campaign(_long(80.0), fresh, workers=1, lanes=False)
     assert assert_same_runs(raised, fresh) == 8
+
+
+def test_an_extendable_campaign_keeps_one_sample_in_ten_and_continues_exactly(tmp_path):
+    """``extendable = true``: the run files keep every theta and the record's y besides
+    every tenth sample, and a raised T continues them to the one run's files."""
+    sweep = {**LONG, "T": 20.0, "store_dt": 0.1, "coarse_dt": 0.05, "extendable": True}
+    raised, fresh = tmp_path / "raised", tmp_path / "fresh"
+    run_campaign(parse_spec({"sweep": sweep}), raised, workers=1)
+    report = run_campaign(parse_spec({"sweep": {**sweep, "T": 40.0}}), raised, workers=1)
+    assert report.n_continued == 8
+    run_campaign(parse_spec({"sweep": {**sweep, "T": 40.0}}), fresh, workers=1)
+    assert assert_same_runs(raised, fresh) == 8
+    with h5py.File(next((fresh / "runs").glob("*.h5"))) as f:
+        assert f["fine/theta"].shape[0] == f["record"].attrs["n_samples"]
+        assert f["samples/theta"].shape[0] < f["fine/theta"].shape[0] / 9
+
+
+def test_extendable_is_a_key_of_its_own_and_leaves_other_campaigns_as_they_were():
+    plain = parse_spec({"sweep": dict(LONG)})
+    assert "extendable" not in plain.to_dict()  # the specs before keep their hash
+    ext = parse_spec({"sweep": {**LONG, "extendable": True}})
+    assert ext.to_dict()["extendable"] is True
+    assert CampaignSpec.from_dict(ext.to_dict()).extendable
+    with pytest.raises(SpecError, match="extendable: must be true or false"):
+        parse_spec({"sweep": {**LONG, "extendable": 1}})

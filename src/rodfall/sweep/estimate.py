@@ -116,6 +116,8 @@ FRICTION_COEFFS: dict[str, tuple[float, float, float]] = {
 FILE_OVERHEAD_BYTES = 20_000
 STORED_SAMPLE_BYTES = 40.0
 RECORD_POINT_BYTES = 10.0
+#: An extendable campaign's every ``theta`` sample (``fine``), float64 before compression.
+FINE_SAMPLE_BYTES = 8.0
 
 
 @dataclass(frozen=True)
@@ -208,8 +210,9 @@ def fast_kernel_rate(rho_l2: float, l: float) -> float:
 
 def run_bytes(spec: CampaignSpec, c: Condition) -> float:
     run_time = spec.params(c).run_time
+    fine = run_time / spec.sample_dt * FINE_SAMPLE_BYTES if spec.extendable else 0.0
     return (FILE_OVERHEAD_BYTES + (run_time / spec.store_dt + 1) * STORED_SAMPLE_BYTES
-            + (run_time / spec.coarse_dt + 40) * RECORD_POINT_BYTES)
+            + (run_time / spec.coarse_dt + 40) * RECORD_POINT_BYTES + fine)
 
 
 def estimate(spec: CampaignSpec, points: Sequence[RunPoint] | None = None

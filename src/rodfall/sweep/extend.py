@@ -7,8 +7,10 @@ finished runs of an earlier spec of the campaign (the manifest's ``spec`` and
 ``spec_history``) that are shorter versions of runs now planned, :func:`continuations`
 pairs them, and the worker continues each from its end (:func:`rodfall.resume`) to the
 new ``T``: the run file equals, dataset for dataset, that of one run to the new ``T``
-from scratch (the run's record too, which reads every sample: so a run is continued only
-where its file keeps every sample, ``store_dt == sample_dt``; otherwise it runs afresh).
+from scratch. The run's record reads every sample of ``theta`` (``C``) and some of
+``y``: a run is continued where its file keeps them, every sample kept (``store_dt ==
+sample_dt``) or an extendable campaign's ``fine`` group (:func:`fine_samples`);
+otherwise it runs afresh.
 The shorter file is removed once its continuation is written. A shorter ``T`` than the
 finished runs' is refused (:class:`LowerTError`).
 """
@@ -18,20 +20,24 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import h5py
+import numpy as np
 
+from ..analysis import coarse_indices
 from ..methods import algorithm_version
+from ..params import Params
+from ..trajectory import Trajectory
 from ._checks import SpecError
 from .plan import RunTask, canonical_json, plan_tasks
 from .spec import CampaignSpec
 from .storage import read_manifest, run_info
 
 __all__ = ["Continuation", "LowerTError", "continuation_estimate", "continuations",
-           "length_free_key", "with_T"]
+           "fine_samples", "length_free_key", "shorter_run", "with_T"]
 
 
 class LowerTError(ValueError):
@@ -67,11 +73,11 @@ def _continuable(path: str, task: RunTask) -> bool:
     if info is None or (info["method"], info["algorithm_version"]) != (
             task.method, algorithm_version(task.method)):
         return False
-    if not math.isclose(task.store_dt, task.sample_dt, rel_tol=1e-12):
-        return False
     try:
         with h5py.File(path, "r") as f:
-            return ("checkpoint" in f and str(f.attrs.get("outcome", "")) != "left_domain"
+            every = math.isclose(task.store_dt, task.sample_dt, rel_tol=1e-12)
+            return ((every or "fine" in f) and "checkpoint" in f
+                    and str(f.attrs.get("outcome", "")) != "left_domain"
                     and ("kernel" in f["checkpoint"] or bool(f.attrs["trapped"])))
     except (OSError, KeyError):
         return False
@@ -162,3 +168,36 @@ def continuation_estimate(spec: CampaignSpec, out: Path, tasks: Sequence[RunTask
         fresh += longer
         again += max(0.0, longer - shorter)
     return len(found), again, fresh
+
+
+def fine_samples(traj: Trajectory, coarse_dt: float) -> dict[str, np.ndarray]:
+    """What an extendable campaign's run file keeps besides its stored samples, so that
+    continuing it gives the record of the one longer run (group ``fine``): ``theta`` at
+    every sample (for ``C``), and ``y`` at the record's coarse grid, the first and the
+    last sample (``y_index``, ``y``)."""
+    n = len(traj)
+    index = np.union1d(coarse_indices(n, traj.sample_dt, coarse_dt), [0, n - 1])
+    return {"theta": traj.theta, "y_index": index.astype(np.int64), "y": traj.y[index]}
+
+
+def shorter_run(task: RunTask) -> Trajectory:
+    """The finished shorter run that ``task`` continues, at the run's own ``sample_dt``,
+    with the longer run's parameters. Where its file keeps every ``k``-th sample, the
+    others are NaN but ``theta`` and the ``y`` the record reads (``fine``): all that the
+    continued run's record and stored samples read of them."""
+    stored = Trajectory.load(task.continue_from)
+    params = Params.from_dict(task.params)
+    k = round(stored.sample_dt / task.sample_dt)
+    if k == 1:
+        return replace(stored, params=params)
+    with h5py.File(task.continue_from, "r") as f:
+        n = int(f["record"].attrs["n_samples"])
+        theta, index, y = (f["fine"][key][()] for key in ("theta", "y_index", "y"))
+    full: dict[str, Any] = {}
+    for col in ("x", "y", "vx", "vy", "omega", "n_contacts"):
+        values = getattr(stored, col)
+        full[col] = np.zeros(n, values.dtype) if col == "n_contacts" else np.full(n, np.nan)
+        full[col][::k] = values
+    full["y"][index] = y
+    return replace(stored, t=np.arange(n) * task.sample_dt, theta=theta,
+                   sample_dt=task.sample_dt, params=params, **full)

@@ -48,6 +48,8 @@ class RunTask:
     state_point: str
     #: The file of a finished shorter run this run continues (:mod:`.extend`), or "".
     continue_from: str = ""
+    #: Keep what continuing the run needs besides its checkpoint (``spec.extendable``).
+    extendable: bool = False
 
 
 def state_point(spec: CampaignSpec, point: RunPoint) -> dict[str, Any]:
@@ -73,6 +75,7 @@ def _condition_state(spec: CampaignSpec, c: Condition) -> tuple[dict[str, Any], 
         "omega_std": spec.setting(c, "omega_std"),
         "coarse_dt": spec.coarse_dt,
         "max_lag": spec.max_lag if spec.max_lag is not None else lag_window(p.l, p.run_time),
+        **({"extendable": True} if spec.extendable else {}),  # (the runs before keep ids)
     }, words
 
 
@@ -124,5 +127,6 @@ def plan_tasks(spec: CampaignSpec, out: str | Path) -> list[RunTask]:
             params=sp["params"], T=sp["T"], sample_dt=spec.sample_dt, store_dt=spec.store_dt,
             method=sp["method"], vx_std=sp["vx_std"], omega_std=sp["omega_std"],
             coarse_dt=spec.coarse_dt, max_lag=sp["max_lag"], state_point=text,
+            extendable=spec.extendable,
         ))
     return tasks

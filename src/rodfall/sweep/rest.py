@@ -112,6 +112,8 @@ def _rest_data(spec: CampaignSpec, conditions: list[Condition], name: str,
             sweep[key] = value
     if spec.allow_dense:
         sweep["allow_dense"] = True
+    if spec.extendable:
+        sweep["extendable"] = True
     sweep.update({k: v for k, v in spec.physics.items() if k not in axes})
     points = []
     for c in conditions:

@@ -121,6 +121,11 @@ class CampaignSpec:
         Overrides of :class:`~rodfall.Params` fields (keys :data:`PHYSICS_KEYS`).
     allow_dense : bool
         Keep conditions with ``rho d l > 1`` instead of cutting them.
+    extendable : bool
+        Keep in each run file what continuing it to a longer ``T`` exactly needs besides
+        its checkpoint: every sample of ``theta`` and the record's samples of ``y``
+        (:mod:`.extend`; 8 bytes a sample before compression). Not needed where
+        ``store_dt = sample_dt``.
     """
 
     l: tuple[float, ...]
@@ -138,6 +143,7 @@ class CampaignSpec:
     max_lag: float | None = None
     physics: dict[str, float | str] = field(default_factory=dict)
     allow_dense: bool = False
+    extendable: bool = False
     name: str = ""
     description: str = ""
     axes: dict[str, tuple[Any, ...]] = field(default_factory=dict)
@@ -221,6 +227,8 @@ class CampaignSpec:
         """Resolved, JSON-able form (``rho_l2`` as its list of values; ``axes`` only when
         there are other axes, so a three-axis spec keeps its form and hash)."""
         out = asdict(self)
+        if not self.extendable:  # (a key added later: the specs before keep their hash)
+            del out["extendable"]
         for key in ("l", "rho_l2", "mu"):
             out[key] = list(out[key])
         if self.axes:
@@ -256,7 +264,8 @@ class CampaignSpec:
 # -- parsing ------------------------------------------------------------------------------
 _SWEEP_KEYS = {
     "l", "rho_l2", "mu", "realizations", "seed", "T", "sample_dt", "store_dt", "method",
-    "vx_std", "omega_std", "coarse_dt", "max_lag", "allow_dense", "points", *PHYSICS_KEYS,
+    "vx_std", "omega_std", "coarse_dt", "max_lag", "allow_dense", "extendable", "points",
+    *PHYSICS_KEYS,
 }
 
 
@@ -334,11 +343,11 @@ def _parse(data: dict[str, Any]) -> CampaignSpec:
               "omega_std": non_negative, "method": _method}
     kw.update({key: check(sweep[key], f"sweep.{key}") for key, check in checks.items()
                if key in sweep and key not in axes})
-    if "allow_dense" in sweep:
-        if not isinstance(sweep["allow_dense"], bool):
-            raise SpecError(f"sweep.allow_dense: must be true or false, "
-                            f"got {sweep['allow_dense']!r}")
-        kw["allow_dense"] = sweep["allow_dense"]
+    for key in ("allow_dense", "extendable"):
+        if key in sweep:
+            if not isinstance(sweep[key], bool):
+                raise SpecError(f"sweep.{key}: must be true or false, got {sweep[key]!r}")
+            kw[key] = sweep[key]
     kw["physics"] = {k: _AXIS_CHECKS[k](sweep[k], f"sweep.{k}") for k in PHYSICS_KEYS
                      if k in sweep and k not in axes}
     spec = CampaignSpec(**kw)

@@ -115,8 +115,10 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 # -- run files --------------------------------------------------------------------------
 def write_run(path: str | Path, trajectory: Trajectory, record: dict[str, Any],
-              run_id: str, state_point: str) -> Path:
-    """Write one finished run atomically to ``path`` (``runs/<run_id>.h5``)."""
+              run_id: str, state_point: str,
+              fine: dict[str, np.ndarray] | None = None) -> Path:
+    """Write one finished run atomically to ``path`` (``runs/<run_id>.h5``); ``fine``:
+    the group ``fine`` of an extendable campaign's run (:func:`.extend.fine_samples`)."""
     path = Path(path)
     tmp = path.with_name(f".{run_id}.{_host()}.{os.getpid()}.part.h5")
     try:
@@ -130,6 +132,10 @@ def write_run(path: str | Path, trajectory: Trajectory, record: dict[str, Any],
                     write_compressed(g, key, value)
                 else:
                     g.attrs[key] = value
+            if fine is not None:
+                g = f.create_group("fine")
+                for key, value in fine.items():
+                    write_compressed(g, key, value)
         _fsync(tmp)
         os.replace(tmp, path)
     finally:

@@ -25,6 +25,7 @@ from ..engine import simulate
 from ..params import Params
 from ..resume import resume
 from ..trajectory import Trajectory
+from .extend import fine_samples, shorter_run
 from .plan import RunTask
 from .storage import STORAGE_ERRNOS, storage_errno, stored_record, write_run
 
@@ -70,8 +71,7 @@ def execute_task(task: RunTask) -> RunOutcome:
     try:
         params = Params.from_dict(task.params)
         if task.continue_from:  # a shorter run of it, continued (sweep.extend)
-            shorter = replace(Trajectory.load(task.continue_from), params=params)
-            traj = resume(shorter, task.T)
+            traj = resume(shorter_run(task), task.T)
         else:
             traj = simulate(params, seed=task.seed, T=task.T, sample_dt=task.sample_dt,
                             method=task.method,  # type: ignore[arg-type]
@@ -143,7 +143,8 @@ def _write(task: RunTask, traj: Trajectory, start: float) -> RunOutcome:
         return _failed(task, start, exc)
     try:
         write_run(task.path, decimate(traj, task.store_dt), record, task.run_id,
-                  task.state_point)
+                  task.state_point,
+                  fine_samples(traj, task.coarse_dt) if task.extendable else None)
     except Exception as exc:
         code = storage_errno(exc)
         return _failed(task, start, exc, code if code in STORAGE_ERRNOS else 0)
