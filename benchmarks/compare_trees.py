@@ -10,7 +10,8 @@ its ``benchmarks/`` beside it for ``--lane-steps``); ``--long`` times the paper'
 = L`` (its first ``N`` realizations of every condition, its seeds and T), ``--paper-sample
 K`` every ``K``-th run of the exact paper sample (``paper-sample-exact``: one run per
 condition, paper T; sorted by ``l`` then ``rho l^2``, from the ``(K - 1) // 2``-th; ``K =
-1`` all 149, one by one through ``simulate``), ``--step-costs``
+1`` all 149, one by one through ``simulate``; with ``--l L`` only those at ``l/d = L``),
+``--step-costs``
 the ns per velocity-Verlet step of ``bench_engine.py`` (free flight and a two-point rest),
 and ``--lane-steps`` the ns per run-step of ``lane_steps.py`` (16 and 8 runs in lanes and
 the engine's stepping loop on the same runs, each tree timed with its own copy of the
@@ -188,9 +189,10 @@ PAPER_SAMPLE = (Path(__file__).resolve().parents[1] / "validation" / "costs" / "
                 / "paper-sample-exact.toml")
 
 
-def paper_sample(every: int) -> list[tuple[str, dict[str, float], int, float]]:
+def paper_sample(every: int, l: float | None = None
+                 ) -> list[tuple[str, dict[str, float], int, float]]:
     """Every ``every``-th run of the exact paper sample (sorted by ``l``, then ``rho
-    l^2``), with its method, seed and duration."""
+    l^2``; those at ``l/d = l`` only, if given), with its method, seed and duration."""
     from rodfall.sweep import load_spec, plan_tasks
 
     spec = load_spec(str(PAPER_SAMPLE))
@@ -198,7 +200,7 @@ def paper_sample(every: int) -> list[tuple[str, dict[str, float], int, float]]:
     with tempfile.TemporaryDirectory() as out:  # planning writes nothing there
         tasks = sorted(plan_tasks(spec, out), key=lambda t: (t.point.l, t.point.rho_l2))
     return [(t.method, {"l": t.point.l, "rho_l2": t.point.rho_l2}, t.seed, t.T)
-            for t in tasks[(every - 1) // 2::every]]
+            for t in tasks[(every - 1) // 2::every] if l is None or t.point.l == l]
 
 
 def main() -> None:
@@ -218,6 +220,8 @@ def main() -> None:
                        help="ns per verlet step (free flight, two-point rest) instead")
     cases.add_argument("--lane-steps", action="store_true",
                        help="ns per run-step in lanes and in the engine loop instead")
+    ap.add_argument("--l", type=float, default=None,
+                    help="with --paper-sample: only its runs at l/d = L")
     ap.add_argument("--realizations", type=int, default=1,
                     help="with --paper-row: realizations per condition (default 1)")
     ap.add_argument("--cpu", action="store_true",
@@ -227,9 +231,11 @@ def main() -> None:
     args = ap.parse_args()
     if args.realizations != 1 and args.paper_row is None:
         ap.error("--realizations goes with --paper-row")
+    if args.l is not None and args.paper_sample is None:
+        ap.error("--l goes with --paper-sample")
     chosen = ([] if args.step_costs or args.lane_steps
               else paper_row(args.paper_row, args.realizations) if args.paper_row is not None
-              else paper_sample(args.paper_sample) if args.paper_sample is not None
+              else paper_sample(args.paper_sample, args.l) if args.paper_sample is not None
               else LONG_CASES if args.long else FRICTION_CASES if args.friction else CASES)
     if not chosen and args.paper_row is not None:
         ap.error(f"paper-fast has no runs at l/d = {args.paper_row:g}")

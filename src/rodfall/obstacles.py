@@ -279,7 +279,7 @@ class ObstacleField:
             self.xy, self.box, self.n_cells)
 
     def __len__(self) -> int:
-        return self.xy.shape[0]
+        return int(self.xy.shape[0])
 
     @property
     def nbytes(self) -> int:

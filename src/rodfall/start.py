@@ -46,7 +46,7 @@ def overlapping(field: ObstacleField, params: Params, x: float, y: float, theta:
     """Number of obstacles overlapping a rod at ``(x, y, theta)`` (centers closer than
     the contact distance ``d/2 + a`` to its center line)."""
     pos, _ = field.near_segment(x, y, theta, 0.5 * params.l, params.contact_radius)
-    return pos.shape[0]
+    return int(pos.shape[0])
 
 
 def initial_state(params: Params, field: ObstacleField, rng: np.random.Generator,

@@ -114,7 +114,7 @@ class Trajectory:
             raise ValueError(f"outcome must be one of {OUTCOMES}, got {self.outcome!r}")
 
     def __len__(self) -> int:
-        return self.t.shape[0]
+        return int(self.t.shape[0])
 
     @property
     def partial(self) -> bool:

@@ -47,7 +47,9 @@ directory named by a hash of all kernel sources and the numba version:
 
 import hashlib
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, Literal
 
 import numba
 from numba import njit
@@ -66,16 +68,18 @@ _base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
     "rodfall", "numba")
 numba.config.CACHE_DIR = os.path.join(_base, _kernel_digest())  # type: ignore[attr-defined]
 
-JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
+JIT: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-def jit(fn=None, *, inline="never", nrt=False):
+def jit(fn: Callable[..., Any] | None = None, *, inline: Literal["never", "always"] = "never",
+        nrt: bool = False) -> Any:
     """Compile ``fn`` with the package's shared numba flags.
 
     ``@jit(inline="always")`` marks a small helper of a hot loop: numba inlines it at
     the IR level, so the loop compiles as if written in one piece. ``@jit(nrt=True)``
     is for a kernel that allocates arrays (module docstring).
     """
+    compile_with: Any = njit  # numba's stubs do not know its _nrt flag
     if fn is None:
-        return lambda f: njit(inline=inline, _nrt=nrt, **JIT)(f)
-    return njit(_nrt=False, **JIT)(fn)
+        return lambda f: compile_with(inline=inline, _nrt=nrt, **JIT)(f)
+    return compile_with(_nrt=False, **JIT)(fn)

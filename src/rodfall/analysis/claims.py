@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pandas as pd
@@ -119,7 +119,7 @@ class Claim:
                 return clean(v.item())
             return v
 
-        return clean(out)
+        return cast("dict[str, Any]", clean(out))
 
 
 def _lengths(ls: Sequence[float]) -> str:

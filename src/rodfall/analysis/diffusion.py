@@ -87,7 +87,7 @@ def _correlate(a: NDArray[np.float64], b: NDArray[np.float64],
     """``sum_{i=0}^{n-1-j} a_i b_{i+j}`` at the lags ``idx``, by a zero-padded FFT."""
     size = scipy.fft.next_fast_len(a.size + int(idx[-1]))
     spec = scipy.fft.rfft(a, size).conj() * scipy.fft.rfft(b, size)
-    return scipy.fft.irfft(spec, size)[idx]
+    return cast(NDArray[np.float64], scipy.fft.irfft(spec, size)[idx])
 
 
 def _head_sums(a: NDArray[np.float64], idx: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -99,7 +99,7 @@ def _head_sums(a: NDArray[np.float64], idx: NDArray[np.int64]) -> NDArray[np.flo
 def _tail_sums(a: NDArray[np.float64], idx: NDArray[np.int64]) -> NDArray[np.float64]:
     """``sum_{i=j}^{n-1} a_i`` (last terms) at the lags ``idx``."""
     csum = np.concatenate([[0.0], np.cumsum(a)])
-    return csum[-1] - csum[idx]
+    return cast(NDArray[np.float64], csum[-1] - csum[idx])
 
 
 def _msd_columns(r: NDArray[np.float64], idx: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -110,7 +110,7 @@ def _msd_columns(r: NDArray[np.float64], idx: NDArray[np.int64]) -> NDArray[np.f
     total = _head_sums(sq, idx) + _tail_sums(sq, idx)
     for c in range(r.shape[1]):
         total -= 2.0 * _correlate(r[:, c], r[:, c], idx)
-    return np.maximum(total, 0.0) / (n - idx)
+    return cast(NDArray[np.float64], np.maximum(total, 0.0) / (n - idx))
 
 
 def mean_square_displacement(
@@ -205,7 +205,8 @@ def frame_square_displacement(
     x, y = r[:, 0], r[:, 1]
     cc, ss, cs = np.cos(th) ** 2, np.sin(th) ** 2, np.sin(th) * np.cos(th)
 
-    def weighted(w, a, b):
+    def weighted(w: NDArray[np.float64], a: NDArray[np.float64],
+                 b: NDArray[np.float64]) -> NDArray[np.float64]:
         """``sum_i w_i (a_{i+j} - a_i)(b_{i+j} - b_i)`` over the origins ``i``."""
         return (_correlate(w, a * b, idx) - _correlate(w * a, b, idx)
                 - _correlate(w * b, a, idx) + _head_sums(w * a * b, idx))

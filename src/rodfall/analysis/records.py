@@ -171,7 +171,8 @@ def run_record(
     }
 
 
-def _common_grid(records: Sequence[Mapping[str, Any]]) -> tuple[NDArray, NDArray]:
+def _common_grid(
+        records: Sequence[Mapping[str, Any]]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Coarse times of the longest record and ``vbar_y`` of all, NaN-padded."""
     longest = max(records, key=lambda r: len(r["t_coarse"]))
     grid = np.asarray(longest["t_coarse"], dtype=float)

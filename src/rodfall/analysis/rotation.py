@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numba
 import numpy as np
@@ -75,7 +75,8 @@ def lag_window(l: float, run_time: float | None = None) -> float:
     return 0.5 * run_time
 
 
-def lag_indices(n_samples: int, max_index: int | None = None, per_decade: int = 10) -> NDArray:
+def lag_indices(n_samples: int, max_index: int | None = None,
+                per_decade: int = 10) -> NDArray[np.int64]:
     """Canonical log-spaced integer sample lags ``1 <= lag <= min(n_samples-1, max_index)``.
 
     Parameters
@@ -138,11 +139,12 @@ def orientation_correlation(
     if idx.size == 0:
         return np.zeros(0), np.zeros(0)
     c, s = _cos_sin_doubled(theta)
-    return idx * sample_dt, _correlation_at(c, s, idx)
+    return cast("NDArray[np.float64]", idx * sample_dt), _correlation_at(c, s, idx)
 
 
 @numba.njit(cache=True, nogil=True)
-def _cos_sin_doubled(theta):
+def _cos_sin_doubled(theta: NDArray[np.float64]) -> tuple[NDArray[np.float64],
+                                                          NDArray[np.float64]]:
     """``(cos 2 theta, sin 2 theta)``: one loop, which LLVM turns into one ``sincos`` per
     sample (numpy's two passes took 1.5x as long on 5e5 samples here, with the same values)."""
     c = np.empty(theta.size)
@@ -158,7 +160,8 @@ ORIGIN_BLOCK = 1 << 14
 
 
 @numba.njit(cache=True, nogil=True)
-def _correlation_at(c, s, idx):
+def _correlation_at(c: NDArray[np.float64], s: NDArray[np.float64],
+                    idx: NDArray[np.int64]) -> NDArray[np.float64]:
     """``sum_i (c_{i+j} c_i + s_{i+j} s_i) / (n - j)`` at each lag ``j`` of ``idx``.
 
     Summed block of origins by block of origins, every lag of a block before the next:
@@ -184,7 +187,8 @@ def _correlation_at(c, s, idx):
 # reassoc lets the sum run in SIMD lanes (1.8x): the order of the additions, so the last
 # bits, then depend on the CPU's vector width (as numpy's own sums do)
 @numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
-def _lagged_dot(a, b, p, q):
+def _lagged_dot(a: NDArray[np.float64], b: NDArray[np.float64], p: NDArray[np.float64],
+                q: NDArray[np.float64]) -> float:
     """``sum_i a_i b_i + p_i q_i`` over equal-length 1-d arrays."""
     acc = 0.0
     for i in range(a.size):

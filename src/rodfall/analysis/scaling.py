@@ -21,7 +21,7 @@ slopes the paper draws on those axes.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -200,23 +200,25 @@ def local_slopes(x: ArrayLike, y: ArrayLike, y_se: ArrayLike | None = None) -> L
 
 def rho_l2(rho: ArrayLike, l: ArrayLike) -> Array:
     """Obstacles swept in a large rotation, ``rho l^2`` (Figs. 3(b), 4)."""
-    return np.asarray(rho, dtype=float) * np.asarray(l, dtype=float) ** 2
+    return cast(Array, np.asarray(rho, dtype=float) * np.asarray(l, dtype=float) ** 2)
 
 
 def rho_d2(rho: ArrayLike, d: ArrayLike = 1.0) -> Array:
     """Density in units of the rod diameter, ``rho d^2`` (Figs. 3(a), 4 inset, 5(b))."""
-    return np.asarray(rho, dtype=float) * np.asarray(d, dtype=float) ** 2
+    return cast(Array, np.asarray(rho, dtype=float) * np.asarray(d, dtype=float) ** 2)
 
 
 def rho_d13_l53(rho: ArrayLike, l: ArrayLike, d: ArrayLike = 1.0) -> Array:
     """Abscissa of the intermediate/dense collapse, ``rho d^(1/3) l^(5/3)`` (Fig. 3(c))."""
     d = np.asarray(d, dtype=float)
-    return np.asarray(rho, dtype=float) * np.cbrt(d) * np.asarray(l, dtype=float) ** (5 / 3)
+    out = np.asarray(rho, dtype=float) * np.cbrt(d) * np.asarray(l, dtype=float) ** (5 / 3)
+    return cast(Array, out)
 
 
 def scaled_speed_dilute(v: ArrayLike, l: ArrayLike, g: ArrayLike = 1.0) -> Array:
     """Descent speed over the free-fall speed on a rod length, ``v / sqrt(g l)`` (Fig. 3(b))."""
-    return np.asarray(v, dtype=float) / np.sqrt(np.asarray(g, dtype=float) * np.asarray(l))
+    out = np.asarray(v, dtype=float) / np.sqrt(np.asarray(g, dtype=float) * np.asarray(l))
+    return cast(Array, out)
 
 
 def scaled_speed_dense(v: ArrayLike, l: ArrayLike, d: ArrayLike = 1.0, g: ArrayLike = 1.0) -> Array:
@@ -227,12 +229,14 @@ def scaled_speed_dense(v: ArrayLike, l: ArrayLike, d: ArrayLike = 1.0, g: ArrayL
 
 def scaled_tau_rot(tau: ArrayLike, l: ArrayLike, g: ArrayLike = 1.0) -> Array:
     """Rotational relaxation time in units of ``sqrt(l/g)``: ``tau_rot sqrt(g/l)`` (Fig. 4)."""
-    return np.asarray(tau, dtype=float) * np.sqrt(np.asarray(g, dtype=float) / np.asarray(l))
+    out = np.asarray(tau, dtype=float) * np.sqrt(np.asarray(g, dtype=float) / np.asarray(l))
+    return cast(Array, out)
 
 
 def scaled_tau_rot_d(tau: ArrayLike, d: ArrayLike = 1.0, g: ArrayLike = 1.0) -> Array:
     """``tau_rot sqrt(g/d)`` (Fig. 4, inset)."""
-    return np.asarray(tau, dtype=float) * np.sqrt(np.asarray(g, dtype=float) / np.asarray(d))
+    out = np.asarray(tau, dtype=float) * np.sqrt(np.asarray(g, dtype=float) / np.asarray(d))
+    return cast(Array, out)
 
 
 def scaled_fall_distance(
@@ -241,10 +245,10 @@ def scaled_fall_distance(
     """Fall distance ``-y`` scaled by the trapping rate per length, ``-y rho^3 l^2 d^3``
     (abscissa of the survival collapse, Fig. 5(a))."""
     rho, l, d = (np.asarray(a, dtype=float) for a in (rho, l, d))
-    return np.asarray(fall, dtype=float) * rho**3 * l**2 * d**3
+    return cast(Array, np.asarray(fall, dtype=float) * rho**3 * l**2 * d**3)
 
 
 def scaled_trap_distance(mean: ArrayLike, l: ArrayLike, d: ArrayLike = 1.0) -> Array:
     """Mean trapping distance ``-<y_trap>`` scaled as ``-<y_trap> l^2 / d^3`` (Fig. 5(b))."""
     l, d = np.asarray(l, dtype=float), np.asarray(d, dtype=float)
-    return np.asarray(mean, dtype=float) * l**2 / d**3
+    return cast(Array, np.asarray(mean, dtype=float) * l**2 / d**3)

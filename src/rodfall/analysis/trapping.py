@@ -47,7 +47,8 @@ class TrapMean(NamedTuple):
     se: float
 
 
-def _inputs(fall: ArrayLike, trapped: ArrayLike) -> tuple[NDArray, NDArray]:
+def _inputs(fall: ArrayLike,
+            trapped: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     fall = np.asarray(fall, dtype=float).reshape(-1)
     trapped = np.asarray(trapped, dtype=bool).reshape(-1)
     if fall.shape != trapped.shape:
@@ -161,7 +162,7 @@ def mean_trap_distance(
     return TrapMean(mean, se)
 
 
-def _lsq_fit(fall: NDArray, trapped: NDArray) -> tuple[float, float]:
+def _lsq_fit(fall: NDArray[np.float64], trapped: NDArray[np.bool_]) -> tuple[float, float]:
     """Least-squares exponential fit to the Kaplan-Meier curve: ``(mean, fit se)``."""
     curve = trap_survival(fall, trapped)
     events = curve.n_events > 0

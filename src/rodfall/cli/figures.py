@@ -7,7 +7,7 @@ figures are drawn by :mod:`rodfall.figures`. :mod:`rodfall.cli` mounts them on i
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import click
 
@@ -50,7 +50,8 @@ def _echo_notes(notes: list[str]) -> None:
         click.echo(f"note: {note}", err=True)
 
 
-class _FigureName(click.ParamType):
+# not click.ParamType[int | str]: the generic ParamType is newer than click 8.1
+class _FigureName(click.ParamType):  # type: ignore[type-arg]
     """A paper figure number 1-6, or the name of a figure beyond the paper."""
 
     name = "figure"
@@ -59,7 +60,7 @@ class _FigureName(click.ParamType):
     def convert(self, value: Any, param: click.Parameter | None,
                 ctx: click.Context | None) -> int | str:
         if isinstance(value, int) or str(value) in self.names:
-            return value
+            return cast("int | str", value)
         try:
             number = int(value)
         except ValueError:

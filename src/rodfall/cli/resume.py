@@ -29,7 +29,8 @@ __all__ = ["resume"]
               help="With a campaign export (rodfall sweep export) as RUN_FILE: the run to "
                    "continue from the end the export keeps (give --out).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def resume(run_file, T, out, obstacles_file, checkpoint_every, run_id, quiet) -> None:
+def resume(run_file: str, T: float | None, out: str | None, obstacles_file: str | None,
+           checkpoint_every: float, run_id: str | None, quiet: bool) -> None:
     """Continue RUN_FILE to T: the same file as one run to T from the start.
 
     RUN_FILE may be a campaign export, with --run-id and --out: the run is continued from
@@ -49,7 +50,7 @@ def resume(run_file, T, out, obstacles_file, checkpoint_every, run_id, quiet) ->
     if run_id is not None and not export:
         raise click.UsageError(f"--run-id goes with a campaign export; {run_file} is not one")
     try:
-        traj = exported_run(run_file, run_id) if export else Trajectory.load(run_file)
+        traj = exported_run(run_file, str(run_id)) if export else Trajectory.load(run_file)
     except (ValueError, OSError) as err:  # ResumeError is a ValueError
         raise click.ClickException(str(err)) from None
     if T is None:
@@ -66,7 +67,7 @@ def resume(run_file, T, out, obstacles_file, checkpoint_every, run_id, quiet) ->
                          checkpoint=out if saving else None,
                          checkpoint_every=checkpoint_every if saving else 0.0)
     except (ResumeError, ParameterError, SimulationError) as err:
-        raise click.ClickException(f"{run_file}{':' + run_id if export else ''}: {err}") \
+        raise click.ClickException(f"{run_file}{':' + str(run_id) if export else ''}: {err}") \
             from None
     if not saving:
         result.save(out)

@@ -6,10 +6,13 @@ import dataclasses
 import math
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import click
 
+from ..methods import Method
 from ..params import ParameterError, Params, check_run_size
 
 
@@ -30,7 +33,7 @@ def check_writable(out: str) -> None:
     probe.unlink(missing_ok=True)
 
 
-def _params_options(fn):
+def _params_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     """One ``--option`` per Params field (``rho_l2`` becomes ``--rho-l2``)."""
     for f in reversed(dataclasses.fields(Params)):
         name = "--" + f.name.replace("_", "-")
@@ -63,7 +66,8 @@ __all__ = ["run"]
               help="With --out: wall seconds between checkpoints (the run so far, written "
                    "to --out; after a kill `rodfall resume OUT` finishes it). inf: none.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def run(seed, sample_dt, method, out, force, checkpoint_every, quiet, **fields) -> None:
+def run(seed: int | None, sample_dt: float, method: Method, out: str | None, force: bool,
+        checkpoint_every: float, quiet: bool, **fields: Any) -> None:
     """Simulate one rod and print a summary."""
     from ..engine import SimulationError, simulate
 

@@ -20,13 +20,16 @@ from __future__ import annotations
 import functools
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 import pandas as pd
 
+from ..sweep.condition import ABS_TOL, as_condition, same_value
+
 # the sweep's condition type and tolerance (``data.Condition``, ``data.REL_TOL``)
-from ..sweep.condition import ABS_TOL, REL_TOL, Condition, as_condition, same_value
+from ..sweep.condition import REL_TOL as REL_TOL
+from ..sweep.condition import Condition as Condition
 
 __all__ = [
     "AxisMixError",
@@ -266,10 +269,10 @@ class Selection:
         return mine[0]
 
     def records(self, *args: Any, **kwargs: Any) -> list[dict[str, Any]]:
-        return self.campaign.records(self._one(args, kwargs))
+        return cast("list[dict[str, Any]]", self.campaign.records(self._one(args, kwargs)))
 
     def trajectories(self, *args: Any, n: int | None = None, **kwargs: Any) -> list[Any]:
-        return self.campaign.trajectories(self._one(args, kwargs), n=n)
+        return cast("list[Any]", self.campaign.trajectories(self._one(args, kwargs), n=n))
 
     def summary(self, **options: Any) -> pd.DataFrame:
         table = self.campaign.summary(**options)

@@ -82,7 +82,7 @@ def capsule(x: float, y: float, theta: float, l: float, d: float, n: int = 24) -
     left = -right
     local = np.vstack((right, left))
     c, s = math.cos(theta), math.sin(theta)
-    return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+    return cast("np.ndarray", local @ np.array([[c, s], [-s, c]]) + np.array([x, y]))
 
 
 def _arrow(ax: Axes, start: np.ndarray, end: np.ndarray, color: str, style_: str = "-|>",

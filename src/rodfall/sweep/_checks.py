@@ -77,7 +77,7 @@ def integer(value: Any, key: str, minimum: int) -> int:
         raise SpecError(f"{key}: must be an integer, got {value!r}")
     if value < minimum:
         raise SpecError(f"{key}: must be >= {minimum}, got {value!r}")
-    return value
+    return int(value)
 
 
 def multiple(x: float, step: float, key: str, step_name: str) -> None:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import copy
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 from .._version import __version__
 from ..analysis import SUMMARY_KEYS, summarize_condition
@@ -183,7 +184,7 @@ class Campaign:
 
     def select(self, selection: Selection) -> Campaign:
         """The part of this campaign ``selection`` picks (:func:`select_view`)."""
-        return select_view(self, selection)
+        return cast(Campaign, select_view(self, selection))
 
     def conditions(self) -> list[Condition]:
         """Conditions with at least one finished run, in the spec's order."""
@@ -366,8 +367,10 @@ def write_summary(out: str | Path, known: dict[Condition, dict[str, Any]] | None
     (atomically); ``known`` as for :meth:`Campaign.summary`."""
     out = Path(out)
     table = Campaign(out).summary(known, **options)
-    for name, write in ((SUMMARY_CSV, lambda p: table.to_csv(p, index=False)),
-                        (SUMMARY_PARQUET, lambda p: table.to_parquet(p, index=False))):
+    writers: tuple[tuple[str, Callable[[Path], object]], ...] = (
+        (SUMMARY_CSV, lambda p: table.to_csv(p, index=False)),
+        (SUMMARY_PARQUET, lambda p: table.to_parquet(p, index=False)))
+    for name, write in writers:
         tmp = out / f".{name}.{os.getpid()}.tmp"
         try:
             write(tmp)

@@ -275,7 +275,7 @@ class DaskExecutor:
                                  f"{exc}") from None
 
     def slots(self) -> int:
-        return max(1, sum(self.client.nthreads().values()))
+        return int(max(1, sum(self.client.nthreads().values())))
 
     def submit(self, call: Call, unit: list[RunTask]) -> Any:
         future = self.client.submit(call.fn, *call.args, **call.kwargs, pure=False,

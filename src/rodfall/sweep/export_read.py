@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import h5py
 import numpy as np
@@ -137,7 +137,7 @@ class ExportedCampaign:
 
     def select(self, selection: Selection) -> ExportedCampaign:
         """The part of this export ``selection`` picks (:func:`.campaign.select_view`)."""
-        return select_view(self, selection)
+        return cast(ExportedCampaign, select_view(self, selection))
 
     def planned_conditions(self) -> list[Condition]:
         if len({tuple(spec.axes) for spec in self.specs}) == 1:

@@ -418,7 +418,7 @@ def _plain_condition(c: Any) -> list[Any]:
 
 def _same_cond(a: Any, b: Any) -> bool:
     a = a if isinstance(a, Condition) else Condition(*a)
-    return a.matches(b)
+    return bool(a.matches(b))
 
 
 def _done_ids(src: Any, c: Condition) -> list[str]:
