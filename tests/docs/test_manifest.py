@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import shlex
 import subprocess
 import sys
 import tomllib
@@ -141,3 +142,54 @@ def test_a_campaign_file_outside_the_manifest_is_found(monkeypatch):
         "validation/new/c.toml", "validation/new/report.md", "validation/manifest.toml",
         "docs/index.md"])
     assert validation_files() == {"validation/new/c.toml", "validation/new/report.md"}
+
+
+def sweep_runs(made_by: str) -> list[tuple[str, list[str]]]:
+    """``(campaign, [--where ...])`` of each ``rodfall sweep run`` in a made_by text."""
+    found = []
+    for part in re.split(r";|\bthen\b", made_by):
+        words = shlex.split(part)
+        if words[:3] != ["rodfall", "sweep", "run"] or len(words) < 4:
+            continue
+        found.append((words[3], [words[i + 1] for i, w in enumerate(words[:-1])
+                                 if w == "--where"]))
+    return found
+
+
+def test_sweep_runs_reads_the_selections_of_a_made_by():
+    text = ("rodfall sweep run paper --where 'l<=300' --out a; rodfall sweep run c.toml --out b;"
+            " then rodfall sweep export a b x.h5")
+    assert sweep_runs(text) == [("paper", ["l<=300"]), ("c.toml", [])]
+
+
+def export_runs(path: Path) -> set[tuple[str, int]]:
+    """``(run_id, seed)`` of every run an export holds."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        ids = [x.decode() if isinstance(x, bytes) else str(x) for x in f["runs/run_id"][:]]
+        return set(zip(ids, (int(s) for s in f["runs/seed"][:]), strict=True))
+
+
+def test_the_parts_an_export_was_run_in_are_selections_with_its_run_ids(manifest):
+    """An export made in parts selected with ``--where`` (no copy of the campaign's
+    conditions): its made_by's ``rodfall sweep run`` commands plan together exactly the
+    runs (run ids and seeds) the export holds, and each selection only runs of it."""
+    from rodfall.sweep import load_spec
+    from rodfall.sweep.plan import plan_tasks
+    from rodfall.sweep.select import Selection, select_tasks
+
+    entries = [e for e in manifest["file"]
+               if e["path"].endswith(".h5") and "--where" in e["made_by"]]
+    assert entries
+    for e in entries:
+        held = export_runs(ROOT / e["path"])
+        planned: set[tuple[str, int]] = set()
+        for campaign, where in sweep_runs(e["made_by"]):
+            source = ROOT / campaign if campaign.endswith(".toml") else campaign
+            spec = load_spec(source)
+            tasks = select_tasks(spec, Selection.parse(where), plan_tasks(spec, ROOT / "runs"))
+            runs = {(t.run_id, t.seed) for t in tasks}
+            assert runs <= held, f"{e['path']}: {campaign} {where} plans runs it does not hold"
+            planned |= runs
+        assert planned == held, f"{e['path']}: its parts plan {len(planned)} of {len(held)} runs"
