@@ -65,8 +65,9 @@ def draw_lattice(lattice: pd.DataFrame, poisson: pd.DataFrame) -> tuple[Figure, 
                                 marker="o", ms=2.5, label=label)
             line.set_gid(f"speed {kind} {label}")
             frac = g["n_trapped"].to_numpy(dtype=float) / g["n_runs"].to_numpy(dtype=float)
-            ax_t.plot(g["rho_l2"], frac, color=color, ls=ls, lw=1.0, marker="o",
-                      ms=2.5).set_gid(f"trapped {kind} {label}")
+            (line,) = ax_t.plot(g["rho_l2"], frac, color=color, ls=ls, lw=1.0, marker="o",
+                                ms=2.5)
+            line.set_gid(f"trapped {kind} {label}")
         ax_v.set(xscale="log", yscale="log", title=f"{kind} lattices",
                  ylabel=r"$-\langle\bar v_y\rangle$ $[\sqrt{gd}]$")
         ax_t.set(xscale="log", xlabel=r"$\rho l^2$", ylabel="trapped fraction",
@@ -97,13 +98,15 @@ def draw_obstacle_size(table: pd.DataFrame) -> tuple[Figure, np.ndarray]:
         label = rf"$l/d={l:g}$, $a/d={a:g}$"
         v = g["plateau_speed"].to_numpy(dtype=float)
         ok = np.isfinite(v) & (v > 0)
-        ax_v.plot(g["rho_l2"][ok], v[ok], color=color, marker=marker, mfc="none", ms=3.5,
-                  lw=1.0, label=label).set_gid(f"speed l={l:g} a={a:g}")
+        (line,) = ax_v.plot(g["rho_l2"][ok], v[ok], color=color, marker=marker, mfc="none",
+                            ms=3.5, lw=1.0, label=label)
+        line.set_gid(f"speed l={l:g} a={a:g}")
         frac = g["n_trapped"].to_numpy(dtype=float) / g["n_runs"].to_numpy(dtype=float)
         gap = g["gap"].to_numpy(dtype=float)
         keep = gap > 0
-        ax_t.plot(gap[keep], frac[keep], color=color, marker=marker, mfc="none", ms=3.5,
-                  lw=1.0).set_gid(f"trapped l={l:g} a={a:g}")
+        (line,) = ax_t.plot(gap[keep], frac[keep], color=color, marker=marker, mfc="none",
+                            ms=3.5, lw=1.0)
+        line.set_gid(f"trapped l={l:g} a={a:g}")
     ax_v.set(xscale="log", yscale="log", xlabel=r"$\rho l^2$",
              ylabel=r"$-\langle\bar v_y\rangle$ $[\sqrt{gd}]$")
     ax_v.legend(fontsize=6, loc="lower left", frameon=False, ncols=2)
