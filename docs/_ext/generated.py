@@ -136,6 +136,44 @@ def _comparison(path: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _by_length(path: Path) -> str:
+    """A comparison's ``z`` per observable for each ``l/d`` and over all (mean ± spread, in
+    brackets the conditions and the largest ``|z|``), and its trapping paired by seed."""
+    d = json.loads(path.read_text())
+    a, b = d["names"]
+    dist = d["distribution"]
+    keys = [k for k in OBSERVABLES if dist.get(k, {}).get("n")]
+    paired = dist.get("trapped_paired")
+
+    def cell(g: dict[str, Any]) -> str:
+        if not g.get("n"):
+            return "-"
+        top = g.get("max_abs", max((abs(w["z"]) for w in g.get("worst", ())), default=math.nan))
+        return f"{g['mean']:+.2f} ± {g['std']:.2f} ({g['n']}; max {top:.1f})"
+
+    def pair(g: dict[str, Any] | None) -> list[str]:
+        if paired is None:
+            return []
+        if not g or not g["conditions"]:
+            return ["-"]
+        return [f"{g['trapped_a_only']} / {g['trapped_b_only']} (p {g['p']:.2g})"]
+
+    head = [OBSERVABLES[k] for k in keys] + (
+        [f"trapped, paired: {a} only / {b} only (McNemar p)"] if paired else [])
+    lines = ["| l/d | " + " | ".join(head) + " |", "|---" * (len(head) + 1) + "|"]
+    lengths = sorted({float(x) for k in keys for x in dist[k]["by_l"]})
+    for length in lengths:
+        name = f"{length:g}"
+        lines.append(f"| {name} | " + " | ".join(
+            [cell(dist[k]["by_l"].get(name, {})) for k in keys]
+            + pair(paired["by_l"].get(name) if paired else None)) + " |")
+    lines.append("| all | " + " | ".join(
+        [cell(dist[k]) for k in keys] + pair(paired["all"] if paired else None)) + " |")
+    lines += ["", f"`z` = ({b} - {a}) / combined standard error, per condition. "
+              f"Source: `{path.relative_to(ROOT)}`."]
+    return "\n".join(lines) + "\n"
+
+
 def fast_vs_exact_paper() -> str:
     return _comparison(V / "paper" / "fast_vs_exact_paper.json")
 
@@ -146,6 +184,14 @@ def exact2_vs_exact1_paper() -> str:
 
 def friction_fast_vs_exact() -> str:
     return _comparison(V / "friction" / "friction_fast_vs_exact.json")
+
+
+def friction_fast_vs_exact_by_length() -> str:
+    return _by_length(V / "friction" / "friction_fast_vs_exact.json")
+
+
+def fast_vs_exact_paper_by_length() -> str:
+    return _by_length(V / "paper" / "fast_vs_exact_paper.json")
 
 
 @cache
@@ -528,7 +574,10 @@ def chaos() -> str:
 GENERATORS: dict[str, Callable[[], str]] = {
     "claims-verdicts": claims_verdicts, "claims-full": claims_full,
     "fast-vs-exact-paper": fast_vs_exact_paper, "exact2-vs-exact1-paper": exact2_vs_exact1_paper,
-    "friction-fast-vs-exact": friction_fast_vs_exact, "costs": costs, "paper-ways": paper_ways,
+    "friction-fast-vs-exact": friction_fast_vs_exact,
+    "friction-fast-vs-exact-by-length": friction_fast_vs_exact_by_length,
+    "fast-vs-exact-paper-by-length": fast_vs_exact_paper_by_length,
+    "costs": costs, "paper-ways": paper_ways,
     "methods-table": methods_table, "machine": machine, "wall-times": wall_times,
     "worker-memory": worker_memory,
     "presets": presets, "convergence-restitution": convergence_restitution,
