@@ -550,6 +550,39 @@ def needle_gas_slopes() -> str:
         "errors."]) + "\n"
 
 
+def _ratio(x: float) -> str:
+    return f"{math.floor(x + 0.5)}x" if x >= 100 else f"{x:.1f}x"
+
+
+def _bench_engine(path: Path) -> str:
+    """The table of a ``benchmarks/bench_engine.py`` result: per condition the wall
+    ratios, the exact method's integrated steps, the contact fractions and ns per step."""
+    text = path.read_text()
+    verlet = re.search(r"^velocity Verlet at dt: ([\d.]+) ns per free step, ([\d.]+) ns",
+                       text, re.M)
+    lines = ["| l | rho l^2 | verlet/exact wall | steps integrated (exact) | contact fraction "
+             "exact / verlet | ns per step (verlet) | exact / its limit | exact/fast wall | "
+             "verlet/fast wall |", "|---" * 9 + "|"]
+    for row in re.finditer(r"^\s*(\d+)\s+([\d.]+) \|(.*)$", text, re.M):
+        a, b, c = (part.split() for part in row.group(3).split("|"))
+        lines.append(f"| {row.group(1)} | {float(row.group(2)):g} | {_ratio(float(a[0]))} | "
+                     f"{_sci(float(a[1]), 2)} | {_sci(float(a[2]), 2)} / {_sci(float(a[3]), 2)} | "
+                     f"{float(b[0]):.1f} | {float(b[3]):.2f} | {_ratio(float(c[0]))} | "
+                     f"{_ratio(float(c[1]))} |")
+    lines += ["", f"Velocity Verlet at `dt` in the same run: {verlet.group(1)} ns a free step, "
+              f"{verlet.group(2)} ns a step in a two-point contact. Source: "
+              f"`{path.relative_to(ROOT)}`."]
+    return "\n".join(lines) + "\n"
+
+
+def bench_engine() -> str:
+    return _bench_engine(ROOT / "benchmarks" / "results" / "bench_engine_T100_seeds2.txt")
+
+
+def bench_engine_long() -> str:
+    return _bench_engine(ROOT / "benchmarks" / "results" / "bench_engine_T100_seeds2_long.txt")
+
+
 def chaos() -> str:
     """The chaos test's outcome, from benchmarks/results/chaos_sweep.json."""
     path = ROOT / "benchmarks" / "results" / "chaos_sweep.json"
@@ -583,7 +616,8 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "presets": presets, "convergence-restitution": convergence_restitution,
     "convergence-observables": convergence_observables,
     "convergence-summary": convergence_summary, "needle-gas-table": needle_gas_table,
-    "needle-gas-slopes": needle_gas_slopes, "chaos": chaos}
+    "needle-gas-slopes": needle_gas_slopes, "chaos": chaos,
+    "bench-engine": bench_engine, "bench-engine-long": bench_engine_long}
 
 
 def pages() -> list[Path]:
