@@ -117,7 +117,8 @@ def continuations(spec: CampaignSpec, out: Path, tasks: Sequence[RunTask],
     for earlier in _earlier_specs(previous, spec):
         for old in plan_tasks(earlier, out):
             task = wanted.get(length_free_key(old.state_point))
-            if task is None or task.run_id in found or run_info(old.path) is None:
+            if (task is None or task.run_id in found or old.T == task.T
+                    or run_info(old.path) is None):  # (a file opened only where T differs)
                 continue
             if old.T > task.T:
                 longer.append((old, task))
