@@ -280,6 +280,39 @@ def wall_times() -> str:
     return "\n".join(lines) + "\n"
 
 
+#: Whole campaigns timed on the reference machine, beside what ``rodfall sweep show``
+#: estimates for them: (label, spec, in lanes, measured wall-clock seconds, source).
+def _estimated_against_measured() -> list[tuple[str, str, bool, float, Path]]:
+    walls = _walls()
+    sample = {m: DATA / f"paper_sample_{m}_costs.json" for m in ("exact", "fast")}
+    rows = [(f"paper-sample-{m}", str(V / "costs" / "campaigns" / f"paper-sample-{m}.toml"),
+             False, float(json.loads(path.read_text())["campaign_wall_seconds"]), path)
+            for m, path in sample.items()]
+    rows += [(label.split(" ")[0], label.split(" ")[0], "lanes" in label, *walls[label])
+             for label in walls]
+    return rows
+
+
+def _short(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 120 else _duration(seconds)
+
+
+def estimates() -> str:
+    """``rodfall sweep show``'s estimate of whole campaigns against their measured wall."""
+    from rodfall.sweep import load_spec
+    from rodfall.sweep.estimate import LANES_FACTOR, estimate
+
+    lines = ["| campaign | runs | estimated wall, 2 workers | measured wall, 2 workers | "
+             "estimated / measured | measured in |", "|---|---|---|---|---|---|"]
+    for label, spec, lanes, seconds, path in _estimated_against_measured():
+        est = estimate(load_spec(spec))
+        wall = est.wall_seconds(2) * (LANES_FACTOR if lanes else 1.0)
+        lines.append(f"| {label}{' (in lanes)' if lanes else ''} | {est.n_runs} | "
+                     f"{_short(wall)} | {_short(seconds)} | {wall / seconds:.2f} | "
+                     f"`{path.relative_to(ROOT)}` |")
+    return "\n".join(lines) + "\n"
+
+
 def paper_ways() -> str:
     """The three ways to the paper's Figs. 3-5, side by side, with measured costs."""
     exact, fast = _costs(PAPER_EXACT), _costs(PAPER_FAST)
@@ -617,7 +650,8 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "convergence-observables": convergence_observables,
     "convergence-summary": convergence_summary, "needle-gas-table": needle_gas_table,
     "needle-gas-slopes": needle_gas_slopes, "chaos": chaos,
-    "bench-engine": bench_engine, "bench-engine-long": bench_engine_long}
+    "bench-engine": bench_engine, "bench-engine-long": bench_engine_long,
+    "estimates": estimates}
 
 
 def pages() -> list[Path]:
