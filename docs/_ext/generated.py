@@ -616,6 +616,65 @@ def bench_engine_long() -> str:
     return _bench_engine(ROOT / "benchmarks" / "results" / "bench_engine_T100_seeds2_long.txt")
 
 
+def _sig(x: float | None, digits: int) -> str:
+    """``x`` to ``digits`` significant digits, without an exponent (``1880``, ``0.029``)."""
+    return f"{float(f'{x:.{digits}g}'):g}"
+
+
+def _pm_sig(value: float | None, se: float | None) -> str:
+    if value is None or se is None:
+        return "-"
+    return f"{_sig(value, 3)} ± {_sig(se, 2)}"
+
+
+def _validate_fast_rows(path: Path) -> list[dict[str, Any]]:
+    """The rows of a ``benchmarks/validate_fast.py`` result, each with the run's ``T``
+    and ``mu``."""
+    d = json.loads(path.read_text())
+    return [{**r, "T": d["T"], "mu": d.get("mu") or 0.0} for r in d["rows"]]
+
+
+def _validate_fast_cells(r: dict[str, Any]) -> list[str]:
+    e, f = r["exact"], r["fast"]
+    return [_pm_sig(e["plateau_speed"], e["plateau_speed_se"]),
+            _pm_sig(f["plateau_speed"], f["plateau_speed_se"]), f"{abs(r['z_plateau']):.2f}",
+            _pm_sig(e["tau_rot"], e["tau_rot_err"]), _pm_sig(f["tau_rot"], f["tau_rot_err"]),
+            f"{e['n_trapped']}/{f['n_trapped']}"]
+
+
+def validate_fast_friction() -> str:
+    """Fast 4 against exact with friction (``validate_fast.py --mu``), one row a condition."""
+    paths = [V / "fast" / f"validate_fast_friction_mu{m}.json"
+             for m in ("0.1_T300", "0.3_T200", "1.0_T300")]
+    lines = ["| mu | l | rho l^2 | T | plateau exact | plateau fast | z | tau_rot exact | "
+             "tau_rot fast | trapped exact/fast | trap distance z | KS p | wall exact/fast |",
+             "|---" * 13 + "|"]
+    for r in (r for path in paths for r in _validate_fast_rows(path)):
+        zy = "-" if r["z_y_trap"] is None else f"{abs(r['z_y_trap']):.2f}"
+        lines.append(f"| {r['mu']:g} | {r['l']:g} | {r['rho_l2']:g} | {r['T']:g} | "
+                     + " | ".join(_validate_fast_cells(r))
+                     + f" | {zy} | {r['ks_p_final_vbar']:.2f} | {r['wall_ratio']:.0f}x |")
+    lines += ["", "Source: " + ", ".join(f"`{p.relative_to(ROOT)}`" for p in paths) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def validate_fast_t500() -> str:
+    """Fast 3 against exact, frictionless, ``T = 500`` (``validate_fast.py --T 500``)."""
+    path = V / "fast" / "validate_fast_T500.json"
+    lines = ["| l | rho l^2 | plateau exact | plateau fast | z | tau_rot exact | tau_rot fast | "
+             "trapped exact/fast | trap distance exact | trap distance fast | wall exact/fast "
+             "| steps exact/fast |", "|---" * 12 + "|"]
+    for r in _validate_fast_rows(path):
+        e, f = r["exact"], r["fast"]
+        dist = [_pm_sig(None if x["y_trap_mean"] is None else abs(x["y_trap_mean"]), x["y_trap_se"])
+                for x in (e, f)]
+        lines.append(f"| {r['l']:g} | {r['rho_l2']:g} | " + " | ".join(
+            [*_validate_fast_cells(r), *dist]) + f" | {r['wall_ratio']:.0f}x | "
+            f"{r['steps_ratio']:.0f}x |")
+    lines += ["", f"Source: `{path.relative_to(ROOT)}`."]
+    return "\n".join(lines) + "\n"
+
+
 def chaos() -> str:
     """The chaos test's outcome, from benchmarks/results/chaos_sweep.json."""
     path = ROOT / "benchmarks" / "results" / "chaos_sweep.json"
@@ -651,7 +710,8 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "convergence-summary": convergence_summary, "needle-gas-table": needle_gas_table,
     "needle-gas-slopes": needle_gas_slopes, "chaos": chaos,
     "bench-engine": bench_engine, "bench-engine-long": bench_engine_long,
-    "estimates": estimates}
+    "estimates": estimates, "validate-fast-friction": validate_fast_friction,
+    "validate-fast-t500": validate_fast_t500}
 
 
 def pages() -> list[Path]:
