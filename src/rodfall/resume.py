@@ -16,18 +16,27 @@ import dataclasses
 import json
 import math
 import os
+from typing import Any
 
 import h5py
 import numpy as np
 
 from . import engine as _engine
-from .checkpoint import EXPORT_ENDS, EXPORT_FORMAT, field_digest, read_end, read_ends, restore
+from .checkpoint import (
+    EXPORT_ENDS,
+    EXPORT_FORMAT,
+    Checkpoint,
+    field_digest,
+    read_end,
+    read_ends,
+    restore,
+)
 from .methods import algorithm_version
 from .obstacles import ObstacleField
 from .params import ParameterError, Params, State, is_real
 from .trajectory import COLUMNS, FORMAT_VERSION, Trajectory
 
-__all__ = ["ResumeError", "exported_run", "is_export", "resume"]
+__all__ = ["ResumeError", "exported_run", "is_export", "load_run", "resume"]
 
 
 class ResumeError(ValueError):
@@ -41,6 +50,37 @@ def _format_of(path: str | os.PathLike[str]) -> str:
     with h5py.File(path, "r") as f:
         return (f"run file format {int(f.attrs.get('format_version', 1))}, rodfall "
                 f"{f.attrs.get('rodfall_version', '?')}")
+
+
+def load_run(path: str | os.PathLike[str]) -> Trajectory:
+    """A run file as :func:`resume` continues it: at the run's own ``sample_dt``.
+
+    A campaign's run file keeps every ``k``-th sample (its ``store_dt``) and the record
+    of the run at ``sample_dt``; here its samples are put on the ``sample_dt`` grid, the
+    others NaN, but for those an extendable campaign's file keeps too (group ``fine``:
+    every ``theta``, and ``y`` on the record's coarse grid). Any other run file is
+    :meth:`Trajectory.load`'s.
+    """
+    stored = Trajectory.load(path)
+    with h5py.File(path, "r") as f:
+        if "record" not in f or "sample_dt" not in f["record"].attrs:
+            return stored
+        sample_dt = float(f["record"].attrs["sample_dt"])
+        k = round(stored.sample_dt / sample_dt)
+        if k <= 1:
+            return stored
+        n = int(f["record"].attrs["n_samples"])
+        fine = {key: f["fine"][key][()] for key in f["fine"]} if "fine" in f else {}
+    full: dict[str, Any] = {}
+    for col in (*COLUMNS, "n_contacts"):
+        values = getattr(stored, col)
+        full[col] = np.zeros(n, values.dtype) if col == "n_contacts" else np.full(n, np.nan)
+        full[col][::k] = values
+    if fine:
+        full["theta"] = fine["theta"]
+        full["y"][fine["y_index"]] = fine["y"]
+    return dataclasses.replace(stored, t=np.arange(n) * sample_dt, sample_dt=sample_dt,
+                               **full)
 
 
 def is_export(path: str | os.PathLike[str]) -> bool:
@@ -100,6 +140,31 @@ def exported_run(export: str | os.PathLike[str], run_id: str) -> Trajectory:
         outcome=str(a.get("outcome", "")), checkpoint=c)
 
 
+def _refuse_another_make(traj: Trajectory, c: Checkpoint, name: str, method: str,
+                         obstacles: np.ndarray | None) -> None:
+    """ResumeError where the run was made otherwise than this rodfall continues it:
+    another algorithm version or chunk length, or obstacles not given again or other."""
+    if traj.algorithm_version != algorithm_version(method):
+        raise ResumeError(
+            f"{name} was made with algorithm version {traj.algorithm_version} of the "
+            f"{method} method, this rodfall has version {algorithm_version(method)}: the "
+            f"continued run would mix two algorithms; simulate it again")
+    if c.chunk_steps != _engine.CHUNK_STEPS:
+        raise ResumeError(f"{name} was made with chunks of {c.chunk_steps} steps, this "
+                          f"engine's are {_engine.CHUNK_STEPS}: it cannot be continued "
+                          f"exactly")
+    if obstacles is not None:
+        given = field_digest(ObstacleField(np.asarray(obstacles, dtype=float),
+                                           traj.params.box).xy)
+        if given != c.field_digest:
+            raise ResumeError(f"obstacles: they differ from {name}'s ({len(obstacles)} "
+                              f"given, digest {given[:12]}, the run's {c.field_digest[:12]}"
+                              f"; {traj.stats.get('n_obstacles', '?')} obstacles)")
+    elif c.field_from == "obstacles":
+        raise ResumeError(f"{name} ran on obstacles that were given, not drawn from its "
+                          f"seed: pass them again (obstacles=...)")
+
+
 def resume(run: Trajectory | str | os.PathLike[str], T: float,
            obstacles: np.ndarray | None = None, *, run_id: str | None = None,
            progress: bool = False,
@@ -112,7 +177,9 @@ def resume(run: Trajectory | str | os.PathLike[str], T: float,
     run : Trajectory or path
         A run (``simulate``'s result) or its run file (``Trajectory.save``,
         ``rodfall run --out``, a campaign's run file, a periodic checkpoint's file), or a
-        campaign export (``rodfall sweep export``) with ``run_id``.
+        campaign export (``rodfall sweep export``) with ``run_id``. A campaign's run file
+        is continued at the run's own ``sample_dt`` (:func:`load_run`): the samples
+        before its end that the file does not keep are NaN in the result.
     T : float
         The new end; not shorter than the run's (for a periodic checkpoint's file of a
         run still going, not before where it stopped).
@@ -152,7 +219,7 @@ def resume(run: Trajectory | str | os.PathLike[str], T: float,
         traj, name = exported_run(run, run_id), f"{run}:{run_id}"
         run = traj  # (a run file written before checkpoints: "written before checkpoints")
     else:
-        traj = run if isinstance(run, Trajectory) else Trajectory.load(run)
+        traj = run if isinstance(run, Trajectory) else load_run(run)
     c = traj.checkpoint
     if c is None:
         what = "written before checkpoints" if isinstance(run, Trajectory) else _format_of(run)
@@ -179,25 +246,7 @@ def resume(run: Trajectory | str | os.PathLike[str], T: float,
             f"{traj.sample_dt:g}: its last steps were cut to that end, so it cannot be "
             f"continued exactly; simulate it again to the longer T")
     method = str(traj.stats.get("method", ""))
-    if traj.algorithm_version != algorithm_version(method):
-        raise ResumeError(
-            f"{name} was made with algorithm version {traj.algorithm_version} of the "
-            f"{method} method, this rodfall has version {algorithm_version(method)}: the "
-            f"continued run would mix two algorithms; simulate it again")
-    if c.chunk_steps != _engine.CHUNK_STEPS:
-        raise ResumeError(f"{name} was made with chunks of {c.chunk_steps} steps, this "
-                          f"engine's are {_engine.CHUNK_STEPS}: it cannot be continued "
-                          f"exactly")
-    if obstacles is not None:
-        given = field_digest(ObstacleField(np.asarray(obstacles, dtype=float),
-                                           traj.params.box).xy)
-        if given != c.field_digest:
-            raise ResumeError(f"obstacles: they differ from {name}'s ({len(obstacles)} "
-                              f"given, digest {given[:12]}, the run's {c.field_digest[:12]}"
-                              f"; {traj.stats.get('n_obstacles', '?')} obstacles)")
-    elif c.field_from == "obstacles":
-        raise ResumeError(f"{name} ran on obstacles that were given, not drawn from its "
-                          f"seed: pass them again (obstacles=...)")
+    _refuse_another_make(traj, c, name, method, obstacles)
 
     stats = traj.stats
     prepared = _engine.prepare_run(

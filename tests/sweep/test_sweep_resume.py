@@ -236,3 +236,36 @@ def test_extendable_is_a_key_of_its_own_and_leaves_other_campaigns_as_they_were(
     assert CampaignSpec.from_dict(ext.to_dict()).extendable
     with pytest.raises(SpecError, match="extendable: must be true or false"):
         parse_spec({"sweep": {**LONG, "extendable": 1}})
+
+
+@pytest.mark.parametrize("extendable", [False, True])
+def test_a_campaign_run_file_resumes_at_the_runs_own_sample_dt(tmp_path, extendable):
+    """A campaign's file keeps every tenth sample: rodfall.resume continues it at
+    sample_dt, the one run's samples from its end on and where the file kept them before
+    (theta everywhere where the campaign is extendable), NaN elsewhere."""
+    sweep = {**LONG, "l": [30], "rho_l2": [2.0], "realizations": 1, "T": 10.0,
+             "store_dt": 0.1, "extendable": extendable}
+    run_campaign(parse_spec({"sweep": sweep}), tmp_path / "c", workers=1)
+    path = next((tmp_path / "c" / "runs").glob("*.h5"))
+    stored = rodfall.Trajectory.load(path)
+    result = CliRunner().invoke(main, ["resume", str(path), "--T", "20", "--out",
+                                       str(tmp_path / "out.h5"), "--quiet"])
+    assert result.exit_code == 0, result.output
+    resumed = rodfall.Trajectory.load(tmp_path / "out.h5")
+    one = rodfall.simulate(stored.params, stored.seed, T=20.0, sample_dt=0.01)
+    assert resumed.sample_dt == one.sample_dt
+    first = int(stored.checkpoint.kernel["state"][0]["next_sample"])
+    kept = np.zeros(len(one), bool)
+    kept[:first:10] = True
+    kept[first:] = True
+    for col in ("y", "vx", "omega"):
+        assert np.array_equal(getattr(resumed, col)[kept], getattr(one, col)[kept]), col
+    for col in ("vx", "omega"):
+        assert np.isnan(getattr(resumed, col)[~kept]).all(), col
+    y = ~np.isnan(resumed.y)  # and, extendable, on the record's coarse grid
+    assert np.array_equal(resumed.y[y], one.y[y])
+    assert y.sum() > kept.sum() if extendable else (y == kept).all()
+    theta = slice(None) if extendable else kept
+    assert np.array_equal(resumed.theta[theta], one.theta[theta])
+    assert np.array_equal(resumed.final_state, one.final_state)
+    assert resumed.stats["steps_integrated"] == one.stats["steps_integrated"]

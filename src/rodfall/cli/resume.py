@@ -39,9 +39,8 @@ def resume(run_file: str, T: float | None, out: str | None, obstacles_file: str 
 
     from ..engine import SimulationError
     from ..params import ParameterError
-    from ..resume import ResumeError, exported_run, is_export
+    from ..resume import ResumeError, exported_run, is_export, load_run
     from ..resume import resume as _resume
-    from ..trajectory import Trajectory
 
     export = is_export(run_file)
     if export and (run_id is None or out is None):
@@ -50,7 +49,7 @@ def resume(run_file: str, T: float | None, out: str | None, obstacles_file: str 
     if run_id is not None and not export:
         raise click.UsageError(f"--run-id goes with a campaign export; {run_file} is not one")
     try:
-        traj = exported_run(run_file, str(run_id)) if export else Trajectory.load(run_file)
+        traj = exported_run(run_file, str(run_id)) if export else load_run(run_file)
     except (ValueError, OSError) as err:  # ResumeError is a ValueError
         raise click.ClickException(str(err)) from None
     if T is None:

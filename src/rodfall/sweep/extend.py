@@ -30,6 +30,7 @@ import numpy as np
 from ..analysis import coarse_indices
 from ..methods import algorithm_version
 from ..params import Params
+from ..resume import load_run
 from ..trajectory import Trajectory
 from ._checks import SpecError
 from .plan import RunTask, canonical_json, plan_tasks
@@ -182,23 +183,9 @@ def fine_samples(traj: Trajectory, coarse_dt: float) -> dict[str, np.ndarray]:
 
 
 def shorter_run(task: RunTask) -> Trajectory:
-    """The finished shorter run that ``task`` continues, at the run's own ``sample_dt``,
-    with the longer run's parameters. Where its file keeps every ``k``-th sample, the
-    others are NaN but ``theta`` and the ``y`` the record reads (``fine``): all that the
-    continued run's record and stored samples read of them."""
-    stored = Trajectory.load(task.continue_from)
-    params = Params.from_dict(task.params)
-    k = round(stored.sample_dt / task.sample_dt)
-    if k == 1:
-        return replace(stored, params=params)
-    with h5py.File(task.continue_from, "r") as f:
-        n = int(f["record"].attrs["n_samples"])
-        theta, index, y = (f["fine"][key][()] for key in ("theta", "y_index", "y"))
-    full: dict[str, Any] = {}
-    for col in ("x", "y", "vx", "vy", "omega", "n_contacts"):
-        values = getattr(stored, col)
-        full[col] = np.zeros(n, values.dtype) if col == "n_contacts" else np.full(n, np.nan)
-        full[col][::k] = values
-    full["y"][index] = y
-    return replace(stored, t=np.arange(n) * task.sample_dt, theta=theta,
-                   sample_dt=task.sample_dt, params=params, **full)
+    """The finished shorter run that ``task`` continues, at the run's own ``sample_dt``
+    (:func:`rodfall.resume.load_run`), with the longer run's parameters. Where its file
+    keeps every ``k``-th sample, the others are NaN but ``theta`` and the ``y`` the
+    record reads (``fine``): all that the continued run's record and stored samples read
+    of them."""
+    return replace(load_run(task.continue_from), params=Params.from_dict(task.params))
