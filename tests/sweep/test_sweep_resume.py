@@ -17,6 +17,7 @@ from rodfall.resume import ResumeError, exported_run
 from rodfall.sweep import CampaignSpec, SpecError, parse_spec, run_campaign
 from rodfall.sweep.export import ExportedCampaign, export_campaign
 from rodfall.sweep.extend import LowerTError
+from rodfall.sweep.select import Selection, parse_where
 
 COUNTERS = ("steps_integrated", "steps_jumped", "n_jumps", "contact_steps",
             "contact_episodes", "max_overlap", "max_normal_speed")
@@ -150,6 +151,11 @@ def test_a_campaign_raised_from_T_40_to_80_equals_one_run_at_80(tmp_path, method
     # a session after the continuation: nothing left to do, the history kept
     again = run_campaign(_long(80.0, method=method, mu=[mu]), raised, workers=1)
     assert (again.n_done, again.n_continued, again.n_skipped) == (0, 0, 8)
+    manifest = json.loads((raised / "manifest.json").read_text())
+    assert [r["T_history"] for r in manifest["runs"]] == [[40.0, 80.0]] * 8
+    # ... and after a session of a part of it
+    part = Selection((parse_where("l=10"),))
+    run_campaign(_long(80.0, method=method, mu=[mu]), raised, workers=1, select=part)
     manifest = json.loads((raised / "manifest.json").read_text())
     assert [r["T_history"] for r in manifest["runs"]] == [[40.0, 80.0]] * 8
 

@@ -342,18 +342,15 @@ def _continue(spec: CampaignSpec, out: Path, tasks: list[RunTask], todo: list[Ru
               ) -> tuple[list[RunTask], dict[str, list[float]]]:
     """The runs to do, those that continue a finished shorter run marked so
     (:func:`.extend.continuations`; :class:`~.extend.LowerTError` for a lowered ``T``),
-    and each planned run's ``T`` history (the ``T`` of the runs it continues, then its
-    own). A shorter run whose continuation is finished (a session stopped between the
+    and the ``T`` history of those (the ``T`` of the runs it continues, then its own).
+    A shorter run whose continuation is finished (a session stopped between the
     two) has its file removed."""
     found = continuations(spec, out, tasks, previous)
     for rid, c in found.items():
         if rid in done:
             Path(c.path).unlink(missing_ok=True)
-    before = {r["run_id"]: list(r.get("T_history", [])) for r in previous.get("runs", [])}
-    histories = {t.run_id: before.get(t.run_id) or [t.T] for t in tasks}
     length = {t.run_id: t.T for t in tasks}
-    for rid, c in found.items():
-        histories[rid] = [*c.history, length[rid]]
+    histories = {rid: [*c.history, length[rid]] for rid, c in found.items()}
     todo = [dataclasses.replace(t, continue_from=found[t.run_id].path)
             if t.run_id in found else t for t in todo]
     return todo, histories
@@ -363,7 +360,10 @@ def _manifest(spec: CampaignSpec, plan: Sequence[RunTask], previous: dict[str, A
               out: Path, histories: dict[str, list[float]] | None = None) -> dict[str, Any]:
     failures = read_failures(out)
     planned = {t.run_id for t in plan}
-    histories = histories or {}
+    # each run's T history: this session's (its continuations), else the manifest's
+    before = {r["run_id"]: r["T_history"] for r in previous.get("runs", [])
+              if r.get("T_history")}
+    histories = {**before, **(histories or {})}
     return {
         "format": "rodfall-campaign",
         "format_version": FORMAT_VERSION,
