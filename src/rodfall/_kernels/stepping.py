@@ -16,11 +16,11 @@ locals.
 What a helper costs: every kernel is compiled with ``_nrt=False`` (see the package
 docstring), so passing arrays (or a NamedTuple of them) to a helper costs no reference
 counts any more; the phases are ``inline="always"`` so that the motion tuples stay in
-registers across them. Measured on the loaded 2-core machine, side by side in one
-process (``benchmarks/bench_engine.py``'s step costs): the phases taking the arrays as
-separate, non-inlined kernels cost the same per contact step as the inlined ones, within
-the noise of a few percent, where with reference counting (before ``_nrt=False``) such
-calls cost 110-145 ns a step instead of 13-16.
+registers across them. ``benchmarks/helper_cost.py`` measures what a helper taking
+arrays costs, inlined or called, with and without reference counting: nothing measurable
+where LLVM inlines the called kernel (it did in every variant;
+``validation/performance.md``), where the old loop's reference counts (before
+``_nrt=False``) cost 110-145 ns a step instead of 13-16.
 """
 
 import math
