@@ -220,7 +220,9 @@ def read_end(data: bytes) -> tuple[dict[str, Any], np.ndarray, Checkpoint | None
 
 def read_ends(f: h5py.File, run_ids: list[str]) -> dict[str, bytes]:
     """The ends (:func:`end_bytes`) kept in the open export ``f`` of those of ``run_ids``
-    it holds, by run id."""
+    it holds, by run id (none from an export of format 1, which kept no ends)."""
+    if EXPORT_ENDS not in f:
+        return {}
     g = f[EXPORT_ENDS]
     index = {rid.decode(): i for i, rid in enumerate(g["run_id"][()])}
     offsets = g["data/offsets"][()]

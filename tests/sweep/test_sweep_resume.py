@@ -119,6 +119,11 @@ def test_an_export_of_format_1_loads_and_says_it_cannot_be_continued(exported, t
     rid = next(r["run_id"] for r in camp.runs() if r["done"])
     with pytest.raises(ResumeError, match=r"export format 1.*cannot be continued"):
         rodfall.resume(old, 6.0, run_id=rid)
+    # exported again (as a source of a combined export): the same runs, no ends
+    report = export_campaign(old, tmp_path / "again.h5")
+    again = ExportedCampaign(report.path)
+    assert again.status()["done"] == 12
+    assert again.ends == set()
 
 
 # -- campaigns raised to a longer T -------------------------------------------------------
