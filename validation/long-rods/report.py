@@ -127,11 +127,89 @@ def conditions(data: dict[str, Any]) -> dict[tuple[str, float, float], list[dict
     return dict(sorted(groups.items(), key=lambda kv: (kv[0][0] != "fast", kv[0][1], kv[0][2])))
 
 
+def findings(data: dict[str, Any]) -> list[str]:
+    """The findings in words, with their numbers (fast runs at the paper's k unless said)."""
+    from rodfall.analysis import local_slopes
+
+    half, last = QUARTERS // 2 - 1, QUARTERS - 1
+    groups = conditions(data)
+    out = ["### Findings", ""]
+    fast = {(l, rho): rows for (m, l, rho), rows in groups.items() if m == "fast"}
+    for l in sorted({l for l, _ in fast}):
+        rows = sorted((rho, r) for (ll, rho), r in fast.items() if ll == l)
+        left = [(rho, sum(x["outcome"] == "left_domain" for x in r) / len(r)) for rho, r in rows]
+        onset = next((rho for rho, f in left if f >= 0.1), math.nan)
+        worst = max(left, key=lambda t: t[1])
+        pts = [(rho, *_mean_se([x["speed_at"][last] for x in r if x["outcome"] == "ran_to_T"])[:2])
+               for rho, r in rows]
+        pts = [p for p in pts if math.isfinite(p[1]) and math.isfinite(p[2])]
+        if len(pts) < 3:  # too few densities for the findings of a length
+            continue
+        x, y, e = (np.array(v) for v in zip(*pts, strict=True))
+        xm, sl, se = local_slopes(x, y, e)
+        i = int(np.nanargmax(sl))
+        ran = {rho: [x for x in r if x["outcome"] == "ran_to_T"] for rho, r in rows}
+        ratios = [(rho, _mean_se([x["speed_at"][last] for x in ran[rho]])[0]
+                   / _mean_se([x["speed_at"][half] for x in ran[rho]])[0])
+                  for rho, _ in rows if rho >= 50 and len(ran[rho]) >= 2]
+        out.append(
+            f"- **l/d = {l:g}, the contact's domain**: runs leave it at every density, rarely "
+            f"in dilute fields (the fast falls there reach the d/4 impact speed too) and from "
+            f"rho l^2 = {onset:.3g} on in a tenth or more of the runs, up to {worst[1]:.0%} at "
+            f"{worst[0]:.3g}. The speed that a head-on impact needs for d/4 at the paper's k, "
+            f"{v_guard():.0f} sqrt(g d), is below the dense-branch estimate "
+            f"(l/d)/sqrt(rho l^2) = {l / math.sqrt(onset):.0f} there.")
+        out.append(
+            f"- **l/d = {l:g}, speeds**: the steepest local slope of v(T) is "
+            f"{sl[i]:.2f} ± {se[i]:.2f} at rho l^2 = {xm[i]:.3g} (the rising branch's 1); at "
+            f"rho l^2 >= 50 the mean cumulative speed of the runs that ran to T rises from T/2 "
+            f"to T by a factor "
+            + ", ".join(f"{r:.2f} ({rho:.3g})" for rho, r in ratios if math.isfinite(r))
+            + ": where it rises by half or more there is no terminal speed within T, and at "
+            "the densest the rods turn upright (the orientation table). The survivors there "
+            "are the runs whose impacts stayed below the guard: their speeds are a biased "
+            "sample.")
+    exact = [(rho, rows) for (m, l, rho), rows in groups.items() if m == "exact"]
+    zs = []
+    for rho, rows in exact:
+        seeds = {r["seed"] for r in rows}
+        f = [r for r in groups.get(("fast", rows[0]["l"], rho), []) if r["seed"] in seeds]
+        me, se_e, _ = _mean_se([r["speed_at"][last] for r in rows if r["outcome"] == "ran_to_T"])
+        mf, se_f, _ = _mean_se([r["speed_at"][last] for r in f if r["outcome"] == "ran_to_T"])
+        zs.append((rho, (me - mf) / math.hypot(se_e, se_f)))
+    if zs:
+        out.append("- **Exact against fast** (same seeds): v(T) differs by "
+                   + ", ".join(f"{z:+.2f} SE ({rho:.3g})" for rho, z in zs)
+                   + f": within {max(abs(z) for _, z in zs):.1f} SE at every spot checked.")
+    stiff = sorted((k, rho, rows) for (m, l, rho), rows in groups.items()
+                   for k in [rows[0].get("k")] if m.startswith("fast, k"))
+    if stiff:
+        rho = stiff[0][1]
+        paper = groups.get(("fast", stiff[0][2][0]["l"], rho), [])
+        cells = []
+        for label, rows in [("the paper's k", paper), *((f"k = {k:.2g}", r) for k, _, r in stiff)]:
+            m, se, n = _mean_se([r["speed_at"][last] for r in rows if r["outcome"] == "ran_to_T"])
+            gone = sum(r["outcome"] == "left_domain" for r in rows)
+            cells.append(f"{label}: {gone} of {len(rows)} left, v(T) = {_fmt(m, se)} over {n}")
+        two = [_mean_se([r["speed_at"][last] for r in rows if r["outcome"] == "ran_to_T"])
+               for _, _, rows in stiff[-2:]]
+        z = (two[0][0] - two[1][0]) / math.hypot(two[0][1], two[1][1]) if len(two) == 2 \
+            else math.nan
+        out.append(f"- **A stiffer contact at rho l^2 = {rho:.3g}** (dt as 1/sqrt(k)): "
+                   + "; ".join(cells) + ". The stiffer contacts keep every run in the domain, "
+                   f"but v(T) still moves with k ({z:+.1f} SE between the two stiffest): the "
+                   "paper's model has no k-independent answer there yet, and a user needs "
+                   "stiffer contacts still, checked for convergence, before reading a "
+                   "terminal speed.")
+    return [*out, ""]
+
+
 def render(data: dict[str, Any]) -> str:
     """report.md from runs.json's content."""
     from rodfall.analysis import local_slopes
 
     out = ["<!-- written by validation/long-rods/report.py from runs.json: do not edit -->", ""]
+    out += findings(data)
     out += ["### Per condition", "",
             "Speeds are the cumulative fall speed -(y(t) - y(0))/t in sqrt(g d), mean ± SE "
             "over the runs that ran to T (runs that left the contact's domain are counted in "
