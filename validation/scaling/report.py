@@ -327,11 +327,8 @@ def render() -> str:
            *stationarity_tables(src), ""]
     if find("paper-fast-3T.h5") is not None:
         out += ["### Three times the paper's T (fast)", "",
-                "![Local slopes at the paper's T and at three times it]"
-                "(images/scaling_local_slopes_3T.png)", "",
-                "*The fast grid at `l/d = 1000, 3000, 10000`: solid, the paper's `T` "
-                "(`paper-fast.h5`); dashed, three times it (`paper-fast-3T.h5`, the plateau "
-                "read over the whole window).*", "",
+                "The figure of these local slopes beside the paper's T is above the tables "
+                "(docs/images/scaling_local_slopes_3T.png).", "",
                 "Local slopes with the plateau read over the whole window (the 70% rule "
                 "up to T = 3 x the paper's):", "",
                 *slopes_table({"fast 3T": "paper-fast-3T.h5"}, window="T"), "",
