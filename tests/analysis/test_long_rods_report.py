@@ -3,22 +3,15 @@ validation/long-rods/report.md, written by validation/long-rods/report.py from r
 this test renders it again and compares, and checks the report's numbers on a small
 hand-made runs table (no number on the page is typed by hand)."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[2]
-SCRIPT = ROOT / "validation" / "long-rods" / "report.py"
+from report_scripts import ROOT, load_report
 
 
 @pytest.fixture(scope="module")
 def report():
-    spec = importlib.util.spec_from_file_location("long_rods_report", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_report("long-rods")
 
 
 def test_the_committed_report_is_what_runs_json_gives(report):

@@ -2,21 +2,14 @@
 validation/scaling/scaling-tables.md, written by validation/scaling/report.py; this test
 regenerates it from the data and compares (no number on the page is typed by hand)."""
 
-import importlib.util
-from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[2]
-SCRIPT = ROOT / "validation" / "scaling" / "report.py"
+from report_scripts import ROOT, load_report
 
 
 @pytest.fixture(scope="module")
 def report():
-    spec = importlib.util.spec_from_file_location("scaling_report", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_report("scaling")
 
 
 def test_the_committed_tables_are_what_the_exports_give(report):
